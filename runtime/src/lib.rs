@@ -4,3 +4,5 @@
 //! disturbance estimation, FFT heave estimation), the landing logic of Algorithm 1 of Persson &
 //! Wahlberg, and the closed-loop simulator of both vehicles with wind, waves and link latency.
 #![warn(missing_docs)]
+
+pub mod estimation;

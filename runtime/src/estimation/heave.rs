@@ -1,0 +1,550 @@
+//! FFT heave estimation and deck prediction (Section IV.B of the paper).
+//!
+//! The deck's vertical motion is modelled as a sum of `K` sinusoids (the paper uses `K = 1`)
+//! around a mean height,
+//!
+//! ```text
+//! p_z(t) = c + Σ_j A_j sin(2π f_j (t − t_ref) + ξ_j),
+//! a_z(t) = −Σ_j (2π f_j)² A_j sin(2π f_j (t − t_ref) + ξ_j).
+//! ```
+//!
+//! A ring buffer keeps the last `M` samples of deck height and vertical acceleration. Each
+//! [`HeaveEstimator::update`]:
+//!
+//! 1. takes the spectrum of the (mean-removed, Hann-windowed, zero-padded to `M`) acceleration
+//!    with a pre-planned rustfft FFT, picks the dominant bin in the configured band and
+//!    interpolates between bins (Gaussian, i.e. parabolic on the log magnitude);
+//! 2. optionally refines the frequency by a golden-section search of the least-squares cost
+//!    within ±0.6 natural bins (`1/T_obs`) of the FFT value; the FFT alone is biased when the
+//!    buffer holds only a few periods, because the window's negative-frequency image overlaps;
+//! 3. at that frequency, fits offset, amplitude and phase to heights and accelerations jointly
+//!    by weighted linear least squares (weights `1/σ²` from the configuration);
+//! 4. takes the amplitude either from that fit or from the signal power, the paper's
+//!    `A = sqrt(2/M Σ p_z²)` on the mean-removed heights, with the noise variance removed;
+//! 5. for `K > 1`, subtracts the fitted component and repeats on the residual (deflation).
+//!
+//! Time is referenced to the newest sample (`t_ref`), so the phase at "now" is what the fit
+//! determines best and the prediction over the MPC horizon extrapolates forward from it.
+//! All buffers and the FFT plan are made at construction; `push`, `update` and `predict` do
+//! not allocate.
+
+use std::f64::consts::TAU;
+use std::sync::Arc;
+
+use nalgebra::{Matrix4, Vector4};
+use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
+
+use super::error::{ConfigError, HeaveError, check_positive};
+
+/// Most sinusoids a [`HeaveEstimator`] can fit.
+pub const MAX_HEAVE_COMPONENTS: usize = 3;
+
+/// How the wave amplitude is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AmplitudeMethod {
+    /// From the joint least-squares fit of heights and accelerations.
+    LeastSquares,
+    /// From the power of the mean-removed height signal (the paper's formula), with the
+    /// height noise variance `σ_h²` subtracted: `A = sqrt(max(0, 2/n Σ r_i² − 2σ_h²))`.
+    SignalPower,
+}
+
+/// Configuration of the heave estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeaveConfig {
+    /// Nominal sample period h (s).
+    pub sample_period: f64,
+    /// Buffer length M (samples); also the FFT size.
+    pub capacity: usize,
+    /// Samples needed before an estimate is produced.
+    pub min_samples: usize,
+    /// Lowest wave frequency searched (Hz).
+    pub min_frequency_hz: f64,
+    /// Highest wave frequency searched (Hz); below the Nyquist frequency `1/(2h)`.
+    pub max_frequency_hz: f64,
+    /// Number of sinusoids K (1 to [`MAX_HEAVE_COMPONENTS`]).
+    pub components: usize,
+    /// Standard deviation of the height samples (m).
+    pub sigma_height: f64,
+    /// Standard deviation of the vertical acceleration samples (m/s²).
+    pub sigma_accel: f64,
+    /// Amplitude method.
+    pub amplitude_method: AmplitudeMethod,
+    /// Golden-section iterations refining the FFT frequency (0: FFT interpolation only).
+    pub refine_iterations: usize,
+    /// A gap between samples longer than this (s) restarts the buffer.
+    pub max_gap_s: f64,
+}
+
+impl Default for HeaveConfig {
+    /// The paper's Fig. 6 setting: h = 0.05 s (20 Hz), M = 1000.
+    fn default() -> Self {
+        Self {
+            sample_period: 0.05,
+            capacity: 1000,
+            min_samples: 64,
+            min_frequency_hz: 0.04,
+            max_frequency_hz: 1.0,
+            components: 1,
+            sigma_height: 0.05,
+            sigma_accel: 0.05,
+            amplitude_method: AmplitudeMethod::LeastSquares,
+            refine_iterations: 20,
+            max_gap_s: 1.0,
+        }
+    }
+}
+
+impl HeaveConfig {
+    /// Checks every field and their relations.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_positive("sample_period", self.sample_period)?;
+        check_positive("min_frequency_hz", self.min_frequency_hz)?;
+        check_positive("max_frequency_hz", self.max_frequency_hz)?;
+        check_positive("sigma_height", self.sigma_height)?;
+        check_positive("sigma_accel", self.sigma_accel)?;
+        check_positive("max_gap_s", self.max_gap_s)?;
+        if self.capacity < 16 {
+            return Err(ConfigError::Inconsistent {
+                field: "capacity",
+                reason: "must be at least 16 samples",
+            });
+        }
+        if self.min_samples < 8 || self.min_samples > self.capacity {
+            return Err(ConfigError::Inconsistent {
+                field: "min_samples",
+                reason: "must be between 8 and capacity",
+            });
+        }
+        if self.min_frequency_hz >= self.max_frequency_hz {
+            return Err(ConfigError::Inconsistent {
+                field: "min_frequency_hz",
+                reason: "must be below max_frequency_hz",
+            });
+        }
+        if self.max_frequency_hz >= 0.5 / self.sample_period {
+            return Err(ConfigError::Inconsistent {
+                field: "max_frequency_hz",
+                reason: "must be below the Nyquist frequency 1/(2 sample_period)",
+            });
+        }
+        if self.components == 0 || self.components > MAX_HEAVE_COMPONENTS {
+            return Err(ConfigError::Inconsistent {
+                field: "components",
+                reason: "must be between 1 and MAX_HEAVE_COMPONENTS",
+            });
+        }
+        if self.max_gap_s <= self.sample_period {
+            return Err(ConfigError::Inconsistent {
+                field: "max_gap_s",
+                reason: "must exceed sample_period",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One sample of the deck's vertical motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeaveSample {
+    /// Timestamp (s).
+    pub t: f64,
+    /// Deck height (m, up).
+    pub height: f64,
+    /// Vertical acceleration (m/s², up, gravity removed).
+    pub vertical_accel: f64,
+}
+
+/// One fitted sinusoid: `A sin(2π f (t − t_ref) + ξ)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HeaveComponent {
+    /// Frequency f (Hz).
+    pub frequency_hz: f64,
+    /// Amplitude A (m).
+    pub amplitude: f64,
+    /// Phase ξ at `t_ref` (rad).
+    pub phase: f64,
+}
+
+impl HeaveComponent {
+    /// Period 1/f (s).
+    pub fn period(&self) -> f64 {
+        1.0 / self.frequency_hz
+    }
+}
+
+/// The current heave estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeaveEstimate {
+    /// Reference time of the phases (the newest sample's timestamp).
+    pub t_ref: f64,
+    /// Mean deck height c (m).
+    pub mean_height: f64,
+    /// Fitted sinusoids; the first `n_components` are valid.
+    pub components: [HeaveComponent; MAX_HEAVE_COMPONENTS],
+    /// Number of valid components.
+    pub n_components: usize,
+    /// Dominant frequency from the FFT interpolation alone, before refinement (Hz).
+    pub fft_frequency_hz: f64,
+    /// Samples the estimate is based on.
+    pub samples_used: usize,
+}
+
+/// Deck height and vertical velocity at one time.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DeckPoint {
+    /// Time (s).
+    pub t: f64,
+    /// Deck height (m).
+    pub height: f64,
+    /// Deck vertical velocity (m/s).
+    pub vertical_velocity: f64,
+}
+
+impl HeaveEstimate {
+    /// The valid components.
+    pub fn components(&self) -> &[HeaveComponent] {
+        &self.components[..self.n_components]
+    }
+
+    /// Predicted deck height and vertical velocity at time `t`.
+    pub fn deck_at(&self, t: f64) -> DeckPoint {
+        let tau = t - self.t_ref;
+        let mut height = self.mean_height;
+        let mut rate = 0.0;
+        for c in self.components() {
+            let w = TAU * c.frequency_hz;
+            let (s, co) = (w * tau + c.phase).sin_cos();
+            height += c.amplitude * s;
+            rate += c.amplitude * w * co;
+        }
+        DeckPoint {
+            t,
+            height,
+            vertical_velocity: rate,
+        }
+    }
+}
+
+/// Result of the linear least-squares fit at one frequency.
+#[derive(Debug, Clone, Copy)]
+struct Fit {
+    /// Offset c, cosine and sine coefficients, acceleration bias.
+    theta: Vector4<f64>,
+    /// Weighted residual sum of squares.
+    cost: f64,
+}
+
+/// Estimates the heave from a ring buffer of height and vertical-acceleration samples.
+pub struct HeaveEstimator {
+    config: HeaveConfig,
+    times: Vec<f64>,
+    heights: Vec<f64>,
+    accels: Vec<f64>,
+    head: usize,
+    len: usize,
+    fft: Arc<dyn Fft<f64>>,
+    spectrum: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+    work_tau: Vec<f64>,
+    work_z: Vec<f64>,
+    work_a: Vec<f64>,
+    estimate: Option<HeaveEstimate>,
+    rejected: u64,
+    restarts: u64,
+}
+
+impl core::fmt::Debug for HeaveEstimator {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("HeaveEstimator")
+            .field("config", &self.config)
+            .field("len", &self.len)
+            .field("estimate", &self.estimate)
+            .field("rejected", &self.rejected)
+            .finish_non_exhaustive()
+    }
+}
+
+impl HeaveEstimator {
+    /// Creates an estimator, planning the FFT and allocating every buffer.
+    pub fn new(config: HeaveConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let m = config.capacity;
+        let fft = FftPlanner::new().plan_fft_forward(m);
+        let scratch = vec![Complex::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        Ok(Self {
+            config,
+            times: vec![0.0; m],
+            heights: vec![0.0; m],
+            accels: vec![0.0; m],
+            head: 0,
+            len: 0,
+            fft,
+            spectrum: vec![Complex::new(0.0, 0.0); m],
+            scratch,
+            work_tau: vec![0.0; m],
+            work_z: vec![0.0; m],
+            work_a: vec![0.0; m],
+            estimate: None,
+            rejected: 0,
+            restarts: 0,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &HeaveConfig {
+        &self.config
+    }
+
+    /// Samples currently buffered.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no sample is buffered.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Samples rejected by [`push`](Self::push) (non-finite or not increasing in time).
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// Times the buffer was restarted after a gap longer than `max_gap_s`.
+    pub fn restarts(&self) -> u64 {
+        self.restarts
+    }
+
+    /// The latest estimate, if [`update`](Self::update) has succeeded.
+    pub fn estimate(&self) -> Option<&HeaveEstimate> {
+        self.estimate.as_ref()
+    }
+
+    fn newest_time(&self) -> Option<f64> {
+        (self.len > 0).then(|| {
+            let m = self.config.capacity;
+            self.times[(self.head + m - 1) % m]
+        })
+    }
+
+    /// Adds a sample, overwriting the oldest when the buffer is full.
+    ///
+    /// Rejects (and counts) samples with non-finite values or a timestamp not later than the
+    /// newest buffered one; a gap longer than `max_gap_s` restarts the buffer.
+    pub fn push(&mut self, s: HeaveSample) -> Result<(), HeaveError> {
+        if !(s.t.is_finite() && s.height.is_finite() && s.vertical_accel.is_finite()) {
+            self.rejected += 1;
+            return Err(HeaveError::NonFinite);
+        }
+        if let Some(last) = self.newest_time() {
+            if s.t <= last {
+                self.rejected += 1;
+                return Err(HeaveError::NotIncreasing {
+                    timestamp: s.t,
+                    last,
+                });
+            }
+            if s.t - last > self.config.max_gap_s {
+                self.len = 0;
+                self.head = 0;
+                self.restarts += 1;
+            }
+        }
+        let m = self.config.capacity;
+        self.times[self.head] = s.t;
+        self.heights[self.head] = s.height;
+        self.accels[self.head] = s.vertical_accel;
+        self.head = (self.head + 1) % m;
+        self.len = (self.len + 1).min(m);
+        Ok(())
+    }
+
+    /// Weighted least-squares fit of offset, cos/sin coefficients and acceleration bias at
+    /// angular frequency `w` to the first `n` working samples.
+    fn fit_at(&self, w: f64, n: usize) -> Result<Fit, HeaveError> {
+        let wz = 1.0 / (self.config.sigma_height * self.config.sigma_height);
+        let wa = 1.0 / (self.config.sigma_accel * self.config.sigma_accel);
+        let w2 = w * w;
+        let mut a = Matrix4::<f64>::zeros();
+        let mut b = Vector4::<f64>::zeros();
+        let mut yy = 0.0;
+        for i in 0..n {
+            let (s, c) = (w * self.work_tau[i]).sin_cos();
+            let z = self.work_z[i];
+            let acc = self.work_a[i];
+            let rz = Vector4::new(1.0, c, s, 0.0);
+            let ra = Vector4::new(0.0, -w2 * c, -w2 * s, 1.0);
+            a += rz * rz.transpose() * wz + ra * ra.transpose() * wa;
+            b += rz * (wz * z) + ra * (wa * acc);
+            yy += wz * z * z + wa * acc * acc;
+        }
+        let chol = a.cholesky().ok_or(HeaveError::SingularFit)?;
+        let theta = chol.solve(&b);
+        let cost = yy - b.dot(&theta);
+        if !cost.is_finite() {
+            return Err(HeaveError::SingularFit);
+        }
+        Ok(Fit { theta, cost })
+    }
+
+    /// Dominant frequency (Hz) of the working acceleration by FFT with bin interpolation.
+    fn fft_peak(&mut self, n: usize, h: f64) -> Result<f64, HeaveError> {
+        let m = self.config.capacity;
+        let mean = self.work_a[..n].iter().sum::<f64>() / n as f64;
+        for i in 0..m {
+            self.spectrum[i] = if i < n {
+                let hann = 0.5 - 0.5 * (TAU * i as f64 / (n - 1) as f64).cos();
+                Complex::new((self.work_a[i] - mean) * hann, 0.0)
+            } else {
+                Complex::new(0.0, 0.0)
+            };
+        }
+        self.fft
+            .process_with_scratch(&mut self.spectrum, &mut self.scratch);
+        let df = 1.0 / (m as f64 * h);
+        let k_lo = ((self.config.min_frequency_hz / df).floor() as usize).max(1);
+        let k_hi = ((self.config.max_frequency_hz / df).ceil() as usize).min(m / 2 - 1);
+        let mut best = 0usize;
+        let mut best_mag = 0.0;
+        for k in k_lo..=k_hi {
+            let mag = self.spectrum[k].norm_sqr();
+            if mag > best_mag {
+                best_mag = mag;
+                best = k;
+            }
+        }
+        if best == 0 || best_mag <= 0.0 {
+            return Err(HeaveError::NoPeak);
+        }
+        // Gaussian interpolation: parabola through the log magnitudes of the peak and its
+        // neighbours.
+        let lm = |k: usize| self.spectrum[k].norm().max(f64::MIN_POSITIVE).ln();
+        let (l0, l1, l2) = (lm(best - 1), lm(best), lm(best + 1));
+        let denom = l0 - 2.0 * l1 + l2;
+        let delta = if denom < 0.0 {
+            (0.5 * (l0 - l2) / denom).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        };
+        Ok((best as f64 + delta) * df)
+    }
+
+    /// Re-estimates frequency, amplitude and phase from the buffered samples.
+    pub fn update(&mut self) -> Result<&HeaveEstimate, HeaveError> {
+        let n = self.len;
+        if n < self.config.min_samples {
+            return Err(HeaveError::NotEnoughData {
+                have: n,
+                need: self.config.min_samples,
+            });
+        }
+        let m = self.config.capacity;
+        let start = (self.head + m - n) % m;
+        let t_ref = self.times[(self.head + m - 1) % m];
+        for i in 0..n {
+            let j = (start + i) % m;
+            self.work_tau[i] = self.times[j] - t_ref;
+            self.work_z[i] = self.heights[j];
+            self.work_a[i] = self.accels[j];
+        }
+        let span = -self.work_tau[0];
+        let h = span / (n - 1) as f64;
+        if h.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
+            return Err(HeaveError::NotEnoughData {
+                have: n,
+                need: self.config.min_samples,
+            });
+        }
+        let mut est = HeaveEstimate {
+            t_ref,
+            mean_height: 0.0,
+            components: [HeaveComponent::default(); MAX_HEAVE_COMPONENTS],
+            n_components: 0,
+            fft_frequency_hz: 0.0,
+            samples_used: n,
+        };
+        let f_lo = self.config.min_frequency_hz;
+        let f_hi = self.config.max_frequency_hz;
+        for c in 0..self.config.components {
+            let f_fft = self.fft_peak(n, h)?;
+            if c == 0 {
+                est.fft_frequency_hz = f_fft;
+            }
+            let f = if self.config.refine_iterations > 0 {
+                let half = 0.6 / (n as f64 * h);
+                let (mut a, mut b) = ((f_fft - half).max(f_lo), (f_fft + half).min(f_hi));
+                let g = 0.5 * (5f64.sqrt() - 1.0);
+                let mut x1 = b - g * (b - a);
+                let mut x2 = a + g * (b - a);
+                let mut j1 = self.fit_at(TAU * x1, n)?.cost;
+                let mut j2 = self.fit_at(TAU * x2, n)?.cost;
+                for _ in 0..self.config.refine_iterations {
+                    if j1 < j2 {
+                        b = x2;
+                        x2 = x1;
+                        j2 = j1;
+                        x1 = b - g * (b - a);
+                        j1 = self.fit_at(TAU * x1, n)?.cost;
+                    } else {
+                        a = x1;
+                        x1 = x2;
+                        j1 = j2;
+                        x2 = a + g * (b - a);
+                        j2 = self.fit_at(TAU * x2, n)?.cost;
+                    }
+                }
+                0.5 * (a + b)
+            } else {
+                f_fft
+            };
+            let w = TAU * f;
+            let fit = self.fit_at(w, n)?;
+            let (offset, ca, sb, bias) = (fit.theta[0], fit.theta[1], fit.theta[2], fit.theta[3]);
+            // ca cos + sb sin = A sin(w τ + ξ) with A cos ξ = sb, A sin ξ = ca.
+            let mut amplitude = ca.hypot(sb);
+            let phase = ca.atan2(sb);
+            if self.config.amplitude_method == AmplitudeMethod::SignalPower {
+                let mean = self.work_z[..n].iter().sum::<f64>() / n as f64;
+                let power = self.work_z[..n]
+                    .iter()
+                    .map(|z| (z - mean) * (z - mean))
+                    .sum::<f64>()
+                    * 2.0
+                    / n as f64;
+                let noise = 2.0 * self.config.sigma_height * self.config.sigma_height;
+                amplitude = (power - noise).max(0.0).sqrt();
+            }
+            est.mean_height += offset;
+            est.components[c] = HeaveComponent {
+                frequency_hz: f,
+                amplitude,
+                phase,
+            };
+            est.n_components = c + 1;
+            // Deflate: remove this component (and the offsets) from the working signals.
+            for i in 0..n {
+                let (s, co) = (w * self.work_tau[i]).sin_cos();
+                let zc = ca * co + sb * s;
+                self.work_z[i] -= offset + zc;
+                self.work_a[i] -= bias - w * w * zc;
+            }
+        }
+        self.estimate = Some(est);
+        Ok(self.estimate.as_ref().expect("just set"))
+    }
+
+    /// Fills `out[i]` with the predicted deck height and vertical velocity at `t0 + i·dt`,
+    /// e.g. over the vertical MPC's horizon. Fails if no estimate exists yet.
+    pub fn predict(&self, t0: f64, dt: f64, out: &mut [DeckPoint]) -> Result<(), HeaveError> {
+        let est = self.estimate.as_ref().ok_or(HeaveError::NotEnoughData {
+            have: self.len,
+            need: self.config.min_samples,
+        })?;
+        for (i, p) in out.iter_mut().enumerate() {
+            *p = est.deck_at(t0 + i as f64 * dt);
+        }
+        Ok(())
+    }
+}

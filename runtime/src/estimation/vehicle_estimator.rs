@@ -1,0 +1,311 @@
+//! The estimator one vehicle runs (paper Fig. 5): a filter of the drone, a filter of the boat
+//! and the boat's heave, combined into a synchronised relative state for the MPCs.
+//!
+//! On the drone, the drone filter gets local sensor data and the boat filter gets the boat's
+//! measurements relayed over the link (late); on the boat it is the other way round. Both
+//! filters run on the same prediction grid, so their estimates refer to the same time. When
+//! either has had no data for its staleness time, the combined state is not produced (see
+//! [`CooperativeEstimator::combined`]).
+
+use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
+
+use super::boat_model::{BOAT_NU, BOAT_NX, BoatModel, boat_idx};
+use super::drone_model::{DRONE_NU, DRONE_NX, DroneModel, drone_idx};
+use super::error::{ConfigError, HeaveError, MeasurementError, StepError};
+use super::heave::{DeckPoint, HeaveConfig, HeaveEstimate, HeaveEstimator, HeaveSample};
+use super::sensors::{BoatMeasurement, DroneMeasurement};
+use super::vehicle_filter::{FilterConfig, VehicleFilter};
+
+/// The drone's filter.
+pub type DroneFilter = VehicleFilter<DroneModel, DRONE_NX, DRONE_NU>;
+/// A boat filter.
+pub type BoatFilter = VehicleFilter<BoatModel, BOAT_NX, BOAT_NU>;
+
+/// Which vehicle the estimator runs on, i.e. which filter is "own" and which is "other".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// Runs on the drone: the boat's data comes over the link.
+    OnDrone,
+    /// Runs on the boat: the drone's data comes over the link.
+    OnBoat,
+}
+
+/// Everything a [`CooperativeEstimator`] is configured with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorConfig {
+    /// Drone model, process noise and sensors.
+    pub drone_model: DroneModel,
+    /// Boat model, process noise and sensors.
+    pub boat_model: BoatModel,
+    /// Timing of the drone filter.
+    pub drone_filter: FilterConfig,
+    /// Timing of the boat filter; `dt` must equal the drone filter's.
+    pub boat_filter: FilterConfig,
+    /// Heave estimator.
+    pub heave: HeaveConfig,
+}
+
+impl Default for EstimatorConfig {
+    fn default() -> Self {
+        Self {
+            drone_model: DroneModel::default(),
+            boat_model: BoatModel::default(),
+            drone_filter: FilterConfig::default(),
+            // The boat's GNSS comes at 1 Hz, but its IMU at 20 Hz keeps the link alive.
+            boat_filter: FilterConfig::default(),
+            heave: HeaveConfig::default(),
+        }
+    }
+}
+
+/// The disturbance estimates handed to the MPCs as online parameters (offset-free MPC).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DisturbanceParameters {
+    /// External acceleration on the drone `a_ext` (m/s²), added to its velocity dynamics.
+    pub drone_external_accel: Vector3<f64>,
+    /// Drift acceleration on the boat (m/s²), added to its velocity dynamics.
+    pub boat_drift: Vector2<f64>,
+}
+
+/// The synchronised estimate of both vehicles and their relative state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CombinedState {
+    /// Time of the estimate (s).
+    pub t: f64,
+    /// Horizontal position of the drone relative to the boat, `p − p_b` (m).
+    pub relative_position: Vector2<f64>,
+    /// Horizontal velocity of the drone relative to the boat (m/s).
+    pub relative_velocity: Vector2<f64>,
+    /// Covariance of `relative_position` (the two filters are independent, so it is the sum of
+    /// the marginals).
+    pub relative_position_covariance: Matrix2<f64>,
+    /// Drone height above the deck, if a heave estimate exists (m).
+    pub height_above_deck: Option<f64>,
+    /// Drone vertical velocity relative to the deck, if a heave estimate exists (m/s).
+    pub relative_vertical_velocity: Option<f64>,
+    /// Drone position (m).
+    pub drone_position: Vector3<f64>,
+    /// Drone velocity (m/s).
+    pub drone_velocity: Vector3<f64>,
+    /// Drone attitude φ, θ, ψ (rad).
+    pub drone_attitude: Vector3<f64>,
+    /// Boat position (m).
+    pub boat_position: Vector2<f64>,
+    /// Boat velocity (m/s).
+    pub boat_velocity: Vector2<f64>,
+    /// Boat heading (rad).
+    pub boat_heading: f64,
+    /// Drone external acceleration (wind) estimate (m/s²).
+    pub drone_wind: Vector3<f64>,
+    /// Boat drift estimate (m/s²).
+    pub boat_drift: Vector2<f64>,
+    /// Whether both vehicles' estimates are reliable (data fresher than the staleness time).
+    pub reliable: bool,
+}
+
+/// Why [`CooperativeEstimator::combined`] produced no combined state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unreliable {
+    /// Whether the drone estimate is stale.
+    pub drone_stale: bool,
+    /// Whether the boat estimate is stale.
+    pub boat_stale: bool,
+    /// Age of the newest drone data (s, ∞ if none).
+    pub drone_data_age: f64,
+    /// Age of the newest boat data (s, ∞ if none).
+    pub boat_data_age: f64,
+}
+
+impl core::fmt::Display for Unreliable {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "combined state unreliable: drone data {:.3} s old{}, boat data {:.3} s old{}",
+            self.drone_data_age,
+            if self.drone_stale { " (stale)" } else { "" },
+            self.boat_data_age,
+            if self.boat_stale { " (stale)" } else { "" },
+        )
+    }
+}
+
+impl std::error::Error for Unreliable {}
+
+/// A vehicle's estimator of both vehicles (paper Fig. 5).
+#[derive(Debug)]
+pub struct CooperativeEstimator {
+    role: Role,
+    drone: DroneFilter,
+    boat: BoatFilter,
+    heave: HeaveEstimator,
+}
+
+impl CooperativeEstimator {
+    /// Creates the estimator at time `t0` from initial estimates and covariances of both
+    /// vehicles. Fails on any invalid configuration.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        role: Role,
+        config: EstimatorConfig,
+        t0: f64,
+        drone_x0: SVector<f64, DRONE_NX>,
+        drone_p0: SMatrix<f64, DRONE_NX, DRONE_NX>,
+        boat_x0: SVector<f64, BOAT_NX>,
+        boat_p0: SMatrix<f64, BOAT_NX, BOAT_NX>,
+    ) -> Result<Self, ConfigError> {
+        if config.drone_filter.dt != config.boat_filter.dt {
+            return Err(ConfigError::Inconsistent {
+                field: "boat_filter.dt",
+                reason: "both filters must run on the same prediction grid",
+            });
+        }
+        Ok(Self {
+            role,
+            drone: VehicleFilter::new(
+                config.drone_model,
+                config.drone_filter,
+                t0,
+                drone_x0,
+                drone_p0,
+            )?,
+            boat: VehicleFilter::new(config.boat_model, config.boat_filter, t0, boat_x0, boat_p0)?,
+            heave: HeaveEstimator::new(config.heave)?,
+        })
+    }
+
+    /// Which vehicle this estimator runs on.
+    pub fn role(&self) -> Role {
+        self.role
+    }
+
+    /// The drone filter.
+    pub fn drone(&self) -> &DroneFilter {
+        &self.drone
+    }
+
+    /// The boat filter.
+    pub fn boat(&self) -> &BoatFilter {
+        &self.boat
+    }
+
+    /// The heave estimator.
+    pub fn heave(&self) -> &HeaveEstimator {
+        &self.heave
+    }
+
+    /// Hands a drone measurement (local or relayed) to the drone filter.
+    pub fn push_drone(&mut self, m: DroneMeasurement) -> Result<(), MeasurementError> {
+        self.drone.push(m)
+    }
+
+    /// Hands a boat measurement (local or relayed) to the boat filter.
+    pub fn push_boat(&mut self, m: BoatMeasurement) -> Result<(), MeasurementError> {
+        self.boat.push(m)
+    }
+
+    /// Hands a deck height / vertical acceleration sample to the heave estimator.
+    pub fn push_heave(&mut self, s: HeaveSample) -> Result<(), HeaveError> {
+        self.heave.push(s)
+    }
+
+    /// Re-runs the heave estimation on the buffered samples.
+    pub fn update_heave(&mut self) -> Result<&HeaveEstimate, HeaveError> {
+        self.heave.update()
+    }
+
+    /// Advances both filters to `t` with the inputs applied to each vehicle (the commands of
+    /// the cooperative MPC, known on both vehicles).
+    pub fn predict_to(
+        &mut self,
+        t: f64,
+        u_drone: &SVector<f64, DRONE_NU>,
+        u_boat: &SVector<f64, BOAT_NU>,
+    ) -> Result<(), StepError> {
+        self.drone.predict_to(t, u_drone)?;
+        self.boat.predict_to(t, u_boat)?;
+        Ok(())
+    }
+
+    /// Whether this vehicle's own estimate is reliable.
+    pub fn own_reliable(&self) -> bool {
+        match self.role {
+            Role::OnDrone => self.drone.is_reliable(),
+            Role::OnBoat => self.boat.is_reliable(),
+        }
+    }
+
+    /// Whether the other vehicle's estimate is reliable.
+    pub fn other_reliable(&self) -> bool {
+        match self.role {
+            Role::OnDrone => self.boat.is_reliable(),
+            Role::OnBoat => self.drone.is_reliable(),
+        }
+    }
+
+    /// The disturbance estimates for the MPCs' online parameters.
+    pub fn disturbance_parameters(&self) -> DisturbanceParameters {
+        DisturbanceParameters {
+            drone_external_accel: DroneModel::disturbance(self.drone.state()),
+            boat_drift: BoatModel::drift(self.boat.state()),
+        }
+    }
+
+    /// Predicted deck height and vertical velocity at `t0 + i·dt` (see
+    /// [`HeaveEstimator::predict`]).
+    pub fn predict_deck(&self, t0: f64, dt: f64, out: &mut [DeckPoint]) -> Result<(), HeaveError> {
+        self.heave.predict(t0, dt, out)
+    }
+
+    /// The combined state, whatever the reliability (for logging); check `reliable`.
+    pub fn snapshot(&self) -> CombinedState {
+        let xd = self.drone.state();
+        let xb = self.boat.state();
+        let pd = self.drone.covariance();
+        let pb = self.boat.covariance();
+        let drone_position = DroneModel::position(xd);
+        let drone_velocity = DroneModel::velocity(xd);
+        let boat_position = BoatModel::position(xb);
+        let boat_velocity = BoatModel::velocity(xb);
+        let cov = pd.fixed_view::<2, 2>(drone_idx::X, drone_idx::X).into_owned()
+            + pb.fixed_view::<2, 2>(boat_idx::X, boat_idx::X).into_owned();
+        let t = self.drone.time();
+        let deck = self.heave.estimate().map(|e| e.deck_at(t));
+        CombinedState {
+            t,
+            relative_position: drone_position.xy() - boat_position,
+            relative_velocity: drone_velocity.xy() - boat_velocity,
+            relative_position_covariance: cov,
+            height_above_deck: deck.map(|d| drone_position.z - d.height),
+            relative_vertical_velocity: deck.map(|d| drone_velocity.z - d.vertical_velocity),
+            drone_position,
+            drone_velocity,
+            drone_attitude: Vector3::new(
+                xd[drone_idx::PHI],
+                xd[drone_idx::THETA],
+                xd[drone_idx::PSI],
+            ),
+            boat_position,
+            boat_velocity,
+            boat_heading: xb[boat_idx::PSI],
+            drone_wind: DroneModel::disturbance(xd),
+            boat_drift: BoatModel::drift(xb),
+            reliable: self.drone.is_reliable() && self.boat.is_reliable(),
+        }
+    }
+
+    /// The combined relative state, produced only while both vehicles' estimates are reliable;
+    /// otherwise says which one is stale.
+    pub fn combined(&self) -> Result<CombinedState, Unreliable> {
+        let s = self.snapshot();
+        if s.reliable {
+            Ok(s)
+        } else {
+            Err(Unreliable {
+                drone_stale: !self.drone.is_reliable(),
+                boat_stale: !self.boat.is_reliable(),
+                drone_data_age: self.drone.data_age(),
+                boat_data_age: self.boat.data_age(),
+            })
+        }
+    }
+}
