@@ -96,7 +96,7 @@ impl Default for BoatProcessNoise {
     fn default() -> Self {
         Self {
             position: 1e-4,
-            velocity: 0.01,
+            velocity: 1e-3,
             heading: 1e-6,
             yaw_rate: 1e-4,
             drift: 1e-3,
@@ -197,6 +197,30 @@ impl BoatModel {
     }
 }
 
+impl BoatModel {
+    /// What the IMU should read for state `x` and inputs `u`: `[ψ, ψ̇, ax, ay]`.
+    pub fn imu_prediction(&self, x: &SVector<f64, BOAT_NX>, u: &SVector<f64, BOAT_NU>) -> SVector<f64, 4> {
+        let a = self.acceleration(x, u);
+        SVector::<f64, 4>::new(x[boat_idx::PSI], x[boat_idx::PSI_RATE], a.x, a.y)
+    }
+
+    /// Jacobian of [`imu_prediction`](Self::imu_prediction) with respect to the state.
+    pub fn imu_jacobian(&self, x: &SVector<f64, BOAT_NX>, u: &SVector<f64, BOAT_NU>) -> SMatrix<f64, 4, BOAT_NX> {
+        use boat_idx::*;
+        let (sn, cs) = x[PSI].sin_cos();
+        let mut h = SMatrix::<f64, 4, BOAT_NX>::zeros();
+        h[(0, PSI)] = 1.0;
+        h[(1, PSI_RATE)] = 1.0;
+        h[(2, PSI)] = -sn * u[0];
+        h[(2, VX)] = -self.params.drag[0];
+        h[(2, DX)] = 1.0;
+        h[(3, PSI)] = cs * u[0];
+        h[(3, VY)] = -self.params.drag[1];
+        h[(3, DY)] = 1.0;
+        h
+    }
+}
+
 impl Default for BoatModel {
     fn default() -> Self {
         Self::new(
@@ -266,23 +290,14 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
             BoatMeasurement::Imu(imu) => {
                 // z = [ψ, ψ̇, ax, ay]; the accelerometer rows are nonlinear in ψ.
                 let x = *ekf.state();
-                let acc = self.acceleration(&x, u);
-                let (sn, cs) = x[PSI].sin_cos();
+                let zp = self.imu_prediction(&x, u);
                 let y = SVector::<f64, 4>::new(
-                    wrap_angle(imu.heading - x[PSI]),
-                    imu.yaw_rate - x[PSI_RATE],
-                    imu.accel.x - acc.x,
-                    imu.accel.y - acc.y,
+                    wrap_angle(imu.heading - zp[0]),
+                    imu.yaw_rate - zp[1],
+                    imu.accel.x - zp[2],
+                    imu.accel.y - zp[3],
                 );
-                let mut h = SMatrix::<f64, 4, BOAT_NX>::zeros();
-                h[(0, PSI)] = 1.0;
-                h[(1, PSI_RATE)] = 1.0;
-                h[(2, PSI)] = -sn * u[0];
-                h[(2, VX)] = -self.params.drag[0];
-                h[(2, DX)] = 1.0;
-                h[(3, PSI)] = cs * u[0];
-                h[(3, VY)] = -self.params.drag[1];
-                h[(3, DY)] = 1.0;
+                let h = self.imu_jacobian(&x, u);
                 let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::<f64, 4>::new(
                     s.imu_sigma_heading.powi(2),
                     s.imu_sigma_yaw_rate.powi(2),

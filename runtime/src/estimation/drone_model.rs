@@ -157,11 +157,11 @@ impl Default for DroneProcessNoise {
     fn default() -> Self {
         Self {
             position: 1e-6,
-            velocity: 0.02,
+            velocity: 0.005,
             angle: 1e-6,
             angle_rate: 0.01,
-            disturbance_xy: 0.01,
-            disturbance_z: 0.005,
+            disturbance_xy: 1e-4,
+            disturbance_z: 1e-4,
         }
     }
 }

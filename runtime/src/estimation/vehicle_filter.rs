@@ -269,6 +269,22 @@ where
         self.data_age() <= self.config.stale_after_s
     }
 
+    /// The posterior at the last grid point at or before `t`, if it is still in the history:
+    /// `(grid time, state, covariance)`. Late measurements pushed since the last
+    /// `predict_to`/`flush` are not yet included.
+    pub fn past_estimate(&self, t: f64) -> Option<(f64, &SVector<f64, N>, &SMatrix<f64, N, N>)> {
+        if !t.is_finite() || t < self.t0 {
+            return None;
+        }
+        let mut k = ((t - self.t0) / self.config.dt).floor() as u64;
+        if self.grid_time(k + 1) <= t {
+            k += 1;
+        }
+        let k = k.min(self.k);
+        let e = self.history.get(k)?;
+        Some((self.grid_time(k), e.ekf.state(), e.ekf.covariance()))
+    }
+
     /// Index of the grid interval `(t_{j−1}, t_j]` that contains time `t` (`t > t0`).
     fn interval_of(&self, t: f64) -> u64 {
         let mut j = ((t - self.t0) / self.config.dt).ceil().max(1.0) as u64;
