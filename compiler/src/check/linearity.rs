@@ -1,0 +1,126 @@
+//! Checking that a problem declared linear is affine in its states and inputs.
+//!
+//! Each expression's gradient with respect to the states and inputs is computed exactly with
+//! num-dual at several pseudo-random points (online parameters held fixed); an affine expression
+//! has the same gradient everywhere. The error names the expression and the variable.
+
+use super::Checker;
+use crate::diagnostic::{ErrorCode, SpecError};
+use crate::expr::eval::{Point, gradient_xu};
+use crate::ir::{Located, Problem, Variable};
+
+/// Number of sample points compared with the first.
+const SAMPLES: usize = 5;
+
+/// A small deterministic generator (SplitMix64), so checks give the same answer every run.
+pub struct SplitMix(pub u64);
+
+impl SplitMix {
+    /// The next number, uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A number uniform in [lo, hi].
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+}
+
+/// A sample value for a variable: inside its constant bounds when it has them.
+fn sample(rng: &mut SplitMix, v: &Variable) -> f64 {
+    let c = |b: &Option<Located>| {
+        b.as_ref()
+            .filter(|l| l.expr.is_constant())
+            .map(|l| crate::expr::eval::eval_const(&l.expr))
+    };
+    let (lo, hi) = match (c(&v.lower), c(&v.upper)) {
+        (Some(l), Some(h)) => (l, h),
+        (Some(l), None) => (l, l + 3.0),
+        (None, Some(h)) => (h - 3.0, h),
+        (None, None) => (-3.0, 3.0),
+    };
+    rng.uniform(lo, hi)
+}
+
+/// Records a `NotLinear` error for every expression of `p` that is not affine in states and inputs.
+pub fn check_linear(c: &mut Checker<'_>, p: &Problem) {
+    let mut rng = SplitMix(0x5EED_1234_ABCD_0001);
+    let online: Vec<f64> = p.online.iter().map(|v| sample(&mut rng, v)).collect();
+    let points: Vec<(Vec<f64>, Vec<f64>)> = (0..=SAMPLES)
+        .map(|_| {
+            (
+                p.states.iter().map(|v| sample(&mut rng, v)).collect(),
+                p.inputs.iter().map(|v| sample(&mut rng, v)).collect(),
+            )
+        })
+        .collect();
+    let mut exprs: Vec<(&Located, String)> = Vec::new();
+    for (i, d) in p.dynamics.iter().enumerate() {
+        exprs.push((d, format!("the dynamics of `{}`", p.states[i].name)));
+    }
+    for t in p.stage_cost.iter().chain(&p.terminal_cost) {
+        for r in &t.residual {
+            exprs.push((r, format!("cost residual `{}`", t.name)));
+        }
+    }
+    for k in p.path.iter().chain(&p.terminal) {
+        exprs.push((&k.expr, format!("constraint `{}`", k.name)));
+    }
+    for r in &p.regions {
+        for x in &r.coordinates {
+            exprs.push((x, format!("a coordinate of region `{}`", r.name)));
+        }
+    }
+    if let Some(t) = &p.touchdown {
+        exprs.push((&t.height, "the touchdown height".into()));
+        exprs.push((&t.velocity, "the touchdown velocity".into()));
+    }
+    let names: Vec<&str> = p
+        .states
+        .iter()
+        .chain(&p.inputs)
+        .map(|v| v.name.as_str())
+        .collect();
+    for (e, what) in exprs {
+        let grad = |k: usize| {
+            gradient_xu(
+                &e.expr,
+                Point {
+                    x: &points[k].0,
+                    u: &points[k].1,
+                    p: &online,
+                },
+            )
+        };
+        let g0 = grad(0);
+        let mut bad = None;
+        'points: for k in 1..=SAMPLES {
+            let g = grad(k);
+            for (j, (a, b)) in g0.iter().zip(&g).enumerate() {
+                let tol = 1e-7 * (1.0 + a.abs().max(b.abs()));
+                if !(a - b).abs().le(&tol) {
+                    bad = Some((j, *a, *b));
+                    break 'points;
+                }
+            }
+        }
+        if let Some((j, a, b)) = bad {
+            let var = names.get(j).copied().unwrap_or("?");
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::NotLinear,
+                    e.span,
+                    format!("problem `{}` is declared linear, but {what} is not linear in its states and inputs", p.name),
+                )
+                .label(format!("∂/∂{var} changes from {a:.4} to {b:.4} between sample points"))
+                .help("make the expression affine in states and inputs (online parameters may enter nonlinearly), or declare the problem `kind: nonlinear`"),
+            );
+        }
+    }
+}

@@ -1,0 +1,430 @@
+//! Checking models: their variables, bounds and dynamics.
+
+use std::collections::BTreeMap;
+
+use super::Checker;
+use super::lower::lower;
+use super::params::ParamTable;
+use super::scope::{Allow, Scope, VarEntry, VarKind};
+use crate::diagnostic::{ErrorCode, SpecError};
+use crate::expr::eval::eval_const;
+use crate::ir::{self, Located, Soft, TimeKind, Variable};
+use crate::source::Span;
+use crate::syntax::{DynamicsDecl, ModelDecl, OrderedMap, SValue, SoftDecl, VariableDecl, span_of};
+
+/// A checked model with the spans the problem checks need.
+pub struct CheckedModel {
+    /// The lowered model.
+    pub model: ir::Model,
+    /// Where the model's name is.
+    pub span: Span,
+    /// Its variables as scope entries (model-local indices).
+    pub entries: Vec<VarEntry>,
+}
+
+/// Checks every model; models with errors are left out of the result.
+pub fn check_models(
+    c: &mut Checker<'_>,
+    params: &ParamTable,
+    decls: &OrderedMap<ModelDecl>,
+) -> Vec<CheckedModel> {
+    let mut out = Vec::new();
+    for (name, span, decl) in decls.iter() {
+        if let Some(e) = c.identifier_error(name, span, "model name") {
+            c.diags.push(e);
+            continue;
+        }
+        if let Some(m) = check_model(c, params, name, span, decl) {
+            out.push(m);
+        }
+    }
+    out
+}
+
+/// Declares the variables of one block (states, inputs or online), checking names.
+pub fn declare(
+    c: &mut Checker<'_>,
+    params: &ParamTable,
+    seen: &mut BTreeMap<String, (Span, &'static str)>,
+    entries: &mut Vec<VarEntry>,
+    model: Option<&str>,
+    kind: VarKind,
+    decls: &OrderedMap<Option<VariableDecl>>,
+) {
+    for (i, (name, span, _)) in decls.iter().enumerate() {
+        if let Some(e) = c.reserved_name(name, span) {
+            c.diags.push(e);
+        } else if let Some(&ps) = params.spans.get(name) {
+            let (line, _) = c.src.line_col(ps.start);
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::DuplicateName,
+                    span,
+                    format!("`{name}` is already defined as a parameter (line {line})"),
+                )
+                .label(format!("this {} shadows a parameter", kind.noun()))
+                .help("give the variable or the parameter another name"),
+            );
+        } else if let Some((prev, what)) = seen.get(name) {
+            let (line, _) = c.src.line_col(prev.start);
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::DuplicateName,
+                    span,
+                    format!("`{name}` is already defined as {what} (line {line})"),
+                )
+                .label("defined twice")
+                .help("every state, input and online parameter in one scope needs its own name"),
+            );
+        } else {
+            let what = match kind {
+                VarKind::State => "a state",
+                VarKind::Input => "an input",
+                VarKind::Online => "an online parameter",
+            };
+            seen.insert(name.to_string(), (span, what));
+        }
+        entries.push(VarEntry {
+            name: name.to_string(),
+            model: model.map(str::to_string),
+            kind,
+            index: i,
+            span,
+        });
+    }
+}
+
+fn check_model(
+    c: &mut Checker<'_>,
+    params: &ParamTable,
+    name: &str,
+    span: Span,
+    decl: &ModelDecl,
+) -> Option<CheckedModel> {
+    let before = c.diags.errors.len();
+    let mut seen = BTreeMap::new();
+    let mut entries = Vec::new();
+    declare(
+        c,
+        params,
+        &mut seen,
+        &mut entries,
+        Some(name),
+        VarKind::State,
+        &decl.states,
+    );
+    declare(
+        c,
+        params,
+        &mut seen,
+        &mut entries,
+        Some(name),
+        VarKind::Input,
+        &decl.inputs,
+    );
+    declare(
+        c,
+        params,
+        &mut seen,
+        &mut entries,
+        Some(name),
+        VarKind::Online,
+        &decl.online,
+    );
+    if decl.states.is_empty() {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                span,
+                format!("model `{name}` has no states"),
+            )
+            .label("this model")
+            .help("declare at least one state under `states:`"),
+        );
+    }
+    let scope = Scope {
+        vars: entries.clone(),
+        params,
+        models: vec![],
+    };
+    let states = variables(c, &scope, &decl.states, VarKind::State, Some(name));
+    let inputs = variables(c, &scope, &decl.inputs, VarKind::Input, Some(name));
+    let online = variables(c, &scope, &decl.online, VarKind::Online, Some(name));
+
+    let dyn_span = span_of(&decl.dynamics);
+    let (time, eqs) = match &decl.dynamics.value {
+        DynamicsDecl::Continuous(m) => (TimeKind::Continuous, m),
+        DynamicsDecl::Discrete(m) => (TimeKind::Discrete, m),
+    };
+    let mut rhs: Vec<Option<Located>> = vec![None; decl.states.len()];
+    for (state, sspan, value) in eqs.iter() {
+        let Some(i) = decl.states.iter().position(|(n, _, _)| n == state) else {
+            let what = entries
+                .iter()
+                .find(|e| e.name == state)
+                .map(|e| e.kind.noun());
+            let msg = match what {
+                Some(k) => format!(
+                    "`{state}` is an {k}, not a state of model `{name}`: only states have dynamics"
+                ),
+                None => format!("`{state}` is not a state of model `{name}`"),
+            };
+            let states: Vec<&str> = decl.states.iter().map(|(n, _, _)| n).collect();
+            c.diags.push(
+                SpecError::new(ErrorCode::Dynamics, sspan, msg)
+                    .label("no such state")
+                    .help(format!("the states are: {}", states.join(", "))),
+            );
+            continue;
+        };
+        if let Some(e) = expression(c, &scope, value, Allow::Everything, "dynamics") {
+            rhs[i] = Some(e);
+        }
+    }
+    let missing: Vec<&str> = decl
+        .states
+        .iter()
+        .filter(|(n, _, _)| !eqs.iter().any(|(s, _, _)| s == *n))
+        .map(|(n, _, _)| n)
+        .collect();
+    if !missing.is_empty() {
+        let kw = if time == TimeKind::Continuous {
+            "continuous"
+        } else {
+            "discrete"
+        };
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Dynamics,
+                dyn_span,
+                format!(
+                    "model `{name}` has no dynamics for {}",
+                    quote_list(&missing)
+                ),
+            )
+            .label("dynamics incomplete")
+            .help(format!(
+                "add an equation for each state under `{kw}:`, for example `{}: 0`",
+                missing[0]
+            )),
+        );
+    }
+    if c.diags.errors.len() > before {
+        return None;
+    }
+    Some(CheckedModel {
+        model: ir::Model {
+            name: name.to_string(),
+            description: decl.description.clone(),
+            states,
+            inputs,
+            online,
+            time,
+            dynamics: rhs.into_iter().flatten().collect(),
+        },
+        span,
+        entries,
+    })
+}
+
+/// `a`, `b` and `c` for messages.
+pub fn quote_list(names: &[&str]) -> String {
+    let q: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+    match q.len() {
+        0 => String::new(),
+        1 => q[0].clone(),
+        _ => format!("{} and {}", q[..q.len() - 1].join(", "), q[q.len() - 1]),
+    }
+}
+
+/// Lowers one expression value in `scope`, recording any error.
+pub fn expression(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    v: &SValue,
+    allow: Allow,
+    what: &str,
+) -> Option<Located> {
+    let r = c.expr_ast(v).and_then(|ast| {
+        let mut resolve = |p: &[String], i: &[usize], s: Span| scope.resolve(p, i, s, allow, what);
+        lower(&ast, &mut resolve).map(|e| (e, ast.span))
+    });
+    match r {
+        Ok((expr, span)) => Some(Located { expr, span }),
+        Err(e) => {
+            c.diags.push(e);
+            None
+        }
+    }
+}
+
+/// Lowers a value that must be a constant (parameters only) and evaluates it.
+pub fn constant(c: &mut Checker<'_>, scope: &Scope<'_>, v: &SValue, what: &str) -> Option<f64> {
+    let e = expression(c, scope, v, Allow::ConstantOnly, what)?;
+    let x = eval_const(&e.expr);
+    match c.finite(x, e.span) {
+        Ok(x) => Some(x),
+        Err(err) => {
+            c.diags.push(err);
+            None
+        }
+    }
+}
+
+/// Checks slack weights: both finite and >= 0, at least one > 0.
+pub fn soft(c: &mut Checker<'_>, scope: &Scope<'_>, d: &SoftDecl, span: Span) -> Option<Soft> {
+    let mut w = [0.0; 2];
+    for (k, (v, key)) in [(&d.l1, "l1"), (&d.l2, "l2")].into_iter().enumerate() {
+        if let Some(v) = v {
+            let x = constant(c, scope, v, "a slack weight")?;
+            if x < 0.0 {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Range,
+                        span_of(v),
+                        format!("slack weight `{key}` is negative ({x})"),
+                    )
+                    .label("must be >= 0")
+                    .help("slack weights penalise violations; write a value >= 0"),
+                );
+                return None;
+            }
+            w[k] = x;
+        }
+    }
+    if w[0] == 0.0 && w[1] == 0.0 {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                span,
+                "a soft constraint needs a positive `l1` or `l2` slack weight",
+            )
+            .label("no penalty")
+            .help("write for example `soft: { l1: 500 }`"),
+        );
+        return None;
+    }
+    Some(Soft { l1: w[0], l2: w[1] })
+}
+
+/// Checks that a constant lower bound does not exceed a constant upper bound.
+pub fn bound_order(
+    c: &mut Checker<'_>,
+    lower: &Option<Located>,
+    upper: &Option<Located>,
+    what: &str,
+) {
+    if let (Some(l), Some(u)) = (lower, upper)
+        && l.expr.is_constant()
+        && u.expr.is_constant()
+    {
+        let (lo, hi) = (eval_const(&l.expr), eval_const(&u.expr));
+        if lo > hi {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::BoundOrder,
+                    l.span,
+                    format!("the lower bound of {what} ({lo}) is above its upper bound ({hi})"),
+                )
+                .label(format!("lower bound {lo}"))
+                .help("swap the bounds or correct one of them; lower <= upper is required"),
+            );
+        }
+    }
+}
+
+fn variables(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    decls: &OrderedMap<Option<VariableDecl>>,
+    kind: VarKind,
+    model: Option<&str>,
+) -> Vec<Variable> {
+    let mut out = Vec::new();
+    let empty = VariableDecl::default();
+    for (name, span, d) in decls.iter() {
+        let d = d.as_ref().unwrap_or(&empty);
+        let what = format!("the bound of {} `{name}`", kind.noun());
+        let lower = d
+            .lower
+            .as_ref()
+            .and_then(|v| expression(c, scope, v, Allow::OnlineOnly, &what));
+        let upper = d
+            .upper
+            .as_ref()
+            .and_then(|v| expression(c, scope, v, Allow::OnlineOnly, &what));
+        bound_order(c, &lower, &upper, &format!("{} `{name}`", kind.noun()));
+        let soft = match &d.soft {
+            Some(s) if kind != VarKind::State => {
+                let sp = s.l1.as_ref().or(s.l2.as_ref()).map_or(span, span_of);
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::WrongKind,
+                        sp,
+                        format!(
+                            "only state bounds can be soft, and `{name}` is an {}",
+                            kind.noun()
+                        ),
+                    )
+                    .label("soft bound on a non-state")
+                    .help("remove `soft:`; input bounds are always hard"),
+                );
+                None
+            }
+            Some(s) if d.lower.is_none() && d.upper.is_none() => {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Range,
+                        span,
+                        format!("state `{name}` is soft but has no bound"),
+                    )
+                    .label("soft without bounds")
+                    .help("add `lower:` or `upper:`, or remove `soft:`"),
+                );
+                let _ = s;
+                None
+            }
+            Some(s) => soft(c, scope, s, span),
+            None => None,
+        };
+        let default = match &d.default {
+            Some(v) if kind != VarKind::Online => {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::WrongKind,
+                        span_of(v),
+                        format!(
+                            "only online parameters have defaults, and `{name}` is a {}",
+                            kind.noun()
+                        ),
+                    )
+                    .label("default on a non-online variable")
+                    .help("remove `default:`"),
+                );
+                0.0
+            }
+            Some(v) => constant(c, scope, v, "a default value").unwrap_or(0.0),
+            None => 0.0,
+        };
+        out.push(Variable {
+            name: name.to_string(),
+            model: model.map(str::to_string),
+            lower,
+            upper,
+            soft,
+            default,
+            unit: d.unit.clone(),
+            description: d.description.clone(),
+        });
+    }
+    out
+}
+
+/// Variables of a problem's own `online:` block.
+pub fn problem_online(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    decls: &OrderedMap<Option<VariableDecl>>,
+) -> Vec<Variable> {
+    variables(c, scope, decls, VarKind::Online, None)
+}

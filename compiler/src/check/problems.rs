@@ -1,0 +1,923 @@
+//! Checking problems: stacking models, costs, constraints and solver options.
+
+use std::collections::BTreeMap;
+
+use nalgebra::DMatrix;
+
+use super::Checker;
+use super::models::{
+    CheckedModel, bound_order, constant, declare, expression, problem_online, soft,
+};
+use super::params::ParamTable;
+use super::scope::{Allow, Scope, VarEntry, VarKind};
+use crate::diagnostic::{ErrorCode, SpecError};
+use crate::ir::{
+    self, Condensing, Constraint, CostTerm, Expr, Integrator, Located, ParamValue, ProblemKind,
+    Region, SolverOptions, TimeKind, Touchdown, Variable,
+};
+use crate::source::Span;
+use crate::syntax::{
+    CondensingDecl, CostTermDecl, IntegratorDecl, OrderedMap, PathConstraintDecl, ProblemDecl,
+    ProblemKindDecl, SValue, Value, span_of,
+};
+
+/// The longest horizon accepted.
+pub const MAX_HORIZON: i64 = 10_000;
+
+/// Checks every problem; problems with errors are left out of the result.
+pub fn check_problems(
+    c: &mut Checker<'_>,
+    params: &ParamTable,
+    models: &[CheckedModel],
+    declared: &[&str],
+    decls: &OrderedMap<ProblemDecl>,
+) -> Vec<ir::Problem> {
+    let mut out = Vec::new();
+    for (name, span, decl) in decls.iter() {
+        if let Some(e) = c.identifier_error(name, span, "problem name") {
+            c.diags.push(e);
+            continue;
+        }
+        let before = c.diags.errors.len();
+        let p = check_problem(c, params, models, declared, name, span, decl);
+        if c.diags.errors.len() == before
+            && let Some(p) = p
+        {
+            out.push(p);
+        }
+    }
+    out
+}
+
+fn check_problem(
+    c: &mut Checker<'_>,
+    params: &ParamTable,
+    models: &[CheckedModel],
+    declared: &[&str],
+    name: &str,
+    _span: Span,
+    decl: &ProblemDecl,
+) -> Option<ir::Problem> {
+    let kind = match decl.kind.value {
+        ProblemKindDecl::Linear => ProblemKind::Linear,
+        ProblemKindDecl::Nonlinear => ProblemKind::Nonlinear,
+    };
+    // The models, in stacking order.
+    let mut used: Vec<&CheckedModel> = Vec::new();
+    let mut failed = false;
+    for m in &decl.models.value {
+        let ms = span_of(m);
+        if used.iter().any(|u| u.model.name == m.value) {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::DuplicateName,
+                    ms,
+                    format!("model `{}` is listed twice", m.value),
+                )
+                .label("listed again")
+                .help("list each model once"),
+            );
+            failed = true;
+            continue;
+        }
+        match models.iter().find(|x| x.model.name == m.value) {
+            Some(x) => used.push(x),
+            None => {
+                // A declared model that failed its own checks is already reported.
+                if !declared.contains(&m.value.as_str()) {
+                    let names: Vec<&str> = models.iter().map(|x| x.model.name.as_str()).collect();
+                    let mut e = SpecError::new(
+                        ErrorCode::UndefinedName,
+                        ms,
+                        format!("undefined model `{}`", m.value),
+                    )
+                    .label("no such model");
+                    e = match super::lower::suggest(&m.value, names.iter().copied()) {
+                        Some(s) => e.help(format!("did you mean `{s}`?")),
+                        None => e.help(format!("the models are: {}", names.join(", "))),
+                    };
+                    c.diags.push(e);
+                }
+                failed = true;
+            }
+        }
+    }
+    let models_span = span_of(&decl.models);
+    if decl.models.value.is_empty() {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                models_span,
+                format!("problem `{name}` uses no model"),
+            )
+            .label("empty list")
+            .help("list the models the problem couples, for example `models: [drone, boat]`"),
+        );
+        return None;
+    }
+    if failed {
+        return None;
+    }
+    let time = used[0].model.time;
+    if let Some(other) = used.iter().find(|m| m.model.time != time) {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Dynamics,
+                models_span,
+                format!(
+                    "problem `{name}` mixes continuous and discrete models (`{}` and `{}`)",
+                    used[0].model.name, other.model.name
+                ),
+            )
+            .label("mixed time bases")
+            .help("make all models of one problem continuous or all discrete"),
+        );
+        return None;
+    }
+
+    // Stacked variables and the problem scope.
+    let (mut states, mut inputs, mut online, mut dynamics, mut entries) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    for m in &used {
+        let (dx, du, dp) = (states.len(), inputs.len(), online.len());
+        let shift = |v: &Variable| Variable {
+            lower: v.lower.as_ref().map(|l| Located {
+                expr: l.expr.shifted(dx, du, dp),
+                span: l.span,
+            }),
+            upper: v.upper.as_ref().map(|l| Located {
+                expr: l.expr.shifted(dx, du, dp),
+                span: l.span,
+            }),
+            ..v.clone()
+        };
+        states.extend(m.model.states.iter().map(shift));
+        inputs.extend(m.model.inputs.iter().map(shift));
+        online.extend(m.model.online.iter().map(shift));
+        dynamics.extend(m.model.dynamics.iter().map(|d| Located {
+            expr: d.expr.shifted(dx, du, dp),
+            span: d.span,
+        }));
+        entries.extend(m.entries.iter().map(|e| VarEntry {
+            index: e.index
+                + match e.kind {
+                    VarKind::State => dx,
+                    VarKind::Input => du,
+                    VarKind::Online => dp,
+                },
+            ..e.clone()
+        }));
+    }
+    let mut seen: BTreeMap<String, (Span, &'static str)> = BTreeMap::new();
+    for e in &entries {
+        seen.entry(e.name.clone())
+            .or_insert((e.span, "a variable of a model of this problem"));
+    }
+    let model_online = online.len();
+    let mut own = Vec::new();
+    declare(
+        c,
+        params,
+        &mut seen,
+        &mut own,
+        None,
+        VarKind::Online,
+        &decl.online,
+    );
+    entries.extend(own.into_iter().map(|e| VarEntry {
+        index: e.index + model_online,
+        ..e
+    }));
+    let scope = Scope {
+        vars: entries,
+        params,
+        models: used.iter().map(|m| m.model.name.clone()).collect(),
+    };
+    online.extend(problem_online(c, &scope, &decl.online));
+
+    // Sampling.
+    let dt_span = span_of(&decl.dt);
+    let dt = constant(c, &scope, &decl.dt, "the sample time").unwrap_or(1.0);
+    if dt <= 0.0 {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                dt_span,
+                format!("the sample time dt must be positive, found {dt}"),
+            )
+            .label("dt <= 0")
+            .help("write the sample time in seconds, for example `dt: 0.1`"),
+        );
+    }
+    let horizon = decl.horizon.value;
+    if !(1..=MAX_HORIZON).contains(&horizon) {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                span_of(&decl.horizon),
+                format!("the horizon N must be between 1 and {MAX_HORIZON}, found {horizon}"),
+            )
+            .label("N out of range")
+            .help("the horizon counts intervals; write for example `horizon: 40`"),
+        );
+    }
+    let integrator = integrator(c, decl, kind, time);
+
+    // Extra bounds.
+    for (bname, bspan, b) in decl.constraints.bounds.iter() {
+        let path: Vec<String> = bname.split('.').map(str::to_string).collect();
+        let target = match scope.resolve(&path, &[], bspan, Allow::Everything, "a bound") {
+            Ok(Expr::State(i)) => states.get_mut(i),
+            Ok(Expr::Input(i)) => inputs.get_mut(i),
+            Ok(_) => {
+                c.diags.push(
+                    SpecError::new(ErrorCode::WrongKind, bspan, format!("`{bname}` is not a state or an input"))
+                        .label("cannot be bounded here")
+                        .help("bounds apply to states and inputs; give online parameters their values at run time"),
+                );
+                None
+            }
+            Err(e) => {
+                c.diags.push(e);
+                None
+            }
+        };
+        let Some(var) = target else { continue };
+        let what = format!("the bound of `{bname}`");
+        if let Some(v) = &b.lower {
+            var.lower = expression(c, &scope, v, Allow::OnlineOnly, &what);
+        }
+        if let Some(v) = &b.upper {
+            var.upper = expression(c, &scope, v, Allow::OnlineOnly, &what);
+        }
+        bound_order(c, &var.lower, &var.upper, &format!("`{bname}`"));
+        if let Some(s) = &b.soft {
+            var.soft = soft(c, &scope, s, bspan);
+        }
+    }
+    for (bname, bspan, b) in decl.constraints.bounds.iter() {
+        if b.soft.is_some()
+            && let Ok(Expr::Input(_)) = scope.resolve(
+                &bname.split('.').map(str::to_string).collect::<Vec<_>>(),
+                &[],
+                bspan,
+                Allow::Everything,
+                "",
+            )
+        {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::WrongKind,
+                    bspan,
+                    format!("only state bounds can be soft, and `{bname}` is an input"),
+                )
+                .label("soft input bound")
+                .help("remove `soft:`; input bounds are always hard"),
+            );
+        }
+    }
+
+    let stage_cost = decl
+        .cost
+        .stage
+        .iter()
+        .filter_map(|t| cost_term(c, &scope, t, false))
+        .collect();
+    let terminal_cost = decl
+        .cost
+        .terminal
+        .iter()
+        .filter_map(|t| cost_term(c, &scope, t, true))
+        .collect();
+    let path = constraints(c, &scope, &decl.constraints.path, false);
+    let terminal = constraints(c, &scope, &decl.constraints.terminal, true);
+    let regions = decl
+        .constraints
+        .regions
+        .iter()
+        .filter_map(|r| region(c, &scope, r))
+        .collect();
+    let touchdown = decl.constraints.touchdown.as_ref().and_then(|t| {
+        let s = span_of(t);
+        let t = &t.value;
+        let height = expression(c, &scope, &t.height, Allow::Everything, "the touchdown height")?;
+        let velocity = expression(c, &scope, &t.velocity, Allow::Everything, "the touchdown velocity")?;
+        let w_min = constant(c, &scope, &t.w_min, "w_min")?;
+        let k1 = constant(c, &scope, &t.k1, "k1")?;
+        let w_min_land = constant(c, &scope, &t.w_min_land, "w_min_land")?;
+        if w_min_land < 0.0 {
+            c.diags.push(
+                SpecError::new(ErrorCode::Range, span_of(&t.w_min_land), format!("w_min_land is the allowed sink rate at the deck and must be >= 0, found {w_min_land}"))
+                    .label("negative")
+                    .help("write the sink rate as a positive number, for example 0.5 (m/s)"),
+            );
+        }
+        let soft = t.soft.as_ref().and_then(|d| soft(c, &scope, d, s));
+        Some(Touchdown { height, velocity, w_min, k1, w_min_land, soft })
+    });
+    let solver = solver_options(c, &scope, decl, kind);
+    Some(ir::Problem {
+        name: name.to_string(),
+        description: decl.description.clone(),
+        kind,
+        models: used.iter().map(|m| m.model.name.clone()).collect(),
+        dt,
+        horizon: horizon.clamp(1, MAX_HORIZON) as usize,
+        integrator: integrator?,
+        time,
+        states,
+        inputs,
+        online,
+        dynamics,
+        stage_cost,
+        terminal_cost,
+        path,
+        terminal,
+        regions,
+        touchdown,
+        solver,
+    })
+}
+
+fn integrator(
+    c: &mut Checker<'_>,
+    decl: &ProblemDecl,
+    kind: ProblemKind,
+    time: TimeKind,
+) -> Option<Integrator> {
+    let Some(i) = &decl.integrator else {
+        return Some(match (time, kind) {
+            (TimeKind::Discrete, _) => Integrator::Discrete,
+            (TimeKind::Continuous, ProblemKind::Linear) => Integrator::Zoh,
+            (TimeKind::Continuous, ProblemKind::Nonlinear) => Integrator::Rk4 { substeps: 1 },
+        });
+    };
+    let ispan = span_of(i);
+    if time == TimeKind::Discrete {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::WrongKind,
+                ispan,
+                "discrete-time models need no integrator",
+            )
+            .label("integrator for discrete dynamics")
+            .help("remove `integrator:` or make the models continuous"),
+        );
+        return None;
+    }
+    match &i.value {
+        IntegratorDecl::Rk4 { substeps } => {
+            if !(1..=1000).contains(&substeps.value) {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Range,
+                        span_of(substeps),
+                        format!(
+                            "substeps must be between 1 and 1000, found {}",
+                            substeps.value
+                        ),
+                    )
+                    .label("out of range")
+                    .help("write for example `integrator: { rk4: { substeps: 2 } }`"),
+                );
+                return None;
+            }
+            Some(Integrator::Rk4 {
+                substeps: substeps.value as usize,
+            })
+        }
+        IntegratorDecl::Zoh if kind == ProblemKind::Nonlinear => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::WrongKind,
+                    ispan,
+                    "exact zero-order hold is only for linear problems",
+                )
+                .label("zoh on a nonlinear problem")
+                .help("use `integrator: { rk4: { substeps: 1 } }`"),
+            );
+            None
+        }
+        IntegratorDecl::Zoh => Some(Integrator::Zoh),
+    }
+}
+
+/// A scalar or a list of scalar expressions.
+fn expression_list(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    v: &SValue,
+    allow: Allow,
+    what: &str,
+) -> Option<Vec<Located>> {
+    match &v.value {
+        Value::List(items) => {
+            if items.is_empty() {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Shape,
+                        span_of(v),
+                        format!("{what} is an empty list"),
+                    )
+                    .help("give at least one expression"),
+                );
+                return None;
+            }
+            let mut out = Vec::new();
+            for it in items {
+                out.push(expression(c, scope, it, allow, what)?);
+            }
+            Some(out)
+        }
+        _ => Some(vec![expression(c, scope, v, allow, what)?]),
+    }
+}
+
+/// A constant scalar, vector or matrix value.
+fn array(c: &mut Checker<'_>, scope: &Scope<'_>, v: &SValue, what: &str) -> Option<ParamValue> {
+    match &v.value {
+        Value::Text(t)
+            if scope
+                .params
+                .get(t.trim())
+                .is_some_and(|p| !matches!(p.value, ParamValue::Scalar(_))) =>
+        {
+            scope.params.get(t.trim()).map(|p| p.value.clone())
+        }
+        Value::List(items) if items.iter().any(|x| matches!(x.value, Value::List(_))) => {
+            let mut rows = Vec::new();
+            for r in items {
+                let Value::List(cells) = &r.value else {
+                    c.diags.push(
+                        SpecError::new(
+                            ErrorCode::Shape,
+                            span_of(r),
+                            format!("a row of {what} must be a list"),
+                        )
+                        .help("write a matrix as a list of rows: [[1, 0], [0, 1]]"),
+                    );
+                    return None;
+                };
+                let mut row = Vec::new();
+                for x in cells {
+                    row.push(constant(c, scope, x, what)?);
+                }
+                rows.push((row, span_of(r)));
+            }
+            let cols = rows[0].0.len();
+            if let Some((r, s)) = rows.iter().find(|(r, _)| r.len() != cols) {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Shape,
+                        *s,
+                        format!(
+                            "the rows of {what} have different lengths: {} and {cols}",
+                            r.len()
+                        ),
+                    )
+                    .label(format!("{} elements", r.len()))
+                    .help("every row of a matrix must have the same number of elements"),
+                );
+                return None;
+            }
+            Some(ParamValue::Matrix(
+                rows.into_iter().map(|(r, _)| r).collect(),
+            ))
+        }
+        Value::List(items) => {
+            let mut out = Vec::new();
+            for x in items {
+                out.push(constant(c, scope, x, what)?);
+            }
+            Some(ParamValue::Vector(out))
+        }
+        _ => Some(ParamValue::Scalar(constant(c, scope, v, what)?)),
+    }
+}
+
+fn cost_term(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    t: &CostTermDecl,
+    terminal: bool,
+) -> Option<CostTerm> {
+    let name = t
+        .name
+        .as_ref()
+        .map_or_else(|| "cost".to_string(), |n| n.value.clone());
+    let residual = expression_list(c, scope, &t.residual, Allow::Everything, "a cost residual")?;
+    if terminal {
+        no_inputs(c, scope, &residual, "a terminal cost")?;
+    }
+    let n = residual.len();
+    let reference = match &t.reference {
+        Some(r) => {
+            let refs = expression_list(c, scope, r, Allow::OnlineOnly, "a cost reference")?;
+            if refs.len() != n {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Shape,
+                        span_of(r),
+                        format!(
+                            "the reference has {} components but the residual has {n}",
+                            refs.len()
+                        ),
+                    )
+                    .label(format!("{} components", refs.len()))
+                    .help(
+                        "give one reference per residual component, or omit `reference` for zero",
+                    ),
+                );
+                return None;
+            }
+            refs
+        }
+        None => residual
+            .iter()
+            .map(|r| Located {
+                expr: Expr::Const(0.0),
+                span: r.span,
+            })
+            .collect(),
+    };
+    let wspan = span_of(&t.weight);
+    let w = array(c, scope, &t.weight, "a weight")?;
+    let weight: Vec<Vec<f64>> = match w {
+        ParamValue::Scalar(s) => (0..n)
+            .map(|i| (0..n).map(|j| if i == j { s } else { 0.0 }).collect())
+            .collect(),
+        ParamValue::Vector(v) if v.len() == n => (0..n)
+            .map(|i| (0..n).map(|j| if i == j { v[i] } else { 0.0 }).collect())
+            .collect(),
+        ParamValue::Matrix(m) if m.len() == n && m[0].len() == n => m,
+        other => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Shape,
+                    wspan,
+                    format!(
+                        "the weight is {} but the residual has {n} component{}",
+                        other.describe(),
+                        if n == 1 { "" } else { "s" }
+                    ),
+                )
+                .label("weight size does not match")
+                .help(format!(
+                    "write a scalar, a vector of length {n} (diagonal) or a {n}×{n} matrix"
+                )),
+            );
+            return None;
+        }
+    };
+    psd(c, &weight, wspan)?;
+    Some(CostTerm {
+        name,
+        residual,
+        reference,
+        weight,
+    })
+}
+
+/// Checks that a weight matrix is symmetric positive semidefinite.
+fn psd(c: &mut Checker<'_>, w: &[Vec<f64>], span: Span) -> Option<()> {
+    let n = w.len();
+    let m = DMatrix::from_fn(n, n, |i, j| w[i][j]);
+    let scale = m.amax().max(1.0);
+    let asym = (&m - m.transpose()).amax();
+    if asym > 1e-12 * scale {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::NotPsd,
+                span,
+                "the weight matrix is not symmetric",
+            )
+            .label("W ≠ Wᵀ")
+            .help("a least-squares weight must be symmetric positive semidefinite"),
+        );
+        return None;
+    }
+    let min = m.symmetric_eigenvalues().min();
+    if min < -1e-12 * scale {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::NotPsd,
+                span,
+                format!("the weight is not positive semidefinite (smallest eigenvalue {min:.6})"),
+            )
+            .label("indefinite weight")
+            .help("use non-negative weights; a matrix weight needs all eigenvalues >= 0"),
+        );
+        return None;
+    }
+    Some(())
+}
+
+fn no_inputs(c: &mut Checker<'_>, scope: &Scope<'_>, es: &[Located], what: &str) -> Option<()> {
+    for e in es {
+        let mut input = None;
+        e.expr.walk(&mut |x| {
+            if let Expr::Input(i) = x {
+                input.get_or_insert(*i);
+            }
+        });
+        if let Some(i) = input {
+            let name = scope
+                .vars
+                .iter()
+                .find(|v| v.kind == VarKind::Input && v.index == i)
+                .map_or("?", |v| v.name.as_str());
+            c.diags.push(
+                SpecError::new(ErrorCode::WrongKind, e.span, format!("{what} may depend on states only, not on the input `{name}`"))
+                    .label("uses an input")
+                    .help("the terminal stage has no input; move this term to the stage cost or constraints"),
+            );
+            return None;
+        }
+    }
+    Some(())
+}
+
+fn constraints(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    decls: &[PathConstraintDecl],
+    terminal: bool,
+) -> Vec<Constraint> {
+    let mut out = Vec::new();
+    for (k, d) in decls.iter().enumerate() {
+        let name = d.name.as_ref().map_or_else(
+            || format!("{}{k}", if terminal { "terminal_" } else { "path_" }),
+            |n| n.value.clone(),
+        );
+        let Some(expr) = expression(c, scope, &d.expr, Allow::Everything, "a constraint") else {
+            continue;
+        };
+        if terminal
+            && no_inputs(
+                c,
+                scope,
+                std::slice::from_ref(&expr),
+                "a terminal constraint",
+            )
+            .is_none()
+        {
+            continue;
+        }
+        let what = format!("the bound of constraint `{name}`");
+        let lower = d
+            .lower
+            .as_ref()
+            .and_then(|v| expression(c, scope, v, Allow::OnlineOnly, &what));
+        let upper = d
+            .upper
+            .as_ref()
+            .and_then(|v| expression(c, scope, v, Allow::OnlineOnly, &what));
+        if d.lower.is_none() && d.upper.is_none() {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    expr.span,
+                    format!("constraint `{name}` has neither `lower` nor `upper`"),
+                )
+                .label("unconstrained")
+                .help("add `lower:`, `upper:` or both"),
+            );
+            continue;
+        }
+        bound_order(c, &lower, &upper, &format!("constraint `{name}`"));
+        let soft = d.soft.as_ref().and_then(|s| soft(c, scope, s, expr.span));
+        out.push(Constraint {
+            name,
+            expr,
+            lower,
+            upper,
+            soft,
+        });
+    }
+    out
+}
+
+fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl) -> Option<Region> {
+    let name = d
+        .name
+        .as_ref()
+        .map_or_else(|| "region".to_string(), |n| n.value.clone());
+    let coordinates = expression_list(
+        c,
+        scope,
+        &d.coordinates,
+        Allow::Everything,
+        "a region coordinate",
+    )?;
+    let a = match array(c, scope, &d.a, "the region matrix A")? {
+        ParamValue::Matrix(m) => m,
+        ParamValue::Vector(v) => vec![v],
+        ParamValue::Scalar(s) => vec![vec![s]],
+    };
+    let k = match array(c, scope, &d.k, "the region vector k")? {
+        ParamValue::Vector(v) => v,
+        ParamValue::Scalar(s) => vec![s],
+        m @ ParamValue::Matrix(_) => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Shape,
+                    span_of(&d.k),
+                    format!("k must be a vector, found {}", m.describe()),
+                )
+                .label("not a vector")
+                .help("write k as a list, one entry per row of A"),
+            );
+            return None;
+        }
+    };
+    let big_m = constant(c, scope, &d.big_m, "the big-M constant")?;
+    if big_m <= 0.0 {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                span_of(&d.big_m),
+                format!("M must be positive, found {big_m}"),
+            )
+            .label("M <= 0")
+            .help("M must be large enough to relax a row: for example 100"),
+        );
+        return None;
+    }
+    if a.len() != k.len() {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Shape,
+                span_of(&d.k),
+                format!("A has {} rows but k has {} entries", a.len(), k.len()),
+            )
+            .label(format!("{} entries", k.len()))
+            .help("k needs one entry per row of A"),
+        );
+        return None;
+    }
+    if a[0].len() != coordinates.len() {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Shape,
+                span_of(&d.a),
+                format!(
+                    "A has {} columns but the region has {} coordinates",
+                    a[0].len(),
+                    coordinates.len()
+                ),
+            )
+            .label(format!("{} columns", a[0].len()))
+            .help("A needs one column per coordinate"),
+        );
+        return None;
+    }
+    let bspan = span_of(&d.binaries);
+    if d.binaries.value.len() != a.len() {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Shape,
+                bspan,
+                format!(
+                    "the region has {} binaries but A has {} rows",
+                    d.binaries.value.len(),
+                    a.len()
+                ),
+            )
+            .label(format!("{} binaries", d.binaries.value.len()))
+            .help("name one online binary parameter per row of A"),
+        );
+        return None;
+    }
+    let mut binaries = Vec::new();
+    for b in &d.binaries.value {
+        let path: Vec<String> = b.value.split('.').map(str::to_string).collect();
+        match scope.resolve(&path, &[], span_of(b), Allow::Everything, "a binary") {
+            Ok(Expr::Online(i)) => binaries.push(i),
+            Ok(_) => {
+                c.diags.push(
+                    SpecError::new(ErrorCode::WrongKind, span_of(b), format!("binary `{}` must be an online parameter", b.value))
+                        .label("not an online parameter")
+                        .help("declare the binaries under the problem's `online:`; their values come from the horizontal plan"),
+                );
+                return None;
+            }
+            Err(e) => {
+                c.diags.push(e);
+                return None;
+            }
+        }
+    }
+    let max_active = match &d.max_active {
+        Some(m) if m.value < 0 || m.value as usize > binaries.len() => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    span_of(m),
+                    format!(
+                        "max_active must be between 0 and {}, found {}",
+                        binaries.len(),
+                        m.value
+                    ),
+                )
+                .label("out of range")
+                .help("Eq. 11 of the paper is `max_active: 1`"),
+            );
+            return None;
+        }
+        Some(m) => Some(m.value as usize),
+        None => None,
+    };
+    let soft = d.soft.as_ref().and_then(|s| soft(c, scope, s, bspan));
+    Some(Region {
+        name,
+        coordinates,
+        a,
+        k,
+        big_m,
+        binaries,
+        max_active,
+        soft,
+    })
+}
+
+fn solver_options(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    decl: &ProblemDecl,
+    kind: ProblemKind,
+) -> SolverOptions {
+    let s = &decl.solver;
+    let mut int = |v: &Option<serde_saphyr::Spanned<i64>>, default: usize, key: &str| -> usize {
+        match v {
+            Some(x) if !(1..=100_000).contains(&x.value) => {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Range,
+                        span_of(x),
+                        format!("`{key}` must be between 1 and 100000, found {}", x.value),
+                    )
+                    .label("out of range")
+                    .help("iteration caps bound the solve time; write for example 30"),
+                );
+                default
+            }
+            Some(x) => x.value as usize,
+            None => default,
+        }
+    };
+    let max_iterations = int(
+        &s.max_iterations,
+        if kind == ProblemKind::Linear { 30 } else { 50 },
+        "max_iterations",
+    );
+    let qp_max_iterations = int(&s.qp_max_iterations, 100, "qp_max_iterations");
+    let tolerance = match &s.tolerance {
+        Some(v) => match constant(c, scope, v, "the tolerance") {
+            Some(t) if t > 0.0 => t,
+            Some(t) => {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Range,
+                        span_of(v),
+                        format!("the tolerance must be positive, found {t}"),
+                    )
+                    .label("tolerance <= 0")
+                    .help("write for example `tolerance: 1e-8`"),
+                );
+                1e-8
+            }
+            None => 1e-8,
+        },
+        None => 1e-8,
+    };
+    let levenberg_marquardt = match &s.levenberg_marquardt {
+        Some(v) => match constant(c, scope, v, "the Levenberg–Marquardt term") {
+            Some(t) if t >= 0.0 => t,
+            Some(t) => {
+                c.diags.push(
+                    SpecError::new(
+                        ErrorCode::Range,
+                        span_of(v),
+                        format!("levenberg_marquardt must be >= 0, found {t}"),
+                    )
+                    .label("negative")
+                    .help("write 0 to disable it"),
+                );
+                0.0
+            }
+            None => 0.0,
+        },
+        None => 0.0,
+    };
+    SolverOptions {
+        max_iterations,
+        qp_max_iterations,
+        tolerance,
+        warm_start: s.warm_start.unwrap_or(true),
+        condensing: match s.condensing {
+            Some(CondensingDecl::None) => Condensing::None,
+            _ => Condensing::Full,
+        },
+        levenberg_marquardt,
+    }
+}
