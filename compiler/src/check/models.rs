@@ -145,7 +145,7 @@ fn check_model(
     let scope = Scope {
         vars: entries.clone(),
         params,
-        models: vec![],
+        models: vec![name.to_string()],
     };
     let states = variables(c, &scope, &decl.states, VarKind::State, Some(name));
     let inputs = variables(c, &scope, &decl.inputs, VarKind::Input, Some(name));

@@ -114,9 +114,16 @@ struct ParamEval<'d> {
 pub fn evaluate<'d>(checker: &mut Checker<'d>, decls: &'d OrderedMap<ParameterDecl>) -> ParamTable {
     let mut table = ParamTable::default();
     let mut by_name = BTreeMap::new();
+    let mut upper: BTreeMap<String, &str> = BTreeMap::new();
     for (i, (name, span, _)) in decls.iter().enumerate() {
         if let Some(e) = checker.reserved_name(name, span) {
             checker.diags.push(e);
+        } else if let Some(prev) = upper.insert(name.to_uppercase(), name) {
+            checker.diags.push(
+                SpecError::new(ErrorCode::DuplicateName, span, format!("parameter `{name}` differs from `{prev}` only in case"))
+                    .label("same name up to case")
+                    .help("parameters become upper-case Rust constants; give them names that differ in more than case"),
+            );
         }
         by_name.insert(name, i);
         table.spans.insert(name.to_string(), span);

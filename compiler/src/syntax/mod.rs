@@ -70,6 +70,14 @@ fn yaml_error(src: &SourceFile, e: &serde_saphyr::Error) -> SpecError {
         msg.truncate(i);
     }
     let msg = msg.trim().trim_start_matches("error: ").to_string();
+    let msg = match msg.as_str() {
+        "invalid i64" | "invalid u64" | "invalid i32" | "invalid u32" | "invalid usize" => {
+            "expected a whole number".to_string()
+        }
+        "invalid f64" | "invalid f32" => "expected a number".to_string(),
+        "invalid bool" => "expected `true` or `false`".to_string(),
+        _ => msg,
+    };
     let span = e
         .location()
         .and_then(|l| {
@@ -92,7 +100,7 @@ fn yaml_error(src: &SourceFile, e: &serde_saphyr::Error) -> SpecError {
         "remove the key or correct its spelling; the keys allowed here are listed above"
     } else if msg.contains("missing field") {
         "add the missing key; see docs/spec-format.md"
-    } else if msg.contains("invalid type") {
+    } else if msg.contains("invalid type") || msg.starts_with("expected") {
         "write a value of the type named in the message"
     } else if msg.contains("duplicate") {
         "every key of a mapping must be unique"
