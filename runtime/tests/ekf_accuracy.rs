@@ -68,7 +68,10 @@ fn drone_errors_are_below_sensor_sigma() {
     let (rx, ry, rz, rv, ra) = (rms(&ex), rms(&ey), rms(&ez), rms(&ev), rms(&ea));
     println!(
         "drone RMS: x {rx:.4} y {ry:.4} (σ {}), z {rz:.4} (σ {}), v {rv:.4} (σ {}), att {ra:.5} (σ {})",
-        s.gnss_sigma_position_xy, s.gnss_sigma_position_z, s.gnss_sigma_velocity, s.imu_sigma_attitude
+        s.gnss_sigma_position_xy,
+        s.gnss_sigma_position_z,
+        s.gnss_sigma_velocity,
+        s.imu_sigma_attitude
     );
     println!("drone counters: {:?}", f.counters());
     assert!(rx < s.gnss_sigma_position_xy && ry < s.gnss_sigma_position_xy);
@@ -125,7 +128,12 @@ fn drone_nees_is_consistent() {
         run_on_time(&mut f, &sc, |st, f| {
             k += 1;
             if st.t >= 5.0 && k % 100 == 0 {
-                v.push(nees(&st.truth, f.state(), f.covariance(), &[drone_idx::PSI]));
+                v.push(nees(
+                    &st.truth,
+                    f.state(),
+                    f.covariance(),
+                    &[drone_idx::PSI],
+                ));
             }
         });
         all.push(v);
@@ -143,7 +151,6 @@ fn boat_errors_are_below_sensor_sigma() {
             BoatParams::default(),
             BoatProcessNoise::default(),
             sensors,
-            5.0,
         )
         .unwrap();
         let mut init_noise = Noise::new(21);
@@ -227,7 +234,12 @@ fn check_jacobian<P: ProcessModel<N, U>, const N: usize, const U: usize>(
         let col = (propagate(model, &xp, u, dt) - propagate(model, &xm, u, dt)) / (2.0 * h);
         for i in 0..N {
             let err = (col[i] - f[(i, j)]).abs();
-            assert!(err < 1e-7 * (1.0 + f[(i, j)].abs()), "F[{i},{j}]: {} vs fd {}", f[(i, j)], col[i]);
+            assert!(
+                err < 1e-7 * (1.0 + f[(i, j)].abs()),
+                "F[{i},{j}]: {} vs fd {}",
+                f[(i, j)],
+                col[i]
+            );
         }
     }
 }
@@ -241,11 +253,19 @@ fn jacobians_match_finite_differences() {
     x[drone_idx::W] = 0.7;
     x[drone_idx::PHI_RATE] = 0.4;
     x[drone_idx::AX] = 0.3;
-    check_jacobian(&DroneModel::default(), &x, &SVector::<f64, 4>::new(0.1, -0.2, 0.3, 1.0));
+    check_jacobian(
+        &DroneModel::default(),
+        &x,
+        &SVector::<f64, 4>::new(0.1, -0.2, 0.3, 1.0),
+    );
     let mut xb = boat_x0();
     xb[boat_idx::PSI] = 2.0;
     xb[boat_idx::PSI_RATE] = 0.1;
-    check_jacobian(&BoatModel::default(), &xb, &SVector::<f64, 2>::new(1.5, 0.2));
+    check_jacobian(
+        &BoatModel::default(),
+        &xb,
+        &SVector::<f64, 2>::new(1.5, 0.2),
+    );
 }
 
 /// The boat IMU's analytic measurement Jacobian against central finite differences.
@@ -266,7 +286,12 @@ fn boat_imu_jacobian_matches_finite_differences() {
         xm[j] -= h;
         let d = (model.imu_prediction(&xp, &u) - model.imu_prediction(&xm, &u)) / (2.0 * h);
         for i in 0..4 {
-            assert!((d[i] - hj[(i, j)]).abs() < 1e-8, "H[{i},{j}]: {} vs fd {}", hj[(i, j)], d[i]);
+            assert!(
+                (d[i] - hj[(i, j)]).abs() < 1e-8,
+                "H[{i},{j}]: {} vs fd {}",
+                hj[(i, j)],
+                d[i]
+            );
         }
     }
 }

@@ -139,8 +139,6 @@ pub struct BoatModel {
     pub noise: BoatProcessNoise,
     /// Sensor rates and noise.
     pub sensors: BoatSensorConfig,
-    /// Innovation gate in "sigmas" (see [`chi_square_gate`]).
-    pub gate_sigma: f64,
     q_diag: SVector<f64, BOAT_NX>,
 }
 
@@ -150,22 +148,14 @@ impl BoatModel {
         params: BoatParams,
         noise: BoatProcessNoise,
         sensors: BoatSensorConfig,
-        gate_sigma: f64,
     ) -> Result<Self, ConfigError> {
         params.validate()?;
         noise.validate()?;
         sensors.validate()?;
-        if gate_sigma.is_nan() || gate_sigma <= 0.0 {
-            return Err(ConfigError::NotPositive {
-                field: "gate_sigma",
-                value: gate_sigma,
-            });
-        }
         Ok(Self {
             params,
             noise,
             sensors,
-            gate_sigma,
             q_diag: noise.diagonal(),
         })
     }
@@ -187,7 +177,11 @@ impl BoatModel {
 
     /// Horizontal acceleration the model predicts for state `x` and inputs `u`, i.e. what the
     /// IMU's (rotated, gravity-free) accelerometer should read.
-    pub fn acceleration(&self, x: &SVector<f64, BOAT_NX>, u: &SVector<f64, BOAT_NU>) -> Vector2<f64> {
+    pub fn acceleration(
+        &self,
+        x: &SVector<f64, BOAT_NX>,
+        u: &SVector<f64, BOAT_NU>,
+    ) -> Vector2<f64> {
         use boat_idx::*;
         let (s, c) = x[PSI].sin_cos();
         Vector2::new(
@@ -199,13 +193,21 @@ impl BoatModel {
 
 impl BoatModel {
     /// What the IMU should read for state `x` and inputs `u`: `[ψ, ψ̇, ax, ay]`.
-    pub fn imu_prediction(&self, x: &SVector<f64, BOAT_NX>, u: &SVector<f64, BOAT_NU>) -> SVector<f64, 4> {
+    pub fn imu_prediction(
+        &self,
+        x: &SVector<f64, BOAT_NX>,
+        u: &SVector<f64, BOAT_NU>,
+    ) -> SVector<f64, 4> {
         let a = self.acceleration(x, u);
         SVector::<f64, 4>::new(x[boat_idx::PSI], x[boat_idx::PSI_RATE], a.x, a.y)
     }
 
     /// Jacobian of [`imu_prediction`](Self::imu_prediction) with respect to the state.
-    pub fn imu_jacobian(&self, x: &SVector<f64, BOAT_NX>, u: &SVector<f64, BOAT_NU>) -> SMatrix<f64, 4, BOAT_NX> {
+    pub fn imu_jacobian(
+        &self,
+        x: &SVector<f64, BOAT_NX>,
+        u: &SVector<f64, BOAT_NU>,
+    ) -> SMatrix<f64, 4, BOAT_NX> {
         use boat_idx::*;
         let (sn, cs) = x[PSI].sin_cos();
         let mut h = SMatrix::<f64, 4, BOAT_NX>::zeros();
@@ -227,7 +229,6 @@ impl Default for BoatModel {
             BoatParams::default(),
             BoatProcessNoise::default(),
             BoatSensorConfig::default(),
-            5.0,
         )
         .expect("default boat configuration is valid")
     }
@@ -265,17 +266,14 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
         ekf: &mut Ekf<BOAT_NX>,
         m: &BoatMeasurement,
         u: &SVector<f64, BOAT_NU>,
+        gate_sigma: f64,
     ) -> Result<UpdateOutcome, NumericalError> {
         use boat_idx::*;
         let s = &self.sensors;
         match m {
             BoatMeasurement::Gnss(g) => {
-                let z = SVector::<f64, 4>::new(
-                    g.position.x,
-                    g.position.y,
-                    g.velocity.x,
-                    g.velocity.y,
-                );
+                let z =
+                    SVector::<f64, 4>::new(g.position.x, g.position.y, g.velocity.x, g.velocity.y);
                 let sp = s.gnss_sigma_position;
                 let sv = s.gnss_sigma_velocity;
                 selection_update(
@@ -284,7 +282,7 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
                     [X, Y, VX, VY],
                     [sp, sp, sv, sv],
                     [false; 4],
-                    self.gate_sigma,
+                    gate_sigma,
                 )
             }
             BoatMeasurement::Imu(imu) => {
@@ -304,7 +302,7 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
                     s.imu_sigma_accel.powi(2),
                     s.imu_sigma_accel.powi(2),
                 ));
-                ekf.update(&y, &h, &r, chi_square_gate(4, self.gate_sigma))
+                ekf.update(&y, &h, &r, chi_square_gate(4, gate_sigma))
             }
         }
     }

@@ -33,6 +33,8 @@ pub enum SlotStatus {
     Accepted,
     /// Rejected by the innovation gate.
     Gated,
+    /// Applied ungated after too many consecutive gated measurements of its sensor.
+    Forced,
     /// The update failed numerically and was skipped.
     Failed,
 }
@@ -159,6 +161,32 @@ pub struct HistoryEntry<const N: usize, const U: usize> {
     pub ekf: Ekf<N>,
     /// Input held over the interval ending at `t_k`.
     pub input: SVector<f64, U>,
+    /// Consecutive gated measurements per sensor at `t_k`.
+    pub streaks: GateStreaks,
+}
+
+/// Most sensors per vehicle whose gate streaks are tracked (sensor ids `0..MAX_SENSORS`).
+pub const MAX_SENSORS: usize = 8;
+
+/// Consecutive gated measurements per sensor: part of the filter state, so it is stored in
+/// the history and restored by re-propagation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GateStreaks([u32; MAX_SENSORS]);
+
+impl GateStreaks {
+    /// Current streak of sensor `id` (ids beyond `MAX_SENSORS` share the last slot).
+    pub fn get(&self, id: u8) -> u32 {
+        self.0[(id as usize).min(MAX_SENSORS - 1)]
+    }
+    /// Adds one gated measurement to sensor `id`'s streak.
+    pub fn increment(&mut self, id: u8) {
+        let s = &mut self.0[(id as usize).min(MAX_SENSORS - 1)];
+        *s = s.saturating_add(1);
+    }
+    /// Ends sensor `id`'s streak.
+    pub fn reset(&mut self, id: u8) {
+        self.0[(id as usize).min(MAX_SENSORS - 1)] = 0;
+    }
 }
 
 /// Ring buffer of the last grid points' posteriors, indexed by grid index `k`.

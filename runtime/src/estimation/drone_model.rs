@@ -157,11 +157,11 @@ impl Default for DroneProcessNoise {
     fn default() -> Self {
         Self {
             position: 1e-6,
-            velocity: 0.005,
+            velocity: 1e-4,
             angle: 1e-6,
             angle_rate: 0.01,
-            disturbance_xy: 1e-4,
-            disturbance_z: 1e-4,
+            disturbance_xy: 1e-3,
+            disturbance_z: 1e-3,
         }
     }
 }
@@ -190,7 +190,11 @@ impl DroneProcessNoise {
         for i in [drone_idx::PHI, drone_idx::THETA, drone_idx::PSI] {
             q[i] = self.angle;
         }
-        for i in [drone_idx::PHI_RATE, drone_idx::THETA_RATE, drone_idx::PSI_RATE] {
+        for i in [
+            drone_idx::PHI_RATE,
+            drone_idx::THETA_RATE,
+            drone_idx::PSI_RATE,
+        ] {
             q[i] = self.angle_rate;
         }
         q[drone_idx::AX] = self.disturbance_xy;
@@ -209,8 +213,6 @@ pub struct DroneModel {
     pub noise: DroneProcessNoise,
     /// Sensor rates and noise.
     pub sensors: DroneSensorConfig,
-    /// Innovation gate in "sigmas" (see [`chi_square_gate`]).
-    pub gate_sigma: f64,
     q_diag: SVector<f64, DRONE_NX>,
 }
 
@@ -220,22 +222,14 @@ impl DroneModel {
         params: DroneParams,
         noise: DroneProcessNoise,
         sensors: DroneSensorConfig,
-        gate_sigma: f64,
     ) -> Result<Self, ConfigError> {
         params.validate()?;
         noise.validate()?;
         sensors.validate()?;
-        if gate_sigma.is_nan() || gate_sigma <= 0.0 {
-            return Err(ConfigError::NotPositive {
-                field: "gate_sigma",
-                value: gate_sigma,
-            });
-        }
         Ok(Self {
             params,
             noise,
             sensors,
-            gate_sigma,
             q_diag: noise.diagonal(),
         })
     }
@@ -262,7 +256,6 @@ impl Default for DroneModel {
             DroneParams::default(),
             DroneProcessNoise::default(),
             DroneSensorConfig::default(),
-            5.0,
         )
         .expect("default drone configuration is valid")
     }
@@ -340,6 +333,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
         ekf: &mut Ekf<DRONE_NX>,
         m: &DroneMeasurement,
         _u: &SVector<f64, DRONE_NU>,
+        gate_sigma: f64,
     ) -> Result<UpdateOutcome, NumericalError> {
         use drone_idx::*;
         let s = &self.sensors;
@@ -361,7 +355,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
                     [PHI, THETA, PSI, PHI_RATE, THETA_RATE, PSI_RATE],
                     [sa, sa, sa, sr, sr, sr],
                     [false, false, true, false, false, false],
-                    self.gate_sigma,
+                    gate_sigma,
                 )
             }
             DroneMeasurement::Gnss(g) => {
@@ -382,7 +376,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
                     [X, Y, Z, VX, VY, W],
                     [sp, sp, sz, sv, sv, sv],
                     [false; 6],
-                    self.gate_sigma,
+                    gate_sigma,
                 )
             }
             DroneMeasurement::Baro(b) => selection_update(
@@ -391,7 +385,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
                 [Z],
                 [s.baro_sigma],
                 [false],
-                self.gate_sigma,
+                gate_sigma,
             ),
         }
     }

@@ -150,9 +150,7 @@ where
     let k2 = f(&axpy(x, &k1, 0.5 * dt));
     let k3 = f(&axpy(x, &k2, 0.5 * dt));
     let k4 = f(&axpy(x, &k3, dt));
-    SVector::<D, N>::from_fn(|i, _| {
-        x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (dt / 6.0)
-    })
+    SVector::<D, N>::from_fn(|i, _| x[i] + (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (dt / 6.0))
 }
 
 /// A continuous-time process model `ẋ = f(x, u)` with `N` states and `U` known inputs.

@@ -88,7 +88,9 @@ impl TimedMeasurement for DroneMeasurement {
     fn is_finite(&self) -> bool {
         match self {
             Self::Imu(m) => {
-                m.t.is_finite() && all_finite(m.attitude.as_slice()) && all_finite(m.rates.as_slice())
+                m.t.is_finite()
+                    && all_finite(m.attitude.as_slice())
+                    && all_finite(m.rates.as_slice())
             }
             Self::Gnss(m) => {
                 m.t.is_finite()
@@ -156,7 +158,9 @@ impl DroneSensorConfig {
 
     /// The fastest sensor rate (Hz); the filter's prediction rate must exceed it.
     pub fn fastest_rate_hz(&self) -> f64 {
-        self.imu_rate_hz.max(self.gnss_rate_hz).max(self.baro_rate_hz)
+        self.imu_rate_hz
+            .max(self.gnss_rate_hz)
+            .max(self.baro_rate_hz)
     }
 
     /// Total measurements per second over all sensors (sizes the delay buffer).

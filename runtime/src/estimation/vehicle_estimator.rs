@@ -266,7 +266,9 @@ impl CooperativeEstimator {
         let drone_velocity = DroneModel::velocity(xd);
         let boat_position = BoatModel::position(xb);
         let boat_velocity = BoatModel::velocity(xb);
-        let cov = pd.fixed_view::<2, 2>(drone_idx::X, drone_idx::X).into_owned()
+        let cov = pd
+            .fixed_view::<2, 2>(drone_idx::X, drone_idx::X)
+            .into_owned()
             + pb.fixed_view::<2, 2>(boat_idx::X, boat_idx::X).into_owned();
         let t = self.drone.time();
         let deck = self.heave.estimate().map(|e| e.deck_at(t));

@@ -14,7 +14,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::delay_buffer::{History, HistoryEntry, MeasurementBuffer, SlotStatus};
+use super::delay_buffer::{GateStreaks, History, HistoryEntry, MeasurementBuffer, SlotStatus};
 use super::ekf::{Ekf, ProcessModel, UpdateOutcome, discretize};
 use super::error::{
     ConfigError, MeasurementError, NumericalError, StepError, check_non_negative, check_positive,
@@ -30,12 +30,14 @@ pub trait VehicleModel<const N: usize, const U: usize>: ProcessModel<N, U> {
     type Measurement: TimedMeasurement;
 
     /// Partial update of `ekf` with one measurement; `u` is the input held at that time (some
-    /// measurement functions, e.g. an accelerometer, depend on it).
+    /// measurement functions, e.g. an accelerometer, depend on it). The innovation gate is
+    /// [`chi_square_gate`](super::ekf::chi_square_gate)`(dim, gate_sigma)`.
     fn apply_measurement(
         &self,
         ekf: &mut Ekf<N>,
         m: &Self::Measurement,
         u: &SVector<f64, U>,
+        gate_sigma: f64,
     ) -> Result<UpdateOutcome, NumericalError>;
 
     /// Rate of the fastest sensor (Hz); the prediction rate must be higher.
@@ -60,6 +62,14 @@ pub struct FilterConfig {
     pub stale_after_s: f64,
     /// Safety factor on the measurement buffer size computed from the sensor rates.
     pub buffer_margin: f64,
+    /// Innovation gate as a normal quantile ("sigmas"), converted to a chi-square threshold
+    /// for each measurement's dimension; `f64::INFINITY` disables gating.
+    pub gate_sigma: f64,
+    /// After this many consecutive gated measurements of one sensor, its measurements are
+    /// applied ungated (and counted as forced) until one passes the gate again. This keeps a
+    /// real but unmodelled jump (a gust front, a GNSS re-acquisition) from locking the sensor
+    /// out for good. 0 disables forcing.
+    pub max_consecutive_gated: u32,
 }
 
 impl Default for FilterConfig {
@@ -70,6 +80,8 @@ impl Default for FilterConfig {
             max_future_s: 0.05,
             stale_after_s: 0.5,
             buffer_margin: 2.0,
+            gate_sigma: 5.0,
+            max_consecutive_gated: 10,
         }
     }
 }
@@ -82,6 +94,12 @@ impl FilterConfig {
         check_non_negative("max_future_s", self.max_future_s)?;
         check_positive("stale_after_s", self.stale_after_s)?;
         check_positive("buffer_margin", self.buffer_margin)?;
+        if self.gate_sigma.is_nan() || self.gate_sigma <= 0.0 {
+            return Err(ConfigError::NotPositive {
+                field: "gate_sigma",
+                value: self.gate_sigma,
+            });
+        }
         if self.buffer_margin < 1.0 {
             return Err(ConfigError::Inconsistent {
                 field: "buffer_margin",
@@ -113,6 +131,9 @@ pub struct FilterCounters {
     pub gated: u64,
     /// Updates skipped because of a numerical failure.
     pub numerical_failures: u64,
+    /// Measurements applied ungated after `max_consecutive_gated` rejections (included in
+    /// `accepted`).
+    pub forced: u64,
     /// Rejected: non-finite value or timestamp.
     pub rejected_non_finite: u64,
     /// Rejected: timestamp too far in the future.
@@ -135,12 +156,20 @@ impl FilterCounters {
     fn record(&mut self, old: SlotStatus, new: SlotStatus) {
         match old {
             SlotStatus::Accepted => self.accepted -= 1,
+            SlotStatus::Forced => {
+                self.accepted -= 1;
+                self.forced -= 1;
+            }
             SlotStatus::Gated => self.gated -= 1,
             SlotStatus::Failed => self.numerical_failures -= 1,
             SlotStatus::Pending => {}
         }
         match new {
             SlotStatus::Accepted => self.accepted += 1,
+            SlotStatus::Forced => {
+                self.accepted += 1;
+                self.forced += 1;
+            }
             SlotStatus::Gated => self.gated += 1,
             SlotStatus::Failed => self.numerical_failures += 1,
             SlotStatus::Pending => {}
@@ -164,6 +193,7 @@ where
     dirty_from: Option<u64>,
     newest_data: Option<f64>,
     counters: FilterCounters,
+    streaks: GateStreaks,
 }
 
 impl<M, const N: usize, const U: usize> VehicleFilter<M, N, U>
@@ -208,12 +238,14 @@ where
                 HistoryEntry {
                     ekf,
                     input: SVector::zeros(),
+                    streaks: GateStreaks::default(),
                 },
             ),
             buffer: MeasurementBuffer::with_capacity(capacity),
             dirty_from: None,
             newest_data: None,
             counters: FilterCounters::default(),
+            streaks: GateStreaks::default(),
         })
     }
 
@@ -351,6 +383,7 @@ where
             return;
         };
         self.ekf = start.ekf;
+        self.streaks = start.streaks;
         self.counters.replays += 1;
         for kk in j..=self.k {
             let input = match self.history.get(kk) {
@@ -407,10 +440,31 @@ where
                 self.predict_sub(tm - t_cur, u);
                 t_cur = tm;
             }
-            let result = self
-                .model
-                .apply_measurement(&mut self.ekf, &slot.measurement, u);
-            let status = SlotStatus::from_outcome(&result);
+            let id = slot.measurement.sensor_id();
+            let mut result =
+                self.model
+                    .apply_measurement(&mut self.ekf, &slot.measurement, u, self.config.gate_sigma);
+            let mut status = SlotStatus::from_outcome(&result);
+            if status == SlotStatus::Gated {
+                let max = self.config.max_consecutive_gated;
+                if max > 0 && self.streaks.get(id) >= max {
+                    // A gated update left the filter untouched, so it can be re-applied.
+                    result = self.model.apply_measurement(
+                        &mut self.ekf,
+                        &slot.measurement,
+                        u,
+                        f64::INFINITY,
+                    );
+                    status = match SlotStatus::from_outcome(&result) {
+                        SlotStatus::Accepted => SlotStatus::Forced,
+                        other => other,
+                    };
+                } else {
+                    self.streaks.increment(id);
+                }
+            } else if status == SlotStatus::Accepted {
+                self.streaks.reset(id);
+            }
             self.counters.record(slot.status, status);
             self.buffer.slot_mut(i).status = status;
         }
@@ -422,6 +476,7 @@ where
             HistoryEntry {
                 ekf: self.ekf,
                 input: *u,
+                streaks: self.streaks,
             },
         );
     }

@@ -97,7 +97,11 @@ pub fn drone_p0() -> SMatrix<f64, DRONE_NX, DRONE_NX> {
     for i in [drone_idx::PHI, drone_idx::THETA, drone_idx::PSI] {
         d[i] = 0.05f64.powi(2);
     }
-    for i in [drone_idx::PHI_RATE, drone_idx::THETA_RATE, drone_idx::PSI_RATE] {
+    for i in [
+        drone_idx::PHI_RATE,
+        drone_idx::THETA_RATE,
+        drone_idx::PSI_RATE,
+    ] {
         d[i] = 0.05f64.powi(2);
     }
     for i in [drone_idx::AX, drone_idx::AY, drone_idx::AZ] {
@@ -320,8 +324,8 @@ pub fn nees<const N: usize>(
 ) -> f64 {
     let mut e = truth - est;
     for &i in angles {
-        e[i] = (e[i] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
+        e[i] =
+            (e[i] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
     }
     let chol = p.cholesky().expect("covariance positive definite");
     e.dot(&chol.solve(&e))
