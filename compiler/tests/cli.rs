@@ -1,0 +1,309 @@
+//! The `mpcgen` binary as a user runs it: exit codes, located diagnostics on stderr, and what
+//! `generate` writes (only inside `--out-dir`, deterministically, never over a hand-written file).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The workspace root (the compiler crate lives in `compiler/`).
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("compiler/ has a parent")
+        .to_path_buf()
+}
+
+/// Runs the binary with `args` in the folder `cwd`.
+fn run(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpcgen"))
+        .args(args)
+        .current_dir(cwd)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("the mpcgen binary runs")
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().expect("mpcgen was not killed by a signal")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The `*.yaml` files of a folder of the repository, sorted.
+fn yaml_files(dir: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join(dir))
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "no specs in {dir}");
+    v
+}
+
+/// A fresh, empty temporary folder, unique to this test.
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mpcgen-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every file below `dir`, by path relative to `dir`, with its bytes.
+fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    fn walk(base: &Path, dir: &Path, out: &mut BTreeMap<String, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(base, &p, out);
+            } else {
+                let rel = p
+                    .strip_prefix(base)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/");
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// The spec's `name:` (the folder `generate` writes), read from its first `name:` line.
+fn spec_name(spec: &Path) -> String {
+    let text = std::fs::read_to_string(spec).unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix("name:"))
+        .map(|n| n.trim().to_string())
+        .unwrap_or_else(|| panic!("{}: no `name:` line", spec.display()))
+}
+
+#[test]
+fn check_accepts_every_spec_and_prints_a_summary() {
+    for spec in yaml_files("specs") {
+        let o = run(&root(), &["check", spec.to_str().unwrap()]);
+        assert_eq!(code(&o), 0, "{}: {}", spec.display(), stderr(&o));
+        let out = stdout(&o);
+        let name = spec_name(&spec);
+        assert!(
+            out.contains(&format!("spec `{name}` is valid")),
+            "{}: {out}",
+            spec.display()
+        );
+        assert!(out.contains("nx = "), "{}: {out}", spec.display());
+        assert!(stderr(&o).is_empty(), "{}: {}", spec.display(), stderr(&o));
+    }
+}
+
+#[test]
+fn generate_writes_only_inside_its_out_dir() {
+    for spec in yaml_files("specs") {
+        let name = spec_name(&spec);
+        let cwd = temp_dir(&format!("only-{name}"));
+        let o = run(
+            &cwd,
+            &["generate", spec.to_str().unwrap(), "--out-dir", "out"],
+        );
+        assert_eq!(code(&o), 0, "{}: {}", spec.display(), stderr(&o));
+        // The working folder holds `out/` only, and `out/` holds the spec's crate only.
+        let top: Vec<String> = std::fs::read_dir(&cwd)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(top, ["out"], "{}: files outside --out-dir", spec.display());
+        let files = tree(&cwd.join("out"));
+        assert!(!files.is_empty());
+        for path in files.keys() {
+            assert!(
+                path.starts_with(&format!("{name}/")),
+                "{}: `{path}` is outside out/{name}/",
+                spec.display()
+            );
+        }
+        assert!(files.contains_key(&format!("{name}/Cargo.toml")));
+        assert!(files.contains_key(&format!("{name}/src/lib.rs")));
+        for (path, bytes) in &files {
+            let first = String::from_utf8_lossy(bytes)
+                .lines()
+                .next()
+                .unwrap_or("")
+                .to_string();
+            assert!(
+                first.contains("@generated by mpcgen"),
+                "{path}: no provenance header: {first}"
+            );
+        }
+        std::fs::remove_dir_all(&cwd).ok();
+    }
+}
+
+#[test]
+fn generate_defaults_to_generated_in_the_working_folder() {
+    let spec = root().join("specs/double_integrator.yaml");
+    let cwd = temp_dir("default-out");
+    let o = run(&cwd, &["generate", spec.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let files = tree(&cwd);
+    assert!(files.contains_key("generated/double_integrator/src/lib.rs"));
+    assert!(
+        files
+            .keys()
+            .all(|p| p.starts_with("generated/double_integrator/"))
+    );
+    std::fs::remove_dir_all(&cwd).ok();
+}
+
+#[test]
+fn generate_is_deterministic() {
+    for spec in yaml_files("specs") {
+        let name = spec_name(&spec);
+        let dir = temp_dir(&format!("det-{name}"));
+        let spec = spec.to_str().unwrap();
+        for sub in ["a", "b"] {
+            let o = run(&dir, &["generate", spec, "--out-dir", sub]);
+            assert_eq!(code(&o), 0, "{spec}: {}", stderr(&o));
+        }
+        let a = tree(&dir.join("a"));
+        assert!(!a.is_empty());
+        assert!(
+            a == tree(&dir.join("b")),
+            "{spec}: two runs gave different bytes"
+        );
+        // Generating again over its own output changes nothing.
+        let o = run(&dir, &["generate", spec, "--out-dir", "a"]);
+        assert_eq!(code(&o), 0, "{spec}: {}", stderr(&o));
+        assert!(
+            a == tree(&dir.join("a")),
+            "{spec}: regenerating changed the crate"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
+#[test]
+fn generate_refuses_to_overwrite_a_file_it_did_not_write() {
+    let spec = root().join("specs/double_integrator.yaml");
+    let dir = temp_dir("refuse");
+    let lib = dir.join("out/double_integrator/src/lib.rs");
+    std::fs::create_dir_all(lib.parent().unwrap()).unwrap();
+    let mine = "// my own code, not generated\npub fn keep() {}\n";
+    std::fs::write(&lib, mine).unwrap();
+    let o = run(
+        &dir,
+        &["generate", spec.to_str().unwrap(), "--out-dir", "out"],
+    );
+    assert_ne!(code(&o), 0, "generate overwrote a hand-written file");
+    assert!(
+        stderr(&o).contains("refusing to overwrite"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&lib).unwrap(), mine);
+    // It refuses before writing anything.
+    let files = tree(&dir);
+    assert_eq!(
+        files.keys().collect::<Vec<_>>(),
+        ["out/double_integrator/src/lib.rs"],
+        "generate wrote files although it refused"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn failure_fixtures_exit_1_with_their_located_diagnostic() {
+    let fixtures = yaml_files("tests/fixtures/fail");
+    assert!(fixtures.len() >= 25);
+    for path in fixtures {
+        let rel = path
+            .strip_prefix(root())
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_string();
+        let want = std::fs::read_to_string(path.with_extension("expected"))
+            .unwrap_or_else(|e| panic!("{rel}: no .expected file: {e}"));
+        let want = want.trim_end();
+        for cmd in ["check", "generate"] {
+            let out = temp_dir("fail-out");
+            let args = if cmd == "check" {
+                vec![cmd, rel.as_str()]
+            } else {
+                vec![cmd, rel.as_str(), "--out-dir", out.to_str().unwrap()]
+            };
+            let o = run(&root(), &args);
+            let err = stderr(&o);
+            assert_eq!(code(&o), 1, "{cmd} {rel}: {err}");
+            let first = err.lines().next().unwrap_or("");
+            assert_eq!(first, want, "{cmd} {rel}: first line of stderr");
+            // `file:line:col: ` — a location, not just a file name.
+            let loc = first.strip_prefix(&format!("{rel}:")).unwrap_or("");
+            let mut parts = loc.splitn(3, ':');
+            let line = parts.next().unwrap_or("");
+            let col = parts.next().unwrap_or("");
+            assert!(
+                line.parse::<usize>().is_ok_and(|l| l >= 1)
+                    && col.parse::<usize>().is_ok_and(|c| c >= 1),
+                "{cmd} {rel}: `{first}` has no file:line:col"
+            );
+            assert!(
+                err.contains("problem") && err.contains("found in the spec"),
+                "{err}"
+            );
+            assert!(stdout(&o).is_empty(), "{cmd} {rel}: {}", stdout(&o));
+            assert!(
+                tree(&out).is_empty(),
+                "{cmd} {rel}: wrote files for a bad spec"
+            );
+            std::fs::remove_dir_all(&out).ok();
+        }
+    }
+}
+
+#[test]
+fn a_missing_spec_file_is_a_spec_error() {
+    let o = run(&root(), &["check", "specs/no_such_spec.yaml"]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot read"), "{}", stderr(&o));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let spec = "specs/double_integrator.yaml";
+    let cases: [&[&str]; 7] = [
+        &[],
+        &["frobnicate", spec],
+        &["check"],
+        &["generate"],
+        &["check", spec, "--bogus"],
+        &["generate", spec, "--out-dir"],
+        &["check", spec, "extra.yaml"],
+    ];
+    for args in cases {
+        let o = run(&root(), args);
+        assert_eq!(code(&o), 2, "mpcgen {args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).is_empty(), "mpcgen {args:?}: no message");
+        assert!(stdout(&o).is_empty(), "mpcgen {args:?}: {}", stdout(&o));
+    }
+}
+
+#[test]
+fn help_and_version_exit_0() {
+    let o = run(&root(), &["--help"]);
+    assert_eq!(code(&o), 0);
+    assert!(stdout(&o).contains("check") && stdout(&o).contains("generate"));
+    let o = run(&root(), &["--version"]);
+    assert_eq!(code(&o), 0);
+    assert!(
+        stdout(&o).contains(env!("CARGO_PKG_VERSION")),
+        "{}",
+        stdout(&o)
+    );
+}
