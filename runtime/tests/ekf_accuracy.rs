@@ -127,7 +127,7 @@ fn drone_nees_is_consistent() {
         let mut k = 0u64;
         run_on_time(&mut f, &sc, |st, f| {
             k += 1;
-            if st.t >= 5.0 && k % 100 == 0 {
+            if st.t >= 5.0 && k.is_multiple_of(100) {
                 v.push(nees(
                     &st.truth,
                     f.state(),
@@ -147,12 +147,8 @@ fn boat_errors_are_below_sensor_sigma() {
         ("boat 1 Hz GNSS", BoatSensorConfig::default()),
         ("boat RTK 10 Hz", BoatSensorConfig::rtk()),
     ] {
-        let model = BoatModel::new(
-            BoatParams::default(),
-            BoatProcessNoise::default(),
-            sensors,
-        )
-        .unwrap();
+        let model =
+            BoatModel::new(BoatParams::default(), BoatProcessNoise::default(), sensors).unwrap();
         let mut init_noise = Noise::new(21);
         let x0 = sample_around(&boat_x0(), &boat_p0(), &mut init_noise);
         let sc = simulate_boat(&BoatScenario {
@@ -207,7 +203,7 @@ fn boat_nees_is_consistent() {
         let mut k = 0u64;
         run_on_time(&mut f, &sc, |st, f| {
             k += 1;
-            if st.t >= 5.0 && k % 100 == 0 {
+            if st.t >= 5.0 && k.is_multiple_of(100) {
                 v.push(nees(&st.truth, f.state(), f.covariance(), &[boat_idx::PSI]));
             }
         });

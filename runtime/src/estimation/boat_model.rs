@@ -15,7 +15,7 @@ use nalgebra::{SMatrix, SVector, Vector2};
 use num_dual::DualNum;
 
 use super::drone_model::selection_update;
-use super::ekf::{Ekf, ProcessModel, UpdateOutcome, chi_square_gate, wrap_angle};
+use super::ekf::{Ekf, InnovationGate, ProcessModel, UpdateOutcome, wrap_angle};
 use super::error::{ConfigError, NumericalError, check_non_negative, check_positive};
 use super::sensors::{BoatMeasurement, BoatSensorConfig};
 use super::vehicle_filter::VehicleModel;
@@ -88,7 +88,8 @@ pub struct BoatProcessNoise {
     pub heading: f64,
     /// On the yaw rate (rad²/s³).
     pub yaw_rate: f64,
-    /// Random walk of the drift acceleration (m²/s⁵).
+    /// Random walk of the drift acceleration (m²/s⁵). Currents and the wind on the hull change
+    /// slowly (the default lets the drift wander by ~0.03 m/s² in 100 s).
     pub drift: f64,
 }
 
@@ -99,7 +100,7 @@ impl Default for BoatProcessNoise {
             velocity: 1e-3,
             heading: 1e-6,
             yaw_rate: 1e-4,
-            drift: 1e-3,
+            drift: 1e-5,
         }
     }
 }
@@ -266,7 +267,7 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
         ekf: &mut Ekf<BOAT_NX>,
         m: &BoatMeasurement,
         u: &SVector<f64, BOAT_NU>,
-        gate_sigma: f64,
+        gate: &InnovationGate,
     ) -> Result<UpdateOutcome, NumericalError> {
         use boat_idx::*;
         let s = &self.sensors;
@@ -276,14 +277,7 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
                     SVector::<f64, 4>::new(g.position.x, g.position.y, g.velocity.x, g.velocity.y);
                 let sp = s.gnss_sigma_position;
                 let sv = s.gnss_sigma_velocity;
-                selection_update(
-                    ekf,
-                    &z,
-                    [X, Y, VX, VY],
-                    [sp, sp, sv, sv],
-                    [false; 4],
-                    gate_sigma,
-                )
+                selection_update(ekf, &z, [X, Y, VX, VY], [sp, sp, sv, sv], [false; 4], gate)
             }
             BoatMeasurement::Imu(imu) => {
                 // z = [ψ, ψ̇, ax, ay]; the accelerometer rows are nonlinear in ψ.
@@ -302,7 +296,7 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
                     s.imu_sigma_accel.powi(2),
                     s.imu_sigma_accel.powi(2),
                 ));
-                ekf.update(&y, &h, &r, chi_square_gate(4, gate_sigma))
+                ekf.update(&y, &h, &r, gate.threshold(4))
             }
         }
     }

@@ -23,7 +23,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 use num_dual::DualNum;
 
-use super::ekf::{Ekf, ProcessModel, UpdateOutcome, chi_square_gate, wrap_angle};
+use super::ekf::{Ekf, InnovationGate, ProcessModel, UpdateOutcome, wrap_angle};
 use super::error::{ConfigError, NumericalError, check_non_negative, check_positive};
 use super::sensors::{DroneMeasurement, DroneSensorConfig};
 use super::vehicle_filter::VehicleModel;
@@ -149,7 +149,10 @@ pub struct DroneProcessNoise {
     pub angle_rate: f64,
     /// Random walk of the horizontal external acceleration (m²/s⁵).
     pub disturbance_xy: f64,
-    /// Random walk of the vertical external acceleration (m²/s⁵).
+    /// Random walk of the vertical external acceleration (m²/s⁵). Smaller than the horizontal
+    /// one: vertical disturbances (thrust model error, battery sag, slow updrafts) change slowly,
+    /// and the vertical-velocity loop absorbs them (a constant `az` only shifts `w` by `τ_w·az`),
+    /// so they are weakly observable and a large density would leave the estimate noisy.
     pub disturbance_z: f64,
 }
 
@@ -161,7 +164,7 @@ impl Default for DroneProcessNoise {
             angle: 1e-6,
             angle_rate: 0.01,
             disturbance_xy: 1e-3,
-            disturbance_z: 1e-3,
+            disturbance_z: 3e-5,
         }
     }
 }
@@ -310,7 +313,7 @@ pub(crate) fn selection_update<const N: usize, const M: usize>(
     idx: [usize; M],
     sigma: [f64; M],
     angle: [bool; M],
-    gate_sigma: f64,
+    gate: &InnovationGate,
 ) -> Result<UpdateOutcome, NumericalError> {
     let x = ekf.state();
     let mut h = SMatrix::<f64, M, N>::zeros();
@@ -322,7 +325,7 @@ pub(crate) fn selection_update<const N: usize, const M: usize>(
         let e = z[j] - x[idx[j]];
         y[j] = if angle[j] { wrap_angle(e) } else { e };
     }
-    ekf.update(&y, &h, &r, chi_square_gate(M, gate_sigma))
+    ekf.update(&y, &h, &r, gate.threshold(M))
 }
 
 impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
@@ -333,7 +336,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
         ekf: &mut Ekf<DRONE_NX>,
         m: &DroneMeasurement,
         _u: &SVector<f64, DRONE_NU>,
-        gate_sigma: f64,
+        gate: &InnovationGate,
     ) -> Result<UpdateOutcome, NumericalError> {
         use drone_idx::*;
         let s = &self.sensors;
@@ -355,7 +358,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
                     [PHI, THETA, PSI, PHI_RATE, THETA_RATE, PSI_RATE],
                     [sa, sa, sa, sr, sr, sr],
                     [false, false, true, false, false, false],
-                    gate_sigma,
+                    gate,
                 )
             }
             DroneMeasurement::Gnss(g) => {
@@ -376,7 +379,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
                     [X, Y, Z, VX, VY, W],
                     [sp, sp, sz, sv, sv, sv],
                     [false; 6],
-                    gate_sigma,
+                    gate,
                 )
             }
             DroneMeasurement::Baro(b) => selection_update(
@@ -385,7 +388,7 @@ impl VehicleModel<DRONE_NX, DRONE_NU> for DroneModel {
                 [Z],
                 [s.baro_sigma],
                 [false],
-                gate_sigma,
+                gate,
             ),
         }
     }

@@ -30,20 +30,149 @@ pub enum UpdateOutcome {
     },
 }
 
-/// Chi-square gate threshold for an `m`-dimensional innovation.
+/// `erfc(s)·e^{s²}` (the scaled complementary error function) for `s ≥ 0`, without overflow.
+fn erfcx(s: f64) -> f64 {
+    if s < 20.0 {
+        libm::erfc(s) * (s * s).exp()
+    } else {
+        // Asymptotic series 1/(s√π) Σ (−1)ⁿ (2n−1)!!/(2s²)ⁿ; six terms are exact to ~1e-14
+        // for s ≥ 20.
+        let t = 1.0 / (2.0 * s * s);
+        let mut term = 1.0;
+        let mut sum = 1.0;
+        for n in 1..6 {
+            term *= -((2 * n - 1) as f64) * t;
+            sum += term;
+        }
+        sum / (s * std::f64::consts::PI.sqrt())
+    }
+}
+
+/// `ln Q(x)`, the log of the chi-square survival function with `m ≥ 1` (integer) degrees of
+/// freedom, from the closed forms for integer `m`:
+/// even `m = 2k`: `Q = e^{−y} Σ_{j<k} y^j/j!`; odd `m = 2k+1`:
+/// `Q = erfc(√y) + e^{−y} Σ_{j<k} y^{j+½}/Γ(j+3/2)`, with `y = x/2`.
+fn ln_chi2_survival(m: usize, x: f64) -> f64 {
+    let y = 0.5 * x;
+    let k = m / 2;
+    let mut sum = 0.0;
+    if m.is_multiple_of(2) {
+        let mut term = 1.0;
+        for j in 0..k {
+            if j > 0 {
+                term *= y / j as f64;
+            }
+            sum += term;
+        }
+    } else {
+        // Γ(3/2) = √π/2, Γ(j+5/2) = (j+3/2) Γ(j+3/2).
+        let mut term = y.sqrt() / (0.5 * std::f64::consts::PI.sqrt());
+        for j in 0..k {
+            if j > 0 {
+                term *= y / (j as f64 + 0.5);
+            }
+            sum += term;
+        }
+        sum += erfcx(y.sqrt());
+    }
+    -y + sum.ln()
+}
+
+/// `ln f(x)`, the log of the chi-square density with `m` degrees of freedom.
+fn ln_chi2_density(m: usize, x: f64) -> f64 {
+    let half = 0.5 * m as f64;
+    // ln Γ(m/2) for integer m by the recurrence from Γ(1) = 1 or Γ(½) = √π.
+    let mut ln_gamma = if m.is_multiple_of(2) {
+        0.0
+    } else {
+        0.5 * std::f64::consts::PI.ln()
+    };
+    let mut a = if m.is_multiple_of(2) { 1.0 } else { 0.5 };
+    while a < half - 0.25 {
+        ln_gamma += a.ln();
+        a += 1.0;
+    }
+    (half - 1.0) * x.ln() - 0.5 * x - half * std::f64::consts::LN_2 - ln_gamma
+}
+
+/// Chi-square gate threshold for an `m`-dimensional innovation (`m ≥ 1`).
 ///
-/// `sigma` is the gate expressed as a one-dimensional normal quantile (e.g. 5 for "5 σ"); the
-/// threshold is the chi-square quantile of the same tail probability with `m` degrees of
-/// freedom, by the Wilson–Hilferty approximation (exact to a few percent for m ≥ 1). For
-/// `m = 1` it is close to `sigma²`. An infinite `sigma` disables the gate.
+/// `sigma` is the gate expressed as a one-dimensional normal quantile ("5 σ"): the threshold is
+/// the exact chi-square quantile with `m` degrees of freedom of the same tail probability as
+/// `|Z| > sigma` for a standard normal `Z`, `p = erfc(sigma/√2)`. For `m = 1` it is therefore
+/// `sigma²`. Solved by Newton's method on `ln Q(x) = ln p` (the chi-square survival function
+/// is log-concave for `m ≥ 2`, so the iteration converges monotonically after one step); this
+/// costs a few microseconds, so filters compute their thresholds once, in an
+/// [`InnovationGate`]. An infinite `sigma` disables the gate.
 pub fn chi_square_gate(m: usize, sigma: f64) -> f64 {
-    if sigma.is_infinite() {
+    if sigma.is_infinite() && sigma > 0.0 {
         return f64::INFINITY;
     }
-    let m = m as f64;
-    let a = 2.0 / (9.0 * m);
-    let c = 1.0 - a + sigma * a.sqrt();
-    m * c * c * c
+    if sigma.is_nan() || sigma <= 0.0 || m == 0 {
+        return 0.0;
+    }
+    if m == 1 {
+        return sigma * sigma;
+    }
+    let s = sigma / std::f64::consts::SQRT_2;
+    let ln_p = erfcx(s).ln() - s * s;
+    let mut x = sigma * sigma + (m - 1) as f64;
+    for _ in 0..100 {
+        let h = ln_chi2_survival(m, x) - ln_p;
+        // d ln Q / dx = −f(x)/Q(x).
+        let slope = -(ln_chi2_density(m, x) - ln_chi2_survival(m, x)).exp();
+        let mut next = x - h / slope;
+        if next.is_nan() || next <= 0.0 {
+            next = 0.5 * x;
+        }
+        let done = (next - x).abs() <= 1e-13 * x;
+        x = next;
+        if done {
+            break;
+        }
+    }
+    x
+}
+
+/// Largest measurement dimension an [`InnovationGate`] holds a threshold for.
+pub const MAX_GATE_DIM: usize = 12;
+
+/// Chi-square gate thresholds for innovation dimensions `1..=MAX_GATE_DIM`, computed once from
+/// a gate in "sigmas" (see [`chi_square_gate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InnovationGate {
+    sigma: f64,
+    thresholds: [f64; MAX_GATE_DIM],
+}
+
+impl InnovationGate {
+    /// Thresholds for a gate of `sigma` (a positive number or `f64::INFINITY`).
+    pub fn new(sigma: f64) -> Self {
+        let mut thresholds = [0.0; MAX_GATE_DIM];
+        for (i, t) in thresholds.iter_mut().enumerate() {
+            *t = chi_square_gate(i + 1, sigma);
+        }
+        Self { sigma, thresholds }
+    }
+
+    /// A gate that accepts every innovation.
+    pub fn disabled() -> Self {
+        Self::new(f64::INFINITY)
+    }
+
+    /// The gate in sigmas.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+
+    /// The NIS threshold for an `m`-dimensional innovation.
+    pub fn threshold(&self, m: usize) -> f64 {
+        if (1..=MAX_GATE_DIM).contains(&m) {
+            self.thresholds[m - 1]
+        } else {
+            chi_square_gate(m, self.sigma)
+        }
+    }
 }
 
 /// Extended Kalman filter state of dimension `N`.
@@ -218,13 +347,44 @@ mod tests {
     use super::*;
 
     #[test]
-    fn gate_is_close_to_sigma_squared_in_one_dimension() {
-        let g = chi_square_gate(1, 3.0);
-        assert!((g - 9.0).abs() < 0.6, "gate {g}");
-        // The chi-square quantile with 6 dof at the 3-sigma tail probability (0.00135) is
-        // 21.74 (closed form for even dof); Wilson-Hilferty gives 21.93.
+    fn gate_is_sigma_squared_in_one_dimension() {
+        for sigma in [1.0, 3.0, 5.0, 12.0] {
+            let g = chi_square_gate(1, sigma);
+            assert!(
+                (g - sigma * sigma).abs() < 1e-12 * sigma * sigma,
+                "gate {g}"
+            );
+        }
+    }
+
+    #[test]
+    fn gate_has_the_one_dimensional_tail_probability() {
+        // Two degrees of freedom: Q(x) = e^{−x/2}, so the threshold is −2 ln p with
+        // p = erfc(σ/√2) = 0.0026998 for σ = 3: 11.829.
+        let g2 = chi_square_gate(2, 3.0);
+        let p3 = libm::erfc(3.0 / std::f64::consts::SQRT_2);
+        assert!((g2 + 2.0 * p3.ln()).abs() < 1e-9, "gate {g2}");
+        assert!((g2 - 11.829).abs() < 1e-3, "gate {g2}");
+        // Six degrees of freedom: Q(x) = e^{−y}(1 + y + y²/2), y = x/2; at σ = 3 the quantile
+        // is 20.062 (tables: χ²₆ at upper tail 0.0027).
         let g6 = chi_square_gate(6, 3.0);
-        assert!((g6 - 21.74).abs() < 0.3, "gate {g6}");
+        let y = 0.5 * g6;
+        let q = (-y).exp() * (1.0 + y + 0.5 * y * y);
+        assert!((q / p3 - 1.0).abs() < 1e-9, "tail {q} vs {p3}");
+        assert!((g6 - 20.062).abs() < 0.01, "gate {g6}");
+        // Odd dimension, 3 dof: Q(x) = erfc(√y) + √(2x/π) e^{−y}.
+        let g3 = chi_square_gate(3, 5.0);
+        let p5 = libm::erfc(5.0 / std::f64::consts::SQRT_2);
+        let q3 = libm::erfc((0.5 * g3).sqrt())
+            + (2.0 * g3 / std::f64::consts::PI).sqrt() * (-0.5 * g3).exp();
+        assert!((q3 / p5 - 1.0).abs() < 1e-8, "tail {q3} vs {p5}");
+        // Thresholds grow with the dimension and the sigma; a huge sigma stays finite.
+        let gate = InnovationGate::new(5.0);
+        for m in 1..MAX_GATE_DIM {
+            assert!(gate.threshold(m + 1) > gate.threshold(m));
+        }
+        assert!(chi_square_gate(4, 40.0).is_finite() && chi_square_gate(4, 40.0) > 1600.0);
+        assert_eq!(InnovationGate::disabled().threshold(6), f64::INFINITY);
     }
 
     #[test]

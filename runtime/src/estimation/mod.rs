@@ -22,7 +22,10 @@ pub mod vehicle_filter;
 
 pub use boat_model::{BOAT_NU, BOAT_NX, BoatModel, BoatParams, BoatProcessNoise, boat_idx};
 pub use drone_model::{DRONE_NU, DRONE_NX, DroneModel, DroneParams, DroneProcessNoise, drone_idx};
-pub use ekf::{Ekf, ProcessModel, UpdateOutcome, chi_square_gate, discretize, propagate};
+pub use ekf::{
+    Ekf, InnovationGate, MAX_GATE_DIM, ProcessModel, UpdateOutcome, chi_square_gate, discretize,
+    propagate,
+};
 pub use error::{ConfigError, HeaveError, MeasurementError, NumericalError, StepError};
 pub use heave::{
     AmplitudeMethod, DeckPoint, HeaveComponent, HeaveConfig, HeaveEstimate, HeaveEstimator,

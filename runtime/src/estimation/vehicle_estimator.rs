@@ -30,8 +30,10 @@ pub enum Role {
     OnBoat,
 }
 
-/// Everything a [`CooperativeEstimator`] is configured with.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Everything a [`CooperativeEstimator`] is configured with. The default has both filters on
+/// the default 200 Hz grid; the boat's GNSS comes at 1 Hz, but its IMU at 20 Hz keeps the link
+/// from going stale.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EstimatorConfig {
     /// Drone model, process noise and sensors.
     pub drone_model: DroneModel,
@@ -43,19 +45,6 @@ pub struct EstimatorConfig {
     pub boat_filter: FilterConfig,
     /// Heave estimator.
     pub heave: HeaveConfig,
-}
-
-impl Default for EstimatorConfig {
-    fn default() -> Self {
-        Self {
-            drone_model: DroneModel::default(),
-            boat_model: BoatModel::default(),
-            drone_filter: FilterConfig::default(),
-            // The boat's GNSS comes at 1 Hz, but its IMU at 20 Hz keeps the link alive.
-            boat_filter: FilterConfig::default(),
-            heave: HeaveConfig::default(),
-        }
-    }
 }
 
 /// The disturbance estimates handed to the MPCs as online parameters (offset-free MPC).

@@ -15,7 +15,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::delay_buffer::{GateStreaks, History, HistoryEntry, MeasurementBuffer, SlotStatus};
-use super::ekf::{Ekf, ProcessModel, UpdateOutcome, discretize};
+use super::ekf::{Ekf, InnovationGate, ProcessModel, UpdateOutcome, discretize};
 use super::error::{
     ConfigError, MeasurementError, NumericalError, StepError, check_non_negative, check_positive,
 };
@@ -30,14 +30,14 @@ pub trait VehicleModel<const N: usize, const U: usize>: ProcessModel<N, U> {
     type Measurement: TimedMeasurement;
 
     /// Partial update of `ekf` with one measurement; `u` is the input held at that time (some
-    /// measurement functions, e.g. an accelerometer, depend on it). The innovation gate is
-    /// [`chi_square_gate`](super::ekf::chi_square_gate)`(dim, gate_sigma)`.
+    /// measurement functions, e.g. an accelerometer, depend on it). The update is gated with
+    /// `gate.threshold(dim)` for the measurement's dimension `dim`.
     fn apply_measurement(
         &self,
         ekf: &mut Ekf<N>,
         m: &Self::Measurement,
         u: &SVector<f64, U>,
-        gate_sigma: f64,
+        gate: &InnovationGate,
     ) -> Result<UpdateOutcome, NumericalError>;
 
     /// Rate of the fastest sensor (Hz); the prediction rate must be higher.
@@ -194,6 +194,8 @@ where
     newest_data: Option<f64>,
     counters: FilterCounters,
     streaks: GateStreaks,
+    gate: InnovationGate,
+    no_gate: InnovationGate,
 }
 
 impl<M, const N: usize, const U: usize> VehicleFilter<M, N, U>
@@ -246,6 +248,8 @@ where
             newest_data: None,
             counters: FilterCounters::default(),
             streaks: GateStreaks::default(),
+            gate: InnovationGate::new(config.gate_sigma),
+            no_gate: InnovationGate::disabled(),
         })
     }
 
@@ -443,7 +447,7 @@ where
             let id = slot.measurement.sensor_id();
             let mut result =
                 self.model
-                    .apply_measurement(&mut self.ekf, &slot.measurement, u, self.config.gate_sigma);
+                    .apply_measurement(&mut self.ekf, &slot.measurement, u, &self.gate);
             let mut status = SlotStatus::from_outcome(&result);
             if status == SlotStatus::Gated {
                 let max = self.config.max_consecutive_gated;
@@ -453,7 +457,7 @@ where
                         &mut self.ekf,
                         &slot.measurement,
                         u,
-                        f64::INFINITY,
+                        &self.no_gate,
                     );
                     status = match SlotStatus::from_outcome(&result) {
                         SlotStatus::Accepted => SlotStatus::Forced,

@@ -154,7 +154,7 @@ pub fn simulate_drone(sc: &DroneScenario) -> Scenario<DRONE_NX, DRONE_NU, DroneM
                 x[drone_idx::AY] = a.y;
                 x[drone_idx::AZ] = a.z;
             }
-            if tick % imu_p == 0 {
+            if tick.is_multiple_of(imu_p) {
                 let sa = s.imu_sigma_attitude;
                 let sr = s.imu_sigma_rate;
                 ms.push(DroneMeasurement::Imu(DroneImu {
@@ -275,7 +275,7 @@ pub fn simulate_boat(sc: &BoatScenario) -> Scenario<BOAT_NX, BOAT_NU, BoatMeasur
                     ),
                 }));
             }
-            if tick % imu_p == 0 {
+            if tick.is_multiple_of(imu_p) {
                 // The accelerometer reads the model acceleration (the white process noise is
                 // what the model leaves out, as the filter assumes).
                 let a = model.acceleration(&x, &u);
