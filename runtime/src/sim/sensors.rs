@@ -1,0 +1,464 @@
+//! Noisy sensors sampling the true states at their own rates, producing the estimator's
+//! measurement types ([`crate::estimation::sensors`], [`crate::estimation::HeaveSample`]) so
+//! that the simulated measurements feed the filters directly.
+//!
+//! * Drone ([`DroneSensors`], rates and σ from [`DroneSensorConfig`]): IMU/AHRS at 100 Hz
+//!   (attitude and Euler-angle rates), GNSS at 10 Hz (position σ 0.05 m horizontal, velocity),
+//!   barometer at 20 Hz.
+//! * Boat ([`BoatSensors`], from [`BoatSensorConfig`] and [`DeckSensorConfig`]): GNSS at 1 Hz
+//!   (σ 0.5 m) or RTK at 10 Hz ([`BoatSensorConfig::rtk`]), IMU at 20 Hz (heading, yaw rate,
+//!   horizontal ENU acceleration), and deck heave samples at 20 Hz (deck height and vertical
+//!   acceleration, gravity removed) for the [`HeaveEstimator`](crate::estimation::HeaveEstimator).
+//!
+//! Noise is white Gaussian with the configured σ on every component; headings are wrapped to
+//! (−π, π]. Each measurement carries the time at which it was taken. A sensor of period `P` is
+//! sampled at the first simulation instant at or after each `k·P` (so with a 200 Hz simulation
+//! every default rate is hit exactly); the caller polls once per simulation step.
+
+use nalgebra::{Vector2, Vector3};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+
+use super::boat::{BoatState, DeckState, idx as bidx};
+use super::drone::{DroneState, idx as didx};
+use super::gauss;
+use super::world::Truth;
+use crate::estimation::HeaveSample;
+use crate::estimation::ekf::wrap_angle;
+use crate::estimation::error::{ConfigError, check_positive};
+use crate::estimation::sensors::{
+    BoatGnss, BoatImu, BoatMeasurement, BoatSensorConfig, DroneBaro, DroneGnss, DroneImu,
+    DroneMeasurement, DroneSensorConfig,
+};
+
+/// Sampling schedule of one sensor: instants `k·period`, `k = 0, 1, …`.
+#[derive(Debug, Clone, Copy)]
+struct Schedule {
+    period: f64,
+    next: u64,
+}
+
+impl Schedule {
+    fn new(rate_hz: f64) -> Self {
+        Self {
+            period: 1.0 / rate_hz,
+            next: 0,
+        }
+    }
+
+    /// Whether a sample is due at `t`; skips instants that passed without a poll.
+    fn due(&mut self, t: f64) -> bool {
+        // tolerance: far below any simulation step, far above the rounding of k·period
+        let eps = 1e-9 * self.period.max(1.0) + 1e-9;
+        if t + eps >= self.next as f64 * self.period {
+            self.next = ((t + eps) / self.period).floor() as u64 + 1;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// Rate and noise of the deck heave samples (height and vertical acceleration).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeckSensorConfig {
+    /// Rate (Hz); 20 Hz as the boat IMU (the paper's h = 0.05 s).
+    pub rate_hz: f64,
+    /// Standard deviation of the deck height (m); RTK-grade vertical 0.05 m.
+    pub sigma_height: f64,
+    /// Standard deviation of the vertical acceleration (m/s²).
+    pub sigma_accel: f64,
+}
+
+impl Default for DeckSensorConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 20.0,
+            sigma_height: 0.05,
+            sigma_accel: 0.05,
+        }
+    }
+}
+
+impl DeckSensorConfig {
+    /// Checks that every field is finite and positive.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_positive("rate_hz", self.rate_hz)?;
+        check_positive("sigma_height", self.sigma_height)?;
+        check_positive("sigma_accel", self.sigma_accel)?;
+        Ok(())
+    }
+}
+
+/// The drone measurements taken at one simulation instant (each sensor at most once).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DroneSamples {
+    /// IMU/AHRS sample, if due.
+    pub imu: Option<DroneImu>,
+    /// GNSS fix, if due.
+    pub gnss: Option<DroneGnss>,
+    /// Barometer sample, if due.
+    pub baro: Option<DroneBaro>,
+}
+
+impl DroneSamples {
+    /// The samples as the estimator's [`DroneMeasurement`]s (IMU, GNSS, barometer order).
+    pub fn iter(&self) -> impl Iterator<Item = DroneMeasurement> + '_ {
+        self.imu
+            .map(DroneMeasurement::Imu)
+            .into_iter()
+            .chain(self.gnss.map(DroneMeasurement::Gnss))
+            .chain(self.baro.map(DroneMeasurement::Baro))
+    }
+
+    /// Whether no sensor was due.
+    pub fn is_empty(&self) -> bool {
+        self.imu.is_none() && self.gnss.is_none() && self.baro.is_none()
+    }
+}
+
+/// The drone's sensor suite.
+#[derive(Debug, Clone)]
+pub struct DroneSensors {
+    config: DroneSensorConfig,
+    imu: Schedule,
+    gnss: Schedule,
+    baro: Schedule,
+    rng: StdRng,
+}
+
+impl DroneSensors {
+    /// Sensors with the given configuration, drawing noise from a generator seeded by `seed`.
+    pub fn new(config: DroneSensorConfig, seed: u64) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self {
+            imu: Schedule::new(config.imu_rate_hz),
+            gnss: Schedule::new(config.gnss_rate_hz),
+            baro: Schedule::new(config.baro_rate_hz),
+            config,
+            rng: StdRng::seed_from_u64(seed),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &DroneSensorConfig {
+        &self.config
+    }
+
+    /// Samples the sensors that are due at `t` from the true state `s`.
+    pub fn sample(&mut self, t: f64, s: &DroneState) -> DroneSamples {
+        let c = self.config;
+        let mut out = DroneSamples::default();
+        if self.imu.due(t) {
+            let r = &mut self.rng;
+            let a = c.imu_sigma_attitude;
+            let w = c.imu_sigma_rate;
+            out.imu = Some(DroneImu {
+                t,
+                attitude: Vector3::new(
+                    s[didx::PHI] + a * gauss(r),
+                    s[didx::THETA] + a * gauss(r),
+                    wrap_angle(s[didx::PSI] + a * gauss(r)),
+                ),
+                rates: Vector3::new(
+                    s[didx::PHI_RATE] + w * gauss(r),
+                    s[didx::THETA_RATE] + w * gauss(r),
+                    s[didx::PSI_RATE] + w * gauss(r),
+                ),
+            });
+        }
+        if self.gnss.due(t) {
+            let r = &mut self.rng;
+            let (pxy, pz, v) = (
+                c.gnss_sigma_position_xy,
+                c.gnss_sigma_position_z,
+                c.gnss_sigma_velocity,
+            );
+            out.gnss = Some(DroneGnss {
+                t,
+                position: Vector3::new(
+                    s[didx::X] + pxy * gauss(r),
+                    s[didx::Y] + pxy * gauss(r),
+                    s[didx::Z] + pz * gauss(r),
+                ),
+                velocity: Vector3::new(
+                    s[didx::VX] + v * gauss(r),
+                    s[didx::VY] + v * gauss(r),
+                    s[didx::W] + v * gauss(r),
+                ),
+            });
+        }
+        if self.baro.due(t) {
+            out.baro = Some(DroneBaro {
+                t,
+                altitude: s[didx::Z] + c.baro_sigma * gauss(&mut self.rng),
+            });
+        }
+        out
+    }
+
+    /// Samples the sensors that are due at the world's current instant.
+    pub fn sample_truth(&mut self, truth: &Truth) -> DroneSamples {
+        self.sample(truth.t, &truth.drone)
+    }
+}
+
+/// The boat measurements taken at one simulation instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BoatSamples {
+    /// GNSS fix, if due.
+    pub gnss: Option<BoatGnss>,
+    /// IMU sample, if due.
+    pub imu: Option<BoatImu>,
+    /// Deck heave sample for the heave estimator, if due.
+    pub heave: Option<HeaveSample>,
+}
+
+impl BoatSamples {
+    /// The GNSS and IMU samples as the estimator's [`BoatMeasurement`]s (the heave sample goes
+    /// to the heave estimator and is not included).
+    pub fn iter(&self) -> impl Iterator<Item = BoatMeasurement> + '_ {
+        self.gnss
+            .map(BoatMeasurement::Gnss)
+            .into_iter()
+            .chain(self.imu.map(BoatMeasurement::Imu))
+    }
+
+    /// Whether no sensor was due.
+    pub fn is_empty(&self) -> bool {
+        self.gnss.is_none() && self.imu.is_none() && self.heave.is_none()
+    }
+}
+
+/// The boat's sensor suite.
+#[derive(Debug, Clone)]
+pub struct BoatSensors {
+    config: BoatSensorConfig,
+    deck: DeckSensorConfig,
+    gnss: Schedule,
+    imu: Schedule,
+    heave: Schedule,
+    rng: StdRng,
+}
+
+impl BoatSensors {
+    /// Sensors with the given configurations, drawing noise from a generator seeded by `seed`.
+    pub fn new(
+        config: BoatSensorConfig,
+        deck: DeckSensorConfig,
+        seed: u64,
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        deck.validate()?;
+        Ok(Self {
+            gnss: Schedule::new(config.gnss_rate_hz),
+            imu: Schedule::new(config.imu_rate_hz),
+            heave: Schedule::new(deck.rate_hz),
+            config,
+            deck,
+            rng: StdRng::seed_from_u64(seed),
+        })
+    }
+
+    /// The boat sensor configuration.
+    pub fn config(&self) -> &BoatSensorConfig {
+        &self.config
+    }
+
+    /// The deck sensor configuration.
+    pub fn deck_config(&self) -> &DeckSensorConfig {
+        &self.deck
+    }
+
+    /// Samples the sensors that are due at `t` from the true state `s`, the true horizontal
+    /// acceleration `accel` (m/s², ENU) and the deck's state.
+    pub fn sample(
+        &mut self,
+        t: f64,
+        s: &BoatState,
+        accel: &Vector2<f64>,
+        deck: &DeckState,
+    ) -> BoatSamples {
+        let c = self.config;
+        let mut out = BoatSamples::default();
+        if self.gnss.due(t) {
+            let r = &mut self.rng;
+            let (p, v) = (c.gnss_sigma_position, c.gnss_sigma_velocity);
+            out.gnss = Some(BoatGnss {
+                t,
+                position: Vector2::new(s[bidx::X] + p * gauss(r), s[bidx::Y] + p * gauss(r)),
+                velocity: Vector2::new(s[bidx::VX] + v * gauss(r), s[bidx::VY] + v * gauss(r)),
+            });
+        }
+        if self.imu.due(t) {
+            let r = &mut self.rng;
+            out.imu = Some(BoatImu {
+                t,
+                heading: wrap_angle(s[bidx::PSI] + c.imu_sigma_heading * gauss(r)),
+                yaw_rate: s[bidx::PSI_RATE] + c.imu_sigma_yaw_rate * gauss(r),
+                accel: Vector2::new(
+                    accel.x + c.imu_sigma_accel * gauss(r),
+                    accel.y + c.imu_sigma_accel * gauss(r),
+                ),
+            });
+        }
+        if self.heave.due(t) {
+            let r = &mut self.rng;
+            out.heave = Some(HeaveSample {
+                t,
+                height: deck.height + self.deck.sigma_height * gauss(r),
+                vertical_accel: deck.vertical_accel + self.deck.sigma_accel * gauss(r),
+            });
+        }
+        out
+    }
+
+    /// Samples the sensors that are due at the world's current instant.
+    pub fn sample_truth(&mut self, truth: &Truth) -> BoatSamples {
+        self.sample(truth.t, &truth.boat, &truth.boat_accel, &truth.deck)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::TimedMeasurement;
+    use crate::sim::boat::cruising_state;
+    use crate::sim::drone::hover_state;
+
+    const H: f64 = 0.005;
+
+    #[test]
+    fn schedule_hits_every_period_on_a_finer_grid() {
+        let mut s = Schedule::new(10.0);
+        let hits: Vec<u64> = (0..2000).filter(|&k| s.due(k as f64 * H)).collect();
+        assert_eq!(hits.len(), 100);
+        assert!(hits.iter().enumerate().all(|(i, &k)| k == 20 * i as u64));
+        // a rate that does not divide the grid: 30 Hz on 200 Hz, first instant at or after k/30
+        let mut s = Schedule::new(30.0);
+        let hits: Vec<f64> = (0..200)
+            .map(|k| k as f64 * H)
+            .filter(|&t| s.due(t))
+            .collect();
+        assert_eq!(hits.len(), 30);
+        for (i, t) in hits.iter().enumerate() {
+            let nominal = i as f64 / 30.0;
+            assert!(*t >= nominal - 1e-9 && *t < nominal + H, "{i} {t}");
+        }
+    }
+
+    #[test]
+    fn drone_sensors_have_their_rates_and_noise() {
+        let cfg = DroneSensorConfig::default();
+        let mut sensors = DroneSensors::new(cfg, 3).unwrap();
+        let truth = hover_state(1.0, 2.0, 30.0, 0.5);
+        let (mut imu, mut gnss, mut baro) = (Vec::new(), Vec::new(), Vec::new());
+        let n = 200 * 100; // 100 s
+        for k in 0..n {
+            let t = k as f64 * H;
+            let m = sensors.sample(t, &truth);
+            for x in m.iter() {
+                assert_eq!(x.timestamp(), t, "timestamped when taken");
+                assert!(x.is_finite());
+            }
+            imu.extend(m.imu);
+            gnss.extend(m.gnss);
+            baro.extend(m.baro);
+        }
+        assert_eq!(imu.len(), 10_000);
+        assert_eq!(gnss.len(), 1_000);
+        assert_eq!(baro.len(), 2_000);
+        let sd = |v: &[f64], truth: f64| {
+            (v.iter().map(|x| (x - truth).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        let gx: Vec<f64> = gnss.iter().map(|g| g.position.x).collect();
+        let gz: Vec<f64> = gnss.iter().map(|g| g.position.z).collect();
+        let bz: Vec<f64> = baro.iter().map(|b| b.altitude).collect();
+        let roll: Vec<f64> = imu.iter().map(|i| i.attitude.x).collect();
+        let yaw: Vec<f64> = imu.iter().map(|i| i.attitude.z).collect();
+        // 1000 samples: the sample σ is within ~2.2 % (1σ) of the true one; allow 10 %
+        assert!((sd(&gx, 1.0) / cfg.gnss_sigma_position_xy - 1.0).abs() < 0.1);
+        assert!((sd(&gz, 30.0) / cfg.gnss_sigma_position_z - 1.0).abs() < 0.1);
+        assert!((sd(&bz, 30.0) / cfg.baro_sigma - 1.0).abs() < 0.1);
+        assert!((sd(&roll, 0.0) / cfg.imu_sigma_attitude - 1.0).abs() < 0.05);
+        assert!((sd(&yaw, 0.5) / cfg.imu_sigma_attitude - 1.0).abs() < 0.05);
+    }
+
+    #[test]
+    fn boat_sensors_have_their_rates_noise_and_truth() {
+        let mut sensors =
+            BoatSensors::new(BoatSensorConfig::default(), DeckSensorConfig::default(), 5).unwrap();
+        let s = cruising_state(100.0, -50.0, 4.0, 6.0); // heading beyond π: wrapped
+        let accel = Vector2::new(0.2, -0.1);
+        let deck = DeckState {
+            height: 1.3,
+            vertical_accel: -0.2,
+            ..DeckState::default()
+        };
+        let (mut gnss, mut imu, mut heave) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..200 * 400 {
+            let m = sensors.sample(k as f64 * H, &s, &accel, &deck);
+            gnss.extend(m.gnss);
+            imu.extend(m.imu);
+            heave.extend(m.heave);
+        }
+        assert_eq!(gnss.len(), 400); // 1 Hz
+        assert_eq!(imu.len(), 8_000); // 20 Hz
+        assert_eq!(heave.len(), 8_000); // 20 Hz
+        let n = gnss.len() as f64;
+        let sd_x = (gnss
+            .iter()
+            .map(|g| (g.position.x - 100.0).powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        assert!((sd_x / 0.5 - 1.0).abs() < 0.15, "GNSS σ {sd_x}");
+        let mean_heading = imu.iter().map(|i| i.heading).sum::<f64>() / imu.len() as f64;
+        assert!((mean_heading - wrap_angle(4.0)).abs() < 1e-3);
+        assert!(imu.iter().all(|i| i.heading > -std::f64::consts::PI));
+        let mean_h = heave.iter().map(|h| h.height).sum::<f64>() / heave.len() as f64;
+        let mean_a = heave.iter().map(|h| h.vertical_accel).sum::<f64>() / heave.len() as f64;
+        assert!((mean_h - 1.3).abs() < 3e-3 && (mean_a + 0.2).abs() < 3e-3);
+
+        let mut rtk =
+            BoatSensors::new(BoatSensorConfig::rtk(), DeckSensorConfig::default(), 5).unwrap();
+        let count = (0..2000)
+            .filter(|&k| rtk.sample(k as f64 * H, &s, &accel, &deck).gnss.is_some())
+            .count();
+        assert_eq!(count, 100); // 10 Hz over 10 s
+    }
+
+    #[test]
+    fn same_seed_same_noise() {
+        let truth = hover_state(0.0, 0.0, 10.0, 0.0);
+        let mut a = DroneSensors::new(DroneSensorConfig::default(), 11).unwrap();
+        let mut b = DroneSensors::new(DroneSensorConfig::default(), 11).unwrap();
+        let mut c = DroneSensors::new(DroneSensorConfig::default(), 12).unwrap();
+        let mut differ = false;
+        for k in 0..1000 {
+            let t = k as f64 * H;
+            let (x, y, z) = (
+                a.sample(t, &truth),
+                b.sample(t, &truth),
+                c.sample(t, &truth),
+            );
+            assert_eq!(x, y);
+            differ |= x != z;
+        }
+        assert!(differ);
+    }
+
+    #[test]
+    fn rejects_bad_config() {
+        let cfg = DroneSensorConfig {
+            gnss_rate_hz: 0.0,
+            ..DroneSensorConfig::default()
+        };
+        assert!(DroneSensors::new(cfg, 0).is_err());
+        let deck = DeckSensorConfig {
+            sigma_height: -1.0,
+            ..DeckSensorConfig::default()
+        };
+        assert!(BoatSensors::new(BoatSensorConfig::default(), deck, 0).is_err());
+    }
+}
