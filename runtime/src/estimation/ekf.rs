@@ -224,7 +224,8 @@ impl<const N: usize> Ekf<N> {
     ///
     /// `innovation` is `z − h(x)` (with angles already wrapped), `h` the measurement Jacobian
     /// `∂h/∂x` at the current state and `r` the measurement noise covariance. `gate` is the NIS
-    /// threshold (see [`chi_square_gate`]). On a gated innovation, or on any numerical failure,
+    /// threshold (see [`chi_square_gate`]); an innovation whose NIS overflows to infinity is
+    /// gated even when `gate` is infinite. On a gated innovation, or on any numerical failure,
     /// the filter is left untouched.
     pub fn update<const M: usize>(
         &mut self,
@@ -240,11 +241,17 @@ impl<const N: usize> Ekf<N> {
             .cholesky()
             .ok_or(NumericalError::InnovationNotPositiveDefinite)?;
         let s_inv_y = chol.solve(innovation);
-        let nis = innovation.dot(&s_inv_y);
-        if !nis.is_finite() {
-            return Err(NumericalError::NonFiniteResult);
+        let mut nis = innovation.dot(&s_inv_y);
+        if nis.is_nan() {
+            if !innovation.iter().all(|v| v.is_finite()) {
+                return Err(NumericalError::NonFiniteResult);
+            }
+            // A finite innovation whose NIS is NaN overflowed (∞ − ∞ in the products).
+            nis = f64::INFINITY;
         }
-        if nis > gate {
+        // An innovation so large that its NIS overflows is absurd whatever the gate (even a
+        // disabled one): applying it would wreck the state.
+        if nis > gate || nis == f64::INFINITY {
             return Ok(UpdateOutcome::Gated { nis });
         }
         // K = P Hᵀ S⁻¹, computed as (S⁻¹ H P)ᵀ to use the Cholesky factor.
@@ -385,6 +392,21 @@ mod tests {
         }
         assert!(chi_square_gate(4, 40.0).is_finite() && chi_square_gate(4, 40.0) > 1600.0);
         assert_eq!(InnovationGate::disabled().threshold(6), f64::INFINITY);
+    }
+
+    #[test]
+    fn overflowing_innovations_are_gated_even_without_a_gate() {
+        let mut ekf = Ekf::<2>::new(SVector::zeros(), SMatrix::identity()).unwrap();
+        let h = SMatrix::<f64, 2, 2>::identity();
+        let r = SMatrix::<f64, 2, 2>::identity() * 1e-300;
+        for y in [[1e300, 0.0], [1e300, -1e300], [1e200, 1e200]] {
+            let out = ekf.update(&SVector::from(y), &h, &r, f64::INFINITY);
+            assert!(matches!(out, Ok(UpdateOutcome::Gated { .. })), "{out:?}");
+        }
+        let nan = ekf.update(&SVector::from([f64::NAN, 0.0]), &h, &r, f64::INFINITY);
+        assert_eq!(nan, Err(NumericalError::NonFiniteResult));
+        assert_eq!(ekf.state(), &SVector::<f64, 2>::zeros());
+        assert_eq!(ekf.covariance(), &SMatrix::<f64, 2, 2>::identity());
     }
 
     #[test]
