@@ -159,7 +159,9 @@ fn compare(
                 let fd = finite_difference(f.expr, &x, &u, &p, wrt);
                 let tol = REL_TOL * exact.abs().max(fd.abs()) + 1e-9 * value.abs().max(1.0);
                 compared += 1;
-                if !((exact - fd).abs() <= tol) {
+                // Written so that a NaN fails.
+                let close = (exact - fd).abs() <= tol;
+                if !close {
                     bad.push(format!(
                         "{}: ∂/∂{name} = {exact:e} (num-dual), {fd:e} (finite differences) at x = {x:?}, u = {u:?}, p = {p:?}",
                         f.what
