@@ -16,6 +16,10 @@
 //!   down: nothing is sent, and what is in the air is lost);
 //! * if `capacity` messages are already in flight.
 //!
+//! With probability `duplicate_probability` a delivered message is delivered twice (a link-layer
+//! retransmission whose acknowledgement was lost); the copy has its own latency and the same
+//! sequence number, and is lost independently to outages and a full buffer.
+//!
 //! [`Link::poll`] hands out the messages whose arrival time has come, in order of arrival
 //! (ties in order of sending). The generator is seeded, so a run is reproducible; the in-flight
 //! buffer is allocated once at construction.
@@ -53,6 +57,8 @@ pub struct LinkConfig {
     pub min_latency_s: f64,
     /// Probability that a message is lost, in `[0, 1]`.
     pub drop_probability: f64,
+    /// Probability that a message that got through is delivered a second time, in `[0, 1]`.
+    pub duplicate_probability: f64,
     /// Scheduled outages.
     pub outages: Vec<Outage>,
     /// Whether messages arrive in the order they were sent.
@@ -62,13 +68,15 @@ pub struct LinkConfig {
 }
 
 impl Default for LinkConfig {
-    /// 75 ms mean latency, 20 ms jitter, 1 % drops, no outage, unordered, 256 in flight.
+    /// 75 ms mean latency, 20 ms jitter, 1 % drops, no duplicates, no outage, unordered, 256
+    /// in flight.
     fn default() -> Self {
         Self {
             mean_latency_s: 0.075,
             latency_std_s: 0.02,
             min_latency_s: 0.001,
             drop_probability: 0.01,
+            duplicate_probability: 0.0,
             outages: Vec::new(),
             in_order: false,
             capacity: 256,
@@ -97,6 +105,13 @@ impl LinkConfig {
         if self.drop_probability > 1.0 {
             return Err(ConfigError::Inconsistent {
                 field: "drop_probability",
+                reason: "must be at most 1",
+            });
+        }
+        check_non_negative("duplicate_probability", self.duplicate_probability)?;
+        if self.duplicate_probability > 1.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "duplicate_probability",
                 reason: "must be at most 1",
             });
         }
@@ -164,6 +179,8 @@ pub struct LinkStats {
     pub lost_to_outage: u64,
     /// Lost to a full buffer.
     pub overflowed: u64,
+    /// Extra copies put in flight.
+    pub duplicated: u64,
     /// Delivered after a message that was sent later.
     pub reordered: u64,
 }
@@ -233,21 +250,38 @@ impl<T: Copy> Link<T> {
         let seq = self.next_seq;
         self.next_seq += 1;
         self.stats.sent += 1;
-        let u: f64 = self.rng.random();
+        let u_drop: f64 = self.rng.random();
+        let u_dup: f64 = self.rng.random();
+        let latency = self.draw_latency();
+        let dup_latency = self.draw_latency();
+        if u_drop < self.config.drop_probability {
+            self.stats.dropped += 1;
+            return SendOutcome::Dropped;
+        }
+        let outcome = self.enqueue(t, latency, seq, payload);
+        if let SendOutcome::Queued { .. } = outcome
+            && u_dup < self.config.duplicate_probability
+            && let SendOutcome::Queued { .. } = self.enqueue(t, dup_latency, seq, payload)
+        {
+            self.stats.duplicated += 1;
+        }
+        outcome
+    }
+
+    fn draw_latency(&mut self) -> f64 {
         let n = gauss(&mut self.rng);
-        let mut latency = if self.mu.is_finite() {
+        let latency = if self.mu.is_finite() {
             (self.mu + self.sigma * n).exp()
         } else {
             0.0
         };
-        latency = latency.max(self.config.min_latency_s);
+        latency.max(self.config.min_latency_s)
+    }
+
+    fn enqueue(&mut self, t: f64, latency: f64, seq: u64, payload: T) -> SendOutcome {
         let mut arrival = t + latency;
         if self.config.in_order {
             arrival = arrival.max(self.last_arrival);
-        }
-        if u < self.config.drop_probability {
-            self.stats.dropped += 1;
-            return SendOutcome::Dropped;
         }
         if self.config.outages.iter().any(|o| o.overlaps(t, arrival)) {
             self.stats.lost_to_outage += 1;
@@ -347,6 +381,36 @@ mod tests {
         assert!(stats.reordered > 0);
         // delivered in order of arrival
         assert!(out.windows(2).all(|w| w[0].arrived_at <= w[1].arrived_at));
+    }
+
+    #[test]
+    fn duplicates_come_at_their_rate_with_the_same_sequence_number() {
+        let cfg = LinkConfig {
+            drop_probability: 0.0,
+            duplicate_probability: 0.1,
+            ..LinkConfig::default()
+        };
+        let mut link = Link::new(cfg, 8).unwrap();
+        let n = 20_000;
+        let out = exercise(&mut link, n);
+        let s = link.stats();
+        assert_eq!(out.len() as u64, n + s.duplicated);
+        let rate = s.duplicated as f64 / n as f64;
+        // binomial σ = sqrt(0.1·0.9/20 000) ≈ 0.002; 4σ
+        assert!((rate - 0.1).abs() < 0.008, "duplicate rate {rate}");
+        let mut seen = vec![0u32; n as usize];
+        for d in &out {
+            assert_eq!(
+                d.payload, d.seq,
+                "a copy carries the original's sequence number"
+            );
+            seen[d.seq as usize] += 1;
+        }
+        assert!(seen.iter().all(|&c| c == 1 || c == 2));
+        assert_eq!(
+            seen.iter().filter(|&&c| c == 2).count() as u64,
+            s.duplicated
+        );
     }
 
     #[test]
