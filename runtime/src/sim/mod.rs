@@ -25,6 +25,54 @@
 //! does not change the wind. [`derive_seed`] gives independent seeds from one scenario seed.
 //! Nothing in a step allocates: states are `nalgebra` static vectors and buffers are sized at
 //! construction.
+//!
+//! # A closed loop
+//! The plants run at 200 Hz, the controller at 10 Hz (every 20th step); the drone's sensors go
+//! to its estimator directly, the boat's over the link:
+//!
+//! ```
+//! use mpcgen_runtime::estimation::sensors::{
+//!     BoatMeasurement, BoatSensorConfig, DroneSensorConfig,
+//! };
+//! use mpcgen_runtime::sim::*;
+//!
+//! let seed = 7;
+//! let mut world = World::new(WorldConfig {
+//!     seed,
+//!     wind: WindConfig::steady(5.0, 0.0).with_gusts(1.0, 2.0),
+//!     deck: DeckMotion::heave_only(Waves::paper_landing()),
+//!     ..WorldConfig::default()
+//! })?;
+//! let mut drone_sensors =
+//!     DroneSensors::new(DroneSensorConfig::default(), derive_seed(seed, streams::DRONE_SENSORS))?;
+//! let mut boat_sensors = BoatSensors::new(
+//!     BoatSensorConfig::default(),
+//!     DeckSensorConfig::default(),
+//!     derive_seed(seed, streams::BOAT_SENSORS),
+//! )?;
+//! let mut to_drone: Link<BoatMeasurement> =
+//!     Link::new(LinkConfig::default(), derive_seed(seed, streams::LINK_BOAT_TO_DRONE))?;
+//! let (mut drone_cmd, mut boat_cmd) = (DroneCommand::HOVER, BoatCommand::default());
+//! for k in 1..=200 * 5 {
+//!     let truth = *world.step(&drone_cmd, &boat_cmd);
+//!     for m in drone_sensors.sample_truth(&truth).iter() {
+//!         let _ = m; // estimator.push_drone(m)
+//!     }
+//!     for m in boat_sensors.sample_truth(&truth).iter() {
+//!         to_drone.send(truth.t, m);
+//!     }
+//!     while let Some(d) = to_drone.poll(truth.t) {
+//!         let _ = d.payload; // estimator.push_boat(d.payload)
+//!     }
+//!     if k % 20 == 0 {
+//!         // the controller's 10 Hz step: estimate, solve, command
+//!         drone_cmd = DroneCommand { theta: 0.05, ..DroneCommand::HOVER };
+//!         boat_cmd = BoatCommand { thrust: 0.5, yaw_rate: 0.0 };
+//!     }
+//! }
+//! assert!((world.time() - 5.0).abs() < 1e-9);
+//! # Ok::<(), mpcgen_runtime::estimation::ConfigError>(())
+//! ```
 
 use nalgebra::SVector;
 
