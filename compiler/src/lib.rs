@@ -14,6 +14,9 @@
 //! }
 //! ```
 #![warn(missing_docs)]
+// A `SpecError` carries its source file for miette; errors are built rarely, off any hot path,
+// so the size of `Result<_, SpecError>` does not matter.
+#![allow(clippy::result_large_err)]
 
 pub mod check;
 pub mod diagnostic;

@@ -60,6 +60,42 @@ pub fn check_linear(c: &mut Checker<'_>, p: &Problem) {
             )
         })
         .collect();
+    let online2: Vec<f64> = p.online.iter().map(|v| sample(&mut rng, v)).collect();
+    for (i, d) in p.dynamics.iter().enumerate() {
+        let at = |o: &[f64]| {
+            gradient_xu(
+                &d.expr,
+                Point {
+                    x: &points[0].0,
+                    u: &points[0].1,
+                    p: o,
+                },
+            )
+        };
+        let (g1, g2) = (at(&online), at(&online2));
+        if let Some(j) = (0..g1.len())
+            .find(|&j| (g1[j] - g2[j]).abs() > 1e-9 * (1.0 + g1[j].abs().max(g2[j].abs())))
+        {
+            let var = p
+                .states
+                .iter()
+                .chain(&p.inputs)
+                .nth(j)
+                .map_or("?", |v| v.name.as_str());
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::NotLinear,
+                    d.span,
+                    format!(
+                        "problem `{}` is linear, but the coefficient of `{var}` in the dynamics of `{}` depends on online parameters",
+                        p.name, p.states[i].name
+                    ),
+                )
+                .label("this coefficient must be fixed at generation time")
+                .help("a linear problem's A and B are discretised when the crate is generated; online parameters may only enter additively, or declare the problem `kind: nonlinear`"),
+            );
+        }
+    }
     let mut exprs: Vec<(&Located, String)> = Vec::new();
     for (i, d) in p.dynamics.iter().enumerate() {
         exprs.push((d, format!("the dynamics of `{}`", p.states[i].name)));

@@ -3,6 +3,7 @@
 //! Output is deterministic: the same spec bytes give the same crate bytes. `write_crate` writes only
 //! inside `out_dir/<spec name>/` and refuses to overwrite a folder mpcgen did not generate.
 
+pub mod discretise;
 pub mod rust_expr;
 pub mod views;
 
@@ -24,6 +25,7 @@ struct CargoToml<'a> {
     header: &'a str,
     package: &'a str,
     spec_file: &'a str,
+    benches: Vec<String>,
 }
 
 #[derive(Template)]
@@ -45,6 +47,58 @@ struct ParamsRs<'a> {
 #[derive(Template)]
 #[template(path = "support.rs.txt", escape = "none")]
 struct SupportRs;
+
+#[derive(Template)]
+#[template(path = "qp.rs.txt", escape = "none")]
+struct QpRs;
+
+#[derive(Template)]
+#[template(path = "qp_json.rs.txt", escape = "none")]
+struct QpJsonRs;
+
+#[derive(Template)]
+#[template(path = "linearise.rs.txt", escape = "none")]
+struct LineariseRs<'a> {
+    name: &'a str,
+}
+
+#[derive(Template)]
+#[template(path = "solver.rs.txt", escape = "none")]
+struct SolverRs<'a> {
+    name: &'a str,
+    krate: &'a str,
+    discretisation: &'a str,
+    ad: &'a str,
+    bd: &'a str,
+    ed: &'a str,
+}
+
+#[derive(Template)]
+#[template(path = "reference.rs.txt", escape = "none")]
+struct ReferenceRs<'a> {
+    name: &'a str,
+}
+
+#[derive(Template)]
+#[template(path = "golden.rs.txt", escape = "none")]
+struct GoldenRs<'a> {
+    name: &'a str,
+    krate: &'a str,
+}
+
+#[derive(Template)]
+#[template(path = "alloc.rs.txt", escape = "none")]
+struct AllocRs<'a> {
+    name: &'a str,
+    krate: &'a str,
+}
+
+#[derive(Template)]
+#[template(path = "bench.rs.txt", escape = "none")]
+struct BenchRs<'a> {
+    name: &'a str,
+    krate: &'a str,
+}
 
 #[derive(Template)]
 #[template(path = "problem.rs.txt", escape = "none")]
@@ -91,12 +145,26 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             contents: format!("{rs_header}\n{}", prettyplease::unparse(&file)),
         })
     };
+    // Hand-written templates keep their layout and comments; they are only checked to parse.
+    let verbatim = |path: &str, code: String| -> Result<GeneratedFile, SpecError> {
+        syn::parse_file(&code).map_err(|e| internal(format!("{path}: {e}")))?;
+        Ok(GeneratedFile {
+            path: path.to_string(),
+            contents: format!("{rs_header}\n{}\n", code.trim()),
+        })
+    };
     let mut files = vec![GeneratedFile {
         path: "Cargo.toml".into(),
         contents: CargoToml {
             header: &view.prov.header("#"),
             package: &view.package,
             spec_file: &view.prov.spec_file,
+            benches: view
+                .problems
+                .iter()
+                .filter(|p| p.linear)
+                .map(|p| format!("solve_{}", p.module))
+                .collect(),
         }
         .render()
         .map_err(|e| internal(e.to_string()))?,
@@ -124,11 +192,54 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         "src/support.rs",
         SupportRs.render().map_err(|e| internal(e.to_string()))?,
     )?);
+    files.push(verbatim(
+        "src/qp.rs",
+        QpRs.render().map_err(|e| internal(e.to_string()))?,
+    )?);
+    files.push(verbatim(
+        "src/qp_json.rs",
+        QpJsonRs.render().map_err(|e| internal(e.to_string()))?,
+    )?);
+    let krate = view.package.replace('-', "_");
     for p in &view.problems {
         let code = ProblemRs { p }
             .render()
             .map_err(|e| internal(e.to_string()))?;
         files.push(rust(&format!("src/{}.rs", p.module), code)?);
+        let code = LineariseRs { name: &p.module }
+            .render()
+            .map_err(|e| internal(e.to_string()))?;
+        files.push(verbatim(&format!("src/{}/linearise.rs", p.module), code)?);
+        if let Some(d) = &p.discretisation {
+            let code = SolverRs {
+                name: &p.module,
+                krate: &krate,
+                discretisation: &d.how,
+                ad: &d.ad,
+                bd: &d.bd,
+                ed: &d.ed,
+            }
+            .render()
+            .map_err(|e| internal(e.to_string()))?;
+            files.push(verbatim(&format!("src/{}/solver.rs", p.module), code)?);
+            let (name, krate) = (p.module.as_str(), krate.as_str());
+            let code = ReferenceRs { name }
+                .render()
+                .map_err(|e| internal(e.to_string()))?;
+            files.push(verbatim(&format!("src/{name}/reference.rs"), code)?);
+            let code = GoldenRs { name, krate }
+                .render()
+                .map_err(|e| internal(e.to_string()))?;
+            files.push(verbatim(&format!("tests/golden_{name}.rs"), code)?);
+            let code = AllocRs { name, krate }
+                .render()
+                .map_err(|e| internal(e.to_string()))?;
+            files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
+            let code = BenchRs { name, krate }
+                .render()
+                .map_err(|e| internal(e.to_string()))?;
+            files.push(verbatim(&format!("benches/solve_{name}.rs"), code)?);
+        }
     }
     Ok(files)
 }
@@ -171,28 +282,52 @@ pub fn write_crate(c: &Compiled, out_dir: &Path) -> Result<PathBuf, Diagnostics>
             }
         }
     }
-    let src_dir = dir.join("src");
-    std::fs::create_dir_all(&src_dir).map_err(|e| io("create", &src_dir, e))?;
-    if let Ok(entries) = std::fs::read_dir(&src_dir) {
-        for e in entries.flatten() {
-            let p = e.path();
-            let rel = format!("src/{}", e.file_name().to_string_lossy());
-            let ours = std::fs::read_to_string(&p).is_ok_and(|t| {
-                t.lines()
-                    .next()
-                    .is_some_and(|l| l.contains(GENERATED_MARKER))
-            });
-            if ours && !files.iter().any(|f| f.path == rel) {
-                std::fs::remove_file(&p).map_err(|err| io("remove stale", &p, err))?;
-            }
+    std::fs::create_dir_all(&dir).map_err(|e| io("create", &dir, e))?;
+    let mut stale = Vec::new();
+    generated_files(&dir, &dir, &mut stale);
+    for rel in stale {
+        if !files.iter().any(|f| f.path == rel) {
+            let p = dir.join(&rel);
+            std::fs::remove_file(&p).map_err(|err| io("remove stale", &p, err))?;
         }
     }
     for f in &files {
         let path = dir.join(&f.path);
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| io("create", parent, e))?;
+        }
         let unchanged = std::fs::read_to_string(&path).is_ok_and(|old| old == f.contents);
         if !unchanged {
             std::fs::write(&path, &f.contents).map_err(|e| io("write", &path, e))?;
         }
     }
     Ok(dir)
+}
+
+/// The `/`-separated paths, relative to `root`, of the files under `dir` that carry the
+/// generated marker in their first line (the build folder `target/` is skipped).
+fn generated_files(root: &Path, dir: &Path, out: &mut Vec<String>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = entries.flatten().map(|e| e.path()).collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            if p.file_name().is_some_and(|n| n != "target") {
+                generated_files(root, &p, out);
+            }
+        } else if std::fs::read_to_string(&p).is_ok_and(|t| {
+            t.lines()
+                .next()
+                .is_some_and(|l| l.contains(GENERATED_MARKER))
+        }) && let Ok(rel) = p.strip_prefix(root)
+        {
+            let parts: Vec<String> = rel
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect();
+            out.push(parts.join("/"));
+        }
+    }
 }

@@ -109,6 +109,22 @@ pub struct ProblemView {
     pub rk4: bool,
     /// Whether the problem's models are discrete.
     pub discrete: bool,
+    /// Whether the problem is linear (it gets the interior-point `solver` module).
+    pub linear: bool,
+    /// For linear problems: A_d, B_d, E_d as Rust literals, and how they were obtained.
+    pub discretisation: Option<DiscreteView>,
+}
+
+/// The discretisation of a linear problem, as Rust literals.
+pub struct DiscreteView {
+    /// A_d.
+    pub ad: String,
+    /// B_d.
+    pub bd: String,
+    /// E_d.
+    pub ed: String,
+    /// How: "exact zero-order hold" or "discrete-time model".
+    pub how: String,
 }
 
 /// The whole crate.
@@ -377,6 +393,40 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
+    ));
+
+    let online_bound = |b: &Option<Located>, inf: f64| {
+        b.as_ref()
+            .filter(|l| l.expr.is_constant())
+            .map_or(inf, |l| crate::expr::eval::eval_const(&l.expr))
+    };
+    for (name, doc, inf) in [
+        (
+            "ONLINE_LOWER",
+            "Constant lower bound of each online parameter (−∞ if none or not constant).",
+            f64::NEG_INFINITY,
+        ),
+        (
+            "ONLINE_UPPER",
+            "Constant upper bound of each online parameter (+∞ if none or not constant).",
+            f64::INFINITY,
+        ),
+    ] {
+        let vals: Vec<String> = p
+            .online
+            .iter()
+            .map(|v| {
+                let b = if inf < 0.0 { &v.lower } else { &v.upper };
+                f64_literal(online_bound(b, inf))
+            })
+            .collect();
+        consts.push(c(doc, name, "[f64; NP]", format!("[{}]", vals.join(", "))));
+    }
+    consts.push(c(
+        "Whether the models are discrete-time (`dynamics` is the next state).",
+        "DISCRETE",
+        "bool",
+        (p.time == TimeKind::Discrete).to_string(),
     ));
 
     let mut functions = Vec::new();
@@ -704,6 +754,17 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
         bounds,
         rk4: matches!(p.integrator, Integrator::Rk4 { .. }),
         discrete: p.time == TimeKind::Discrete,
+        linear: p.kind == ir::ProblemKind::Linear,
+        discretisation: super::discretise::discretise(p).map(|d| DiscreteView {
+            ad: matrix_literal(&d.a),
+            bd: matrix_literal(&d.b),
+            ed: matrix_literal(&d.e),
+            how: if p.integrator == Integrator::Discrete {
+                "discrete-time model".into()
+            } else {
+                "exact zero-order hold by the matrix exponential".into()
+            },
+        }),
     }
 }
 

@@ -275,16 +275,14 @@ impl Parser {
                 kind: ExprKind::Number(v),
                 span: t.span,
             }),
+            // Depth is counted in `unary`, which every nested operand passes through.
             Tok::Op('(') => {
-                self.enter(t.span)?;
                 let e = self.additive()?;
                 self.expect(')')?;
-                self.depth -= 1;
                 Ok(e)
             }
             Tok::Ident(name) => {
                 if self.eat('(') {
-                    self.enter(t.span)?;
                     let mut args = Vec::new();
                     if !self.eat(')') {
                         loop {
@@ -295,7 +293,6 @@ impl Parser {
                             self.expect(',')?;
                         }
                     }
-                    self.depth -= 1;
                     let end = self.toks[self.pos.saturating_sub(1)].span;
                     return Ok(Expr {
                         kind: ExprKind::Call {

@@ -6,6 +6,7 @@
 //! Spec SHA-256: `ca39b7f30b8bd6e3e18b8820663b7987c213f0dd8e35d39791ca0de317df2102`.
 #![warn(missing_docs)]
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
+#![allow(clippy::needless_range_loop, clippy::reversed_empty_ranges)]
 /// Version of mpcgen that generated this crate.
 pub const MPCGEN_VERSION: &str = "0.1.0";
 /// File name of the spec this crate was generated from.
@@ -16,5 +17,9 @@ pub const SPEC_SHA256: &str = "ca39b7f30b8bd6e3e18b8820663b7987c213f0dd8e35d3979
 pub mod params;
 #[rustfmt::skip]
 pub mod support;
+#[rustfmt::skip]
+pub mod qp;
+#[rustfmt::skip]
+pub mod qp_json;
 #[rustfmt::skip]
 pub mod regulator;

@@ -29,6 +29,12 @@ pub const INPUT_NAMES: [&str; NU] = ["a"];
 pub const ONLINE_NAMES: [&str; NP] = ["p_ref"];
 /// Default value of each online parameter.
 pub const ONLINE_DEFAULTS: [f64; NP] = [0.0];
+/// Constant lower bound of each online parameter (−∞ if none or not constant).
+pub const ONLINE_LOWER: [f64; NP] = [-5.0];
+/// Constant upper bound of each online parameter (+∞ if none or not constant).
+pub const ONLINE_UPPER: [f64; NP] = [5.0];
+/// Whether the models are discrete-time (`dynamics` is the next state).
+pub const DISCRETE: bool = true;
 /// Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.
 pub const STATE_SOFT: [(f64, f64); NX] = [(0.0, 0.0), (100.0, 10.0)];
 /// Number of stage cost residuals.
@@ -192,3 +198,10 @@ pub fn step<D: DualNum<Primitive = f64> + Copy>(
 ) -> [D; NX] {
     dynamics(x, u, p)
 }
+#[rustfmt::skip]
+pub mod linearise;
+#[rustfmt::skip]
+pub mod solver;
+#[cfg(feature = "reference")]
+#[rustfmt::skip]
+pub mod reference;

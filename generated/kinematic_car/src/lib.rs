@@ -6,6 +6,7 @@
 //! Spec SHA-256: `b179679aa76bab2a0b279220eafedc8e78f50d59e4ab15a4c7f2865384875bd7`.
 #![warn(missing_docs)]
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
+#![allow(clippy::needless_range_loop, clippy::reversed_empty_ranges)]
 /// Version of mpcgen that generated this crate.
 pub const MPCGEN_VERSION: &str = "0.1.0";
 /// File name of the spec this crate was generated from.
@@ -16,5 +17,9 @@ pub const SPEC_SHA256: &str = "b179679aa76bab2a0b279220eafedc8e78f50d59e4ab15a4c
 pub mod params;
 #[rustfmt::skip]
 pub mod support;
+#[rustfmt::skip]
+pub mod qp;
+#[rustfmt::skip]
+pub mod qp_json;
 #[rustfmt::skip]
 pub mod tracking;

@@ -31,6 +31,12 @@ pub const INPUT_NAMES: [&str; NU] = ["acc", "delta"];
 pub const ONLINE_NAMES: [&str; NP] = ["x_ref", "y_ref", "v_ref"];
 /// Default value of each online parameter.
 pub const ONLINE_DEFAULTS: [f64; NP] = [0.0, 0.0, 0.0];
+/// Constant lower bound of each online parameter (−∞ if none or not constant).
+pub const ONLINE_LOWER: [f64; NP] = [-50.0, -50.0, 0.0];
+/// Constant upper bound of each online parameter (+∞ if none or not constant).
+pub const ONLINE_UPPER: [f64; NP] = [50.0, 50.0, 20.0];
+/// Whether the models are discrete-time (`dynamics` is the next state).
+pub const DISCRETE: bool = false;
 /// Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.
 pub const STATE_SOFT: [(f64, f64); NX] = [
     (0.0, 0.0),
@@ -242,3 +248,5 @@ fn axpy<D: DualNum<Primitive = f64> + Copy>(
     }
     y
 }
+#[rustfmt::skip]
+pub mod linearise;

@@ -63,6 +63,12 @@ pub const ONLINE_NAMES: [&str; NP] = [
 ];
 /// Default value of each online parameter.
 pub const ONLINE_DEFAULTS: [f64; NP] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+/// Constant lower bound of each online parameter (−∞ if none or not constant).
+pub const ONLINE_LOWER: [f64; NP] = [-5.0, -5.0, -1.0, -1.0, 0.0, -3.14];
+/// Constant upper bound of each online parameter (+∞ if none or not constant).
+pub const ONLINE_UPPER: [f64; NP] = [5.0, 5.0, 1.0, 1.0, 10.0, 3.14];
+/// Whether the models are discrete-time (`dynamics` is the next state).
+pub const DISCRETE: bool = false;
 /// Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.
 pub const STATE_SOFT: [(f64, f64); NX] = [
     (0.0, 0.0),
@@ -416,3 +422,5 @@ fn axpy<D: DualNum<Primitive = f64> + Copy>(
     }
     y
 }
+#[rustfmt::skip]
+pub mod linearise;

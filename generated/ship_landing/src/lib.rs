@@ -8,6 +8,7 @@
 //! Spec SHA-256: `25bed499c2ad6ab5ff3ee2cad8c40de7af5ee4c556b193ea99b54a81488bc578`.
 #![warn(missing_docs)]
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
+#![allow(clippy::needless_range_loop, clippy::reversed_empty_ranges)]
 /// Version of mpcgen that generated this crate.
 pub const MPCGEN_VERSION: &str = "0.1.0";
 /// File name of the spec this crate was generated from.
@@ -18,6 +19,10 @@ pub const SPEC_SHA256: &str = "25bed499c2ad6ab5ff3ee2cad8c40de7af5ee4c556b193ea9
 pub mod params;
 #[rustfmt::skip]
 pub mod support;
+#[rustfmt::skip]
+pub mod qp;
+#[rustfmt::skip]
+pub mod qp_json;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

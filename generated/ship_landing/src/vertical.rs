@@ -31,6 +31,12 @@ pub const INPUT_NAMES: [&str; NU] = ["w_cmd"];
 pub const ONLINE_NAMES: [&str; NP] = ["h_deck", "w_deck", "d", "b1", "b2"];
 /// Default value of each online parameter.
 pub const ONLINE_DEFAULTS: [f64; NP] = [0.0, 0.0, 0.0, 0.0, 0.0];
+/// Constant lower bound of each online parameter (−∞ if none or not constant).
+pub const ONLINE_LOWER: [f64; NP] = [-1.0, -1.0, 0.0, 0.0, 0.0];
+/// Constant upper bound of each online parameter (+∞ if none or not constant).
+pub const ONLINE_UPPER: [f64; NP] = [1.0, 1.0, 30.0, 1.0, 1.0];
+/// Whether the models are discrete-time (`dynamics` is the next state).
+pub const DISCRETE: bool = false;
 /// Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.
 pub const STATE_SOFT: [(f64, f64); NX] = [(0.0, 0.0), (0.0, 0.0)];
 /// Number of stage cost residuals.
@@ -197,3 +203,10 @@ pub fn path_bounds(_p: &[f64; NP]) -> [(f64, f64); NC_PATH] {
 pub fn terminal_bounds(_p: &[f64; NP]) -> [(f64, f64); NC_TERMINAL] {
     []
 }
+#[rustfmt::skip]
+pub mod linearise;
+#[rustfmt::skip]
+pub mod solver;
+#[cfg(feature = "reference")]
+#[rustfmt::skip]
+pub mod reference;
