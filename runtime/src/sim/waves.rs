@@ -95,6 +95,53 @@ impl Waves {
         Self::single(7.0, 0.5, 0.0).expect("valid constants")
     }
 
+    /// An irregular sea: `n` sinusoids (at most [`MAX_WAVE_COMPONENTS`]) sampling the
+    /// Pierson–Moskowitz spectrum of significant wave height `hs` (m) and peak period `tp` (s),
+    ///
+    /// ```text
+    /// S(ω) = 5/16 · hs² ω_p⁴ ω⁻⁵ exp(−5/4 (ω_p/ω)⁴),   ω_p = 2π/tp,
+    /// ```
+    ///
+    /// on `n` equal bins of `[0.6 ω_p, 2.5 ω_p]` (97 % of the spectrum's energy), each
+    /// with amplitude `sqrt(2 S(ω_i) Δω)` and a phase drawn uniformly from `seed`. The deck is
+    /// taken to follow the sea surface (a boat short against the waves).
+    pub fn pierson_moskowitz(hs: f64, tp: f64, n: usize, seed: u64) -> Result<Self, ConfigError> {
+        use rand::{Rng, SeedableRng};
+        check_positive("hs", hs)?;
+        check_positive("tp", tp)?;
+        if n == 0 || n > MAX_WAVE_COMPONENTS {
+            return Err(ConfigError::Inconsistent {
+                field: "n",
+                reason: "between 1 and MAX_WAVE_COMPONENTS sinusoids",
+            });
+        }
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        let wp = TAU / tp;
+        let (lo, hi) = (0.6 * wp, 2.5 * wp);
+        let dw = (hi - lo) / n as f64;
+        let mut w = Self::calm();
+        for (i, c) in w.components.iter_mut().take(n).enumerate() {
+            let om = lo + (i as f64 + 0.5) * dw;
+            let spectrum =
+                5.0 / 16.0 * hs * hs * wp.powi(4) / om.powi(5) * (-1.25 * (wp / om).powi(4)).exp();
+            *c = WaveComponent {
+                amplitude: (2.0 * spectrum * dw).sqrt(),
+                frequency_hz: om / TAU,
+                phase: rng.random::<f64>() * TAU,
+            };
+        }
+        w.len = n;
+        Ok(w)
+    }
+
+    /// Variance of the signal over a long time, `Σ A_j² / 2` (distinct frequencies).
+    pub fn variance(&self) -> f64 {
+        self.components()
+            .iter()
+            .map(|c| 0.5 * c.amplitude * c.amplitude)
+            .sum()
+    }
+
     /// A sum of the given sinusoids (at most [`MAX_WAVE_COMPONENTS`]).
     pub fn new(components: &[WaveComponent]) -> Result<Self, ConfigError> {
         if components.len() > MAX_WAVE_COMPONENTS {
@@ -230,6 +277,65 @@ mod tests {
             let s = w.sample(0.13 * k as f64);
             assert!((s.accel + om * om * s.value).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn irregular_sea_has_its_significant_height_and_peak() {
+        let (hs, tp) = (1.2, 8.0);
+        let sea = Waves::pierson_moskowitz(hs, tp, MAX_WAVE_COMPONENTS, 3).unwrap();
+        assert_eq!(sea.components().len(), MAX_WAVE_COMPONENTS);
+        // energy in [0.6, 2.5] ω_p of the PM spectrum by fine quadrature, against its closed-form
+        // cumulative distribution exp(−5/4 (ω_p/ω)⁴): 0.968
+        let wp = TAU / tp;
+        let s = |w: f64| {
+            5.0 / 16.0 * hs * hs * wp.powi(4) / w.powi(5) * (-1.25 * (wp / w).powi(4)).exp()
+        };
+        let m = 100_000;
+        let (lo, hi) = (0.6 * wp, 2.5 * wp);
+        let band: f64 = (0..m)
+            .map(|i| s(lo + (i as f64 + 0.5) * (hi - lo) / m as f64) * (hi - lo) / m as f64)
+            .sum();
+        let total = hs * hs / 16.0;
+        let cdf = |r: f64| (-1.25 / r.powi(4)).exp();
+        assert!(
+            (band / total - (cdf(2.5) - cdf(0.6))).abs() < 1e-6,
+            "{}",
+            band / total
+        );
+        // the 8-bin midpoint rule reproduces the band's energy within 3 %
+        assert!(
+            (sea.variance() / band - 1.0).abs() < 0.03,
+            "{}",
+            sea.variance() / band
+        );
+        // time-averaged variance of the signal matches Σ A²/2
+        let n = 400_000;
+        let var = (0..n)
+            .map(|k| sea.height(k as f64 * 0.01).powi(2))
+            .sum::<f64>()
+            / n as f64;
+        assert!(
+            (var / sea.variance() - 1.0).abs() < 0.05,
+            "{}",
+            var / sea.variance()
+        );
+        // the largest component sits near the peak frequency
+        let peak = sea
+            .components()
+            .iter()
+            .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+            .unwrap();
+        assert!((peak.frequency_hz * tp - 1.0).abs() < 0.2);
+        // seeded phases
+        assert_eq!(
+            sea,
+            Waves::pierson_moskowitz(hs, tp, MAX_WAVE_COMPONENTS, 3).unwrap()
+        );
+        assert_ne!(
+            sea,
+            Waves::pierson_moskowitz(hs, tp, MAX_WAVE_COMPONENTS, 4).unwrap()
+        );
+        assert!(Waves::pierson_moskowitz(hs, tp, 0, 3).is_err());
     }
 
     #[test]
