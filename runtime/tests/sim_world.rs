@@ -340,3 +340,37 @@ fn many_times_faster_than_real_time() {
     // ample margin for a loaded, shared machine
     assert!(factor > 100.0, "only {factor:.0}× real time");
 }
+
+#[test]
+fn a_pitched_deck_is_met_where_the_drone_is() {
+    // pitch ≈ 0.1 rad held for the test (a very slow sinusoid at its crest): the bow side of the
+    // platform, 0.9 m forward, is 0.9·sin 0.1 ≈ 0.09 m lower than the centre
+    let mut cfg = above_platform(1.0, Waves::calm());
+    cfg.deck.pitch = Waves::single(10_000.0, 0.1, std::f64::consts::FRAC_PI_2).unwrap();
+    cfg.drone_initial[didx::X] = 0.9;
+    cfg.drone_initial[didx::Y] = 0.0;
+    let mut w = World::new(cfg).unwrap();
+    let descend = DroneCommand {
+        theta: cruise_pitch() / 1.02,
+        w: -0.3,
+        ..DroneCommand::HOVER
+    };
+    let mut lowest_flying: f64 = f64::INFINITY;
+    while w.touchdown().is_none() && w.time() < 20.0 {
+        let t = *w.step(&descend, &CRUISE);
+        if t.drone_mode == DroneMode::Flying {
+            lowest_flying = lowest_flying.min(t.height_above_deck());
+        }
+    }
+    let td = *w.touchdown().expect("touched down");
+    let t = w.truth();
+    let local_drop = td.deck_position.x * 0.1f64.sin();
+    // the drone went below the centre's height before it met the deck under it
+    assert!(lowest_flying < -0.8 * local_drop, "lowest {lowest_flying}");
+    assert!(
+        (t.height_above_deck() + local_drop).abs() < 2e-3,
+        "{}",
+        t.height_above_deck()
+    );
+    assert!(td.on_platform);
+}
