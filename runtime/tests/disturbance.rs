@@ -96,11 +96,12 @@ fn drone_vertical_disturbance_step_is_estimated() {
 /// 0.5 m/s² and period 60 s. Bounds, after the first 5 s: RMS error of the horizontal
 /// disturbance below 0.05 m/s² (5 % of the peak) and largest error below 0.15 m/s².
 ///
-/// The estimate is noise-limited, not lag-limited: the filter's steady-state σ of each
+/// The bound sits close to what the sensors allow. The filter's steady-state σ of each
 /// horizontal component is 0.033 m/s² (random-walk density 1e-3 m²/s⁵, chosen for the 6 s wind
-/// step above), so the largest of ~10⁴ correlated samples of a 2-D error norm lies near
-/// 3.5 σ ≈ 0.11 m/s². A filter that did not track (no or a frozen disturbance state) would
-/// have an RMS error of ~0.5 m/s².
+/// step above), i.e. an RMS of ≈ 0.047 m/s² for the 2-D error from noise alone; a smaller
+/// density lags instead (measured RMS 0.064, 0.050 and 0.047 m/s² at 3e-4, 1e-3 and
+/// 3e-3 m²/s⁵). A filter without a disturbance state (estimate frozen at zero) would have an
+/// RMS error of ≈ 0.85 m/s², the RMS of the wind itself.
 #[test]
 fn drone_wind_estimate_tracks_a_slow_change() {
     let model = DroneModel::default();
