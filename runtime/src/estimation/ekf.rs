@@ -103,7 +103,8 @@ fn ln_chi2_density(m: usize, x: f64) -> f64 {
 /// `sigma²`. Solved by Newton's method on `ln Q(x) = ln p` (the chi-square survival function
 /// is log-concave for `m ≥ 2`, so the iteration converges monotonically after one step); this
 /// costs a few microseconds, so filters compute their thresholds once, in an
-/// [`InnovationGate`]. An infinite `sigma` disables the gate.
+/// [`InnovationGate`]. An infinite `sigma` disables the gate; a NaN or non-positive one gives
+/// 0, which rejects every measurement ([`FilterConfig`](super::FilterConfig) refuses both).
 pub fn chi_square_gate(m: usize, sigma: f64) -> f64 {
     if sigma.is_infinite() && sigma > 0.0 {
         return f64::INFINITY;
