@@ -249,6 +249,7 @@ pub struct Ipm<const NX: usize, const NU: usize, const NC: usize, const N: usize
     /// Condensed normal matrix, then its Cholesky factor (lower triangle).
     h: [[f64; NZ]; NZ],
     hdiag: [f64; NZ],
+    refine: bool,
     scratch: [[f64; NU]; N],
     rd: [[f64; NU]; N],
     rhs: [[f64; NU]; N],
@@ -291,6 +292,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             steps_n: [[SideStep::default(); 2]; NC],
             h: [[0.0; NZ]; NZ],
             hdiag: [0.0; NZ],
+            refine: false,
             scratch: [[0.0; NU]; N],
             rd: [[0.0; NU]; N],
             rhs: [[0.0; NU]; N],
@@ -312,7 +314,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
         // SAFETY: every field is an array of `f64`, of `Side`/`SideStep` (structs of `f64` and
-        // `bool`), or a `usize`; the all-zero bit pattern is valid for each (0.0, false, 0).
+        // `bool`), a `bool` or a `usize`; the all-zero bit pattern is valid for each (0.0, false, 0).
         unsafe { Box::<Self>::new_zeroed().assume_init() }
     }
 
@@ -435,10 +437,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             // Normal matrix and factorisation (shared by predictor and corrector).
             self.weights(qp);
             self.normal_matrix(qp, settings.regularisation);
-            if !cholesky(&mut self.h, &mut self.hdiag) {
-                status = QpStatus::NumericalFailure;
-                self.iterations = it;
-                break;
+            match cholesky(&mut self.h, &mut self.hdiag) {
+                Some(floored) => self.refine = floored,
+                None => {
+                    status = QpStatus::NumericalFailure;
+                    self.iterations = it;
+                    break;
+                }
             }
             // Predictor (affine scaling).
             self.direction(qp, |s, _| s.lambda * s.t, |s, _| s.lambda2 * s.t2);
@@ -785,7 +790,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 self.rhs[k][i] = -self.rd[k][i] - cg[k][i];
             }
         }
-        solve_refined(&self.h, &self.hdiag, &self.rhs, &mut self.du, &mut self.scratch);
+        let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
+        solve_refined(&self.h, &self.hdiag, &self.rhs, &mut self.du, &mut self.scratch, steps);
         // Δx by the linear part of the dynamics, then every side's step.
         let mut prev = [0.0; NX];
         for k in 0..N {
@@ -1137,7 +1143,8 @@ fn max_abs_gradient<const NX: usize, const NU: usize, const NC: usize, const N: 
 /// matrix and `diag` receives its diagonal, for iterative refinement. A pivot that rounding has
 /// pushed below a small floor (relative to its own diagonal entry: all its digits cancelled) is
 /// raised to the floor (dynamic regularisation); false if the matrix is not finite.
-fn cholesky<const NZ: usize>(h: &mut [[f64; NZ]; NZ], diag: &mut [f64; NZ]) -> bool {
+fn cholesky<const NZ: usize>(h: &mut [[f64; NZ]; NZ], diag: &mut [f64; NZ]) -> Option<bool> {
+    let mut floored = false;
     for j in 0..NZ {
         diag[j] = h[j][j];
     }
@@ -1148,8 +1155,9 @@ fn cholesky<const NZ: usize>(h: &mut [[f64; NZ]; NZ], diag: &mut [f64; NZ]) -> b
             d -= h[j][k] * h[j][k];
         }
         if !d.is_finite() {
-            return false;
+            return None;
         }
+        floored |= d < floor;
         let d = d.max(floor).sqrt();
         h[j][j] = d;
         for i in j + 1..NZ {
@@ -1160,13 +1168,13 @@ fn cholesky<const NZ: usize>(h: &mut [[f64; NZ]; NZ], diag: &mut [f64; NZ]) -> b
             h[i][j] = v / d;
         }
     }
-    true
+    Some(floored)
 }
 
 /// Relative floor of the pivots of the Cholesky factorisation.
 const PIVOT_FLOOR: f64 = 1e-14;
 
-/// Steps of iterative refinement after each solve with the factor.
+/// Steps of iterative refinement after each solve with a factor whose pivots were raised.
 const REFINEMENT_STEPS: usize = 2;
 
 /// Solves H z = b by the factor in `l` and refines the solution against H (its strict upper
@@ -1177,11 +1185,12 @@ fn solve_refined<const NZ: usize, const NU: usize, const N: usize>(
     b: &[[f64; NU]; N],
     z: &mut [[f64; NU]; N],
     r: &mut [[f64; NU]; N],
+    steps: usize,
 ) {
     *z = *b;
     cholesky_solve(l, z);
     let at = |v: &[[f64; NU]; N], i: usize| v[i / NU][i % NU];
-    for _ in 0..REFINEMENT_STEPS {
+    for _ in 0..steps {
         for i in 0..NZ {
             let mut hz = diag[i] * at(z, i);
             for k in 0..i {
