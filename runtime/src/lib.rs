@@ -6,4 +6,5 @@
 #![warn(missing_docs)]
 
 pub mod estimation;
+pub mod landing;
 pub mod sim;

@@ -1,0 +1,355 @@
+//! Configuration of the landing controller: the safety region, the touchdown constraint, the
+//! feasible landing set, the go-around and the command limits. Every number is a field, so a
+//! flight binary or a scenario file sets them (the defaults are those of
+//! `shared/notes/landing-problem.md` and the flagship spec).
+
+use crate::estimation::error::ConfigError;
+
+/// The safety region of Eq. 10–11 in the horizontal distance `d ≥ 0` and the height above the
+/// deck `Δh`: outside the landing set the drone stays above `h_safe` (the floor); inside it,
+/// above the cone through `(d_land, 0)` and `(d_safe, h_safe)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyRegion {
+    /// Distance at which the cone meets the deck (m).
+    pub d_land: f64,
+    /// Distance at which the cone reaches `h_safe` (m).
+    pub d_safe: f64,
+    /// Safe height above the deck outside the landing set (m).
+    pub h_safe: f64,
+}
+
+impl Default for SafetyRegion {
+    fn default() -> Self {
+        Self {
+            d_land: 0.5,
+            d_safe: 2.0,
+            h_safe: 2.5,
+        }
+    }
+}
+
+impl SafetyRegion {
+    /// Height of the cone at distance `d`, `h_safe (d − d_land) / (d_safe − d_land)`.
+    pub fn cone_height(&self, d: f64) -> f64 {
+        self.h_safe * (d - self.d_land) / (self.d_safe - self.d_land)
+    }
+
+    /// The lowest height above the deck inside the region at distance `d`: the region is the
+    /// union of the floor (`Δh ≥ h_safe`) and the cone, so this is
+    /// `max(0, min(h_safe, cone(d)))`.
+    pub fn min_height(&self, d: f64) -> f64 {
+        self.cone_height(d).min(self.h_safe).max(0.0)
+    }
+
+    /// Whether `(d, Δh)` lies in the region, with `tolerance` (m) on the height.
+    pub fn contains(&self, d: f64, dh: f64, tolerance: f64) -> bool {
+        dh >= self.min_height(d) - tolerance
+    }
+}
+
+/// The touchdown-velocity constraint of Section III.D on the vertical velocity relative to the
+/// deck: `w_rel ≥ w_min` and `w_rel ≥ k₁ Δh − w_min,land`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TouchdownLimit {
+    /// Lowest relative vertical velocity (m/s, negative).
+    pub w_min: f64,
+    /// Slope k₁ of the height-dependent limit (1/s, negative).
+    pub k1: f64,
+    /// Sink rate allowed at the deck (m/s, positive).
+    pub w_min_land: f64,
+}
+
+impl Default for TouchdownLimit {
+    fn default() -> Self {
+        Self {
+            w_min: -3.0,
+            k1: -0.5,
+            w_min_land: 0.5,
+        }
+    }
+}
+
+impl TouchdownLimit {
+    /// The lowest allowed relative vertical velocity at height `dh` above the deck.
+    pub fn min_velocity(&self, dh: f64) -> f64 {
+        self.w_min.max(self.k1 * dh.max(0.0) - self.w_min_land)
+    }
+
+    /// Whether `w_rel` at height `dh` satisfies the constraint, with `tolerance` (m/s).
+    pub fn satisfied(&self, dh: f64, w_rel: f64, tolerance: f64) -> bool {
+        w_rel >= self.min_velocity(dh) - tolerance
+    }
+}
+
+/// Limits every command is clamped to before it leaves the controller (Table 2 and the boat's
+/// actuators).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandLimits {
+    /// Largest roll and pitch command (rad).
+    pub tilt_max: f64,
+    /// Largest drone yaw-rate command (rad/s).
+    pub yaw_rate_max: f64,
+    /// Fastest commanded descent (m/s, negative).
+    pub w_cmd_min: f64,
+    /// Fastest commanded ascent (m/s).
+    pub w_cmd_max: f64,
+    /// Strongest braking thrust acceleration of the boat (m/s², negative).
+    pub boat_thrust_min: f64,
+    /// Strongest forward thrust acceleration of the boat (m/s²).
+    pub boat_thrust_max: f64,
+    /// Largest boat yaw-rate command (rad/s).
+    pub boat_yaw_rate_max: f64,
+}
+
+impl Default for CommandLimits {
+    fn default() -> Self {
+        Self {
+            tilt_max: 35f64.to_radians(),
+            yaw_rate_max: 150f64.to_radians(),
+            w_cmd_min: -4.0,
+            w_cmd_max: 5.0,
+            boat_thrust_min: -2.0,
+            boat_thrust_max: 2.5,
+            boat_yaw_rate_max: 0.3,
+        }
+    }
+}
+
+/// Everything the [`LandingController`](super::LandingController) is configured with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandingConfig {
+    /// The safety region (Eq. 10–11).
+    pub region: SafetyRegion,
+    /// The touchdown-velocity constraint (Section III.D).
+    pub touchdown: TouchdownLimit,
+    /// `d_bin = bin_factor · d_safe`: a stage whose planned distance is below it is inside the
+    /// landing set (`b₁ = 1`), else `b₂ = 1` (Algorithm 1; 0.8).
+    pub bin_factor: f64,
+    /// Height above the deck at which the motors are cut (m; 0.1 in Algorithm 1).
+    pub cut_height: f64,
+    /// The feasible landing set is entered when the distance is at most this (m) ...
+    pub start_distance: f64,
+    /// ... the relative horizontal speed at most this (m/s) ...
+    pub start_relative_speed: f64,
+    /// ... and the state is inside the safety region. It is left (abort) when the distance
+    /// exceeds this (m) ...
+    pub abort_distance: f64,
+    /// ... or the relative horizontal speed exceeds this (m/s) ...
+    pub abort_relative_speed: f64,
+    /// ... or the height is below the safety region by more than this (m).
+    pub abort_height_margin: f64,
+    /// Go-around: height above the deck to climb to (m).
+    pub go_around_height: f64,
+    /// Go-around: fastest climb commanded (m/s).
+    pub go_around_climb_rate: f64,
+    /// Go-around: proportional gain of the climb towards `go_around_height` (1/s).
+    pub go_around_gain: f64,
+    /// Go-around: time to hold the safe height (s) before landing is retried.
+    pub retry_delay_s: f64,
+    /// Deck height used before a heave estimate exists (m above the mean sea level).
+    pub nominal_deck_height: f64,
+    /// Whether the estimated disturbances (wind on the drone, drift of the boat) are given to
+    /// the horizontal MPC (offset-free MPC, Fig. 9).
+    pub compensate_disturbances: bool,
+    /// Command limits.
+    pub limits: CommandLimits,
+}
+
+impl Default for LandingConfig {
+    fn default() -> Self {
+        Self {
+            region: SafetyRegion::default(),
+            touchdown: TouchdownLimit::default(),
+            bin_factor: 0.8,
+            cut_height: 0.1,
+            start_distance: 3.0,
+            start_relative_speed: 1.5,
+            abort_distance: 6.0,
+            abort_relative_speed: 4.0,
+            abort_height_margin: 0.3,
+            go_around_height: 4.0,
+            go_around_climb_rate: 2.0,
+            go_around_gain: 1.0,
+            retry_delay_s: 2.0,
+            nominal_deck_height: 1.0,
+            compensate_disturbances: true,
+            limits: CommandLimits::default(),
+        }
+    }
+}
+
+fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if !v.is_finite() {
+        Err(ConfigError::NonFinite { field })
+    } else if v <= 0.0 {
+        Err(ConfigError::NotPositive { field, value: v })
+    } else {
+        Ok(())
+    }
+}
+
+fn non_negative(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    if !v.is_finite() {
+        Err(ConfigError::NonFinite { field })
+    } else if v < 0.0 {
+        Err(ConfigError::Negative { field, value: v })
+    } else {
+        Ok(())
+    }
+}
+
+impl LandingConfig {
+    /// `d_bin = bin_factor · d_safe` (m).
+    pub fn d_bin(&self) -> f64 {
+        self.bin_factor * self.region.d_safe
+    }
+
+    /// Checks every field and their relations.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let r = &self.region;
+        non_negative("region.d_land", r.d_land)?;
+        positive("region.d_safe", r.d_safe)?;
+        positive("region.h_safe", r.h_safe)?;
+        if r.d_safe <= r.d_land {
+            return Err(ConfigError::Inconsistent {
+                field: "region.d_safe",
+                reason: "must exceed d_land",
+            });
+        }
+        let td = &self.touchdown;
+        if !td.w_min.is_finite() || td.w_min >= 0.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "touchdown.w_min",
+                reason: "must be finite and negative",
+            });
+        }
+        if !td.k1.is_finite() || td.k1 > 0.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "touchdown.k1",
+                reason: "must be finite and not positive",
+            });
+        }
+        non_negative("touchdown.w_min_land", td.w_min_land)?;
+        positive("bin_factor", self.bin_factor)?;
+        if self.bin_factor > 1.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "bin_factor",
+                reason: "d_bin must not exceed d_safe",
+            });
+        }
+        positive("cut_height", self.cut_height)?;
+        positive("start_distance", self.start_distance)?;
+        positive("start_relative_speed", self.start_relative_speed)?;
+        positive("abort_distance", self.abort_distance)?;
+        positive("abort_relative_speed", self.abort_relative_speed)?;
+        non_negative("abort_height_margin", self.abort_height_margin)?;
+        if self.abort_distance < self.start_distance {
+            return Err(ConfigError::Inconsistent {
+                field: "abort_distance",
+                reason: "must be at least start_distance",
+            });
+        }
+        if self.abort_relative_speed < self.start_relative_speed {
+            return Err(ConfigError::Inconsistent {
+                field: "abort_relative_speed",
+                reason: "must be at least start_relative_speed",
+            });
+        }
+        positive("go_around_height", self.go_around_height)?;
+        if self.go_around_height < r.h_safe {
+            return Err(ConfigError::Inconsistent {
+                field: "go_around_height",
+                reason: "must be at least h_safe",
+            });
+        }
+        positive("go_around_climb_rate", self.go_around_climb_rate)?;
+        positive("go_around_gain", self.go_around_gain)?;
+        non_negative("retry_delay_s", self.retry_delay_s)?;
+        if !self.nominal_deck_height.is_finite() {
+            return Err(ConfigError::NonFinite {
+                field: "nominal_deck_height",
+            });
+        }
+        let l = &self.limits;
+        positive("limits.tilt_max", l.tilt_max)?;
+        positive("limits.yaw_rate_max", l.yaw_rate_max)?;
+        positive("limits.w_cmd_max", l.w_cmd_max)?;
+        positive("limits.boat_thrust_max", l.boat_thrust_max)?;
+        positive("limits.boat_yaw_rate_max", l.boat_yaw_rate_max)?;
+        if !l.w_cmd_min.is_finite() || l.w_cmd_min >= 0.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "limits.w_cmd_min",
+                reason: "must be finite and negative",
+            });
+        }
+        if !l.boat_thrust_min.is_finite() || l.boat_thrust_min > 0.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "limits.boat_thrust_min",
+                reason: "must be finite and not positive",
+            });
+        }
+        if self.go_around_climb_rate > l.w_cmd_max {
+            return Err(ConfigError::Inconsistent {
+                field: "go_around_climb_rate",
+                reason: "must not exceed limits.w_cmd_max",
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn region_is_floor_or_cone() {
+        let r = SafetyRegion::default();
+        assert_eq!(r.min_height(0.0), 0.0);
+        assert_eq!(r.min_height(0.5), 0.0);
+        assert!((r.min_height(1.25) - 1.25).abs() < 1e-12);
+        assert_eq!(r.min_height(2.0), 2.5);
+        assert_eq!(r.min_height(10.0), 2.5);
+        assert!(r.contains(1.25, 1.2, 0.1));
+        assert!(!r.contains(1.25, 1.0, 0.1));
+    }
+
+    #[test]
+    fn touchdown_limit_depends_on_height() {
+        let t = TouchdownLimit::default();
+        assert_eq!(t.min_velocity(0.0), -0.5);
+        assert_eq!(t.min_velocity(2.0), -1.5);
+        assert_eq!(t.min_velocity(20.0), -3.0);
+        assert!(t.satisfied(0.0, -0.45, 0.0));
+        assert!(!t.satisfied(0.0, -0.7, 0.1));
+    }
+
+    #[test]
+    fn default_validates_and_bad_values_are_named() {
+        LandingConfig::default().validate().unwrap();
+        let mut c = LandingConfig::default();
+        c.region.d_safe = 0.2;
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Inconsistent {
+                field: "region.d_safe",
+                ..
+            })
+        ));
+        let c = LandingConfig {
+            cut_height: f64::NAN,
+            ..Default::default()
+        };
+        assert_eq!(
+            c.validate(),
+            Err(ConfigError::NonFinite {
+                field: "cut_height"
+            })
+        );
+        let c = LandingConfig {
+            go_around_height: 1.0,
+            ..Default::default()
+        };
+        assert!(c.validate().is_err());
+    }
+}

@@ -1,0 +1,697 @@
+//! Algorithm 1 as a state machine over the two planners.
+//!
+//! ```text
+//!            in the feasible set                     Δh ≤ cut_height
+//! Approach ───────────────────────▶ Landing ─────────────────────────▶ MotorsCut
+//!    ▲                               │ left the feasible set,
+//!    │ at the safe height for         │ other vehicle unreliable,
+//!    │ retry_delay_s, reliable        │ a solver failed
+//!    └──────────── GoAround ◀─────────┘
+//! ```
+//!
+//! Every step (at the planners' rate) runs the horizontal plan; in `Landing` the binaries
+//! `b(i)` come from the planned distance `d(i)` (`b₁(i) = 1` where `d(i) < d_bin`), elsewhere
+//! the floor applies at every stage (`b₂ = 1`), so the vertical MPC keeps the drone above
+//! `h_safe`. The vertical MPC gets the predicted deck heave as its reference. `GoAround` does
+//! not depend on a solver: it climbs by a bounded proportional law to `go_around_height`,
+//! holds it for `retry_delay_s` while the estimate is reliable and the horizontal plan
+//! succeeds, and then retries (back to `Approach`, which re-checks the feasible set).
+//!
+//! Every command leaves the controller finite and clamped to [`CommandLimits`]; a planner
+//! output that is not finite counts as a failure of that planner. A step does not allocate.
+
+use std::time::Instant;
+
+use super::config::{CommandLimits, LandingConfig};
+use super::planner::{
+    BoatHorizontalState, BoatMission, DroneHorizontalState, HorizontalCommand, HorizontalPlanner,
+    HorizontalRequest, PlannerFailure, SolveReport, VerticalPlanner, VerticalStage,
+};
+use crate::estimation::error::ConfigError;
+use crate::estimation::heave::DeckPoint;
+use crate::estimation::vehicle_estimator::CooperativeEstimator;
+use crate::estimation::{boat_idx, drone_idx};
+
+/// The controller's phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Flying towards the boat above the safe height; landing not yet initiated.
+    Approach,
+    /// Descending inside the feasible landing set (Algorithm 1's loop).
+    Landing,
+    /// Climbing to the safe height after an abort, then waiting to retry.
+    GoAround,
+    /// Motors cut at `Δh ≤ cut_height`: terminal.
+    MotorsCut,
+}
+
+impl Phase {
+    /// A small number for logs: 0 approach, 1 landing, 2 go-around, 3 motors cut.
+    pub fn code(self) -> u8 {
+        match self {
+            Self::Approach => 0,
+            Self::Landing => 1,
+            Self::GoAround => 2,
+            Self::MotorsCut => 3,
+        }
+    }
+}
+
+/// Why a landing was aborted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AbortReason {
+    /// The estimate of a vehicle is flagged unreliable (no fresh data, e.g. the link is down).
+    Unreliable,
+    /// The state left the feasible landing set (too far, too fast, or below the safety
+    /// region).
+    LeftFeasibleSet,
+    /// The horizontal planner failed or returned a non-finite plan.
+    HorizontalSolver,
+    /// The vertical planner failed or returned a non-finite command.
+    VerticalSolver,
+}
+
+/// Something that happened in a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Event {
+    /// The feasible set was reached: landing initiated.
+    LandingStarted,
+    /// The landing was aborted: go-around.
+    Aborted(AbortReason),
+    /// The go-around is complete: back to the approach, landing will be retried.
+    Retry,
+    /// `Δh ≤ cut_height`: motors cut.
+    MotorsCut,
+}
+
+/// What the controller sees at a step: the estimated combined state (the drone's own
+/// estimator's), the flags of its reliability and the predicted deck.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// The drone, horizontally.
+    pub drone: DroneHorizontalState,
+    /// Drone altitude (m above the mean sea level).
+    pub altitude: f64,
+    /// Drone vertical velocity (m/s, up).
+    pub vertical_velocity: f64,
+    /// The boat.
+    pub boat: BoatHorizontalState,
+    /// Estimated external acceleration on the drone (m/s²).
+    pub drone_disturbance: [f64; 2],
+    /// Estimated drift acceleration of the boat (m/s²).
+    pub boat_drift: [f64; 2],
+    /// Whether this vehicle's own estimate is reliable.
+    pub own_reliable: bool,
+    /// Whether the other vehicle's estimate is reliable.
+    pub other_reliable: bool,
+    /// Predicted deck at `t + i·dt`, `i = 0 ..= N` (the vertical planner's grid), from the
+    /// heave estimator; `None` before an estimate exists.
+    pub deck: Option<&'a [DeckPoint]>,
+    /// The boat's mission.
+    pub mission: BoatMission,
+}
+
+impl<'a> Observation<'a> {
+    /// The observation of a vehicle's [`CooperativeEstimator`] at its current time.
+    pub fn from_estimator(
+        est: &CooperativeEstimator,
+        deck: Option<&'a [DeckPoint]>,
+        mission: BoatMission,
+    ) -> Self {
+        let xd = est.drone().state();
+        let xb = est.boat().state();
+        let s = est.snapshot();
+        Self {
+            t: s.t,
+            drone: DroneHorizontalState {
+                position: [xd[drone_idx::X], xd[drone_idx::Y]],
+                velocity: [xd[drone_idx::VX], xd[drone_idx::VY]],
+                roll: [xd[drone_idx::PHI], xd[drone_idx::PHI_RATE]],
+                pitch: [xd[drone_idx::THETA], xd[drone_idx::THETA_RATE]],
+                yaw: [xd[drone_idx::PSI], xd[drone_idx::PSI_RATE]],
+            },
+            altitude: xd[drone_idx::Z],
+            vertical_velocity: xd[drone_idx::W],
+            boat: BoatHorizontalState {
+                position: [xb[boat_idx::X], xb[boat_idx::Y]],
+                velocity: [xb[boat_idx::VX], xb[boat_idx::VY]],
+                heading: [xb[boat_idx::PSI], xb[boat_idx::PSI_RATE]],
+            },
+            drone_disturbance: [s.drone_wind.x, s.drone_wind.y],
+            boat_drift: [s.boat_drift.x, s.boat_drift.y],
+            own_reliable: est.own_reliable(),
+            other_reliable: est.other_reliable(),
+            deck,
+            mission,
+        }
+    }
+}
+
+/// The drone's set-points for its autopilot.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DroneSetpoint {
+    /// Roll command (rad).
+    pub roll: f64,
+    /// Pitch command (rad).
+    pub pitch: f64,
+    /// Yaw-rate command (rad/s).
+    pub yaw_rate: f64,
+    /// Vertical velocity command (m/s).
+    pub w: f64,
+}
+
+/// The boat's commands from the cooperative plan.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BoatSetpoint {
+    /// Thrust acceleration (m/s²).
+    pub thrust: f64,
+    /// Yaw-rate command (rad/s).
+    pub yaw_rate: f64,
+}
+
+/// The outcome of a solve in a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SolveOutcome {
+    /// Not run in this step.
+    Skipped,
+    /// Succeeded.
+    Ok(SolveReport),
+    /// Failed (or its output was not finite).
+    Failed(PlannerFailure),
+}
+
+impl SolveOutcome {
+    /// 0 skipped, 1 converged, 2 stopped at the iteration cap, 3 failed.
+    pub fn code(&self) -> u8 {
+        match self {
+            Self::Skipped => 0,
+            Self::Ok(r) if r.converged => 1,
+            Self::Ok(_) => 2,
+            Self::Failed(_) => 3,
+        }
+    }
+
+    /// Iterations used (0 if skipped).
+    pub fn iterations(&self) -> usize {
+        match self {
+            Self::Skipped => 0,
+            Self::Ok(r) => r.iterations,
+            Self::Failed(f) => f.iterations,
+        }
+    }
+}
+
+/// What a step decided, with what led to it (for logs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    /// Time (s).
+    pub t: f64,
+    /// Phase after the step.
+    pub phase: Phase,
+    /// What happened in the step.
+    pub event: Option<Event>,
+    /// The drone's set-points (finite, clamped).
+    pub drone: DroneSetpoint,
+    /// The boat's commands from the plan; `None` when there is no valid plan (the boat then
+    /// follows its mission).
+    pub boat: Option<BoatSetpoint>,
+    /// Whether the motors are to be cut.
+    pub cut_motors: bool,
+    /// Estimated horizontal distance to the platform centre (m).
+    pub distance: f64,
+    /// Estimated relative horizontal speed (m/s).
+    pub relative_speed: f64,
+    /// Estimated height above the deck (m).
+    pub height_above_deck: f64,
+    /// Estimated vertical velocity relative to the deck (m/s).
+    pub relative_vertical_velocity: f64,
+    /// Horizontal solve.
+    pub horizontal: SolveOutcome,
+    /// Wall time of the horizontal solve (µs).
+    pub horizontal_us: f64,
+    /// Vertical solve.
+    pub vertical: SolveOutcome,
+    /// Wall time of the vertical solve (µs).
+    pub vertical_us: f64,
+    /// Stages with `b₁ = 1` (inside the landing set).
+    pub inside_stages: usize,
+    /// Planned distance at the last stage (m).
+    pub planned_final_distance: f64,
+}
+
+/// Why a controller could not be built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SetupError {
+    /// A configuration field is invalid.
+    Config(ConfigError),
+    /// The planners do not share a grid: the vertical horizon must not exceed the horizontal
+    /// one and the sample times must be equal (Algorithm 1 takes `b(i)` and `d(i)` of the
+    /// horizontal plan at every vertical stage).
+    Grid {
+        /// Horizontal horizon and dt.
+        horizontal: (usize, f64),
+        /// Vertical horizon and dt.
+        vertical: (usize, f64),
+    },
+}
+
+impl core::fmt::Display for SetupError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Config(e) => e.fmt(f),
+            Self::Grid {
+                horizontal,
+                vertical,
+            } => write!(
+                f,
+                "planner grids differ: horizontal N = {}, dt = {} s; vertical N = {}, dt = {} s",
+                horizontal.0, horizontal.1, vertical.0, vertical.1
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SetupError {}
+
+impl From<ConfigError> for SetupError {
+    fn from(e: ConfigError) -> Self {
+        Self::Config(e)
+    }
+}
+
+/// Counts over a flight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ControllerCounters {
+    /// Steps taken.
+    pub steps: u64,
+    /// Landings initiated.
+    pub landings_started: u64,
+    /// Aborts (go-arounds).
+    pub aborts: u64,
+    /// Horizontal solver failures.
+    pub horizontal_failures: u64,
+    /// Vertical solver failures.
+    pub vertical_failures: u64,
+}
+
+/// The landing controller of Algorithm 1 on a horizontal and a vertical planner.
+pub struct LandingController<H, V> {
+    config: LandingConfig,
+    horizontal: H,
+    vertical: V,
+    phase: Phase,
+    go_around_reached: Option<f64>,
+    relative: Vec<[f64; 2]>,
+    stages: Vec<VerticalStage>,
+    counters: ControllerCounters,
+    last_abort: Option<(f64, AbortReason)>,
+}
+
+impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
+    /// A controller in `Approach`; checks the configuration and the planners' grids.
+    pub fn new(config: LandingConfig, horizontal: H, vertical: V) -> Result<Self, SetupError> {
+        config.validate()?;
+        let (nh, dh) = (horizontal.horizon(), horizontal.dt());
+        let (nv, dv) = (vertical.horizon(), vertical.dt());
+        if nv > nh || nv == 0 || (dh - dv).abs() > 1e-9 * dh.abs().max(1.0) {
+            return Err(SetupError::Grid {
+                horizontal: (nh, dh),
+                vertical: (nv, dv),
+            });
+        }
+        Ok(Self {
+            config,
+            horizontal,
+            vertical,
+            phase: Phase::Approach,
+            go_around_reached: None,
+            relative: vec![[0.0; 2]; nh + 1],
+            stages: vec![VerticalStage::default(); nv + 1],
+            counters: ControllerCounters::default(),
+            last_abort: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LandingConfig {
+        &self.config
+    }
+
+    /// The phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &ControllerCounters {
+        &self.counters
+    }
+
+    /// The last abort: its time and reason.
+    pub fn last_abort(&self) -> Option<(f64, AbortReason)> {
+        self.last_abort
+    }
+
+    /// The planners' grid: the vertical horizon N and dt (the deck forecast needs `N + 1`
+    /// points at `t + i·dt`).
+    pub fn grid(&self) -> (usize, f64) {
+        (self.vertical.horizon(), self.vertical.dt())
+    }
+
+    /// The planned relative positions of the last successful horizontal solve.
+    pub fn planned_relative(&self) -> &[[f64; 2]] {
+        &self.relative
+    }
+
+    /// The vertical stages of the last step (binaries, distances, deck).
+    pub fn stages(&self) -> &[VerticalStage] {
+        &self.stages
+    }
+
+    /// The horizontal planner.
+    pub fn horizontal(&self) -> &H {
+        &self.horizontal
+    }
+
+    /// The vertical planner.
+    pub fn vertical(&self) -> &V {
+        &self.vertical
+    }
+
+    /// The horizontal planner, mutably (e.g. to change its settings).
+    pub fn horizontal_mut(&mut self) -> &mut H {
+        &mut self.horizontal
+    }
+
+    /// The vertical planner, mutably.
+    pub fn vertical_mut(&mut self) -> &mut V {
+        &mut self.vertical
+    }
+
+    /// One control step (Algorithm 1's loop body) at the planners' rate.
+    pub fn step(&mut self, obs: &Observation) -> ControlOutput {
+        self.counters.steps += 1;
+        let cfg = self.config;
+        let deck0 = obs.deck.and_then(|d| d.first().copied());
+        let (deck_h, deck_w) = match deck0 {
+            Some(p) if p.height.is_finite() && p.vertical_velocity.is_finite() => {
+                (p.height, p.vertical_velocity)
+            }
+            _ => (cfg.nominal_deck_height, 0.0),
+        };
+        let deck_known = deck0.is_some();
+        let rel = [
+            obs.drone.position[0] - obs.boat.position[0],
+            obs.drone.position[1] - obs.boat.position[1],
+        ];
+        let rel_v = [
+            obs.drone.velocity[0] - obs.boat.velocity[0],
+            obs.drone.velocity[1] - obs.boat.velocity[1],
+        ];
+        let distance = rel[0].hypot(rel[1]);
+        let relative_speed = rel_v[0].hypot(rel_v[1]);
+        let dh = obs.altitude - deck_h;
+        let w_rel = obs.vertical_velocity - deck_w;
+        let state_finite = [distance, relative_speed, dh, w_rel]
+            .iter()
+            .all(|v| v.is_finite());
+        let reliable = obs.own_reliable && obs.other_reliable && state_finite;
+
+        let mut out = ControlOutput {
+            t: obs.t,
+            phase: self.phase,
+            event: None,
+            drone: DroneSetpoint::default(),
+            boat: None,
+            cut_motors: false,
+            distance,
+            relative_speed,
+            height_above_deck: dh,
+            relative_vertical_velocity: w_rel,
+            horizontal: SolveOutcome::Skipped,
+            horizontal_us: 0.0,
+            vertical: SolveOutcome::Skipped,
+            vertical_us: 0.0,
+            inside_stages: 0,
+            planned_final_distance: f64::NAN,
+        };
+        if self.phase == Phase::MotorsCut {
+            out.cut_motors = true;
+            return out;
+        }
+
+        // the horizontal plan of both vehicles
+        let (dist_x, dist_b) = if cfg.compensate_disturbances {
+            (obs.drone_disturbance, obs.boat_drift)
+        } else {
+            ([0.0; 2], [0.0; 2])
+        };
+        let request = HorizontalRequest {
+            drone: obs.drone,
+            boat: obs.boat,
+            drone_disturbance: finite_or_zero(dist_x),
+            boat_drift: finite_or_zero(dist_b),
+            mission: obs.mission,
+        };
+        let mut command = None;
+        if state_finite {
+            let t0 = Instant::now();
+            let r = self.horizontal.plan(&request, &mut self.relative);
+            out.horizontal_us = t0.elapsed().as_secs_f64() * 1e6;
+            out.horizontal = match r {
+                Ok((c, rep))
+                    if c.is_finite() && self.relative.iter().flatten().all(|v| v.is_finite()) =>
+                {
+                    command = Some(c);
+                    SolveOutcome::Ok(rep)
+                }
+                Ok((_, rep)) => SolveOutcome::Failed(PlannerFailure {
+                    status: "NonFiniteOutput".into(),
+                    iterations: rep.iterations,
+                }),
+                Err(f) => SolveOutcome::Failed(f),
+            };
+        } else {
+            out.horizontal = SolveOutcome::Failed(PlannerFailure {
+                status: "NonFiniteState".into(),
+                iterations: 0,
+            });
+        }
+        if command.is_none() {
+            self.counters.horizontal_failures += 1;
+            self.horizontal.reset();
+        }
+        if let Some(last) = self.relative.last() {
+            out.planned_final_distance = last[0].hypot(last[1]);
+        }
+
+        // transitions that do not depend on the vertical solve
+        match self.phase {
+            Phase::Approach => {
+                let in_set = distance <= cfg.start_distance
+                    && relative_speed <= cfg.start_relative_speed
+                    && cfg.region.contains(distance, dh, 0.0);
+                if reliable && deck_known && command.is_some() && in_set {
+                    self.phase = Phase::Landing;
+                    self.counters.landings_started += 1;
+                    out.event = Some(Event::LandingStarted);
+                }
+            }
+            Phase::Landing => {
+                let reason = if !reliable {
+                    Some(AbortReason::Unreliable)
+                } else if command.is_none() {
+                    Some(AbortReason::HorizontalSolver)
+                } else if distance > cfg.abort_distance
+                    || relative_speed > cfg.abort_relative_speed
+                    || !cfg.region.contains(distance, dh, cfg.abort_height_margin)
+                {
+                    Some(AbortReason::LeftFeasibleSet)
+                } else {
+                    None
+                };
+                if let Some(r) = reason {
+                    self.abort(obs.t, r, &mut out);
+                }
+            }
+            Phase::GoAround | Phase::MotorsCut => {}
+        }
+
+        // the vertical stages: predicted deck, planned distance, binaries
+        let landing = self.phase == Phase::Landing;
+        let d_bin = cfg.d_bin();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let deck = obs.deck.filter(|d| !d.is_empty());
+        for i in 0..self.stages.len() {
+            let (h, _) = deck_at(deck, i, (deck_h, deck_w));
+            lo = lo.min(h);
+            hi = hi.max(h);
+        }
+        let reference = if lo.is_finite() && hi.is_finite() {
+            0.5 * (lo + hi)
+        } else {
+            deck_h
+        };
+        let mut inside_stages = 0;
+        for (i, s) in self.stages.iter_mut().enumerate() {
+            let (h, w) = deck_at(deck, i, (deck_h, deck_w));
+            let d = if command.is_some() {
+                let r = self.relative[i];
+                r[0].hypot(r[1])
+            } else {
+                distance
+            };
+            let inside = landing && d < d_bin;
+            inside_stages += inside as usize;
+            *s = VerticalStage {
+                deck_height: h - reference,
+                deck_velocity: w,
+                distance: d,
+                inside,
+            };
+        }
+        out.inside_stages = inside_stages;
+
+        // the vertical command
+        let mut w_cmd = None;
+        if matches!(self.phase, Phase::Approach | Phase::Landing) {
+            let t0 = Instant::now();
+            let r = self.vertical.plan(
+                obs.altitude - reference,
+                obs.vertical_velocity,
+                &self.stages,
+            );
+            out.vertical_us = t0.elapsed().as_secs_f64() * 1e6;
+            out.vertical = match r {
+                Ok((w, rep)) if w.is_finite() => {
+                    w_cmd = Some(w);
+                    SolveOutcome::Ok(rep)
+                }
+                Ok((_, rep)) => SolveOutcome::Failed(PlannerFailure {
+                    status: "NonFiniteOutput".into(),
+                    iterations: rep.iterations,
+                }),
+                Err(f) => SolveOutcome::Failed(f),
+            };
+            if w_cmd.is_none() {
+                self.counters.vertical_failures += 1;
+                self.vertical.reset();
+                if self.phase == Phase::Landing {
+                    self.abort(obs.t, AbortReason::VerticalSolver, &mut out);
+                }
+            }
+        }
+
+        if self.phase == Phase::Landing && dh <= cfg.cut_height {
+            self.phase = Phase::MotorsCut;
+            out.event = Some(Event::MotorsCut);
+            out.cut_motors = true;
+        }
+
+        let w = match self.phase {
+            Phase::GoAround => {
+                if dh >= cfg.go_around_height - 0.25 && self.go_around_reached.is_none() {
+                    self.go_around_reached = Some(obs.t);
+                }
+                if let Some(t_reached) = self.go_around_reached
+                    && obs.t - t_reached >= cfg.retry_delay_s
+                    && reliable
+                    && command.is_some()
+                {
+                    self.phase = Phase::Approach;
+                    self.go_around_reached = None;
+                    out.event = Some(Event::Retry);
+                }
+                self.climb(dh, cfg.go_around_height)
+            }
+            Phase::MotorsCut => 0.0,
+            // an approach without a vertical plan holds at least the safe height
+            _ => w_cmd.unwrap_or_else(|| self.climb(dh, dh.max(cfg.region.h_safe + 0.5))),
+        };
+        let h = command.unwrap_or_default();
+        out.drone = clamp_drone(
+            DroneSetpoint {
+                roll: h.roll,
+                pitch: h.pitch,
+                yaw_rate: h.yaw_rate,
+                w,
+            },
+            &cfg.limits,
+        );
+        out.boat = command.map(|c| clamp_boat(&c, &cfg.limits));
+        out.phase = self.phase;
+        out
+    }
+
+    fn abort(&mut self, t: f64, reason: AbortReason, out: &mut ControlOutput) {
+        self.phase = Phase::GoAround;
+        self.go_around_reached = None;
+        self.counters.aborts += 1;
+        self.last_abort = Some((t, reason));
+        self.vertical.reset();
+        out.event = Some(Event::Aborted(reason));
+    }
+
+    /// The go-around's bounded climb towards `target` above the deck.
+    fn climb(&self, dh: f64, target: f64) -> f64 {
+        let c = &self.config;
+        let w = c.go_around_gain * (target - dh);
+        if w.is_finite() {
+            w.clamp(-0.5 * c.go_around_climb_rate, c.go_around_climb_rate)
+        } else {
+            c.go_around_climb_rate
+        }
+    }
+}
+
+fn finite_or_zero(v: [f64; 2]) -> [f64; 2] {
+    v.map(|x| if x.is_finite() { x } else { 0.0 })
+}
+
+fn deck_at(deck: Option<&[DeckPoint]>, i: usize, fallback: (f64, f64)) -> (f64, f64) {
+    match deck {
+        Some(d) => {
+            let p = d[i.min(d.len() - 1)];
+            if p.height.is_finite() && p.vertical_velocity.is_finite() {
+                (p.height, p.vertical_velocity)
+            } else {
+                fallback
+            }
+        }
+        None => fallback,
+    }
+}
+
+fn clamp_sym(v: f64, max: f64) -> f64 {
+    if v.is_finite() {
+        v.clamp(-max, max)
+    } else {
+        0.0
+    }
+}
+
+fn clamp_drone(s: DroneSetpoint, l: &CommandLimits) -> DroneSetpoint {
+    DroneSetpoint {
+        roll: clamp_sym(s.roll, l.tilt_max),
+        pitch: clamp_sym(s.pitch, l.tilt_max),
+        yaw_rate: clamp_sym(s.yaw_rate, l.yaw_rate_max),
+        w: if s.w.is_finite() {
+            s.w.clamp(l.w_cmd_min, l.w_cmd_max)
+        } else {
+            0.0
+        },
+    }
+}
+
+fn clamp_boat(c: &HorizontalCommand, l: &CommandLimits) -> BoatSetpoint {
+    BoatSetpoint {
+        thrust: if c.boat_thrust.is_finite() {
+            c.boat_thrust.clamp(l.boat_thrust_min, l.boat_thrust_max)
+        } else {
+            0.0
+        },
+        yaw_rate: clamp_sym(c.boat_yaw_rate, l.boat_yaw_rate_max),
+    }
+}

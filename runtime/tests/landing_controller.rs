@@ -1,0 +1,397 @@
+//! The landing state machine on scripted planners (the closed loops on the generated solvers
+//! are in `landing-sim/tests`): transitions, binaries, aborts and command validity.
+
+use mpcgen_runtime::estimation::DeckPoint;
+use mpcgen_runtime::landing::*;
+
+const N: usize = 40;
+const DT: f64 = 0.1;
+
+/// Plans the relative position decaying exponentially towards zero with time constant `tau`;
+/// can be told to fail or to return NaN.
+struct Scripted {
+    tau: f64,
+    fail: bool,
+    nan: bool,
+    resets: usize,
+}
+
+impl HorizontalPlanner for Scripted {
+    fn horizon(&self) -> usize {
+        N
+    }
+    fn dt(&self) -> f64 {
+        DT
+    }
+    fn plan(
+        &mut self,
+        r: &HorizontalRequest,
+        rel: &mut [[f64; 2]],
+    ) -> Result<(HorizontalCommand, SolveReport), PlannerFailure> {
+        if self.fail {
+            return Err(PlannerFailure {
+                status: "Scripted".into(),
+                iterations: 3,
+            });
+        }
+        let p = [
+            r.drone.position[0] - r.boat.position[0],
+            r.drone.position[1] - r.boat.position[1],
+        ];
+        for (i, q) in rel.iter_mut().enumerate() {
+            let f = (-(i as f64) * DT / self.tau).exp();
+            *q = [p[0] * f, p[1] * f];
+        }
+        let v = if self.nan { f64::NAN } else { 0.1 };
+        Ok((
+            HorizontalCommand {
+                roll: 0.0,
+                pitch: v,
+                yaw_rate: 0.0,
+                boat_thrust: 5.0, // above the limit: must be clamped
+                boat_yaw_rate: 0.0,
+            },
+            SolveReport {
+                iterations: 1,
+                converged: true,
+            },
+        ))
+    }
+    fn reset(&mut self) {
+        self.resets += 1;
+    }
+}
+
+/// Sinks at 0.5 m/s where some stage is inside the landing set, holds otherwise; records the
+/// stages it was given.
+struct Sink {
+    fail: bool,
+    last: Vec<VerticalStage>,
+}
+
+impl VerticalPlanner for Sink {
+    fn horizon(&self) -> usize {
+        N
+    }
+    fn dt(&self) -> f64 {
+        DT
+    }
+    fn plan(
+        &mut self,
+        _h: f64,
+        _w: f64,
+        s: &[VerticalStage],
+    ) -> Result<(f64, SolveReport), PlannerFailure> {
+        self.last.clear();
+        self.last.extend_from_slice(s);
+        if self.fail {
+            return Err(PlannerFailure {
+                status: "PrimalInfeasible".into(),
+                iterations: 7,
+            });
+        }
+        let w = if s.iter().any(|s| s.inside) {
+            -0.5
+        } else {
+            0.0
+        };
+        Ok((
+            w,
+            SolveReport {
+                iterations: 1,
+                converged: true,
+            },
+        ))
+    }
+    fn reset(&mut self) {}
+}
+
+fn controller() -> LandingController<Scripted, Sink> {
+    LandingController::new(
+        LandingConfig::default(),
+        Scripted {
+            tau: 1.0,
+            fail: false,
+            nan: false,
+            resets: 0,
+        },
+        Sink {
+            fail: false,
+            last: vec![],
+        },
+    )
+    .unwrap()
+}
+
+fn flat_deck(t: f64) -> [DeckPoint; N + 1] {
+    core::array::from_fn(|i| DeckPoint {
+        t: t + i as f64 * DT,
+        height: 1.0,
+        vertical_velocity: 0.0,
+    })
+}
+
+fn obs<'a>(t: f64, x: f64, z: f64, deck: &'a [DeckPoint]) -> Observation<'a> {
+    Observation {
+        t,
+        drone: DroneHorizontalState {
+            position: [x, 0.0],
+            ..Default::default()
+        },
+        altitude: z,
+        vertical_velocity: 0.0,
+        boat: BoatHorizontalState::default(),
+        drone_disturbance: [0.0; 2],
+        boat_drift: [0.0; 2],
+        own_reliable: true,
+        other_reliable: true,
+        deck: Some(deck),
+        mission: BoatMission::default(),
+    }
+}
+
+fn assert_valid(o: &ControlOutput, l: &CommandLimits) {
+    let d = o.drone;
+    for v in [d.roll, d.pitch, d.yaw_rate, d.w] {
+        assert!(v.is_finite());
+    }
+    assert!(d.roll.abs() <= l.tilt_max && d.pitch.abs() <= l.tilt_max);
+    assert!(d.yaw_rate.abs() <= l.yaw_rate_max);
+    assert!(d.w >= l.w_cmd_min && d.w <= l.w_cmd_max);
+    if let Some(b) = o.boat {
+        assert!(b.thrust >= l.boat_thrust_min && b.thrust <= l.boat_thrust_max);
+        assert!(b.yaw_rate.abs() <= l.boat_yaw_rate_max);
+    }
+}
+
+#[test]
+fn approach_far_away_keeps_the_floor_and_does_not_start() {
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    let o = c.step(&obs(0.0, 10.0, 9.0, &deck));
+    assert_eq!(o.phase, Phase::Approach);
+    assert_eq!(o.event, None);
+    assert_eq!(o.inside_stages, 0);
+    assert!(c.vertical().last.iter().all(|s| !s.inside));
+    assert_eq!(o.drone.w, 0.0);
+    assert_eq!(o.boat.unwrap().thrust, 2.5, "clamped to the boat's limit");
+}
+
+#[test]
+fn no_landing_without_a_deck_forecast_or_with_an_unreliable_estimate() {
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    let mut o = obs(0.0, 1.0, 4.0, &deck);
+    o.deck = None;
+    assert_eq!(c.step(&o).phase, Phase::Approach);
+    let mut o = obs(0.1, 1.0, 4.0, &deck);
+    o.other_reliable = false;
+    assert_eq!(c.step(&o).phase, Phase::Approach);
+    assert_eq!(
+        c.step(&obs(0.2, 1.0, 4.0, &deck)).event,
+        Some(Event::LandingStarted)
+    );
+}
+
+#[test]
+fn binaries_follow_the_planned_distance() {
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    // at 2.9 m the plan decays with τ = 1 s: d(i) = 2.9 e^{-0.1 i} < 1.6 from i = 6 on
+    let o = c.step(&obs(0.0, 2.9, 5.0, &deck));
+    assert_eq!(o.event, Some(Event::LandingStarted));
+    let s = &c.vertical().last;
+    for (i, st) in s.iter().enumerate() {
+        let d = 2.9 * (-(i as f64) * 0.1f64).exp();
+        assert!((st.distance - d).abs() < 1e-12);
+        assert_eq!(st.inside, d < 1.6, "stage {i}");
+    }
+    assert_eq!(o.inside_stages, s.iter().filter(|s| s.inside).count());
+    assert!(o.inside_stages > 30 && o.inside_stages < 41);
+}
+
+#[test]
+fn scripted_descent_cuts_the_motors_at_the_cut_height() {
+    let mut c = controller();
+    let (mut z, mut x) = (4.0, 1.0);
+    let mut cut_at = None;
+    for k in 0..200 {
+        let t = k as f64 * DT;
+        let deck = flat_deck(t);
+        let o = c.step(&obs(t, x, z, &deck));
+        assert_valid(&o, &c.config().limits);
+        if o.cut_motors {
+            cut_at = Some(z - 1.0);
+            break;
+        }
+        z += o.drone.w * DT;
+        x *= 0.9;
+    }
+    let dh = cut_at.expect("motors cut");
+    assert!(dh <= 0.1 && dh > 0.0, "cut at Δh = {dh}");
+    assert_eq!(c.phase(), Phase::MotorsCut);
+    assert_eq!(c.counters().aborts, 0);
+    // terminal: stays cut
+    let deck = flat_deck(30.0);
+    assert!(c.step(&obs(30.0, 0.0, 1.0, &deck)).cut_motors);
+}
+
+#[test]
+fn unreliable_other_vehicle_aborts_climbs_and_retries() {
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    assert_eq!(
+        c.step(&obs(0.0, 0.5, 2.0, &deck)).event,
+        Some(Event::LandingStarted)
+    );
+    let mut o = obs(0.1, 0.5, 2.0, &deck);
+    o.other_reliable = false;
+    let out = c.step(&o);
+    assert_eq!(out.event, Some(Event::Aborted(AbortReason::Unreliable)));
+    assert_eq!(out.phase, Phase::GoAround);
+    assert!(out.drone.w > 1.0, "climbs: {}", out.drone.w);
+    // climb while unreliable; no retry before reaching the height and the delay
+    let mut z = 3.0;
+    let mut retried = None;
+    for k in 2..200 {
+        let t = k as f64 * DT;
+        let deck = flat_deck(t);
+        let mut o = obs(t, 0.5, z, &deck);
+        o.other_reliable = t > 5.0;
+        let out = c.step(&o);
+        assert_valid(&out, &c.config().limits);
+        if out.event == Some(Event::Retry) {
+            retried = Some((t, z - 1.0));
+            break;
+        }
+        z += out.drone.w * DT;
+    }
+    let (t, dh) = retried.expect("retried");
+    assert!(t > 5.0, "not while unreliable");
+    assert!(dh > 3.5, "at the go-around height: {dh}");
+    assert_eq!(c.counters().aborts, 1);
+    let deck = flat_deck(t + 0.1);
+    assert_eq!(
+        c.step(&obs(t + 0.1, 0.5, z, &deck)).event,
+        Some(Event::LandingStarted)
+    );
+}
+
+#[test]
+fn solver_failures_abort_with_valid_commands() {
+    // vertical failure
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    c.step(&obs(0.0, 0.5, 2.0, &deck));
+    c.vertical_fail_for_test();
+    let out = c.step(&obs(0.1, 0.5, 2.0, &deck));
+    assert_eq!(out.event, Some(Event::Aborted(AbortReason::VerticalSolver)));
+    assert_valid(&out, &c.config().limits);
+    assert!(out.drone.w > 0.0);
+
+    // non-finite horizontal output
+    let mut c = LandingController::new(
+        LandingConfig::default(),
+        Scripted {
+            tau: 1.0,
+            fail: false,
+            nan: true,
+            resets: 0,
+        },
+        Sink {
+            fail: false,
+            last: vec![],
+        },
+    )
+    .unwrap();
+    let out = c.step(&obs(0.0, 0.5, 2.0, &deck));
+    assert_eq!(out.phase, Phase::Approach, "no landing without a plan");
+    assert!(matches!(out.horizontal, SolveOutcome::Failed(_)));
+    assert_eq!(out.boat, None);
+    assert_eq!((out.drone.roll, out.drone.pitch), (0.0, 0.0));
+    assert_valid(&out, &c.config().limits);
+    assert_eq!(c.horizontal().resets, 1);
+
+    // horizontal failure during the landing
+    let mut c = controller();
+    c.step(&obs(0.0, 0.5, 2.0, &deck));
+    c.horizontal_fail_for_test();
+    let out = c.step(&obs(0.1, 0.5, 2.0, &deck));
+    assert_eq!(
+        out.event,
+        Some(Event::Aborted(AbortReason::HorizontalSolver))
+    );
+    assert_valid(&out, &c.config().limits);
+}
+
+#[test]
+fn leaving_the_feasible_set_aborts() {
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    c.step(&obs(0.0, 1.0, 3.0, &deck));
+    assert_eq!(c.phase(), Phase::Landing);
+    // 1.5 m out at 0.5 m above the deck: the cone wants 1.67 m
+    let out = c.step(&obs(0.1, 1.5, 1.5, &deck));
+    assert_eq!(
+        out.event,
+        Some(Event::Aborted(AbortReason::LeftFeasibleSet))
+    );
+}
+
+#[test]
+fn nan_state_never_gives_a_nan_command() {
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    c.step(&obs(0.0, 0.5, 2.0, &deck));
+    let out = c.step(&obs(0.1, f64::NAN, f64::NAN, &deck));
+    assert_valid(&out, &c.config().limits);
+    assert_eq!(out.phase, Phase::GoAround);
+    assert_eq!(out.drone.w, c.config().go_around_climb_rate);
+}
+
+#[test]
+fn mismatched_grids_are_refused() {
+    struct Short;
+    impl VerticalPlanner for Short {
+        fn horizon(&self) -> usize {
+            50
+        }
+        fn dt(&self) -> f64 {
+            DT
+        }
+        fn plan(
+            &mut self,
+            _: f64,
+            _: f64,
+            _: &[VerticalStage],
+        ) -> Result<(f64, SolveReport), PlannerFailure> {
+            unreachable!()
+        }
+        fn reset(&mut self) {}
+    }
+    let r = LandingController::new(
+        LandingConfig::default(),
+        Scripted {
+            tau: 1.0,
+            fail: false,
+            nan: false,
+            resets: 0,
+        },
+        Short,
+    );
+    assert!(matches!(r, Err(SetupError::Grid { .. })));
+}
+
+trait FailForTest {
+    fn vertical_fail_for_test(&mut self);
+    fn horizontal_fail_for_test(&mut self);
+}
+
+impl FailForTest for LandingController<Scripted, Sink> {
+    fn vertical_fail_for_test(&mut self) {
+        self.vertical_mut().fail = true;
+    }
+    fn horizontal_fail_for_test(&mut self) {
+        self.horizontal_mut().fail = true;
+    }
+}
