@@ -52,6 +52,6 @@ problems:
           upper: a_lat_max
           soft: { l2: 1000 }
     solver:
-      max_iterations: 20
+      max_iterations: 60
       qp_max_iterations: 50
       levenberg_marquardt: 1e-6

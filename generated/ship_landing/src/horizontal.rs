@@ -424,3 +424,8 @@ fn axpy<D: DualNum<Primitive = f64> + Copy>(
 }
 #[rustfmt::skip]
 pub mod linearise;
+#[rustfmt::skip]
+pub mod solver;
+#[cfg(feature = "reference")]
+#[rustfmt::skip]
+pub mod reference;

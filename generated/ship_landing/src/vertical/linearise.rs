@@ -300,3 +300,75 @@ pub fn terminal(qp: &mut Qp, x: &[f64; NX], p: &[f64; NP], lm: f64) -> f64 {
     }
     cost
 }
+
+/// The penalty l1·s + l2·s² of a soft row with value `v`, s its violation of `(lo, hi)`.
+fn penalty(v: f64, (lo, hi): (f64, f64), (l1, l2): (f64, f64)) -> f64 {
+    if l1 == 0.0 && l2 == 0.0 {
+        return 0.0;
+    }
+    let s = (lo - v).max(v - hi).max(0.0);
+    l1 * s + l2 * s * s
+}
+
+/// The objective of stage k < N at `(x, u)`: ‖r − ref‖²_W plus the soft rows' penalties.
+pub fn stage_objective(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> f64 {
+    let r = stage_residual(x, u, p);
+    let reference = stage_reference(p);
+    let mut f = quadratic(&r, &reference, &W_STAGE);
+    let xb = state_bounds(p);
+    for i in 0..NX {
+        f += penalty(x[i], xb[i], STATE_SOFT[i]);
+    }
+    let g = path_constraints(x, u, p);
+    let gb = path_bounds(p);
+    for i in 0..NC_PATH {
+        f += penalty(g[i], gb[i], PATH_SOFT[i]);
+    }
+    f + region_touchdown_penalties(x, u, p)
+}
+
+/// The objective of stage N at `x`: ‖r − ref‖²_W plus the soft rows' penalties.
+pub fn terminal_objective(x: &[f64; NX], p: &[f64; NP]) -> f64 {
+    let r = terminal_residual(x, p);
+    let reference = terminal_reference(p);
+    let mut f = quadratic(&r, &reference, &W_TERMINAL);
+    let xb = state_bounds(p);
+    for i in 0..NX {
+        f += penalty(x[i], xb[i], STATE_SOFT[i]);
+    }
+    let g = terminal_constraints(x, p);
+    let gb = terminal_bounds(p);
+    for i in 0..NC_TERMINAL {
+        f += penalty(g[i], gb[i], TERMINAL_SOFT[i]);
+    }
+    f + region_touchdown_penalties(x, &[0.0; NU], p)
+}
+
+fn region_touchdown_penalties(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> f64 {
+    let mut f = 0.0;
+    let c = region_coordinates(x, u, p);
+    for r in 0..NREGION {
+        let mut v = 0.0;
+        for j in 0..NCOORD {
+            v += REGION_A[r][j] * c[j];
+        }
+        let lower = REGION_K[r] - REGION_M[r] * p[REGION_BINARY[r]];
+        f += penalty(v, (lower, f64::INFINITY), REGION_SOFT[r]);
+    }
+    let t = touchdown_rows(x, u, p);
+    for i in 0..NTOUCHDOWN {
+        f += penalty(t[i], (TOUCHDOWN_LOWER[i], f64::INFINITY), TOUCHDOWN_SOFT[i]);
+    }
+    f
+}
+
+/// (r − ref)ᵀ W (r − ref).
+fn quadratic<const M: usize>(r: &[f64; M], reference: &[f64; M], w: &[[f64; M]; M]) -> f64 {
+    let mut f = 0.0;
+    for i in 0..M {
+        for j in 0..M {
+            f += (r[i] - reference[i]) * w[i][j] * (r[j] - reference[j]);
+        }
+    }
+    f
+}
