@@ -364,7 +364,6 @@ fn the_mutation_helpers_do_what_they_say() {
 /// item): a YAML error at the very end of the file gets the span `len..len + 1`, one byte past
 /// the end, and miette then draws the offending line without its label.
 #[test]
-#[ignore = "bug in compiler/src/syntax/mod.rs (yaml_error): a YAML error at end of file has a span past the end"]
 fn a_yaml_error_at_the_end_of_the_file_is_inside_the_file() {
     let text = b"name: x\n-";
     assert_eq!(run(text), Ok(Outcome::Rejected));

@@ -77,7 +77,6 @@ fn non_finite_constants_are_rejected() {
 }
 
 #[test]
-#[ignore = "bug in compiler/src/check: constant bounds and references that evaluate to inf/NaN are accepted (and emitted as `0.0_f64 / 0.0_f64`)"]
 fn non_finite_bounds_and_references_are_rejected() {
     let f = rejected_at(&["{STATE}", "{INPUT}", "{PATH}", "{REF}"]);
     assert!(f.is_empty(), "{}", f.join("\n"));

@@ -250,6 +250,15 @@ pub fn expression(
         lower(&ast, &mut resolve).map(|e| (e, ast.span))
     });
     match r {
+        // A constant expression (of parameters and literals) must evaluate to a finite number:
+        // `0/0`, `1/0` or `sqrt(-1)` in a bound or a reference is an error, not generated code.
+        Ok((expr, span)) if expr.is_constant() => match c.finite(eval_const(&expr), span) {
+            Ok(_) => Some(Located { expr, span }),
+            Err(e) => {
+                c.diags.push(e);
+                None
+            }
+        },
         Ok((expr, span)) => Some(Located { expr, span }),
         Err(e) => {
             c.diags.push(e);

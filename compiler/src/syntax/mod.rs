@@ -96,6 +96,15 @@ fn yaml_error(src: &SourceFile, e: &serde_saphyr::Error) -> SpecError {
             }
         })
         .unwrap_or_else(|| Span::new(src.text.len().saturating_sub(1), src.text.len()));
+    // An error at the very end of the file (a truncated document) is shown on its last
+    // character, so that the span stays inside the file and the label is drawn.
+    let len = src.text.len();
+    let span = if span.start >= len && len > 0 {
+        let last = src.text[..len].char_indices().last().map_or(0, |(i, _)| i);
+        Span::new(last, len)
+    } else {
+        Span::new(span.start, span.end.min(len))
+    };
     let help = if msg.contains("unknown field") {
         "remove the key or correct its spelling; the keys allowed here are listed above"
     } else if msg.contains("missing field") {

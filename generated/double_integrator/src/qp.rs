@@ -270,7 +270,7 @@ pub struct Ipm<const NX: usize, const NU: usize, const NC: usize, const N: usize
 /// The average complementarity t·λ must fall below this fraction of the tolerance: a row that
 /// is only weakly active (both t and λ small) makes the solution's error grow like √μ, so μ is
 /// driven further than the residuals for the solution to be accurate to about the tolerance.
-const COMPLEMENTARITY_FACTOR: f64 = 1e-3;
+const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 
 /// Fraction of the way to the boundary a step may go.
 const STEP_FRACTION: f64 = 0.995;
@@ -440,7 +440,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             match cholesky(&mut self.h, &mut self.hdiag) {
                 Some(floored) => self.refine = floored,
                 None => {
-                    status = QpStatus::NumericalFailure;
+                    // The iterate is untouched: if it already meets the tolerance with the
+                    // plain complementarity test (μ ≤ tol), it is the answer.
+                    let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
+                    status = if acceptable {
+                        QpStatus::Solved
+                    } else {
+                        QpStatus::NumericalFailure
+                    };
                     self.iterations = it;
                     break;
                 }

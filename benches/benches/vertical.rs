@@ -1,0 +1,70 @@
+//! The flagship vertical MPC: the generated interior-point solver (cold and warm-started) against
+//! Clarabel on the sparse formulation, on the same landing-like instances, at N = 10, 20, 40, 80.
+//! Besides criterion's figures it prints the median and p99 over 200 instances of each.
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+use mpcgen_benches::{distribution, vertical_cases};
+
+macro_rules! vertical {
+    ($c:expr, $krate:ident) => {{
+        use $krate::vertical::solver::{Input, Solver};
+        use $krate::vertical::{DT, N, reference};
+        let cases = vertical_cases(200, N, DT, $krate::params::D_SAFE);
+        let inputs: Vec<Input> = cases
+            .iter()
+            .map(|c| {
+                let mut input = Input::new(c.x0);
+                for (k, p) in c.online.iter().enumerate() {
+                    input.online[k] = *p;
+                }
+                input
+            })
+            .collect();
+        let mut solver = Solver::new();
+        let mut iterations = 0;
+        let (cold_median, cold_p99) = distribution(inputs.len(), |i| {
+            solver.reset();
+            iterations += solver.solve(&inputs[i]).map(|s| s.iterations).unwrap_or(0);
+        });
+        let (warm_median, warm_p99) = distribution(inputs.len(), |i| {
+            black_box(solver.solve(&inputs[i]).map(|s| s.u0).ok());
+        });
+        let (ref_median, ref_p99) = distribution(40, |i| {
+            black_box(reference::solve(&inputs[i]).objective);
+        });
+        eprintln!(
+            "vertical N={N}: generated cold median {cold_median:.1} µs p99 {cold_p99:.1} µs ({:.1} iterations); warm median {warm_median:.1} p99 {warm_p99:.1}; Clarabel sparse median {ref_median:.1} p99 {ref_p99:.1}; ratio Clarabel/generated (median, cold) {:.1}",
+            iterations as f64 / inputs.len() as f64,
+            ref_median / cold_median
+        );
+        let mut group = $c.benchmark_group("vertical");
+        group.bench_with_input(BenchmarkId::new("generated_cold", N), &inputs, |b, inputs| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) % inputs.len();
+                solver.reset();
+                black_box(solver.solve(&inputs[i]).map(|s| s.u0).ok())
+            })
+        });
+        group.sample_size(10);
+        group.bench_with_input(BenchmarkId::new("clarabel_sparse", N), &inputs, |b, inputs| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) % inputs.len();
+                black_box(reference::solve(&inputs[i]).objective)
+            })
+        });
+        group.finish();
+    }};
+}
+
+fn bench(c: &mut Criterion) {
+    vertical!(c, ship_landing_n10);
+    vertical!(c, ship_landing_n20);
+    vertical!(c, ship_landing);
+    vertical!(c, ship_landing_n80);
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

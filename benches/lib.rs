@@ -1,0 +1,84 @@
+//! Instances and timing helpers shared by the benchmarks of the generated flagship solvers.
+//!
+//! The benchmarks (`cargo bench -p mpcgen-benches`) time the generated solvers against Clarabel
+//! on the same instances, at the horizons N = 10, 20, 40, 80 (vertical) and 10, 20, 40
+//! (horizontal). The variants at N ≠ 40 are generated from `benches/specs/`, which
+//! `benches/specs/derive.sh` derives from the flagship spec.
+#![warn(missing_docs)]
+
+use std::time::Instant;
+
+/// A small deterministic generator (SplitMix64).
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// The next number, uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A number uniform in [lo, hi].
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+}
+
+/// One landing-like vertical instance, as plain data: the initial height and vertical velocity,
+/// and per stage (deck height, deck rate, distance d(i), b₁, b₂).
+pub struct VerticalCase {
+    /// Initial [z, w].
+    pub x0: [f64; 2],
+    /// Per stage: h_deck, w_deck, d, b1, b2.
+    pub online: Vec<[f64; 5]>,
+}
+
+/// `count` landing-like vertical instances over `n + 1` stages of `dt` seconds: heave with
+/// random amplitude, period and phase; an approach closing at a random rate; the binaries of
+/// Algorithm 1 (b₁ = 1 where d < 0.8·d_safe).
+pub fn vertical_cases(count: usize, n: usize, dt: f64, d_safe: f64) -> Vec<VerticalCase> {
+    let mut rng = Rng(0xBE4C_0001);
+    (0..count)
+        .map(|_| {
+            let amplitude = rng.uniform(0.0, 0.8);
+            let omega = 2.0 * std::f64::consts::PI / rng.uniform(5.0, 12.0);
+            let phase = rng.uniform(0.0, 2.0 * std::f64::consts::PI);
+            let d0 = rng.uniform(0.0, 8.0);
+            let closing = rng.uniform(0.0, 2.5);
+            let x0 = [rng.uniform(0.3, 8.0), rng.uniform(-2.5, 1.0)];
+            let online = (0..=n)
+                .map(|k| {
+                    let t = k as f64 * dt;
+                    let d = (d0 - closing * t).max(0.0);
+                    let inside = d < 0.8 * d_safe;
+                    [
+                        amplitude * (omega * t + phase).sin(),
+                        amplitude * omega * (omega * t + phase).cos(),
+                        d,
+                        if inside { 1.0 } else { 0.0 },
+                        if inside { 0.0 } else { 1.0 },
+                    ]
+                })
+                .collect();
+            VerticalCase { x0, online }
+        })
+        .collect()
+}
+
+/// Median and 99th percentile (µs) of `f` run once on each of `count` items.
+pub fn distribution(count: usize, mut f: impl FnMut(usize)) -> (f64, f64) {
+    let mut times: Vec<f64> = (0..count)
+        .map(|i| {
+            let t = Instant::now();
+            f(i);
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.99))
+}

@@ -1,0 +1,134 @@
+//! The adapter of the generated horizontal nonlinear MPC (`ship_landing::horizontal`) to the
+//! runtime's [`HorizontalPlanner`]: both vehicles' states and the disturbance estimates in,
+//! the first inputs of both vehicles and the planned relative positions out.
+//!
+//! Positions are given to the solver relative to a fixed origin (the boat's position when the
+//! solver last started cold), so the numbers stay small and the shifted warm start of a
+//! real-time iteration stays consistent. The first solve after a reset runs the SQP to
+//! convergence; every later one is a single real-time iteration (preparation + feedback).
+//! Online parameters are clamped to the bounds the spec declares.
+
+use mpcgen_runtime::landing::{
+    HorizontalCommand, HorizontalPlanner, HorizontalRequest, PlannerFailure, SolveReport,
+    StatusText, wrap_angle,
+};
+use ship_landing::horizontal::{
+    self, N, ONLINE_LOWER, ONLINE_UPPER, input, online,
+    solver::{Input, Solver, Status},
+    state,
+};
+
+/// The generated horizontal solver behind [`HorizontalPlanner`].
+pub struct ShipLandingHorizontal {
+    solver: Solver,
+    input: Box<Input>,
+    origin: Option<[f64; 2]>,
+    /// Run the SQP to convergence on every solve instead of one real-time iteration.
+    pub converge_every_step: bool,
+}
+
+impl Default for ShipLandingHorizontal {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ShipLandingHorizontal {
+    /// Allocates the solver.
+    pub fn new() -> Self {
+        Self {
+            solver: Solver::new(),
+            input: Box::new(Input::new([0.0; horizontal::NX])),
+            origin: None,
+            converge_every_step: false,
+        }
+    }
+}
+
+fn clamp_online(i: usize, v: f64) -> f64 {
+    v.clamp(ONLINE_LOWER[i], ONLINE_UPPER[i])
+}
+
+impl HorizontalPlanner for ShipLandingHorizontal {
+    fn horizon(&self) -> usize {
+        N
+    }
+
+    fn dt(&self) -> f64 {
+        horizontal::DT
+    }
+
+    fn plan(
+        &mut self,
+        r: &HorizontalRequest,
+        relative: &mut [[f64; 2]],
+    ) -> Result<(HorizontalCommand, SolveReport), PlannerFailure> {
+        let cold = self.origin.is_none();
+        let o = *self.origin.get_or_insert(r.boat.position);
+        let inp = &mut *self.input;
+        let x = &mut inp.x0;
+        x[state::X] = r.drone.position[0] - o[0];
+        x[state::Y] = r.drone.position[1] - o[1];
+        x[state::VX] = r.drone.velocity[0];
+        x[state::VY] = r.drone.velocity[1];
+        x[state::PHI] = r.drone.roll[0];
+        x[state::PHI_DOT] = r.drone.roll[1];
+        x[state::THETA] = r.drone.pitch[0];
+        x[state::THETA_DOT] = r.drone.pitch[1];
+        x[state::PSI] = r.drone.yaw[0];
+        x[state::PSI_DOT] = r.drone.yaw[1];
+        x[state::X_B] = r.boat.position[0] - o[0];
+        x[state::Y_B] = r.boat.position[1] - o[1];
+        x[state::VX_B] = r.boat.velocity[0];
+        x[state::VY_B] = r.boat.velocity[1];
+        x[state::PSI_B] = r.boat.heading[0];
+        x[state::PSI_DOT_B] = r.boat.heading[1];
+        for p in inp.online.iter_mut() {
+            p[online::A_X] = clamp_online(online::A_X, r.drone_disturbance[0]);
+            p[online::A_Y] = clamp_online(online::A_Y, r.drone_disturbance[1]);
+            p[online::A_BX] = clamp_online(online::A_BX, r.boat_drift[0]);
+            p[online::A_BY] = clamp_online(online::A_BY, r.boat_drift[1]);
+            p[online::V_REF_B] = clamp_online(online::V_REF_B, r.mission.speed);
+            p[online::PSI_REF_B] = clamp_online(online::PSI_REF_B, wrap_angle(r.mission.heading));
+        }
+        let result = if cold || self.converge_every_step {
+            self.solver.solve_to_convergence(inp)
+        } else {
+            self.solver.solve(inp)
+        };
+        match result {
+            Ok(sol) => {
+                for (k, rel) in relative.iter_mut().enumerate() {
+                    let s = &sol.x[k.min(N)];
+                    *rel = [s[state::X] - s[state::X_B], s[state::Y] - s[state::Y_B]];
+                }
+                let u = sol.u0;
+                Ok((
+                    HorizontalCommand {
+                        roll: u[input::PHI_CMD],
+                        pitch: u[input::THETA_CMD],
+                        yaw_rate: u[input::PSI_DOT_CMD],
+                        boat_thrust: u[input::T_B],
+                        boat_yaw_rate: u[input::PSI_DOT_CMD_B],
+                    },
+                    SolveReport {
+                        iterations: sol.iterations,
+                        converged: sol.status == Status::Solved,
+                    },
+                ))
+            }
+            Err(f) => {
+                self.origin = None;
+                Err(PlannerFailure {
+                    status: StatusText::debug(&f.status),
+                    iterations: f.iterations,
+                })
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        self.solver.reset();
+        self.origin = None;
+    }
+}

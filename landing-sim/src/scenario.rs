@@ -1,0 +1,703 @@
+//! Scenario files (`specs/scenarios/*.yaml`): the initial states, the environment (wind, waves),
+//! the link and the landing parameters of one closed-loop run. Unknown keys, wrong types and
+//! out-of-range values are reported with their location (`file:line:col`).
+
+use std::path::Path;
+
+use miette::{Diagnostic, NamedSource, SourceSpan};
+use mpcgen_runtime::landing::LandingConfig;
+use serde::Deserialize;
+
+/// A closed-loop scenario.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name (used in plot titles).
+    pub name: String,
+    /// What the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random source (wind gusts, sensors, link).
+    pub seed: u64,
+    /// Longest simulated time (s).
+    pub duration_s: f64,
+    /// Simulated time kept after the touchdown (s).
+    #[serde(default = "default_after_touchdown")]
+    pub after_touchdown_s: f64,
+    /// The boat.
+    pub boat: BoatSpec,
+    /// The drone.
+    pub drone: DroneSpec,
+    /// Wind.
+    #[serde(default)]
+    pub wind: WindSpec,
+    /// Deck heave (none: calm sea).
+    #[serde(default)]
+    pub waves: Option<WavesSpec>,
+    /// The link between the vehicles (both directions).
+    #[serde(default)]
+    pub link: LinkSpec,
+    /// Landing parameters (overrides of the defaults).
+    #[serde(default)]
+    pub landing: LandingSpec,
+    /// Tolerances of the safety-violation count.
+    #[serde(default)]
+    pub tolerance: ToleranceSpec,
+}
+
+fn default_after_touchdown() -> f64 {
+    1.0
+}
+
+/// The boat's initial state, mission and positioning.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoatSpec {
+    /// Initial east position (m).
+    #[serde(default)]
+    pub x: f64,
+    /// Initial north position (m).
+    #[serde(default)]
+    pub y: f64,
+    /// Initial heading (deg, from east, counter-clockwise).
+    #[serde(default)]
+    pub heading_deg: f64,
+    /// Initial speed (m/s).
+    #[serde(default)]
+    pub speed: f64,
+    /// Mission speed (m/s); the initial speed if absent.
+    #[serde(default)]
+    pub mission_speed: Option<f64>,
+    /// Mission heading (deg); the initial heading if absent.
+    #[serde(default)]
+    pub mission_heading_deg: Option<f64>,
+    /// Positioning: `rtk` (10 Hz, 5 cm) or `standard` (1 Hz, 0.5 m).
+    #[serde(default)]
+    pub gnss: Gnss,
+}
+
+/// The boat's GNSS.
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Gnss {
+    /// RTK at 10 Hz, σ = 0.05 m.
+    #[default]
+    Rtk,
+    /// NMEA at 1 Hz, σ = 0.5 m, as on the real boat.
+    Standard,
+}
+
+/// The drone's initial state.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DroneSpec {
+    /// East position (m).
+    pub x: f64,
+    /// North position (m).
+    pub y: f64,
+    /// Altitude above the mean sea level (m).
+    pub z: f64,
+    /// Yaw (deg).
+    #[serde(default)]
+    pub heading_deg: f64,
+    /// East velocity (m/s).
+    #[serde(default)]
+    pub vx: f64,
+    /// North velocity (m/s).
+    #[serde(default)]
+    pub vy: f64,
+}
+
+/// Wind: mean plus Gauss–Markov gusts, acting through drag on the air-relative velocity.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindSpec {
+    /// Mean speed (m/s).
+    #[serde(default)]
+    pub speed: f64,
+    /// Direction the air moves towards (deg, from east, counter-clockwise).
+    #[serde(default)]
+    pub towards_deg: f64,
+    /// Gust standard deviation per axis (m/s).
+    #[serde(default)]
+    pub gust_sigma: f64,
+    /// Gust correlation time (s).
+    #[serde(default = "default_gust_tau")]
+    pub gust_time_constant_s: f64,
+}
+
+fn default_gust_tau() -> f64 {
+    2.0
+}
+
+impl Default for WindSpec {
+    fn default() -> Self {
+        Self {
+            speed: 0.0,
+            towards_deg: 0.0,
+            gust_sigma: 0.0,
+            gust_time_constant_s: default_gust_tau(),
+        }
+    }
+}
+
+/// Deck heave, one sinusoid.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WavesSpec {
+    /// Period (s).
+    pub period_s: f64,
+    /// Amplitude (m).
+    pub amplitude_m: f64,
+    /// Phase at t = 0 (deg).
+    #[serde(default)]
+    pub phase_deg: f64,
+}
+
+/// One direction's link parameters, applied to both directions.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkSpec {
+    /// Mean latency (ms).
+    #[serde(default = "default_latency")]
+    pub mean_latency_ms: f64,
+    /// Latency standard deviation (ms).
+    #[serde(default = "default_jitter")]
+    pub jitter_ms: f64,
+    /// Probability of losing a message.
+    #[serde(default = "default_drop")]
+    pub drop_probability: f64,
+    /// Outages (both directions).
+    #[serde(default)]
+    pub outages: Vec<OutageSpec>,
+}
+
+fn default_latency() -> f64 {
+    75.0
+}
+fn default_jitter() -> f64 {
+    20.0
+}
+fn default_drop() -> f64 {
+    0.01
+}
+
+impl Default for LinkSpec {
+    fn default() -> Self {
+        Self {
+            mean_latency_ms: default_latency(),
+            jitter_ms: default_jitter(),
+            drop_probability: default_drop(),
+            outages: Vec::new(),
+        }
+    }
+}
+
+/// A link outage.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutageSpec {
+    /// Start (s).
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+}
+
+/// Overrides of the landing controller's configuration ([`LandingConfig`]).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LandingSpec {
+    /// Feed the estimated disturbances to the horizontal MPC (Fig. 9).
+    #[serde(default = "yes")]
+    pub compensate_disturbances: bool,
+    /// d_land (m).
+    pub d_land: Option<f64>,
+    /// d_safe (m).
+    pub d_safe: Option<f64>,
+    /// h_safe (m).
+    pub h_safe: Option<f64>,
+    /// d_bin / d_safe.
+    pub bin_factor: Option<f64>,
+    /// Motor-cut height (m).
+    pub cut_height: Option<f64>,
+    /// Distance at which landing may start (m).
+    pub start_distance: Option<f64>,
+    /// Relative speed at which landing may start (m/s).
+    pub start_relative_speed: Option<f64>,
+    /// Distance beyond which landing is aborted (m).
+    pub abort_distance: Option<f64>,
+    /// Height margin below the safety region before aborting (m).
+    pub abort_height_margin: Option<f64>,
+    /// Go-around height above the deck (m).
+    pub go_around_height: Option<f64>,
+    /// Hold time at the go-around height before a retry (s).
+    pub retry_delay_s: Option<f64>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for LandingSpec {
+    fn default() -> Self {
+        Self {
+            compensate_disturbances: true,
+            d_land: None,
+            d_safe: None,
+            h_safe: None,
+            bin_factor: None,
+            cut_height: None,
+            start_distance: None,
+            start_relative_speed: None,
+            abort_distance: None,
+            abort_height_margin: None,
+            go_around_height: None,
+            retry_delay_s: None,
+        }
+    }
+}
+
+/// Tolerances of the safety-violation count (the true state against the region and the
+/// touchdown constraint).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceSpec {
+    /// Height below the safety region that still counts as inside (m).
+    #[serde(default = "default_tol_h")]
+    pub height_m: f64,
+    /// Velocity below the touchdown constraint that still counts as satisfying it (m/s).
+    #[serde(default = "default_tol_w")]
+    pub velocity_mps: f64,
+}
+
+fn default_tol_h() -> f64 {
+    0.1
+}
+fn default_tol_w() -> f64 {
+    0.1
+}
+
+impl Default for ToleranceSpec {
+    fn default() -> Self {
+        Self {
+            height_m: default_tol_h(),
+            velocity_mps: default_tol_w(),
+        }
+    }
+}
+
+impl Scenario {
+    /// The landing configuration: the defaults with this scenario's overrides.
+    pub fn landing_config(&self) -> LandingConfig {
+        let mut c = LandingConfig {
+            compensate_disturbances: self.landing.compensate_disturbances,
+            ..LandingConfig::default()
+        };
+        let l = &self.landing;
+        let set = |dst: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *dst = v;
+            }
+        };
+        set(&mut c.region.d_land, l.d_land);
+        set(&mut c.region.d_safe, l.d_safe);
+        set(&mut c.region.h_safe, l.h_safe);
+        set(&mut c.bin_factor, l.bin_factor);
+        set(&mut c.cut_height, l.cut_height);
+        set(&mut c.start_distance, l.start_distance);
+        set(&mut c.start_relative_speed, l.start_relative_speed);
+        set(&mut c.abort_distance, l.abort_distance);
+        set(&mut c.abort_height_margin, l.abort_height_margin);
+        set(&mut c.go_around_height, l.go_around_height);
+        set(&mut c.retry_delay_s, l.retry_delay_s);
+        c
+    }
+
+    /// The mission speed (m/s).
+    pub fn mission_speed(&self) -> f64 {
+        self.boat.mission_speed.unwrap_or(self.boat.speed)
+    }
+
+    /// The mission heading (rad).
+    pub fn mission_heading(&self) -> f64 {
+        self.boat
+            .mission_heading_deg
+            .unwrap_or(self.boat.heading_deg)
+            .to_radians()
+    }
+
+    /// Parses and checks a scenario from `text`; `name` is the file name used in errors.
+    pub fn parse(name: &str, text: &str) -> Result<Self, Box<ScenarioError>> {
+        let options = serde_saphyr::options! { with_snippet: false };
+        let s: Scenario = serde_saphyr::from_str_with_options(text, options)
+            .map_err(|e| Box::new(ScenarioError::from_yaml(name, text, &e)))?;
+        s.check(name, text)?;
+        Ok(s)
+    }
+
+    /// Reads and parses a scenario file.
+    pub fn load(path: &Path) -> Result<Self, Box<ScenarioError>> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Box::new(ScenarioError {
+                file: name.clone(),
+                line: 0,
+                column: 0,
+                message: format!("cannot read the scenario file: {e}"),
+                src: NamedSource::new(name.clone(), String::new()),
+                span: None,
+                help: None,
+            })
+        })?;
+        Self::parse(&name, &text)
+    }
+
+    /// Range checks, each located at the offending key.
+    fn check(&self, name: &str, text: &str) -> Result<(), Box<ScenarioError>> {
+        let err = |path: &[&str], msg: String| {
+            Err(Box::new(ScenarioError::at_key(name, text, path, msg)))
+        };
+        let finite_pos = |v: f64| v.is_finite() && v > 0.0;
+        let finite_nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        if !finite_pos(self.duration_s) || self.duration_s > 3600.0 {
+            return err(
+                &["duration_s"],
+                format!("must be in (0, 3600] s, got {}", self.duration_s),
+            );
+        }
+        if !finite_nonneg(self.after_touchdown_s) {
+            return err(&["after_touchdown_s"], "must be >= 0".into());
+        }
+        for (k, v) in [
+            ("x", self.boat.x),
+            ("y", self.boat.y),
+            ("heading_deg", self.boat.heading_deg),
+        ] {
+            if !v.is_finite() {
+                return err(&["boat", k], "must be finite".into());
+            }
+        }
+        if !finite_nonneg(self.boat.speed) || self.boat.speed > 10.0 {
+            return err(
+                &["boat", "speed"],
+                format!("must be in [0, 10] m/s, got {}", self.boat.speed),
+            );
+        }
+        if let Some(v) = self.boat.mission_speed
+            && (!finite_nonneg(v) || v > 10.0)
+        {
+            return err(
+                &["boat", "mission_speed"],
+                format!("must be in [0, 10] m/s (the spec's bound on v_ref_b), got {v}"),
+            );
+        }
+        if let Some(v) = self.boat.mission_heading_deg
+            && !v.is_finite()
+        {
+            return err(&["boat", "mission_heading_deg"], "must be finite".into());
+        }
+        let d = &self.drone;
+        for (k, v) in [
+            ("x", d.x),
+            ("y", d.y),
+            ("heading_deg", d.heading_deg),
+            ("vx", d.vx),
+            ("vy", d.vy),
+        ] {
+            if !v.is_finite() {
+                return err(&["drone", k], "must be finite".into());
+            }
+        }
+        if !d.z.is_finite() || d.z <= 0.0 {
+            return err(
+                &["drone", "z"],
+                format!("must be above the sea (> 0 m), got {}", d.z),
+            );
+        }
+        let w = &self.wind;
+        if !finite_nonneg(w.speed) || w.speed > 20.0 {
+            return err(
+                &["wind", "speed"],
+                format!("must be in [0, 20] m/s, got {}", w.speed),
+            );
+        }
+        if !w.towards_deg.is_finite() {
+            return err(&["wind", "towards_deg"], "must be finite".into());
+        }
+        if !finite_nonneg(w.gust_sigma) {
+            return err(&["wind", "gust_sigma"], "must be >= 0".into());
+        }
+        if !finite_pos(w.gust_time_constant_s) {
+            return err(&["wind", "gust_time_constant_s"], "must be > 0".into());
+        }
+        if let Some(wv) = &self.waves {
+            if !finite_pos(wv.period_s) || wv.period_s < 2.0 {
+                return err(
+                    &["waves", "period_s"],
+                    format!(
+                        "must be at least 2 s (the heave estimator's band), got {}",
+                        wv.period_s
+                    ),
+                );
+            }
+            if !finite_nonneg(wv.amplitude_m) || wv.amplitude_m > 1.0 {
+                return err(
+                    &["waves", "amplitude_m"],
+                    format!(
+                        "must be in [0, 1] m (the spec's bound on h_deck), got {}",
+                        wv.amplitude_m
+                    ),
+                );
+            }
+            if !wv.phase_deg.is_finite() {
+                return err(&["waves", "phase_deg"], "must be finite".into());
+            }
+        }
+        let l = &self.link;
+        if !finite_pos(l.mean_latency_ms) || l.mean_latency_ms > 2000.0 {
+            return err(
+                &["link", "mean_latency_ms"],
+                format!("must be in (0, 2000] ms, got {}", l.mean_latency_ms),
+            );
+        }
+        if !finite_nonneg(l.jitter_ms) {
+            return err(&["link", "jitter_ms"], "must be >= 0".into());
+        }
+        if !(0.0..=1.0).contains(&l.drop_probability) {
+            return err(
+                &["link", "drop_probability"],
+                format!(
+                    "must be a probability in [0, 1], got {}",
+                    l.drop_probability
+                ),
+            );
+        }
+        for o in &l.outages {
+            if !(o.start_s.is_finite() && o.end_s.is_finite() && o.end_s > o.start_s) {
+                return err(
+                    &["link", "outages"],
+                    format!(
+                        "an outage must end after it starts, got [{}, {}]",
+                        o.start_s, o.end_s
+                    ),
+                );
+            }
+        }
+        if let Err(e) = self.landing_config().validate() {
+            let field = match e {
+                mpcgen_runtime::estimation::ConfigError::NonFinite { field }
+                | mpcgen_runtime::estimation::ConfigError::NotPositive { field, .. }
+                | mpcgen_runtime::estimation::ConfigError::Negative { field, .. }
+                | mpcgen_runtime::estimation::ConfigError::Inconsistent { field, .. } => field,
+            };
+            let key = field.rsplit('.').next().unwrap_or(field);
+            return err(&["landing", key], e.to_string());
+        }
+        let t = &self.tolerance;
+        if !finite_nonneg(t.height_m) {
+            return err(&["tolerance", "height_m"], "must be >= 0".into());
+        }
+        if !finite_nonneg(t.velocity_mps) {
+            return err(&["tolerance", "velocity_mps"], "must be >= 0".into());
+        }
+        Ok(())
+    }
+}
+
+/// A bad scenario file, located.
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct ScenarioError {
+    /// File name.
+    pub file: String,
+    /// 1-based line (0 if unknown).
+    pub line: usize,
+    /// 1-based column (0 if unknown).
+    pub column: usize,
+    /// What is wrong.
+    pub message: String,
+    src: NamedSource<String>,
+    span: Option<SourceSpan>,
+    help: Option<String>,
+}
+
+impl Diagnostic for ScenarioError {
+    fn code<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        Some(Box::new("landing_sim::scenario"))
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        self.help
+            .as_ref()
+            .map(|h| Box::new(h.as_str()) as Box<dyn std::fmt::Display>)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        self.span.map(|_| &self.src as &dyn miette::SourceCode)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        self.span.map(|s| {
+            Box::new(std::iter::once(miette::LabeledSpan::new_with_span(
+                Some("here".into()),
+                s,
+            ))) as Box<dyn Iterator<Item = miette::LabeledSpan>>
+        })
+    }
+}
+
+impl ScenarioError {
+    /// `file:line:col: message`.
+    pub fn short(&self) -> String {
+        format!(
+            "{}:{}:{}: error: {}",
+            self.file, self.line, self.column, self.message
+        )
+    }
+
+    fn new(file: &str, text: &str, offset: usize, len: usize, message: String) -> Self {
+        let offset = offset.min(text.len());
+        let (line, column) = line_col(text, offset);
+        Self {
+            file: file.to_string(),
+            line,
+            column,
+            message,
+            src: NamedSource::new(file, text.to_string()),
+            span: Some(SourceSpan::new(offset.into(), len.min(text.len() - offset))),
+            help: Some("see the scenario files in specs/scenarios/ for the format".into()),
+        }
+    }
+
+    fn from_yaml(file: &str, text: &str, e: &serde_saphyr::Error) -> Self {
+        let mut msg = e.without_snippet().to_string();
+        if let Some(i) = msg.rfind(" at line ") {
+            msg.truncate(i);
+        }
+        let msg = msg.trim().trim_start_matches("error: ").to_string();
+        let (offset, len) = e
+            .location()
+            .and_then(|l| {
+                let s = l.span();
+                match s.byte_offset() {
+                    Some(b) => Some((b as usize, s.byte_len().unwrap_or(1).max(1) as usize)),
+                    None if l.line() > 0 => Some((
+                        offset_of(text, l.line() as usize, l.column().max(1) as usize),
+                        1,
+                    )),
+                    None => None,
+                }
+            })
+            .unwrap_or((0, 1));
+        Self::new(file, text, offset, len, msg)
+    }
+
+    /// An error at the value of the key `path` (e.g. `["waves", "period_s"]`).
+    fn at_key(file: &str, text: &str, path: &[&str], message: String) -> Self {
+        let (offset, len) = locate_key(text, path).unwrap_or((0, 1));
+        Self::new(
+            file,
+            text,
+            offset,
+            len,
+            format!("`{}` {message}", path.join(".")),
+        )
+    }
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rfind('\n').map_or(offset, |i| offset - i - 1) + 1;
+    (line, col)
+}
+
+fn offset_of(text: &str, line: usize, col: usize) -> usize {
+    let mut off = 0;
+    for (i, l) in text.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            return off + (col - 1).min(l.len());
+        }
+        off += l.len();
+    }
+    text.len()
+}
+
+/// Finds the value of `path` in block or flow YAML: each key is searched after its parent,
+/// within the parent's block (lines indented deeper, or the parent's own line). Returns the
+/// byte offset and length of the value (or of the key if the value is not on its line).
+fn locate_key(text: &str, path: &[&str]) -> Option<(usize, usize)> {
+    let mut from = 0usize;
+    let mut until = text.len();
+    let mut parent_indent: Option<usize> = None;
+    let mut found = None;
+    for key in path {
+        let pat = format!("{key}:");
+        let region = &text[from..until];
+        let mut hit = None;
+        let mut search = 0;
+        while let Some(i) = region[search..].find(&pat) {
+            let at = from + search + i;
+            let prev = text[..at].chars().last();
+            let ok = matches!(prev, None | Some(' ' | '\n' | '{' | ',' | '\t'));
+            let line_start = text[..at].rfind('\n').map_or(0, |p| p + 1);
+            let in_comment = text[line_start..at].contains('#');
+            if ok && !in_comment {
+                hit = Some(at);
+                break;
+            }
+            search += i + pat.len();
+        }
+        let at = hit?;
+        let line_start = text[..at].rfind('\n').map_or(0, |p| p + 1);
+        let indent = text[line_start..].chars().take_while(|c| *c == ' ').count();
+        if let Some(pi) = parent_indent
+            && at - line_start == indent
+            && indent <= pi
+        {
+            return found.or(Some((at, key.len())));
+        }
+        // the value: after the colon, up to a delimiter on this line
+        let vstart = at + pat.len();
+        let line_end = text[vstart..].find('\n').map_or(text.len(), |p| vstart + p);
+        let rest = &text[vstart..line_end];
+        let trimmed = rest.trim_start();
+        let v_off = vstart + (rest.len() - trimmed.len());
+        let v_end = trimmed.find([',', '}', '#']).unwrap_or(trimmed.len());
+        let v_len = trimmed[..v_end].trim_end().len().max(1);
+        found = if trimmed.is_empty() || trimmed.starts_with('#') {
+            Some((at, key.len()))
+        } else {
+            Some((v_off, v_len))
+        };
+        // the child block: the rest of this line and the following deeper-indented lines
+        from = vstart;
+        let mut end = line_end;
+        for l in text[line_end..].split_inclusive('\n').skip(1) {
+            let li = l.chars().take_while(|c| *c == ' ').count();
+            if !l.trim().is_empty() && !l.trim_start().starts_with('#') && li <= indent {
+                break;
+            }
+            end += l.len();
+        }
+        until = (end + 1).min(text.len());
+        parent_indent = Some(indent);
+    }
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locates_block_and_flow_keys() {
+        let t = "name: a\nwaves:\n  amplitude_m: 2\n  period_s: 1.0\nlink: { jitter_ms: -3, drop_probability: 2 }\n";
+        let (o, l) = locate_key(t, &["waves", "period_s"]).unwrap();
+        assert_eq!(&t[o..o + l], "1.0");
+        let (o, l) = locate_key(t, &["link", "drop_probability"]).unwrap();
+        assert_eq!(&t[o..o + l], "2");
+        let (o, _) = locate_key(t, &["waves"]).unwrap();
+        assert_eq!(line_col(t, o).0, 2);
+    }
+}

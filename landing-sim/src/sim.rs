@@ -1,0 +1,683 @@
+//! One closed-loop run of a scenario: the simulated world (200 Hz), the sensors of both
+//! vehicles, the link in both directions, one [`CooperativeEstimator`] on each vehicle, the
+//! landing controller on the drone (10 Hz) and the boat's agent.
+//!
+//! Per 5 ms simulation step:
+//! 1. the world advances with the held commands;
+//! 2. the drone's sensors go to the drone's estimator and, over the link, to the boat's; the
+//!    boat's sensors (GNSS, IMU, deck heave) go to the boat's estimator and, over the link, to
+//!    the drone's;
+//! 3. the link delivers what has arrived (measurements, and the plan's boat commands from the
+//!    drone to the boat);
+//! 4. both estimators predict to the current time with the commands each vehicle knows;
+//! 5. every 20th step the drone's controller runs Algorithm 1 on its own estimate and the
+//!    predicted deck, cuts the motors or sets the drone's commands, and sends the boat its
+//!    inputs over the link; the boat applies them while fresh, else follows its mission.
+//!
+//! Everything random is seeded from the scenario's seed, so a run is deterministic (the solve
+//! times, measured on the wall clock, are only logged).
+
+use mpcgen_runtime::estimation::sensors::{BoatSensorConfig, DroneSensorConfig};
+use mpcgen_runtime::estimation::{
+    BOAT_NU, BOAT_NX, BoatMeasurement, BoatModel, CooperativeEstimator, DRONE_NU, DRONE_NX,
+    DeckPoint, DroneMeasurement, EstimatorConfig, HeaveSample, Role, boat_idx, drone_idx,
+};
+use mpcgen_runtime::landing::{
+    BoatAgent, BoatAgentConfig, BoatCommandSource, BoatMission, BoatSetpoint, ControlOutput,
+    DroneSetpoint, Event, HorizontalPlanner, LandingConfig, LandingController, Observation, Phase,
+    VerticalPlanner,
+};
+use mpcgen_runtime::sim::boat::cruising_state;
+use mpcgen_runtime::sim::drone::{hover_state, idx as didx};
+use mpcgen_runtime::sim::*;
+use nalgebra::{SMatrix, SVector, Vector2};
+
+use crate::horizontal::ShipLandingHorizontal;
+use crate::scenario::{Gnss, Scenario};
+use crate::vertical::ShipLandingVertical;
+
+/// What the boat sends to the drone.
+#[derive(Debug, Clone, Copy)]
+enum ToDrone {
+    Boat(BoatMeasurement),
+    Heave(HeaveSample),
+}
+
+/// What the drone sends to the boat.
+#[derive(Debug, Clone, Copy)]
+enum ToBoat {
+    Drone(DroneMeasurement),
+    Plan {
+        sent_at: f64,
+        boat: BoatSetpoint,
+        drone: DroneSetpoint,
+    },
+}
+
+/// One row of the log, at the controller's rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogRow {
+    /// Time (s).
+    pub t: f64,
+    /// Controller phase code (0 approach, 1 landing, 2 go-around, 3 motors cut, 4 landed).
+    pub phase: u8,
+    /// Event code (0 none, 1 landing started, 2 abort, 3 retry, 4 motors cut).
+    pub event: u8,
+    /// True drone position (m).
+    pub drone: [f64; 3],
+    /// True drone velocity (m/s).
+    pub drone_velocity: [f64; 3],
+    /// True drone attitude φ, θ, ψ (rad).
+    pub attitude: [f64; 3],
+    /// True boat position (m).
+    pub boat: [f64; 2],
+    /// True boat velocity (m/s).
+    pub boat_velocity: [f64; 2],
+    /// True boat heading (rad).
+    pub boat_heading: f64,
+    /// True deck height and vertical velocity (m, m/s).
+    pub deck: [f64; 2],
+    /// True relative position in the boat frame (forward, left) (m).
+    pub rel_boat_frame: [f64; 2],
+    /// True horizontal distance (m).
+    pub distance: f64,
+    /// True height above the deck (m).
+    pub height_above_deck: f64,
+    /// True vertical velocity relative to the deck (m/s).
+    pub relative_vertical_velocity: f64,
+    /// Estimated horizontal distance (m).
+    pub est_distance: f64,
+    /// Estimated height above the deck (m).
+    pub est_height_above_deck: f64,
+    /// Estimated relative vertical velocity (m/s).
+    pub est_relative_vertical_velocity: f64,
+    /// Estimated wind acceleration on the drone (m/s²).
+    pub est_wind: [f64; 2],
+    /// True wind acceleration D·v_wind (m/s²).
+    pub true_wind: [f64; 2],
+    /// Boat's estimate of the drone's distance to it (m).
+    pub boat_est_distance: f64,
+    /// Drone commands φ, θ, ψ̇, w.
+    pub drone_cmd: [f64; 4],
+    /// Boat commands T_b, ψ̇_b as applied.
+    pub boat_cmd: [f64; 2],
+    /// Whether the boat applied the plan (1) or its mission (0).
+    pub boat_from_plan: bool,
+    /// Stages with b₁ = 1.
+    pub inside_stages: usize,
+    /// Horizontal solve status code (0 skipped, 1 converged, 2 iteration cap, 3 failed).
+    pub h_status: u8,
+    /// Horizontal solve iterations.
+    pub h_iterations: usize,
+    /// Horizontal solve time (µs).
+    pub h_us: f64,
+    /// Vertical solve status code.
+    pub v_status: u8,
+    /// Vertical solve iterations.
+    pub v_iterations: usize,
+    /// Vertical solve time (µs).
+    pub v_us: f64,
+    /// Whether the drone's estimate of both vehicles is reliable.
+    pub reliable: bool,
+    /// Lowest height of the safety region at the true distance (m).
+    pub safety_min_height: f64,
+    /// Lowest relative vertical velocity of the touchdown constraint at the true height (m/s).
+    pub touchdown_min_velocity: f64,
+    /// Whether the true state broke the safety region or the touchdown constraint (flying,
+    /// motors on).
+    pub violation: bool,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// Touched down on the landing platform.
+    pub landed: bool,
+    /// Went into the water.
+    pub crashed: bool,
+    /// Touchdown time (s).
+    pub touchdown_time_s: Option<f64>,
+    /// Horizontal distance from the platform centre at touchdown (m).
+    pub touchdown_horizontal_error_m: Option<f64>,
+    /// Vertical velocity relative to the deck at touchdown (m/s, negative sinking), after the
+    /// free fall from the motor cut.
+    pub touchdown_relative_vertical_velocity_mps: Option<f64>,
+    /// Whether the touchdown was on the platform (else elsewhere on the deck).
+    pub touchdown_on_platform: Option<bool>,
+    /// Time of the motor cut (s).
+    pub motor_cut_time_s: Option<f64>,
+    /// True height above the deck at the motor cut (m).
+    pub motor_cut_height_m: Option<f64>,
+    /// True relative vertical velocity at the motor cut (m/s): the end of the powered descent
+    /// the touchdown constraint governs.
+    pub motor_cut_relative_vertical_velocity_mps: Option<f64>,
+    /// The touchdown constraint's lowest velocity at the cut height (m/s).
+    pub motor_cut_velocity_limit_mps: Option<f64>,
+    /// Largest true horizontal error once the true height above the deck was below 0.2 m,
+    /// until the touchdown (m).
+    pub max_horizontal_error_below_0_2m_m: Option<f64>,
+    /// Controller steps where the true state broke the safety region or the touchdown
+    /// constraint (motors on).
+    pub safety_violations: u64,
+    /// Aborts (go-arounds).
+    pub aborts: u64,
+    /// Abort times (s).
+    pub abort_times_s: Vec<f64>,
+    /// Abort reasons.
+    pub abort_reasons: Vec<String>,
+    /// Landings initiated.
+    pub landings_started: u64,
+    /// Horizontal solver failures.
+    pub horizontal_failures: u64,
+    /// Vertical solver failures.
+    pub vertical_failures: u64,
+    /// Longest horizontal solve (µs).
+    pub max_horizontal_solve_us: f64,
+    /// Mean horizontal solve (µs).
+    pub mean_horizontal_solve_us: f64,
+    /// Longest vertical solve (µs).
+    pub max_vertical_solve_us: f64,
+    /// Mean vertical solve (µs).
+    pub mean_vertical_solve_us: f64,
+    /// Controller period, the solve budget (µs).
+    pub step_budget_us: f64,
+    /// Simulated time (s).
+    pub simulated_s: f64,
+    /// Wall time of the run (s).
+    pub wall_s: f64,
+    /// Steps where the drone's estimate was unreliable.
+    pub unreliable_steps: u64,
+    /// Messages sent boat → drone / drone → boat.
+    pub link_sent: [u64; 2],
+    /// Messages lost boat → drone / drone → boat (drops and outages).
+    pub link_lost: [u64; 2],
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// The log at the controller's rate.
+    pub log: Vec<LogRow>,
+    /// The summary.
+    pub summary: Summary,
+    /// The landing configuration used.
+    pub config: LandingConfig,
+}
+
+/// Why a run could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A component's configuration is invalid.
+    #[error("invalid configuration: {0}")]
+    Config(#[from] mpcgen_runtime::estimation::ConfigError),
+    /// The controller refused its planners or configuration.
+    #[error("controller: {0}")]
+    Setup(#[from] mpcgen_runtime::landing::SetupError),
+}
+
+/// Runs `scenario` on the generated solvers.
+pub fn run(scenario: &Scenario) -> Result<Run, RunError> {
+    run_with(
+        scenario,
+        ShipLandingHorizontal::new(),
+        ShipLandingVertical::new(),
+    )
+}
+
+fn rel_in_boat_frame(t: &Truth) -> [f64; 2] {
+    let r = t.relative_position();
+    let psi = t.boat[mpcgen_runtime::sim::boat::idx::PSI];
+    let (s, c) = psi.sin_cos();
+    [c * r.x + s * r.y, -s * r.x + c * r.y]
+}
+
+/// Runs `scenario` with the given planners.
+pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
+    scenario: &Scenario,
+    horizontal: H,
+    vertical: V,
+) -> Result<Run, RunError> {
+    let wall = std::time::Instant::now();
+    let seed = scenario.seed;
+    let config = scenario.landing_config();
+    let mut controller = LandingController::new(config, horizontal, vertical)?;
+    let (n_v, dt_c) = controller.grid();
+
+    // the world
+    let sb = &scenario.boat;
+    let sd = &scenario.drone;
+    let mut drone0 = hover_state(sd.x, sd.y, sd.z, sd.heading_deg.to_radians());
+    drone0[didx::VX] = sd.vx;
+    drone0[didx::VY] = sd.vy;
+    let deck = match &scenario.waves {
+        Some(w) => DeckMotion::heave_only(Waves::single(
+            w.period_s,
+            w.amplitude_m,
+            w.phase_deg.to_radians(),
+        )?),
+        None => DeckMotion::default(),
+    };
+    let sw = &scenario.wind;
+    let wind = WindConfig::steady(sw.speed, sw.towards_deg.to_radians())
+        .with_gusts(sw.gust_sigma, sw.gust_time_constant_s);
+    let mut world = World::new(WorldConfig {
+        seed,
+        wind,
+        deck,
+        boat_initial: cruising_state(sb.x, sb.y, sb.heading_deg.to_radians(), sb.speed),
+        drone_initial: drone0,
+        ..WorldConfig::default()
+    })?;
+    let drag = world.config().drone.drag;
+
+    // sensors, link
+    let boat_sensor_cfg = match sb.gnss {
+        Gnss::Rtk => BoatSensorConfig::rtk(),
+        Gnss::Standard => BoatSensorConfig::default(),
+    };
+    let mut drone_sensors = DroneSensors::new(
+        DroneSensorConfig::default(),
+        derive_seed(seed, streams::DRONE_SENSORS),
+    )?;
+    let mut boat_sensors = BoatSensors::new(
+        boat_sensor_cfg,
+        DeckSensorConfig::default(),
+        derive_seed(seed, streams::BOAT_SENSORS),
+    )?;
+    let l = &scenario.link;
+    let link_cfg = LinkConfig {
+        mean_latency_s: l.mean_latency_ms * 1e-3,
+        latency_std_s: l.jitter_ms * 1e-3,
+        drop_probability: l.drop_probability,
+        outages: l
+            .outages
+            .iter()
+            .map(|o| Outage {
+                start: o.start_s,
+                end: o.end_s,
+            })
+            .collect(),
+        capacity: 1024,
+        ..LinkConfig::default()
+    };
+    let mut to_drone: Link<ToDrone> = Link::new(
+        link_cfg.clone(),
+        derive_seed(seed, streams::LINK_BOAT_TO_DRONE),
+    )?;
+    let mut to_boat: Link<ToBoat> =
+        Link::new(link_cfg, derive_seed(seed, streams::LINK_DRONE_TO_BOAT))?;
+
+    // the estimators: the truth with a few decimetres of error
+    let est_cfg = EstimatorConfig {
+        boat_model: BoatModel::new(Default::default(), Default::default(), boat_sensor_cfg)?,
+        ..EstimatorConfig::default()
+    };
+    let t0 = *world.truth();
+    let mut dx0 = SVector::<f64, DRONE_NX>::zeros();
+    dx0.fixed_rows_mut::<12>(0).copy_from(&t0.drone);
+    dx0[drone_idx::X] += 0.3;
+    dx0[drone_idx::Y] -= 0.2;
+    let mut dp0 = SVector::<f64, DRONE_NX>::from_element(0.05f64.powi(2));
+    for i in 0..6 {
+        dp0[i] = 0.5f64.powi(2);
+    }
+    for i in [drone_idx::AX, drone_idx::AY, drone_idx::AZ] {
+        dp0[i] = 0.5f64.powi(2);
+    }
+    let mut bx0 = SVector::<f64, BOAT_NX>::zeros();
+    bx0.fixed_rows_mut::<6>(0).copy_from(&t0.boat);
+    bx0[boat_idx::X] += 0.5;
+    let mut bp0 = SVector::<f64, BOAT_NX>::from_element(0.1f64.powi(2));
+    for i in 0..4 {
+        bp0[i] = 1.0;
+    }
+    let new_est = |role| {
+        CooperativeEstimator::new(
+            role,
+            est_cfg,
+            0.0,
+            dx0,
+            SMatrix::from_diagonal(&dp0),
+            bx0,
+            SMatrix::from_diagonal(&bp0),
+        )
+    };
+    let mut est_drone = new_est(Role::OnDrone)?;
+    let mut est_boat = new_est(Role::OnBoat)?;
+
+    let mission = BoatMission {
+        speed: scenario.mission_speed(),
+        heading: scenario.mission_heading(),
+    };
+    let mut boat_agent = BoatAgent::new(BoatAgentConfig {
+        mission,
+        drag: world.config().boat.drag.x,
+        limits: config.limits,
+        ..BoatAgentConfig::default()
+    });
+
+    let steps_per_control = (dt_c * world.config().rate_hz).round() as u64;
+    let total_steps = (scenario.duration_s * world.config().rate_hz).round() as u64;
+    let mut deck_buf = vec![
+        DeckPoint {
+            t: 0.0,
+            height: 0.0,
+            vertical_velocity: 0.0
+        };
+        n_v + 1
+    ];
+    let mut drone_cmd = DroneCommand::HOVER;
+    let mut boat_cmd = BoatCommand::default();
+    let mut boat_source;
+    // what the drone believes the boat applies (the plan's inputs), and what the boat believes
+    // the drone applies (the set-points it was sent)
+    let mut planned_boat = BoatSetpoint::default();
+    let mut boat_known_drone = DroneSetpoint::default();
+    let mut log = Vec::with_capacity((total_steps / steps_per_control + 2) as usize);
+    let mut summary = Summary {
+        scenario: scenario.name.clone(),
+        seed,
+        landed: false,
+        crashed: false,
+        touchdown_time_s: None,
+        touchdown_horizontal_error_m: None,
+        touchdown_relative_vertical_velocity_mps: None,
+        touchdown_on_platform: None,
+        motor_cut_time_s: None,
+        motor_cut_height_m: None,
+        motor_cut_relative_vertical_velocity_mps: None,
+        motor_cut_velocity_limit_mps: None,
+        max_horizontal_error_below_0_2m_m: None,
+        safety_violations: 0,
+        aborts: 0,
+        abort_times_s: vec![],
+        abort_reasons: vec![],
+        landings_started: 0,
+        horizontal_failures: 0,
+        vertical_failures: 0,
+        max_horizontal_solve_us: 0.0,
+        mean_horizontal_solve_us: 0.0,
+        max_vertical_solve_us: 0.0,
+        mean_vertical_solve_us: 0.0,
+        step_budget_us: dt_c * 1e6,
+        simulated_s: 0.0,
+        wall_s: 0.0,
+        unreliable_steps: 0,
+        link_sent: [0; 2],
+        link_lost: [0; 2],
+    };
+    let (mut h_sum, mut h_n, mut v_sum, mut v_n) = (0.0, 0u64, 0.0, 0u64);
+    let mut below_02 = false;
+    let mut touchdown_seen_at = None;
+
+    for k in 1..=total_steps {
+        let truth = *world.step(&drone_cmd, &boat_cmd);
+        let t = truth.t;
+        let landed = matches!(truth.drone_mode, DroneMode::Landed { .. });
+        let crashed = matches!(truth.drone_mode, DroneMode::Crashed { .. });
+
+        // sensors → own estimator and the link
+        if !landed && !crashed {
+            for m in drone_sensors.sample_truth(&truth).iter() {
+                let _ = est_drone.push_drone(m);
+                to_boat.send(t, ToBoat::Drone(m));
+            }
+        }
+        let b = boat_sensors.sample_truth(&truth);
+        for m in b.iter() {
+            let _ = est_boat.push_boat(m);
+            to_drone.send(t, ToDrone::Boat(m));
+        }
+        if let Some(h) = b.heave {
+            let _ = est_boat.push_heave(h);
+            to_drone.send(t, ToDrone::Heave(h));
+        }
+        while let Some(d) = to_drone.poll(t) {
+            match d.payload {
+                ToDrone::Boat(m) => {
+                    let _ = est_drone.push_boat(m);
+                }
+                ToDrone::Heave(h) => {
+                    let _ = est_drone.push_heave(h);
+                }
+            }
+        }
+        while let Some(d) = to_boat.poll(t) {
+            match d.payload {
+                ToBoat::Drone(m) => {
+                    let _ = est_boat.push_drone(m);
+                }
+                ToBoat::Plan {
+                    sent_at,
+                    boat,
+                    drone,
+                } => {
+                    boat_agent.receive(sent_at, boat);
+                    boat_known_drone = drone;
+                }
+            }
+        }
+        let u_drone = SVector::<f64, DRONE_NU>::new(
+            drone_cmd.phi,
+            drone_cmd.theta,
+            drone_cmd.psi_rate,
+            drone_cmd.w,
+        );
+        let u_planned = SVector::<f64, BOAT_NU>::new(planned_boat.thrust, planned_boat.yaw_rate);
+        let _ = est_drone.predict_to(t, &u_drone, &u_planned);
+        let u_boat_known = SVector::<f64, DRONE_NU>::new(
+            boat_known_drone.roll,
+            boat_known_drone.pitch,
+            boat_known_drone.yaw_rate,
+            boat_known_drone.w,
+        );
+        let u_boat = SVector::<f64, BOAT_NU>::new(boat_cmd.thrust, boat_cmd.yaw_rate);
+        let _ = est_boat.predict_to(t, &u_boat_known, &u_boat);
+        if k % 200 == 0 {
+            let _ = est_drone.update_heave();
+        }
+
+        // the boat's command: the plan while fresh, else its mission
+        let own = est_boat.boat().state();
+        let (cmd, src) = boat_agent.command(
+            t,
+            [own[boat_idx::VX], own[boat_idx::VY]],
+            own[boat_idx::PSI],
+        );
+        boat_cmd = BoatCommand {
+            thrust: cmd.thrust,
+            yaw_rate: cmd.yaw_rate,
+        };
+        boat_source = src;
+
+        if k % steps_per_control != 0 {
+            continue;
+        }
+
+        // the drone's controller step
+        let deck_ok = est_drone.predict_deck(t, dt_c, &mut deck_buf).is_ok();
+        let obs = Observation::from_estimator(
+            &est_drone,
+            if deck_ok { Some(&deck_buf) } else { None },
+            mission,
+        );
+        let out: ControlOutput = if landed || crashed {
+            ControlOutput {
+                phase: Phase::MotorsCut,
+                cut_motors: true,
+                ..controller.step(&obs)
+            }
+        } else {
+            controller.step(&obs)
+        };
+        if out.cut_motors && world.drone_mode() == DroneMode::Flying {
+            world.cut_motors();
+            summary.motor_cut_time_s = Some(t);
+            summary.motor_cut_height_m = Some(truth.height_above_deck());
+            summary.motor_cut_relative_vertical_velocity_mps =
+                Some(truth.relative_vertical_velocity());
+            summary.motor_cut_velocity_limit_mps =
+                Some(config.touchdown.min_velocity(truth.height_above_deck()));
+        }
+        drone_cmd = DroneCommand {
+            phi: out.drone.roll,
+            theta: out.drone.pitch,
+            psi_rate: out.drone.yaw_rate,
+            w: out.drone.w,
+        };
+        if let Some(b) = out.boat {
+            planned_boat = b;
+            to_boat.send(
+                t,
+                ToBoat::Plan {
+                    sent_at: t,
+                    boat: b,
+                    drone: out.drone,
+                },
+            );
+        }
+        if let Some(Event::Aborted(r)) = out.event {
+            summary.abort_times_s.push(t);
+            summary.abort_reasons.push(format!("{r:?}"));
+        }
+        if !matches!(
+            out.horizontal,
+            mpcgen_runtime::landing::SolveOutcome::Skipped
+        ) {
+            h_sum += out.horizontal_us;
+            h_n += 1;
+            summary.max_horizontal_solve_us =
+                summary.max_horizontal_solve_us.max(out.horizontal_us);
+        }
+        if !matches!(out.vertical, mpcgen_runtime::landing::SolveOutcome::Skipped) {
+            v_sum += out.vertical_us;
+            v_n += 1;
+            summary.max_vertical_solve_us = summary.max_vertical_solve_us.max(out.vertical_us);
+        }
+        let snap = est_drone.snapshot();
+        if !snap.reliable {
+            summary.unreliable_steps += 1;
+        }
+
+        // the true state against the constraints (flying with the motors on)
+        let d = truth.horizontal_distance();
+        let dh = truth.height_above_deck();
+        let w_rel = truth.relative_vertical_velocity();
+        let flying =
+            truth.drone_mode == DroneMode::Flying && world.drone_mode() == DroneMode::Flying;
+        let tol = &scenario.tolerance;
+        let violation = flying
+            && (!config.region.contains(d, dh, tol.height_m)
+                || !config.touchdown.satisfied(dh, w_rel, tol.velocity_mps));
+        summary.safety_violations += violation as u64;
+        if dh < 0.2 && !landed && !crashed {
+            below_02 = true;
+        }
+        if below_02 && !landed && !crashed {
+            let m = summary.max_horizontal_error_below_0_2m_m.get_or_insert(0.0);
+            *m = m.max(d);
+        }
+        let boat_snap = est_boat.snapshot();
+        log.push(LogRow {
+            t,
+            phase: if landed { 4 } else { out.phase.code() },
+            event: match out.event {
+                None => 0,
+                Some(Event::LandingStarted) => 1,
+                Some(Event::Aborted(_)) => 2,
+                Some(Event::Retry) => 3,
+                Some(Event::MotorsCut) => 4,
+            },
+            drone: [
+                truth.drone[didx::X],
+                truth.drone[didx::Y],
+                truth.drone[didx::Z],
+            ],
+            drone_velocity: [
+                truth.drone[didx::VX],
+                truth.drone[didx::VY],
+                truth.drone[didx::W],
+            ],
+            attitude: [
+                truth.drone[didx::PHI],
+                truth.drone[didx::THETA],
+                truth.drone[didx::PSI],
+            ],
+            boat: [truth.boat[0], truth.boat[1]],
+            boat_velocity: [truth.boat[2], truth.boat[3]],
+            boat_heading: truth.boat[4],
+            deck: [truth.deck.height, truth.deck.vertical_velocity],
+            rel_boat_frame: rel_in_boat_frame(&truth),
+            distance: d,
+            height_above_deck: dh,
+            relative_vertical_velocity: w_rel,
+            est_distance: out.distance,
+            est_height_above_deck: out.height_above_deck,
+            est_relative_vertical_velocity: out.relative_vertical_velocity,
+            est_wind: [snap.drone_wind.x, snap.drone_wind.y],
+            true_wind: [truth.wind.x * drag.x, truth.wind.y * drag.y],
+            boat_est_distance: boat_snap.relative_position.norm(),
+            drone_cmd: [
+                drone_cmd.phi,
+                drone_cmd.theta,
+                drone_cmd.psi_rate,
+                drone_cmd.w,
+            ],
+            boat_cmd: [boat_cmd.thrust, boat_cmd.yaw_rate],
+            boat_from_plan: boat_source == BoatCommandSource::Plan,
+            inside_stages: out.inside_stages,
+            h_status: out.horizontal.code(),
+            h_iterations: out.horizontal.iterations(),
+            h_us: out.horizontal_us,
+            v_status: out.vertical.code(),
+            v_iterations: out.vertical.iterations(),
+            v_us: out.vertical_us,
+            reliable: snap.reliable,
+            safety_min_height: config.region.min_height(d),
+            touchdown_min_velocity: config.touchdown.min_velocity(dh),
+            violation,
+        });
+
+        if let Some(td) = world.touchdown()
+            && touchdown_seen_at.is_none()
+        {
+            touchdown_seen_at = Some(t);
+            summary.touchdown_time_s = Some(td.t);
+            summary.touchdown_horizontal_error_m = Some(td.horizontal_error);
+            summary.touchdown_relative_vertical_velocity_mps = Some(td.relative_vertical_velocity);
+            summary.touchdown_on_platform = Some(td.on_platform);
+            summary.landed = td.on_platform;
+        }
+        if crashed {
+            summary.crashed = true;
+            break;
+        }
+        if let Some(ts) = touchdown_seen_at
+            && t - ts >= scenario.after_touchdown_s
+        {
+            break;
+        }
+    }
+    let c = controller.counters();
+    summary.aborts = c.aborts;
+    summary.landings_started = c.landings_started;
+    summary.horizontal_failures = c.horizontal_failures;
+    summary.vertical_failures = c.vertical_failures;
+    summary.mean_horizontal_solve_us = if h_n > 0 { h_sum / h_n as f64 } else { 0.0 };
+    summary.mean_vertical_solve_us = if v_n > 0 { v_sum / v_n as f64 } else { 0.0 };
+    summary.simulated_s = world.time();
+    summary.wall_s = wall.elapsed().as_secs_f64();
+    let (a, b) = (to_drone.stats(), to_boat.stats());
+    summary.link_sent = [a.sent, b.sent];
+    summary.link_lost = [a.dropped + a.lost_to_outage, b.dropped + b.lost_to_outage];
+    let _ = Vector2::<f64>::zeros();
+    Ok(Run {
+        log,
+        summary,
+        config,
+    })
+}
