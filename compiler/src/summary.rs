@@ -52,6 +52,16 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
             c.terminal,
             c.soft
         );
+        let (n_var, n_rows, n_soft) = condensed_sizes(p);
+        let what = if p.kind == ProblemKind::Linear {
+            "condensed QP"
+        } else {
+            "condensed QP per iteration"
+        };
+        let _ = writeln!(
+            s,
+            "    {what}: {n_var} variables (the inputs), {n_rows} inequality rows ({n_soft} soft)"
+        );
         let _ = writeln!(
             s,
             "    cost: {} stage terms ({} residuals), {} terminal terms ({} residuals)",
@@ -65,4 +75,54 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
         );
     }
     s
+}
+
+/// Variables and one-sided inequality rows of the condensed QP over the horizon: inputs at
+/// stages 0 … N−1; state bounds, region and touchdown rows at stages 1 … N; path constraints at
+/// stages 0 … N−1 and terminal constraints at stage N. Also how many rows are soft (their slacks
+/// are eliminated in the interior-point method's Newton system, so they add no variables).
+pub fn condensed_sizes(p: &crate::ir::Problem) -> (usize, usize, usize) {
+    let n = p.horizon;
+    let sides = |lo: &Option<crate::ir::Located>, hi: &Option<crate::ir::Located>| {
+        usize::from(lo.is_some()) + usize::from(hi.is_some())
+    };
+    let (mut rows, mut soft) = (0, 0);
+    for v in &p.states {
+        let k = sides(&v.lower, &v.upper) * n;
+        rows += k;
+        if v.soft.is_some() {
+            soft += k;
+        }
+    }
+    for v in &p.inputs {
+        rows += sides(&v.lower, &v.upper) * n;
+    }
+    for c in &p.path {
+        let k = sides(&c.lower, &c.upper) * n;
+        rows += k;
+        if c.soft.is_some() {
+            soft += k;
+        }
+    }
+    for c in &p.terminal {
+        let k = sides(&c.lower, &c.upper);
+        rows += k;
+        if c.soft.is_some() {
+            soft += k;
+        }
+    }
+    for r in &p.regions {
+        let k = r.k.len() * n;
+        rows += k;
+        if r.soft.is_some() {
+            soft += k;
+        }
+    }
+    if let Some(t) = &p.touchdown {
+        rows += 2 * n;
+        if t.soft.is_some() {
+            soft += 2 * n;
+        }
+    }
+    (p.horizon * p.nu(), rows, soft)
 }
