@@ -5,7 +5,8 @@
 //! Positions are given to the solver relative to a fixed origin (the boat's position when the
 //! solver last started cold), so the numbers stay small and the shifted warm start of a
 //! real-time iteration stays consistent. The first solve after a reset runs the SQP to
-//! convergence; every later one is a single real-time iteration (preparation + feedback).
+//! convergence only if asked (`converge_cold_start`); by default every solve, the first one
+//! included, is a single real-time iteration (preparation + feedback), so each fits the step.
 //! Online parameters are clamped to the bounds the spec declares.
 
 use mpcgen_runtime::landing::{
@@ -25,6 +26,10 @@ pub struct ShipLandingHorizontal {
     origin: Option<[f64; 2]>,
     /// Run the SQP to convergence on every solve instead of one real-time iteration.
     pub converge_every_step: bool,
+    /// Run the SQP to convergence on a cold start (the first solve, or after a failure)
+    /// instead of starting the real-time iterations from the state at rest. Off by default:
+    /// the full SQP takes far longer than the 100 ms step.
+    pub converge_cold_start: bool,
 }
 
 impl Default for ShipLandingHorizontal {
@@ -41,6 +46,7 @@ impl ShipLandingHorizontal {
             input: Box::new(Input::new([0.0; horizontal::NX])),
             origin: None,
             converge_every_step: false,
+            converge_cold_start: false,
         }
     }
 }
@@ -91,7 +97,7 @@ impl HorizontalPlanner for ShipLandingHorizontal {
             p[online::V_REF_B] = clamp_online(online::V_REF_B, r.mission.speed);
             p[online::PSI_REF_B] = clamp_online(online::PSI_REF_B, wrap_angle(r.mission.heading));
         }
-        let result = if cold || self.converge_every_step {
+        let result = if (cold && self.converge_cold_start) || self.converge_every_step {
             self.solver.solve_to_convergence(inp)
         } else {
             self.solver.solve(inp)
