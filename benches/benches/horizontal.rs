@@ -1,7 +1,9 @@
 //! The flagship horizontal cooperative MPC: one real-time iteration (preparation and feedback
 //! separately and together) of the generated solver along a closed-loop approach from 30 m
 //! behind a boat cruising at 5 m/s, against Clarabel solving the same QP subproblem in its
-//! sparse form, at N = 10, 20, 40. Prints median and p99 over the closed-loop steps.
+//! sparse form, at N = 10, 20, 40. The feedback is timed with the Riccati recursion (the spec's
+//! choice) and with the condensed normal matrix. Prints median and p99 over the closed-loop
+//! steps.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -45,6 +47,17 @@ macro_rules! horizontal {
             v.sort_by(f64::total_cmp);
             (v[v.len() / 2], v[((v.len() - 1) as f64 * 0.99).round() as usize])
         };
+        let mut condensed = Solver::new();
+        condensed.settings_mut().riccati = false;
+        condensed.solve(&Input { x0: states[0], ..input }).ok();
+        let mut feed_condensed = Vec::new();
+        for x0 in states.iter().skip(1) {
+            condensed.preparation(&input.online);
+            let t = std::time::Instant::now();
+            black_box(condensed.feedback(x0).map(|s| s.u0).ok());
+            feed_condensed.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+        let (cfm, cfp) = stats(&mut feed_condensed);
         let mut total: Vec<f64> = prep.iter().zip(&feed).map(|(a, b)| a + b).collect();
         let ((pm, pp), (fm, fp), (tm, tp)) = (stats(&mut prep), stats(&mut feed), stats(&mut total));
         let (xs, us) = {
@@ -55,7 +68,7 @@ macro_rules! horizontal {
             black_box(reference::subproblem(&xs, &us, &input.online, &states[1], h::LEVENBERG_MARQUARDT).objective);
         });
         eprintln!(
-            "horizontal N={N}: preparation median {pm:.0} µs p99 {pp:.0}; feedback median {fm:.0} p99 {fp:.0}; RTI median {tm:.0} p99 {tp:.0}; Clarabel sparse subproblem median {cm:.0} p99 {cp:.0}"
+            "horizontal N={N}: preparation median {pm:.0} µs p99 {pp:.0}; feedback (Riccati) median {fm:.0} p99 {fp:.0}; RTI median {tm:.0} p99 {tp:.0}; feedback (condensed) median {cfm:.0} p99 {cfp:.0}; Clarabel sparse subproblem median {cm:.0} p99 {cp:.0}"
         );
         let mut group = $c.benchmark_group("horizontal");
         group.sample_size(20);

@@ -1,6 +1,8 @@
-//! The flagship vertical MPC: the generated interior-point solver (cold and warm-started) against
-//! Clarabel on the sparse formulation, on the same landing-like instances, at N = 10, 20, 40, 80.
-//! Besides criterion's figures it prints the median and p99 over 200 instances of each.
+//! The flagship vertical MPC: the generated interior-point solver (cold and warm-started; its
+//! Newton systems by the Riccati recursion, as the spec chooses, and by the condensed normal
+//! matrix with a dense Cholesky) against Clarabel on the sparse formulation, on the same
+//! landing-like instances, at N = 10, 20, 40, 80. Besides criterion's figures it prints the
+//! median and p99 over 200 instances of each.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -30,11 +32,17 @@ macro_rules! vertical {
         let (warm_median, warm_p99) = distribution(inputs.len(), |i| {
             black_box(solver.solve(&inputs[i]).map(|s| s.u0).ok());
         });
+        let mut condensed = Solver::new();
+        condensed.settings_mut().riccati = false;
+        let (cond_median, cond_p99) = distribution(inputs.len(), |i| {
+            condensed.reset();
+            black_box(condensed.solve(&inputs[i]).map(|s| s.u0).ok());
+        });
         let (ref_median, ref_p99) = distribution(40, |i| {
             black_box(reference::solve(&inputs[i]).objective);
         });
         eprintln!(
-            "vertical N={N}: generated cold median {cold_median:.1} µs p99 {cold_p99:.1} µs ({:.1} iterations); warm median {warm_median:.1} p99 {warm_p99:.1}; Clarabel sparse median {ref_median:.1} p99 {ref_p99:.1}; ratio Clarabel/generated (median, cold) {:.1}",
+            "vertical N={N}: generated (Riccati) cold median {cold_median:.1} µs p99 {cold_p99:.1} µs ({:.1} iterations); warm median {warm_median:.1} p99 {warm_p99:.1}; condensed cold median {cond_median:.1} p99 {cond_p99:.1}; Clarabel sparse median {ref_median:.1} p99 {ref_p99:.1}; ratio Clarabel/generated (median, cold) {:.1}",
             iterations as f64 / inputs.len() as f64,
             ref_median / cold_median
         );
@@ -45,6 +53,14 @@ macro_rules! vertical {
                 i = (i + 1) % inputs.len();
                 solver.reset();
                 black_box(solver.solve(&inputs[i]).map(|s| s.u0).ok())
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("condensed_cold", N), &inputs, |b, inputs| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) % inputs.len();
+                condensed.reset();
+                black_box(condensed.solve(&inputs[i]).map(|s| s.u0).ok())
             })
         });
         group.sample_size(10);

@@ -170,7 +170,7 @@ problems:
       qp_max_iterations: 100
       tolerance: 1e-8
       warm_start: true
-      condensing: full
+      condensing: none  # Riccati recursion: faster than the condensed Cholesky at N = 40 (see benches/)
 
   vertical:
     description: Linear vertical MPC with the safety region and the touchdown constraint (Section V.B).
@@ -214,4 +214,4 @@ problems:
       max_iterations: 30
       tolerance: 1e-8
       warm_start: true
-      condensing: full
+      condensing: none  # Riccati recursion: faster than the condensed Cholesky at N = 40 (see benches/)

@@ -340,6 +340,12 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
             p.solver.warm_start.to_string(),
         ),
         c(
+            "Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages.",
+            "CONDENSED",
+            "bool",
+            (p.solver.condensing == ir::Condensing::Full).to_string(),
+        ),
+        c(
             "Levenberg–Marquardt term added to the Gauss–Newton Hessian.",
             "LEVENBERG_MARQUARDT",
             "f64",

@@ -43,6 +43,11 @@ pub struct QpSettings {
     pub tolerance: f64,
     /// Regularisation added to the diagonal of the normal matrix.
     pub regularisation: f64,
+    /// Solve the Newton systems by a Riccati recursion over the stages (O(N·(nx+nu)³)) instead
+    /// of the condensed normal matrix and its dense Cholesky factorisation (O(N²·nx²·nu +
+    /// (N·nu)³)). Both solve the same system; the Riccati recursion wins at long horizons and
+    /// with many states.
+    pub riccati: bool,
 }
 
 /// The data of one stage-wise QP. Rows with an infinite bound on a side have no such side.
@@ -192,40 +197,35 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> Default
     }
 }
 
-/// The state of the interior-point method for one inequality side: slack t ≥ 0 of the row, its
-/// multiplier λ ≥ 0, and for soft rows the row slack s with its own t₂, λ₂ (s ≥ 0).
+/// One inequality side `σ·(row − bound) ≤ s` (s = 0 for a hard row) in the interior-point
+/// method: where it is, its data, its slack t ≥ 0 and multiplier λ ≥ 0, for soft rows the
+/// violation s ≥ 0 with its own slack t₂ and multiplier λ₂, and the Newton quantities. Only
+/// sides with a finite bound are stored, contiguously, so each pass touches only those.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Side {
-    /// Whether the side exists (finite bound).
-    pub active: bool,
-    /// Whether it is soft.
-    pub soft: bool,
-    /// Slack of the inequality.
-    pub t: f64,
-    /// Multiplier.
-    pub lambda: f64,
-    /// Soft-constraint violation s.
-    pub s: f64,
-    /// Slack of s ≥ 0.
-    pub t2: f64,
-    /// Multiplier of s ≥ 0.
-    pub lambda2: f64,
-}
-
-/// Per-side Newton quantities.
-#[derive(Clone, Copy, Debug, Default)]
-struct SideStep {
-    /// Residuals r_p, r_p2, r_s.
+struct Side {
+    /// Stage (N for the terminal rows) and row.
+    k: usize,
+    r: usize,
+    /// −1 for a lower bound, +1 for an upper bound.
+    sign: f64,
+    /// The bound.
+    bound: f64,
+    /// Slack weights (both zero for a hard side).
+    l1: f64,
+    l2: f64,
+    soft: bool,
+    t: f64,
+    lambda: f64,
+    s: f64,
+    t2: f64,
+    lambda2: f64,
     rp: f64,
     rp2: f64,
     rs: f64,
-    /// Effective weight after eliminating s, t, λ.
-    d_eff: f64,
-    /// Partial quantities for the recovery.
     d: f64,
     d2: f64,
     m: f64,
-    /// The step.
+    d_eff: f64,
     dt: f64,
     dl: f64,
     ds: f64,
@@ -233,23 +233,28 @@ struct SideStep {
     dl2: f64,
 }
 
-/// Workspace and iterate of the interior-point method, allocated once. `NZ` must equal `N · NU`.
+/// Workspace and iterate of the interior-point method, allocated once. `NZ` must equal `N · NU`
+/// and `MS` (the capacity for inequality sides) `2 · NC · (N + 1)`.
 #[derive(Clone)]
-pub struct Ipm<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ: usize> {
+pub struct Ipm<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> {
     /// Inputs (the primal iterate).
     pub u: [[f64; NU]; N],
     /// States x_1 … x_N of the iterate.
     pub x: [[f64; NX]; N],
-    /// Sides of every stage row ([lower, upper]).
-    pub sides: [[[Side; 2]; NC]; N],
-    /// Sides of the terminal rows.
-    pub sides_n: [[Side; 2]; NC],
-    steps: [[[SideStep; 2]; NC]; N],
-    steps_n: [[SideStep; 2]; NC],
+    sides: [Side; MS],
+    count: usize,
     /// Condensed normal matrix, then its Cholesky factor (lower triangle).
     h: [[f64; NZ]; NZ],
     hdiag: [f64; NZ],
     refine: bool,
+    riccati: bool,
     scratch: [[f64; NU]; N],
     rd: [[f64; NU]; N],
     rhs: [[f64; NU]; N],
@@ -260,9 +265,14 @@ pub struct Ipm<const NX: usize, const NU: usize, const NC: usize, const N: usize
     wuu: [[[f64; NU]; NU]; N],
     wnn: [[f64; NX]; NX],
     p: [[[f64; NX]; NX]; N],
+    at: [[[f64; NX]; NX]; N],
+    bt: [[[f64; NX]; NU]; N],
     gx: [[f64; NX]; N],
     gu: [[f64; NU]; N],
     gn: [f64; NX],
+    /// Riccati recursion: Cholesky factor of R̃_k = R_k + B_kᵀP_{k+1}B_k, and the feedback K_k.
+    ric_l: [[[f64; NU]; NU]; N],
+    ric_k: [[[f64; NX]; NU]; N],
     /// Iterations used by the last solve.
     pub iterations: usize,
 }
@@ -275,131 +285,132 @@ const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 /// Fraction of the way to the boundary a step may go.
 const STEP_FRACTION: f64 = 0.995;
 
-impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ: usize>
-    Ipm<NX, NU, NC, N, NZ>
+impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ: usize, const MS: usize>
+    Ipm<NX, NU, NC, N, NZ, MS>
 {
-    const SIZES_AGREE: () = assert!(NZ == N * NU, "NZ must equal N * NU");
-
-    /// A zero workspace.
-    pub fn new() -> Self {
-        let () = Self::SIZES_AGREE;
-        Self {
-            u: [[0.0; NU]; N],
-            x: [[0.0; NX]; N],
-            sides: [[[Side::default(); 2]; NC]; N],
-            sides_n: [[Side::default(); 2]; NC],
-            steps: [[[SideStep::default(); 2]; NC]; N],
-            steps_n: [[SideStep::default(); 2]; NC],
-            h: [[0.0; NZ]; NZ],
-            hdiag: [0.0; NZ],
-            refine: false,
-            scratch: [[0.0; NU]; N],
-            rd: [[0.0; NU]; N],
-            rhs: [[0.0; NU]; N],
-            du: [[0.0; NU]; N],
-            dx: [[0.0; NX]; N],
-            wxx: [[[0.0; NX]; NX]; N],
-            wux: [[[0.0; NX]; NU]; N],
-            wuu: [[[0.0; NU]; NU]; N],
-            wnn: [[0.0; NX]; NX],
-            p: [[[0.0; NX]; NX]; N],
-            gx: [[0.0; NX]; N],
-            gu: [[0.0; NU]; N],
-            gn: [0.0; NX],
-            iterations: 0,
-        }
-    }
+    const SIZES_AGREE: () = assert!(
+        NZ == N * NU && MS == 2 * NC * (N + 1),
+        "NZ must equal N * NU and MS 2 * NC * (N + 1)"
+    );
 
     /// A zero workspace built directly on the heap.
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
-        // SAFETY: every field is an array of `f64`, of `Side`/`SideStep` (structs of `f64` and
-        // `bool`), a `bool` or a `usize`; the all-zero bit pattern is valid for each (0.0, false, 0).
+        // SAFETY: every field is an array of `f64`, of `Side` (a struct of `f64`, `usize` and
+        // `bool`), a `bool` or a `usize`; the all-zero bit pattern is valid for each.
         unsafe { Box::<Self>::new_zeroed().assume_init() }
+    }
+
+    /// The active sides.
+    fn active(&self) -> &[Side] {
+        &self.sides[..self.count]
+    }
+
+    /// Row `r` of stage `k` (k = N: terminal) at states `x` (x_1 … x_N) and inputs `u`, with
+    /// x_0 given.
+    fn row_at(
+        qp: &StageQp<NX, NU, NC, N>,
+        k: usize,
+        r: usize,
+        x0: &[f64; NX],
+        x: &[[f64; NX]; N],
+        u: &[[f64; NU]; N],
+    ) -> f64 {
+        if k == N {
+            return dot(&qp.cxn[r], &x[N - 1]);
+        }
+        let xk = if k == 0 { x0 } else { &x[k - 1] };
+        dot(&qp.cx[k][r], xk) + dot(&qp.cu[k][r], &u[k])
     }
 
     /// The objective at the iterate: the quadratic part plus the penalties l1·s + l2·s² of the
     /// soft rows' violations s = max(0, lo − row, row − hi) at the iterate's inputs and states.
     pub fn objective(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
         let mut f = qp.cost(&self.u, &self.x);
-        let penalty = |v: f64, (lo, hi): (f64, f64), (l1, l2): (f64, f64)| {
-            let s = (lo - v).max(v - hi).max(0.0);
-            l1 * s + l2 * s * s
-        };
-        for k in 0..N {
-            let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
-            for r in 0..NC {
-                if self.sides[k][r].iter().any(|s| s.active && s.soft) {
-                    let v = Self::row_value(qp, k, r, &xk, &self.u[k]);
-                    f += penalty(v, qp.bounds[k][r], qp.soft[k][r]);
-                }
-            }
-        }
-        let xn = self.x[N - 1];
-        for r in 0..NC {
-            if self.sides_n[r].iter().any(|s| s.active && s.soft) {
-                let v = Self::row_value_n(qp, r, &xn);
-                f += penalty(v, qp.bounds_n[r], qp.soft_n[r]);
-            }
+        for s in self.active().iter().filter(|s| s.soft) {
+            let v = Self::row_at(qp, s.k, s.r, &qp.x0, &self.x, &self.u);
+            let g = (s.sign * (v - s.bound)).max(0.0);
+            f += s.l1 * g + s.l2 * g * g;
         }
         f
     }
 
-    /// The slack s (soft-constraint violation) of each side of stage row `r` at stage `k`
-    /// (`k == N` for the terminal rows); zero for hard or absent sides.
+    /// The slack s (soft-constraint violation) of each side ([lower, upper]) of row `r` at stage
+    /// `k` (`k == N` for the terminal rows); zero for hard or absent sides.
     pub fn violation(&self, k: usize, r: usize) -> [f64; 2] {
-        let sides = if k < N { &self.sides[k][r] } else { &self.sides_n[r] };
-        sides.map(|s| if s.active && s.soft { s.s } else { 0.0 })
+        let mut out = [0.0; 2];
+        for s in self.active().iter().filter(|s| s.k == k && s.r == r && s.soft) {
+            out[usize::from(s.sign > 0.0)] = s.s;
+        }
+        out
     }
 
-    /// Row value `Cx x + Cu u` of stage k (k < N) at the iterate or a direction.
-    fn row_value(
-        qp: &StageQp<NX, NU, NC, N>,
-        k: usize,
-        r: usize,
-        xk: &[f64; NX],
-        uk: &[f64; NU],
-    ) -> f64 {
-        let mut v = 0.0;
-        for j in 0..NX {
-            v += qp.cx[k][r][j] * xk[j];
-        }
-        for j in 0..NU {
-            v += qp.cu[k][r][j] * uk[j];
-        }
-        v
-    }
-
-    fn row_value_n(qp: &StageQp<NX, NU, NC, N>, r: usize, xn: &[f64; NX]) -> f64 {
-        let mut v = 0.0;
-        for j in 0..NX {
-            v += qp.cxn[r][j] * xn[j];
-        }
-        v
-    }
-
-    /// Sets up the sides from the data and initialises slacks and multipliers from `u` (the
-    /// warm start, or zero).
+    /// Collects the sides with a finite bound (leaving out rows of stage 0 that do not involve
+    /// u_0) and initialises slacks and multipliers from `u` (the warm start, or zero).
     fn initialise(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         qp.simulate(&self.u, &mut self.x);
-        for k in 0..N {
-            let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
+        self.count = 0;
+        for k in 0..=N {
             for r in 0..NC {
-                let v = Self::row_value(qp, k, r, &xk, &self.u[k]);
-                let structural = k > 0 || qp.cu[k][r].iter().any(|c| *c != 0.0);
-                self.sides[k][r] = init_pair(v, qp.bounds[k][r], qp.soft[k][r], structural);
+                let ((lo, hi), (l1, l2)) = if k < N {
+                    (qp.bounds[k][r], qp.soft[k][r])
+                } else {
+                    (qp.bounds_n[r], qp.soft_n[r])
+                };
+                if k == 0 && qp.cu[0][r].iter().all(|c| *c == 0.0) {
+                    continue;
+                }
+                if !lo.is_finite() && !hi.is_finite() {
+                    continue;
+                }
+                let v = Self::row_at(qp, k, r, &qp.x0, &self.x, &self.u);
+                for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
+                    if !bound.is_finite() || self.count == MS {
+                        continue;
+                    }
+                    let g = sign * (v - bound);
+                    let soft = l1 > 0.0 || l2 > 0.0;
+                    let mut s = Side {
+                        k,
+                        r,
+                        sign,
+                        bound,
+                        l1,
+                        l2,
+                        soft,
+                        lambda: 1.0,
+                        ..Side::default()
+                    };
+                    if soft {
+                        // Multipliers that balance the slack's price: λ + λ₂ = l1 + 2·l2·s.
+                        s.s = g.max(0.0) + 1.0;
+                        s.t = s.s - g;
+                        s.t2 = s.s;
+                        s.lambda = (0.5 * (l1 + 2.0 * l2 * s.s)).max(1.0);
+                        s.lambda2 = s.lambda;
+                    } else {
+                        s.t = (-g).max(1.0);
+                    }
+                    self.sides[self.count] = s;
+                    self.count += 1;
+                }
             }
-        }
-        let xn = self.x[N - 1];
-        for r in 0..NC {
-            let v = Self::row_value_n(qp, r, &xn);
-            self.sides_n[r] = init_pair(v, qp.bounds_n[r], qp.soft_n[r], true);
         }
     }
 
     /// Solves `qp` from the inputs in `self.u` (the caller's warm start, or zero).
     pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
         self.initialise(qp);
+        for k in 0..N {
+            for i in 0..NX {
+                for j in 0..NX {
+                    self.at[k][j][i] = qp.a[k][i][j];
+                }
+                for j in 0..NU {
+                    self.bt[k][j][i] = qp.b[k][i][j];
+                }
+            }
+        }
         let tol = settings.tolerance;
         let scale_d = 1.0 + max_abs_gradient(qp);
         let mut status = QpStatus::MaxIterations;
@@ -434,10 +445,16 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 self.iterations = it;
                 break;
             }
-            // Normal matrix and factorisation (shared by predictor and corrector).
+            // Newton system factorisation (shared by predictor and corrector).
             self.weights(qp);
-            self.normal_matrix(qp, settings.regularisation);
-            match cholesky(&mut self.h, &mut self.hdiag) {
+            self.riccati = settings.riccati;
+            let factored = if settings.riccati {
+                self.riccati_factor(settings.regularisation).then_some(false)
+            } else {
+                self.normal_matrix(settings.regularisation);
+                cholesky(&mut self.h, &mut self.hdiag)
+            };
+            match factored {
                 Some(floored) => self.refine = floored,
                 None => {
                     // The iterate is untouched: if it already meets the tolerance with the
@@ -453,7 +470,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 }
             }
             // Predictor (affine scaling).
-            self.direction(qp, |s, _| s.lambda * s.t, |s, _| s.lambda2 * s.t2);
+            self.direction(qp, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
             let alpha_aff = self.step_length();
             let mu_aff = if m_total > 0 {
                 self.mu_after(alpha_aff) / m_total as f64
@@ -465,8 +482,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             // Corrector, with the second-order term of the affine step.
             self.direction(
                 qp,
-                |s, st| s.lambda * s.t + st.dl * st.dt - target,
-                |s, st| s.lambda2 * s.t2 + st.dl2 * st.dt2 - target,
+                |s| s.lambda * s.t + s.dl * s.dt - target,
+                |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
             );
             let alpha = (STEP_FRACTION * self.step_length()).min(1.0);
             self.take_step(alpha);
@@ -481,40 +498,51 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         let mut rp_max = 0.0f64;
         let mut gap = 0.0;
         let mut m = 0;
-        for k in 0..N {
-            let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
-            for r in 0..NC {
-                let v = Self::row_value(qp, k, r, &xk, &self.u[k]);
-                let (lo, hi) = qp.bounds[k][r];
-                let (l1, l2) = qp.soft[k][r];
-                for side in 0..2 {
-                    let s = &self.sides[k][r][side];
-                    if !s.active {
-                        continue;
-                    }
-                    let g = if side == 0 { lo - v } else { v - hi };
-                    let st = &mut self.steps[k][r][side];
-                    residual(s, st, g, l1, l2, &mut rp_max, &mut gap, &mut m);
-                }
-            }
-        }
-        let xn = self.x[N - 1];
-        for r in 0..NC {
-            let v = Self::row_value_n(qp, r, &xn);
-            let (lo, hi) = qp.bounds_n[r];
-            let (l1, l2) = qp.soft_n[r];
-            for side in 0..2 {
-                let s = &self.sides_n[r][side];
-                if !s.active {
-                    continue;
-                }
-                let g = if side == 0 { lo - v } else { v - hi };
-                let st = &mut self.steps_n[r][side];
-                residual(s, st, g, l1, l2, &mut rp_max, &mut gap, &mut m);
+        for i in 0..self.count {
+            let (k, r) = (self.sides[i].k, self.sides[i].r);
+            let v = Self::row_at(qp, k, r, &qp.x0, &self.x, &self.u);
+            let s = &mut self.sides[i];
+            let g = s.sign * (v - s.bound);
+            if s.soft {
+                s.rp = g - s.s + s.t;
+                s.rp2 = -s.s + s.t2;
+                s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
+                rp_max = rp_max.max(s.rp.abs()).max(s.rp2.abs()).max(s.rs.abs());
+                gap += s.t * s.lambda + s.t2 * s.lambda2;
+                m += 2;
+            } else {
+                s.rp = g + s.t;
+                rp_max = rp_max.max(s.rp.abs());
+                gap += s.t * s.lambda;
+                m += 1;
             }
         }
         let mu = if m > 0 { gap / m as f64 } else { 0.0 };
         (rp_max, mu, m)
+    }
+
+    /// Adds `w` times row (k, r)'s coefficients to the stage gradients gx/gu (or gn).
+    fn add_row(
+        qp: &StageQp<NX, NU, NC, N>,
+        k: usize,
+        r: usize,
+        w: f64,
+        gx: &mut [[f64; NX]; N],
+        gu: &mut [[f64; NU]; N],
+        gn: &mut [f64; NX],
+    ) {
+        if k == N {
+            for j in 0..NX {
+                gn[j] += w * qp.cxn[r][j];
+            }
+        } else {
+            for j in 0..NX {
+                gx[k][j] += w * qp.cx[k][r][j];
+            }
+            for j in 0..NU {
+                gu[k][j] += w * qp.cu[k][r][j];
+            }
+        }
     }
 
     /// The dual residual ∇f + Gᵀλ in the inputs, by the adjoint recursion.
@@ -523,58 +551,23 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
             let uk = self.u[k];
             for i in 0..NX {
-                let mut v = qp.qx[k][i];
-                for j in 0..NX {
-                    v += qp.qxx[k][i][j] * xk[j];
-                }
+                let mut v = qp.qx[k][i] + dot(&qp.qxx[k][i], &xk);
                 for j in 0..NU {
                     v += qp.qux[k][j][i] * uk[j];
                 }
                 self.gx[k][i] = v;
             }
             for i in 0..NU {
-                let mut v = qp.qu[k][i];
-                for j in 0..NX {
-                    v += qp.qux[k][i][j] * xk[j];
-                }
-                for j in 0..NU {
-                    v += qp.quu[k][i][j] * uk[j];
-                }
-                self.gu[k][i] = v;
-            }
-            for r in 0..NC {
-                for side in 0..2 {
-                    let s = &self.sides[k][r][side];
-                    if s.active {
-                        let sl = if side == 0 { -s.lambda } else { s.lambda };
-                        for j in 0..NX {
-                            self.gx[k][j] += sl * qp.cx[k][r][j];
-                        }
-                        for j in 0..NU {
-                            self.gu[k][j] += sl * qp.cu[k][r][j];
-                        }
-                    }
-                }
+                self.gu[k][i] = qp.qu[k][i] + dot(&qp.qux[k][i], &xk) + dot(&qp.quu[k][i], &uk);
             }
         }
         let xn = self.x[N - 1];
         for i in 0..NX {
-            let mut v = qp.qn[i];
-            for j in 0..NX {
-                v += qp.qnn[i][j] * xn[j];
-            }
-            self.gn[i] = v;
+            self.gn[i] = qp.qn[i] + dot(&qp.qnn[i], &xn);
         }
-        for r in 0..NC {
-            for side in 0..2 {
-                let s = &self.sides_n[r][side];
-                if s.active {
-                    let sl = if side == 0 { -s.lambda } else { s.lambda };
-                    for j in 0..NX {
-                        self.gn[j] += sl * qp.cxn[r][j];
-                    }
-                }
-            }
+        for i in 0..self.count {
+            let s = self.sides[i];
+            Self::add_row(qp, s.k, s.r, s.sign * s.lambda, &mut self.gx, &mut self.gu, &mut self.gn);
         }
         let (gx, gu, gn) = (self.gx, self.gu, self.gn);
         adjoint(qp, &gx, &gu, &gn, &mut self.rd);
@@ -586,160 +579,266 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         self.wux = qp.qux;
         self.wuu = qp.quu;
         self.wnn = qp.qnn;
-        for k in 0..N {
-            for r in 0..NC {
-                let mut d = 0.0;
-                for side in 0..2 {
-                    let s = &self.sides[k][r][side];
-                    if s.active {
-                        let st = &mut self.steps[k][r][side];
-                        eliminate(s, st, qp.soft[k][r].1);
-                        d += st.d_eff;
-                    }
-                }
-                if d == 0.0 || k == 0 && qp.cu[k][r].iter().all(|c| *c == 0.0) {
-                    continue;
-                }
-                let (cx, cu) = (&qp.cx[k][r], &qp.cu[k][r]);
-                for i in 0..NX {
-                    if cx[i] == 0.0 {
+        for i in 0..self.count {
+            let s = &mut self.sides[i];
+            s.d = s.lambda / s.t;
+            if s.soft {
+                s.d2 = s.lambda2 / s.t2;
+                s.m = 2.0 * s.l2 + s.d + s.d2;
+                s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
+            } else {
+                s.d_eff = s.d;
+            }
+            let (k, r, d) = (s.k, s.r, s.d_eff);
+            if k == N {
+                let cx = &qp.cxn[r];
+                for a in 0..NX {
+                    if cx[a] == 0.0 {
                         continue;
                     }
-                    for j in 0..NX {
-                        self.wxx[k][i][j] += d * cx[i] * cx[j];
+                    for b in 0..NX {
+                        self.wnn[a][b] += d * cx[a] * cx[b];
                     }
                 }
-                for i in 0..NU {
-                    if cu[i] == 0.0 {
-                        continue;
-                    }
-                    for j in 0..NX {
-                        self.wux[k][i][j] += d * cu[i] * cx[j];
-                    }
-                    for j in 0..NU {
-                        self.wuu[k][i][j] += d * cu[i] * cu[j];
-                    }
-                }
-            }
-        }
-        for r in 0..NC {
-            let mut d = 0.0;
-            for side in 0..2 {
-                let s = &self.sides_n[r][side];
-                if s.active {
-                    let st = &mut self.steps_n[r][side];
-                    eliminate(s, st, qp.soft_n[r].1);
-                    d += st.d_eff;
-                }
-            }
-            if d == 0.0 {
                 continue;
             }
-            let cx = &qp.cxn[r];
-            for i in 0..NX {
-                for j in 0..NX {
-                    self.wnn[i][j] += d * cx[i] * cx[j];
+            let (cx, cu) = (&qp.cx[k][r], &qp.cu[k][r]);
+            for a in 0..NX {
+                if cx[a] == 0.0 {
+                    continue;
+                }
+                for b in 0..NX {
+                    self.wxx[k][a][b] += d * cx[a] * cx[b];
+                }
+            }
+            for a in 0..NU {
+                if cu[a] == 0.0 {
+                    continue;
+                }
+                for b in 0..NX {
+                    self.wux[k][a][b] += d * cu[a] * cx[b];
+                }
+                for b in 0..NU {
+                    self.wuu[k][a][b] += d * cu[a] * cu[b];
                 }
             }
         }
     }
 
-    /// The condensed normal matrix Σ Γᵀ W Γ by the backward recursion over the dynamics.
-    fn normal_matrix(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) {
+    /// The condensed normal matrix Σ Γᵀ W Γ by the backward recursion over the dynamics. All
+    /// products are dot products of contiguous rows: A_k and B_k are kept transposed
+    /// (`self.at`, `self.bt`), P_k is symmetric, and G is carried transposed.
+    fn normal_matrix(&mut self, reg: f64) {
         // P_k = W_k + A_kᵀ P_{k+1} A_k, P_N = W_N; stored as p[k-1] = P_k for k = 1 … N.
         self.p[N - 1] = self.wnn;
         for k in (1..N).rev() {
-            let next = self.p[k];
-            let a = &qp.a[k];
-            let mut pa = [[0.0; NX]; NX];
-            for i in 0..NX {
-                for j in 0..NX {
-                    let mut v = 0.0;
-                    for l in 0..NX {
-                        v += next[i][l] * a[l][j];
-                    }
-                    pa[i][j] = v;
+            let next = &self.p[k];
+            let at = &self.at[k];
+            // Y = A_kᵀ P: Y[j][l] = A_k[:, j] · P[l] (P symmetric).
+            let mut y = [[0.0; NX]; NX];
+            for j in 0..NX {
+                for l in 0..NX {
+                    y[j][l] = dot(&at[j], &next[l]);
                 }
             }
             let mut pk = self.wxx[k];
             for i in 0..NX {
                 for j in 0..NX {
-                    let mut v = 0.0;
-                    for l in 0..NX {
-                        v += a[l][i] * pa[l][j];
-                    }
-                    pk[i][j] += v;
+                    pk[i][j] += dot(&y[i], &at[j]);
                 }
             }
             self.p[k - 1] = pk;
         }
         for j in 0..N {
             let pn = &self.p[j];
-            let bj = &qp.b[j];
-            // P_{j+1} B_j
-            let mut pb = [[0.0; NU]; NX];
-            for i in 0..NX {
-                for c in 0..NU {
-                    let mut v = 0.0;
-                    for l in 0..NX {
-                        v += pn[i][l] * bj[l][c];
-                    }
-                    pb[i][c] = v;
+            let bt = &self.bt[j];
+            // (P_{j+1} B_j)ᵀ
+            let mut pbt = [[0.0; NX]; NU];
+            for c in 0..NU {
+                for i in 0..NX {
+                    pbt[c][i] = dot(&pn[i], &bt[c]);
                 }
             }
             // Diagonal block R_j + B_jᵀ P_{j+1} B_j.
             for r in 0..NU {
                 for c in 0..NU {
-                    let mut v = self.wuu[j][r][c];
-                    for l in 0..NX {
-                        v += bj[l][r] * pb[l][c];
-                    }
-                    self.h[j * NU + r][j * NU + c] = v;
+                    self.h[j * NU + r][j * NU + c] = self.wuu[j][r][c] + dot(&bt[r], &pbt[c]);
                 }
                 self.h[j * NU + r][j * NU + r] += reg;
             }
             if j == 0 {
                 continue;
             }
-            // G_j = A_jᵀ P_{j+1} B_j + S_jᵀ, then H_ij = B_iᵀ (A_{i+1}ᵀ … A_{j-1}ᵀ) G_j.
-            let aj = &qp.a[j];
-            let mut g = [[0.0; NU]; NX];
-            for i in 0..NX {
-                for c in 0..NU {
-                    let mut v = self.wux[j][c][i];
-                    for l in 0..NX {
-                        v += aj[l][i] * pb[l][c];
-                    }
-                    g[i][c] = v;
+            // Gᵀ = (A_jᵀ P_{j+1} B_j + S_jᵀ)ᵀ, then H_ij = B_iᵀ (A_{i+1}ᵀ … A_{j-1}ᵀ) G_j.
+            let at = &self.at[j];
+            let mut gt = [[0.0; NX]; NU];
+            for c in 0..NU {
+                for i in 0..NX {
+                    gt[c][i] = self.wux[j][c][i] + dot(&pbt[c], &at[i]);
                 }
             }
             for i in (0..j).rev() {
-                let bi = &qp.b[i];
+                let bti = &self.bt[i];
                 for r in 0..NU {
                     for c in 0..NU {
-                        let mut v = 0.0;
-                        for l in 0..NX {
-                            v += bi[l][r] * g[l][c];
-                        }
+                        let v = dot(&bti[r], &gt[c]);
                         self.h[i * NU + r][j * NU + c] = v;
                         self.h[j * NU + c][i * NU + r] = v;
                     }
                 }
                 if i > 0 {
-                    let ai = &qp.a[i];
-                    let mut ng = [[0.0; NU]; NX];
-                    for l in 0..NX {
-                        for c in 0..NU {
-                            let mut v = 0.0;
-                            for m in 0..NX {
-                                v += ai[m][l] * g[m][c];
-                            }
-                            ng[l][c] = v;
+                    let ati = &self.at[i];
+                    let mut next = [[0.0; NX]; NU];
+                    for c in 0..NU {
+                        for l in 0..NX {
+                            next[c][l] = dot(&ati[l], &gt[c]);
                         }
                     }
-                    g = ng;
+                    gt = next;
                 }
             }
+        }
+    }
+
+    /// Factorises the Newton system by the Riccati recursion over the stage weights W_k:
+    /// R̃ = R + BᵀPB (Cholesky), S̃ = S + BᵀPA, K = −R̃⁻¹S̃, P ← Q + AᵀPA + S̃ᵀK, from
+    /// P_N = W_N. False if some R̃_k is not positive definite.
+    fn riccati_factor(&mut self, reg: f64) -> bool {
+        let mut p = self.wnn;
+        for k in (0..N).rev() {
+            let (at, bt) = (&self.at[k], &self.bt[k]);
+            // BᵀP (P symmetric, so its columns are its rows).
+            let mut btp = [[0.0; NX]; NU];
+            for c in 0..NU {
+                for l in 0..NX {
+                    btp[c][l] = dot(&bt[c], &p[l]);
+                }
+            }
+            let mut re = self.wuu[k];
+            let mut se = self.wux[k];
+            for r in 0..NU {
+                for c in 0..NU {
+                    re[r][c] += dot(&btp[r], &bt[c]);
+                }
+                re[r][r] += reg;
+                for j in 0..NX {
+                    se[r][j] += dot(&btp[r], &at[j]);
+                }
+            }
+            // Cholesky of R̃ (NU × NU).
+            let mut l = re;
+            for j in 0..NU {
+                let mut d = l[j][j];
+                for m in 0..j {
+                    d -= l[j][m] * l[j][m];
+                }
+                if d.is_nan() || d <= 0.0 || d.is_infinite() {
+                    return false;
+                }
+                let d = d.sqrt();
+                l[j][j] = d;
+                for i in j + 1..NU {
+                    let mut v = l[i][j];
+                    for m in 0..j {
+                        v -= l[i][m] * l[j][m];
+                    }
+                    l[i][j] = v / d;
+                }
+            }
+            // K = −R̃⁻¹ S̃, column by column.
+            let mut kk = [[0.0; NX]; NU];
+            for j in 0..NX {
+                let mut col = [0.0; NU];
+                for i in 0..NU {
+                    col[i] = -se[i][j];
+                }
+                chol_small_solve(&l, &mut col);
+                for i in 0..NU {
+                    kk[i][j] = col[i];
+                }
+            }
+            self.ric_l[k] = l;
+            self.ric_k[k] = kk;
+            if k == 0 {
+                break;
+            }
+            // P ← Q + AᵀPA + S̃ᵀK.
+            let mut y = [[0.0; NX]; NX];
+            for i in 0..NX {
+                for l2 in 0..NX {
+                    y[i][l2] = dot(&at[i], &p[l2]);
+                }
+            }
+            let mut next = self.wxx[k];
+            for i in 0..NX {
+                for j in 0..NX {
+                    let mut v = dot(&y[i], &at[j]);
+                    for c in 0..NU {
+                        v += se[c][i] * kk[c][j];
+                    }
+                    next[i][j] += v;
+                }
+            }
+            // Keep P exactly symmetric.
+            for i in 0..NX {
+                for j in 0..i {
+                    let v = 0.5 * (next[i][j] + next[j][i]);
+                    next[i][j] = v;
+                    next[j][i] = v;
+                }
+            }
+            p = next;
+        }
+        true
+    }
+
+    /// Solves the factorised Newton system for the stage-wise linear terms (gx, gu, gn):
+    /// the input steps minimising Σ ½ΔᵀW_kΔ + gᵀΔ along Δx_{k+1} = A_kΔx_k + B_kΔu_k,
+    /// Δx_0 = 0, into `self.du`.
+    fn riccati_solve(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        gx: &[[f64; NX]; N],
+        gu: &[[f64; NU]; N],
+        gn: &[f64; NX],
+    ) {
+        let mut pv = *gn;
+        let mut kff = [[0.0; NU]; N];
+        for k in (0..N).rev() {
+            let (at, bt) = (&self.at[k], &self.bt[k]);
+            let mut se = [0.0; NU];
+            for c in 0..NU {
+                se[c] = gu[k][c] + dot(&bt[c], &pv);
+            }
+            let mut f = se;
+            for c in 0..NU {
+                f[c] = -f[c];
+            }
+            chol_small_solve(&self.ric_l[k], &mut f);
+            kff[k] = f;
+            if k > 0 {
+                let mut next = gx[k];
+                for i in 0..NX {
+                    next[i] += dot(&at[i], &pv);
+                    for c in 0..NU {
+                        next[i] += self.ric_k[k][c][i] * se[c];
+                    }
+                }
+                pv = next;
+            }
+        }
+        let mut x = [0.0; NX];
+        for k in 0..N {
+            let mut u = kff[k];
+            for c in 0..NU {
+                u[c] += dot(&self.ric_k[k][c], &x);
+            }
+            self.du[k] = u;
+            let mut next = [0.0; NX];
+            for i in 0..NX {
+                next[i] = dot(&qp.a[k][i], &x) + dot(&qp.b[k][i], &u);
+            }
+            x = next;
         }
     }
 
@@ -748,97 +847,61 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
     fn direction(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
-        rc: impl Fn(&Side, &SideStep) -> f64,
-        rc2: impl Fn(&Side, &SideStep) -> f64,
+        rc: impl Fn(&Side) -> f64,
+        rc2: impl Fn(&Side) -> f64,
     ) {
-        // Per side: e1, e2 and the eliminated right-hand side e_eff.
         let mut gx = [[0.0; NX]; N];
         let mut gu = [[0.0; NU]; N];
         let mut gn = [0.0; NX];
-        for k in 0..N {
-            for r in 0..NC {
-                for side in 0..2 {
-                    let s = self.sides[k][r][side];
-                    if !s.active {
-                        continue;
-                    }
-                    let st = &mut self.steps[k][r][side];
-                    let (c1, c2) = (rc(&s, st), rc2(&s, st));
-                    let e = rhs_eff(&s, st, c1, c2);
-                    let se = if side == 0 { -e } else { e };
-                    for j in 0..NX {
-                        gx[k][j] += se * qp.cx[k][r][j];
-                    }
-                    for j in 0..NU {
-                        gu[k][j] += se * qp.cu[k][r][j];
-                    }
-                }
-            }
+        for i in 0..self.count {
+            let s = &mut self.sides[i];
+            let (c1, c2) = (rc(s), rc2(s));
+            let e = rhs_eff(s, c1, c2);
+            let (k, r, w) = (s.k, s.r, s.sign * e);
+            Self::add_row(qp, k, r, w, &mut gx, &mut gu, &mut gn);
         }
-        for r in 0..NC {
-            for side in 0..2 {
-                let s = self.sides_n[r][side];
-                if !s.active {
-                    continue;
-                }
-                let st = &mut self.steps_n[r][side];
-                let (c1, c2) = (rc(&s, st), rc2(&s, st));
-                let e = rhs_eff(&s, st, c1, c2);
-                let se = if side == 0 { -e } else { e };
+        if self.riccati {
+            // The stage-wise linear terms whose condensed gradient is r_d + Gᵀ(σ·e).
+            for k in 0..N {
                 for j in 0..NX {
-                    gn[j] += se * qp.cxn[r][j];
+                    gx[k][j] += self.gx[k][j];
+                }
+                for j in 0..NU {
+                    gu[k][j] += self.gu[k][j];
                 }
             }
-        }
-        let mut cg = [[0.0; NU]; N];
-        adjoint(qp, &gx, &gu, &gn, &mut cg);
-        for k in 0..N {
-            for i in 0..NU {
-                self.rhs[k][i] = -self.rd[k][i] - cg[k][i];
+            for j in 0..NX {
+                gn[j] += self.gn[j];
             }
+            self.riccati_solve(qp, &gx, &gu, &gn);
+        } else {
+            let mut cg = [[0.0; NU]; N];
+            adjoint(qp, &gx, &gu, &gn, &mut cg);
+            for k in 0..N {
+                for i in 0..NU {
+                    self.rhs[k][i] = -self.rd[k][i] - cg[k][i];
+                }
+            }
+            let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
+            solve_refined(&self.h, &self.hdiag, &self.rhs, &mut self.du, &mut self.scratch, steps);
         }
-        let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
-        solve_refined(&self.h, &self.hdiag, &self.rhs, &mut self.du, &mut self.scratch, steps);
         // Δx by the linear part of the dynamics, then every side's step.
         let mut prev = [0.0; NX];
         for k in 0..N {
             let mut next = [0.0; NX];
             for i in 0..NX {
-                let mut v = 0.0;
-                for j in 0..NX {
-                    v += qp.a[k][i][j] * prev[j];
-                }
-                for j in 0..NU {
-                    v += qp.b[k][i][j] * self.du[k][j];
-                }
-                next[i] = v;
+                next[i] = dot(&qp.a[k][i], &prev) + dot(&qp.b[k][i], &self.du[k]);
             }
             self.dx[k] = next;
             prev = next;
         }
-        for k in 0..N {
-            let dxk = if k == 0 { [0.0; NX] } else { self.dx[k - 1] };
-            for r in 0..NC {
-                let dv = Self::row_value(qp, k, r, &dxk, &self.du[k]);
-                for side in 0..2 {
-                    let s = self.sides[k][r][side];
-                    if s.active {
-                        let l = if side == 0 { -dv } else { dv };
-                        recover(&s, &mut self.steps[k][r][side], l);
-                    }
-                }
-            }
-        }
-        let dxn = self.dx[N - 1];
-        for r in 0..NC {
-            let dv = Self::row_value_n(qp, r, &dxn);
-            for side in 0..2 {
-                let s = self.sides_n[r][side];
-                if s.active {
-                    let l = if side == 0 { -dv } else { dv };
-                    recover(&s, &mut self.steps_n[r][side], l);
-                }
-            }
+        let zero = [0.0; NX];
+        for i in 0..self.count {
+            let (k, r) = (self.sides[i].k, self.sides[i].r);
+            let dv = Self::row_at(qp, k, r, &zero, &self.dx, &self.du);
+            let s = &mut self.sides[i];
+            let l = s.sign * dv;
+            recover(s, l);
         }
     }
 
@@ -850,22 +913,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 alpha = alpha.min(-v / dv);
             }
         };
-        let pairs = self
-            .sides
-            .iter()
-            .flatten()
-            .flatten()
-            .zip(self.steps.iter().flatten().flatten())
-            .chain(self.sides_n.iter().flatten().zip(self.steps_n.iter().flatten()));
-        for (s, st) in pairs {
-            if !s.active {
-                continue;
-            }
-            limit(s.t, st.dt);
-            limit(s.lambda, st.dl);
+        for s in self.active() {
+            limit(s.t, s.dt);
+            limit(s.lambda, s.dl);
             if s.soft {
-                limit(s.t2, st.dt2);
-                limit(s.lambda2, st.dl2);
+                limit(s.t2, s.dt2);
+                limit(s.lambda2, s.dl2);
             }
         }
         alpha.max(0.0)
@@ -874,20 +927,10 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
     /// Σ tλ after a step of length `alpha`.
     fn mu_after(&self, alpha: f64) -> f64 {
         let mut gap = 0.0;
-        let pairs = self
-            .sides
-            .iter()
-            .flatten()
-            .flatten()
-            .zip(self.steps.iter().flatten().flatten())
-            .chain(self.sides_n.iter().flatten().zip(self.steps_n.iter().flatten()));
-        for (s, st) in pairs {
-            if !s.active {
-                continue;
-            }
-            gap += (s.t + alpha * st.dt) * (s.lambda + alpha * st.dl);
+        for s in self.active() {
+            gap += (s.t + alpha * s.dt) * (s.lambda + alpha * s.dl);
             if s.soft {
-                gap += (s.t2 + alpha * st.dt2) * (s.lambda2 + alpha * st.dl2);
+                gap += (s.t2 + alpha * s.dt2) * (s.lambda2 + alpha * s.dl2);
             }
         }
         gap
@@ -899,23 +942,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 self.u[k][i] += alpha * self.du[k][i];
             }
         }
-        let pairs = self
-            .sides
-            .iter_mut()
-            .flatten()
-            .flatten()
-            .zip(self.steps.iter().flatten().flatten())
-            .chain(self.sides_n.iter_mut().flatten().zip(self.steps_n.iter().flatten()));
-        for (s, st) in pairs {
-            if !s.active {
-                continue;
-            }
-            s.t += alpha * st.dt;
-            s.lambda += alpha * st.dl;
+        for s in &mut self.sides[..self.count] {
+            s.t += alpha * s.dt;
+            s.lambda += alpha * s.dl;
             if s.soft {
-                s.s += alpha * st.ds;
-                s.t2 += alpha * st.dt2;
-                s.lambda2 += alpha * st.dl2;
+                s.s += alpha * s.ds;
+                s.t2 += alpha * s.dt2;
+                s.lambda2 += alpha * s.dl2;
             }
         }
     }
@@ -923,12 +956,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
     /// Whether the hard rows' multipliers form a Farkas certificate: y ≥ 0 with Gᵀy = 0 in the
     /// inputs and hᵀy < 0.
     fn primal_infeasible(&mut self, qp: &StageQp<NX, NU, NC, N>) -> bool {
-        let mut ymax = 0.0f64;
-        for s in self.sides.iter().flatten().flatten().chain(self.sides_n.iter().flatten()) {
-            if s.active && !s.soft {
-                ymax = ymax.max(s.lambda);
-            }
-        }
+        let ymax = self
+            .active()
+            .iter()
+            .filter(|s| !s.soft)
+            .fold(0.0f64, |a, s| a.max(s.lambda));
         if ymax < 1e6 {
             return false;
         }
@@ -937,46 +969,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         let mut gu = [[0.0; NU]; N];
         let mut gn = [0.0; NX];
         let mut free = [[0.0; NX]; N];
-        qp.simulate(&[[0.0; NU]; N], &mut free);
+        let zero_u = [[0.0; NU]; N];
+        qp.simulate(&zero_u, &mut free);
         let mut hy = 0.0;
-        for k in 0..N {
-            let xk = if k == 0 { qp.x0 } else { free[k - 1] };
-            for r in 0..NC {
-                let v0 = Self::row_value(qp, k, r, &xk, &[0.0; NU]);
-                let (lo, hi) = qp.bounds[k][r];
-                for side in 0..2 {
-                    let s = &self.sides[k][r][side];
-                    if !s.active || s.soft {
-                        continue;
-                    }
-                    let y = s.lambda / ymax;
-                    let (sg, h) = if side == 0 { (-1.0, v0 - lo) } else { (1.0, hi - v0) };
-                    hy += y * h;
-                    for j in 0..NX {
-                        gx[k][j] += sg * y * qp.cx[k][r][j];
-                    }
-                    for j in 0..NU {
-                        gu[k][j] += sg * y * qp.cu[k][r][j];
-                    }
-                }
-            }
-        }
-        let xn = free[N - 1];
-        for r in 0..NC {
-            let v0 = Self::row_value_n(qp, r, &xn);
-            let (lo, hi) = qp.bounds_n[r];
-            for side in 0..2 {
-                let s = &self.sides_n[r][side];
-                if !s.active || s.soft {
-                    continue;
-                }
-                let y = s.lambda / ymax;
-                let (sg, h) = if side == 0 { (-1.0, v0 - lo) } else { (1.0, hi - v0) };
-                hy += y * h;
-                for j in 0..NX {
-                    gn[j] += sg * y * qp.cxn[r][j];
-                }
-            }
+        for s in self.active().iter().filter(|s| !s.soft) {
+            let y = s.lambda / ymax;
+            let v0 = Self::row_at(qp, s.k, s.r, &qp.x0, &free, &zero_u);
+            hy += y * (-s.sign * (v0 - s.bound));
+            Self::add_row(qp, s.k, s.r, s.sign * y, &mut gx, &mut gu, &mut gn);
         }
         let mut gy = [[0.0; NU]; N];
         adjoint(qp, &gx, &gu, &gn, &mut gy);
@@ -985,79 +985,21 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
     }
 }
 
-impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ: usize> Default
-    for Ipm<NX, NU, NC, N, NZ>
-{
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-/// Initial slacks and multipliers for the two sides of a row with value `v`.
-fn init_pair(v: f64, (lo, hi): (f64, f64), (l1, l2): (f64, f64), structural: bool) -> [Side; 2] {
-    let soft = l1 > 0.0 || l2 > 0.0;
-    let mut out = [Side::default(); 2];
-    for (side, bound) in [(0, lo), (1, hi)] {
-        if !structural || !bound.is_finite() {
-            continue;
+/// Solves L Lᵀ z = b in place for a small dense Cholesky factor L (lower triangle).
+fn chol_small_solve<const M: usize>(l: &[[f64; M]; M], b: &mut [f64; M]) {
+    for i in 0..M {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= l[i][k] * b[k];
         }
-        let g = if side == 0 { lo - v } else { v - hi };
-        let mut s = Side {
-            active: true,
-            soft,
-            lambda: 1.0,
-            ..Side::default()
-        };
-        if soft {
-            // Multipliers that balance the slack's price: λ + λ₂ = l1 + 2·l2·s.
-            s.s = g.max(0.0) + 1.0;
-            s.t = s.s - g;
-            s.t2 = s.s;
-            s.lambda = (0.5 * (l1 + 2.0 * l2 * s.s)).max(1.0);
-            s.lambda2 = s.lambda;
-        } else {
-            s.t = (-g).max(1.0);
+        b[i] = v / l[i][i];
+    }
+    for i in (0..M).rev() {
+        let mut v = b[i];
+        for k in i + 1..M {
+            v -= l[k][i] * b[k];
         }
-        out[side] = s;
-    }
-    out
-}
-
-/// Residuals r_p (and r_p2, r_s for a soft side) of one side with row function value g.
-fn residual(
-    s: &Side,
-    st: &mut SideStep,
-    g: f64,
-    l1: f64,
-    l2: f64,
-    rp_max: &mut f64,
-    gap: &mut f64,
-    m: &mut usize,
-) {
-    if s.soft {
-        st.rp = g - s.s + s.t;
-        st.rp2 = -s.s + s.t2;
-        st.rs = 2.0 * l2 * s.s + l1 - s.lambda - s.lambda2;
-        *rp_max = rp_max.max(st.rp.abs()).max(st.rp2.abs()).max(st.rs.abs());
-        *gap += s.t * s.lambda + s.t2 * s.lambda2;
-        *m += 2;
-    } else {
-        st.rp = g + s.t;
-        *rp_max = rp_max.max(st.rp.abs());
-        *gap += s.t * s.lambda;
-        *m += 1;
-    }
-}
-
-/// The effective barrier weight of a side after eliminating its slacks.
-fn eliminate(s: &Side, st: &mut SideStep, l2: f64) {
-    st.d = s.lambda / s.t;
-    if s.soft {
-        st.d2 = s.lambda2 / s.t2;
-        st.m = 2.0 * l2 + st.d + st.d2;
-        st.d_eff = st.d * ((2.0 * l2 + st.d2) / st.m);
-    } else {
-        st.d_eff = st.d;
+        b[i] = v / l[i][i];
     }
 }
 
@@ -1065,44 +1007,44 @@ fn eliminate(s: &Side, st: &mut SideStep, l2: f64) {
 ///
 /// Written so that no term is a difference of large numbers when the barrier weight d = λ/t is
 /// large (an active row): d/m ≤ 1 and (m − d) = 2·l2 + d₂ are used instead of 1 − d/m.
-fn rhs_eff(s: &Side, st: &mut SideStep, rc: f64, rc2: f64) -> f64 {
-    let e1 = (s.lambda * st.rp - rc) / s.t;
+fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
+    let e1 = (s.lambda * s.rp - rc) / s.t;
     if s.soft {
-        let e2 = (s.lambda2 * st.rp2 - rc2) / s.t2;
+        let e2 = (s.lambda2 * s.rp2 - rc2) / s.t2;
         // Keep e1, e2 in the step fields until the recovery.
-        st.dl = e1;
-        st.dl2 = e2;
-        (e1 * (st.m - st.d) - st.d * (e2 - st.rs)) / st.m
+        s.dl = e1;
+        s.dl2 = e2;
+        (e1 * (s.m - s.d) - s.d * (e2 - s.rs)) / s.m
     } else {
-        st.dl = e1;
+        s.dl = e1;
         e1
     }
 }
 
 /// Recovers the side's step from ℓΔu (the change of its row function g).
-fn recover(s: &Side, st: &mut SideStep, l: f64) {
-    let e1 = st.dl;
+fn recover(s: &mut Side, l: f64) {
+    let e1 = s.dl;
     if s.soft {
-        let e2 = st.dl2;
+        let e2 = s.dl2;
         // ℓ − Δs without cancellation: ((m − d)·ℓ − e1 − e2 + r_s) / m.
-        let l_minus_ds = ((st.m - st.d) * l - e1 - e2 + st.rs) / st.m;
-        st.ds = l - l_minus_ds;
-        st.dt = -st.rp - l_minus_ds;
-        st.dt2 = -st.rp2 + st.ds;
+        let l_minus_ds = ((s.m - s.d) * l - e1 - e2 + s.rs) / s.m;
+        s.ds = l - l_minus_ds;
+        s.dt = -s.rp - l_minus_ds;
+        s.dt2 = -s.rp2 + s.ds;
         // The multiplier with the smaller barrier weight comes from its complementarity
         // equation, the other from stationarity in s (2·l2·Δs − Δλ − Δλ₂ = −r_s), which keeps
         // r_s exact however large the other weight grows.
-        let l2x2 = (st.m - st.d - st.d2).max(0.0);
-        if st.d > st.d2 {
-            st.dl2 = -st.d2 * st.ds + e2;
-            st.dl = l2x2 * st.ds - st.dl2 + st.rs;
+        let l2x2 = (s.m - s.d - s.d2).max(0.0);
+        if s.d > s.d2 {
+            s.dl2 = -s.d2 * s.ds + e2;
+            s.dl = l2x2 * s.ds - s.dl2 + s.rs;
         } else {
-            st.dl = st.d * l_minus_ds + e1;
-            st.dl2 = l2x2 * st.ds - st.dl + st.rs;
+            s.dl = s.d * l_minus_ds + e1;
+            s.dl2 = l2x2 * s.ds - s.dl + s.rs;
         }
     } else {
-        st.dt = -st.rp - l;
-        st.dl = st.d * l + e1;
+        s.dt = -s.rp - l;
+        s.dl = s.d * l + e1;
     }
 }
 
@@ -1157,22 +1099,20 @@ fn cholesky<const NZ: usize>(h: &mut [[f64; NZ]; NZ], diag: &mut [f64; NZ]) -> O
     }
     for j in 0..NZ {
         let floor = PIVOT_FLOOR * diag[j].abs().max(f64::MIN_POSITIVE);
-        let mut d = h[j][j];
-        for k in 0..j {
-            d -= h[j][k] * h[j][k];
-        }
+        let row_j = &mut h[j];
+        let d = row_j[j] - dot_slices(&row_j[..j], &row_j[..j]);
         if !d.is_finite() {
             return None;
         }
         floored |= d < floor;
         let d = d.max(floor).sqrt();
-        h[j][j] = d;
-        for i in j + 1..NZ {
-            let mut v = h[i][j];
-            for k in 0..j {
-                v -= h[i][k] * h[j][k];
-            }
-            h[i][j] = v / d;
+        row_j[j] = d;
+        let inv = 1.0 / d;
+        let (upper, lower) = h.split_at_mut(j + 1);
+        let lj = &upper[j][..j];
+        for row_i in lower.iter_mut() {
+            let v = row_i[j] - dot_slices(&row_i[..j], lj);
+            row_i[j] = v * inv;
         }
     }
     Some(floored)
@@ -1217,24 +1157,58 @@ fn solve_refined<const NZ: usize, const NU: usize, const N: usize>(
     }
 }
 
-/// Solves L Lᵀ z = b in place for the factor in the lower triangle of `l`.
+/// Solves L Lᵀ z = b in place for the factor in the lower triangle of `l`: forward by dot
+/// products along the rows of L, backward by updates along them (both contiguous).
 fn cholesky_solve<const NZ: usize, const NU: usize, const N: usize>(
     l: &[[f64; NZ]; NZ],
     b: &mut [[f64; NU]; N],
 ) {
-    let at = |b: &[[f64; NU]; N], i: usize| b[i / NU][i % NU];
+    let z = b.as_flattened_mut();
     for i in 0..NZ {
-        let mut v = at(b, i);
-        for k in 0..i {
-            v -= l[i][k] * at(b, k);
-        }
-        b[i / NU][i % NU] = v / l[i][i];
+        let v = z[i] - dot_slices(&l[i][..i], &z[..i]);
+        z[i] = v / l[i][i];
     }
     for i in (0..NZ).rev() {
-        let mut v = at(b, i);
-        for k in i + 1..NZ {
-            v -= l[k][i] * at(b, k);
+        let xi = z[i] / l[i][i];
+        z[i] = xi;
+        for (zk, lik) in z[..i].iter_mut().zip(&l[i][..i]) {
+            *zk -= lik * xi;
         }
-        b[i / NU][i % NU] = v / l[i][i];
     }
+}
+
+/// The dot product of two rows, with four independent accumulators so that the additions
+/// pipeline (and vectorise) instead of waiting on one another.
+#[inline(always)]
+fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
+    if M < 8 {
+        // Short rows: a plain loop the compiler unrolls completely.
+        let mut s = 0.0;
+        for i in 0..M {
+            s += a[i] * b[i];
+        }
+        return s;
+    }
+    dot_slices(a, b)
+}
+
+/// The dot product of two slices of equal length (see [`dot`]).
+#[inline(always)]
+fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s += x * y;
+    }
+    s
 }

@@ -22,6 +22,8 @@ pub const NC: usize = if NC_BOUNDS_PATH > NC_BOUNDS_TERMINAL {
     NC_BOUNDS_TERMINAL
 } + NREGION
     + NTOUCHDOWN;
+/// Capacity for inequality sides (lower and upper) of all rows of all stages 0 … N.
+pub const MS: usize = 2 * NC * (N + 1);
 /// First path-constraint row of a stage.
 pub const ROW_PATH: usize = NX + NU;
 /// First region row of a stage.

@@ -12,7 +12,7 @@
 //! ```
 use num_dual::Dual64;
 
-use super::linearise::{self, NC, Qp};
+use super::linearise::{self, MS, NC, Qp};
 use super::*;
 use crate::qp::{Ipm, QpSettings, QpStatus};
 
@@ -97,7 +97,7 @@ pub struct Solution {
 /// The solver: allocated once by `new`, then `solve` runs without heap allocation.
 pub struct Solver {
     qp: Box<Qp>,
-    ipm: Box<Ipm<NX, NU, NC, N, NZ>>,
+    ipm: Box<Ipm<NX, NU, NC, N, NZ, MS>>,
     settings: QpSettings,
     solution: Solution,
     has_previous: bool,
@@ -119,6 +119,7 @@ impl Solver {
                 max_iterations: MAX_ITERATIONS,
                 tolerance: TOLERANCE,
                 regularisation: 1e-11,
+                riccati: !CONDENSED,
             },
             solution: Solution {
                 status: Status::Solved,

@@ -19,7 +19,7 @@
 //! ```
 use num_dual::Dual64;
 
-use super::linearise::{self, NC, Qp};
+use super::linearise::{self, MS, NC, Qp};
 use super::*;
 use crate::qp::{Ipm, QpSettings, QpStatus};
 
@@ -102,7 +102,7 @@ pub struct Solution {
 /// The solver: allocated once by `new`, then every method below runs without heap allocation.
 pub struct Solver {
     qp: Box<Qp>,
-    ipm: Box<Ipm<NX, NU, NC, N, NZ>>,
+    ipm: Box<Ipm<NX, NU, NC, N, NZ, MS>>,
     settings: QpSettings,
     xs: [[f64; NX]; N + 1],
     us: [[f64; NU]; N],
@@ -132,6 +132,7 @@ impl Solver {
                 max_iterations: QP_MAX_ITERATIONS,
                 tolerance: TOLERANCE,
                 regularisation: 1e-11,
+                riccati: !CONDENSED,
             },
             xs: [[0.0; NX]; N + 1],
             us: [[0.0; NU]; N],
