@@ -255,6 +255,7 @@ pub struct Ipm<
     hdiag: [f64; NZ],
     refine: bool,
     riccati: bool,
+    reg: f64,
     scratch: [[f64; NU]; N],
     rd: [[f64; NU]; N],
     rhs: [[f64; NU]; N],
@@ -448,6 +449,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             // Newton system factorisation (shared by predictor and corrector).
             self.weights(qp);
             self.riccati = settings.riccati;
+            self.reg = settings.regularisation;
             let factored = if settings.riccati {
                 self.riccati_factor(settings.regularisation).then_some(false)
             } else {
@@ -486,6 +488,18 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
             );
             let alpha = (STEP_FRACTION * self.step_length()).min(1.0);
+            if !alpha.is_finite() || self.du.iter().flatten().any(|v| !v.is_finite()) {
+                // A direction the factorisation could not resolve: keep the iterate, and
+                // accept it if it meets the tolerance with the plain complementarity test.
+                let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
+                status = if acceptable {
+                    QpStatus::Solved
+                } else {
+                    QpStatus::NumericalFailure
+                };
+                self.iterations = it;
+                break;
+            }
             self.take_step(alpha);
             self.iterations = it + 1;
         }
@@ -700,6 +714,43 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         }
     }
 
+    /// H·v for the condensed Newton matrix (with the regularisation `reg`), applied stage by
+    /// stage: the state response of v, the stage weights, and the adjoint recursion.
+    fn hessian_times(
+        &self,
+        qp: &StageQp<NX, NU, NC, N>,
+        v: &[[f64; NU]; N],
+        reg: f64,
+    ) -> [[f64; NU]; N] {
+        let mut gx = [[0.0; NX]; N];
+        let mut gu = [[0.0; NU]; N];
+        let mut x = [0.0; NX];
+        for k in 0..N {
+            for i in 0..NX {
+                let mut g = dot(&self.wxx[k][i], &x);
+                for c in 0..NU {
+                    g += self.wux[k][c][i] * v[k][c];
+                }
+                gx[k][i] = g;
+            }
+            for c in 0..NU {
+                gu[k][c] = dot(&self.wux[k][c], &x) + dot(&self.wuu[k][c], &v[k]) + reg * v[k][c];
+            }
+            let mut next = [0.0; NX];
+            for i in 0..NX {
+                next[i] = dot(&qp.a[k][i], &x) + dot(&qp.b[k][i], &v[k]);
+            }
+            x = next;
+        }
+        let mut gn = [0.0; NX];
+        for i in 0..NX {
+            gn[i] = dot(&self.wnn[i], &x);
+        }
+        let mut out = [[0.0; NU]; N];
+        adjoint(qp, &gx, &gu, &gn, &mut out);
+        out
+    }
+
     /// Factorises the Newton system by the Riccati recursion over the stage weights W_k:
     /// R̃ = R + BᵀPB (Cholesky), S̃ = S + BᵀPA, K = −R̃⁻¹S̃, P ← Q + AᵀPA + S̃ᵀK, from
     /// P_N = W_N. False if some R̃_k is not positive definite.
@@ -874,6 +925,30 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 gn[j] += self.gn[j];
             }
             self.riccati_solve(qp, &gx, &gu, &gn);
+            // One step of iterative refinement against the condensed system H·Δu = rhs (H
+            // applied stage by stage), as the barrier weights grow and the recursion loses
+            // digits.
+            let mut cg = [[0.0; NU]; N];
+            adjoint(qp, &gx, &gu, &gn, &mut cg);
+            for k in 0..N {
+                for i in 0..NU {
+                    self.rhs[k][i] = -cg[k][i];
+                }
+            }
+            let hdu = self.hessian_times(qp, &self.du, self.reg);
+            let first = self.du;
+            let mut res_u = [[0.0; NU]; N];
+            for k in 0..N {
+                for i in 0..NU {
+                    res_u[k][i] = -(self.rhs[k][i] - hdu[k][i]);
+                }
+            }
+            self.riccati_solve(qp, &[[0.0; NX]; N], &res_u, &[0.0; NX]);
+            for k in 0..N {
+                for i in 0..NU {
+                    self.du[k][i] += first[k][i];
+                }
+            }
         } else {
             let mut cg = [[0.0; NU]; N];
             adjoint(qp, &gx, &gu, &gn, &mut cg);

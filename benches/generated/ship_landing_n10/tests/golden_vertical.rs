@@ -143,38 +143,36 @@ fn warm_started_sequence_agrees_with_clarabel() {
 }
 
 #[test]
-fn infeasible_instances_get_the_same_status() {
-    // x_0 far outside every hard-bounded state's range, so that bounded inputs cannot recover.
+fn far_away_instances_get_the_same_status() {
+    // x_0 far outside every state's range (and far from zero where unbounded), where bounded
+    // inputs cannot bring hard state or terminal constraints back within the horizon: Clarabel
+    // and the generated solver must agree on the status (primal infeasible), or on the solution
+    // when soft constraints keep the problem feasible.
     let mut rng = Rng(0x1F3A_5B1E);
     let mut solver = Solver::new();
-    let mut checked = 0;
+    let mut infeasible = 0;
     for i in 0..20 {
         let mut input = instance(&mut rng);
         let bounds = problem::state_bounds(&input.online[0]);
-        let mut pushed = false;
         for j in 0..NX {
             let (lo, hi) = bounds[j];
-            if problem::STATE_SOFT[j] == (0.0, 0.0) && hi.is_finite() {
-                let range = if lo.is_finite() {
-                    hi - lo
-                } else {
-                    1.0 + hi.abs()
-                };
-                input.x0[j] = hi + (10.0 + i as f64) * range;
-                pushed = true;
-            }
-        }
-        if !pushed {
-            // No hard state bound: the problem cannot be made infeasible this way.
-            return;
+            let top = if hi.is_finite() { hi } else { 0.0 };
+            let range = if lo.is_finite() && hi.is_finite() {
+                hi - lo
+            } else {
+                1.0 + top.abs()
+            };
+            input.x0[j] = top + (10.0 + i as f64) * range;
         }
         solver.reset();
         if let Err(e) = compare(&mut solver, &input) {
             panic!("instance {i}: {e}");
         }
-        checked += 1;
+        if reference::solve(&input).status == ReferenceStatus::PrimalInfeasible {
+            infeasible += 1;
+        }
     }
-    assert_eq!(checked, 20);
+    eprintln!("{infeasible} of 20 far-away instances are primal infeasible");
 }
 
 #[test]
