@@ -256,6 +256,7 @@ pub struct Ipm<
     refine: bool,
     riccati: bool,
     reg: f64,
+    dmax: f64,
     scratch: [[f64; NU]; N],
     rd: [[f64; NU]; N],
     rhs: [[f64; NU]; N],
@@ -413,7 +414,20 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             }
         }
         let tol = settings.tolerance;
-        let scale_d = 1.0 + max_abs_gradient(qp);
+        let gradient_scale = 1.0 + max_abs_gradient(qp);
+        // Largest row coefficient, for the scale of the multipliers' part of the dual residual.
+        let mut coefficient_scale = 0.0f64;
+        for s in self.active() {
+            let c = if s.k == N {
+                qp.cxn[s.r].iter().fold(0.0f64, |a, v| larger(a, v.abs()))
+            } else {
+                qp.cx[s.k][s.r]
+                    .iter()
+                    .chain(&qp.cu[s.k][s.r])
+                    .fold(0.0f64, |a, v| larger(a, v.abs()))
+            };
+            coefficient_scale = larger(coefficient_scale, c);
+        }
         let mut status = QpStatus::MaxIterations;
         self.iterations = 0;
         for it in 0..settings.max_iterations {
@@ -421,8 +435,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             qp.simulate(&self.u, &mut self.x);
             let (rp_max, mu, m_total) = self.side_residuals(qp);
             self.dual_residual(qp);
-            let rd_max = self.rd.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
-            if !(rp_max.is_finite() && rd_max.is_finite() && mu.is_finite()) {
+            // The dual residual ∇f + Gᵀλ is measured against the size of its terms.
+            let lambda_max = self.active().iter().fold(0.0f64, |a, s| larger(a, s.lambda));
+            let scale_d = gradient_scale + lambda_max * coefficient_scale;
+            let rd_max = self.rd.iter().flatten().fold(0.0f64, |a, v| larger(a, v.abs()));
+            // Sums propagate NaN, where maxima would skip it.
+            let rd_sum: f64 = self.rd.iter().flatten().map(|v| v.abs()).sum();
+            let x_sum: f64 = self.x.iter().flatten().chain(self.u.iter().flatten()).sum();
+            if !(rp_max.is_finite() && rd_sum.is_finite() && x_sum.is_finite() && mu.is_finite()) {
                 status = QpStatus::NumericalFailure;
                 break;
             }
@@ -521,12 +541,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 s.rp = g - s.s + s.t;
                 s.rp2 = -s.s + s.t2;
                 s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
-                rp_max = rp_max.max(s.rp.abs()).max(s.rp2.abs()).max(s.rs.abs());
+                rp_max = larger(larger(rp_max, s.rp.abs()), larger(s.rp2.abs(), s.rs.abs()));
                 gap += s.t * s.lambda + s.t2 * s.lambda2;
                 m += 2;
             } else {
                 s.rp = g + s.t;
-                rp_max = rp_max.max(s.rp.abs());
+                rp_max = larger(rp_max, s.rp.abs());
                 gap += s.t * s.lambda;
                 m += 1;
             }
@@ -589,6 +609,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
 
     /// Stage weights W_k: the cost Hessians plus the barrier weights of the rows.
     fn weights(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.dmax = 0.0;
         self.wxx = qp.qxx;
         self.wux = qp.qux;
         self.wuu = qp.quu;
@@ -604,6 +625,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 s.d_eff = s.d;
             }
             let (k, r, d) = (s.k, s.r, s.d_eff);
+            self.dmax = larger(self.dmax, d);
             if k == N {
                 let cx = &qp.cxn[r];
                 for a in 0..NX {
@@ -925,9 +947,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 gn[j] += self.gn[j];
             }
             self.riccati_solve(qp, &gx, &gu, &gn);
+            if self.dmax <= REFINE_ABOVE_WEIGHT {
+                return self.recover_all(qp);
+            }
             // One step of iterative refinement against the condensed system H·Δu = rhs (H
-            // applied stage by stage), as the barrier weights grow and the recursion loses
-            // digits.
+            // applied stage by stage), once the barrier weights are so large that the
+            // recursion loses digits.
             let mut cg = [[0.0; NU]; N];
             adjoint(qp, &gx, &gu, &gn, &mut cg);
             for k in 0..N {
@@ -960,7 +985,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
             solve_refined(&self.h, &self.hdiag, &self.rhs, &mut self.du, &mut self.scratch, steps);
         }
-        // Δx by the linear part of the dynamics, then every side's step.
+        self.recover_all(qp);
+    }
+
+    /// Δx by the linear part of the dynamics from `self.du`, then every side's step.
+    fn recover_all(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         let mut prev = [0.0; NX];
         for k in 0..N {
             let mut next = [0.0; NX];
@@ -980,12 +1009,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         }
     }
 
-    /// The largest step in (0, 1] that keeps every slack and multiplier non-negative.
+    /// The largest step in (0, 1] that keeps every slack and multiplier non-negative. A side
+    /// limits the step only if it would cross zero within the current bound, so most sides cost
+    /// a comparison, not a division.
     fn step_length(&self) -> f64 {
         let mut alpha = 1.0f64;
         let mut limit = |v: f64, dv: f64| {
-            if dv < 0.0 {
-                alpha = alpha.min(-v / dv);
+            if dv < 0.0 && v < -alpha * dv {
+                alpha = -v / dv;
             }
         };
         for s in self.active() {
@@ -996,7 +1027,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 limit(s.lambda2, s.dl2);
             }
         }
-        alpha.max(0.0)
+        if alpha > 0.0 { alpha } else { 0.0 }
     }
 
     /// Σ tλ after a step of length `alpha`.
@@ -1035,7 +1066,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             .active()
             .iter()
             .filter(|s| !s.soft)
-            .fold(0.0f64, |a, s| a.max(s.lambda));
+            .fold(0.0f64, |a, s| larger(a, s.lambda));
         if ymax < 1e6 {
             return false;
         }
@@ -1058,6 +1089,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         let gmax = gy.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
         hy < -1e-6 && gmax <= 1e-6 * (-hy)
     }
+}
+
+/// The larger of two numbers, without `f64::max`'s NaN handling (NaN residuals are caught
+/// separately, by the finiteness test of the iteration).
+#[inline(always)]
+fn larger(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
 }
 
 /// Solves L Lᵀ z = b in place for a small dense Cholesky factor L (lower triangle).
@@ -1109,7 +1147,7 @@ fn recover(s: &mut Side, l: f64) {
         // The multiplier with the smaller barrier weight comes from its complementarity
         // equation, the other from stationarity in s (2·l2·Δs − Δλ − Δλ₂ = −r_s), which keeps
         // r_s exact however large the other weight grows.
-        let l2x2 = (s.m - s.d - s.d2).max(0.0);
+        let l2x2 = larger(s.m - s.d - s.d2, 0.0);
         if s.d > s.d2 {
             s.dl2 = -s.d2 * s.ds + e2;
             s.dl = l2x2 * s.ds - s.dl2 + s.rs;
@@ -1195,6 +1233,9 @@ fn cholesky<const NZ: usize>(h: &mut [[f64; NZ]; NZ], diag: &mut [f64; NZ]) -> O
 
 /// Relative floor of the pivots of the Cholesky factorisation.
 const PIVOT_FLOOR: f64 = 1e-14;
+
+/// Barrier weight above which the Riccati solves are refined.
+const REFINE_ABOVE_WEIGHT: f64 = 1e10;
 
 /// Steps of iterative refinement after each solve with a factor whose pivots were raised.
 const REFINEMENT_STEPS: usize = 2;
