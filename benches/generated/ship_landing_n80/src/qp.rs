@@ -284,6 +284,9 @@ pub struct Ipm<
 /// driven further than the residuals for the solution to be accurate to about the tolerance.
 const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 
+/// Largest fraction of the way to the boundary a step may go, near the solution.
+const MAX_STEP_FRACTION: f64 = 0.9999;
+
 /// Fraction of the way to the boundary a step may go.
 const STEP_FRACTION: f64 = 0.995;
 
@@ -384,12 +387,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                         ..Side::default()
                     };
                     if soft {
-                        // Multipliers that balance the slack's price: λ + λ₂ = l1 + 2·l2·s.
+                        // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so
+                        // r_s = 0), split so that both complementarity products are equal.
                         s.s = g.max(0.0) + 1.0;
                         s.t = s.s - g;
                         s.t2 = s.s;
-                        s.lambda = (0.5 * (l1 + 2.0 * l2 * s.s)).max(1.0);
-                        s.lambda2 = s.lambda;
+                        let price = (l1 + 2.0 * l2 * s.s).max(2.0);
+                        s.lambda = price * s.t2 / (s.t + s.t2);
+                        s.lambda2 = price * s.t / (s.t + s.t2);
                     } else {
                         s.t = (-g).max(1.0);
                     }
@@ -507,7 +512,10 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 |s| s.lambda * s.t + s.dl * s.dt - target,
                 |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
             );
-            let alpha = (STEP_FRACTION * self.step_length()).min(1.0);
+            // Fraction to the boundary: 0.995 far from the solution, closer to 1 as μ falls, so
+            // that the last iterations converge as fast as the predictor allows.
+            let fraction = larger(STEP_FRACTION, (1.0 - mu).min(MAX_STEP_FRACTION));
+            let alpha = (fraction * self.step_length_unbounded()).min(1.0);
             if !alpha.is_finite() || self.du.iter().flatten().any(|v| !v.is_finite()) {
                 // A direction the factorisation could not resolve: keep the iterate, and
                 // accept it if it meets the tolerance with the plain complementarity test.
@@ -1013,7 +1021,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
     /// limits the step only if it would cross zero within the current bound, so most sides cost
     /// a comparison, not a division.
     fn step_length(&self) -> f64 {
-        let mut alpha = 1.0f64;
+        self.step_length_unbounded().min(1.0)
+    }
+
+    /// The largest step that keeps every slack and multiplier non-negative (up to 10, when no
+    /// side limits it before).
+    fn step_length_unbounded(&self) -> f64 {
+        let mut alpha = 10.0f64;
         let mut limit = |v: f64, dv: f64| {
             if dv < 0.0 && v < -alpha * dv {
                 alpha = -v / dv;
