@@ -73,11 +73,20 @@ macro_rules! horizontal {
         let mut group = $c.benchmark_group("horizontal");
         group.sample_size(20);
         let x1 = states[1];
+        // Each timed call starts from the same held trajectory (no drifting shifts).
+        let (gx, gu) = {
+            let (x, u) = solver.trajectory();
+            (*x, *u)
+        };
         group.bench_function(BenchmarkId::new("preparation", N), |b| {
-            b.iter(|| solver.preparation(black_box(&input.online)))
+            b.iter(|| {
+                solver.initialise(&gx, &gu);
+                solver.preparation(black_box(&input.online))
+            })
         });
         group.bench_function(BenchmarkId::new("rti", N), |b| {
             b.iter(|| {
+                solver.initialise(&gx, &gu);
                 solver.preparation(&input.online);
                 black_box(solver.feedback(&x1).map(|s| s.u0).ok())
             })
