@@ -29,8 +29,29 @@ macro_rules! vertical {
             solver.reset();
             iterations += solver.solve(&inputs[i]).map(|s| s.iterations).unwrap_or(0);
         });
-        let (warm_median, warm_p99) = distribution(inputs.len(), |i| {
-            black_box(solver.solve(&inputs[i]).map(|s| s.u0).ok());
+        // Warm starts only mean something along a closed loop: sequences of 10 steps, each from
+        // the previous plan's x_1 with the online data shifted by a stage; cold on the same.
+        let mut sequence = Vec::new();
+        for start in inputs.iter().take(20) {
+            let mut input = *start;
+            let mut plant = Solver::new();
+            for _ in 0..10 {
+                sequence.push(input);
+                let x1 = plant.solve(&input).map(|s| s.x[1]).unwrap_or(input.x0);
+                input.x0 = x1;
+                input.online.copy_within(1.., 0);
+            }
+        }
+        let mut warm = Solver::new();
+        let (warm_median, warm_p99) = distribution(sequence.len(), |i| {
+            if i % 10 == 0 {
+                warm.reset();
+            }
+            black_box(warm.solve(&sequence[i]).map(|s| s.u0).ok());
+        });
+        let (seq_cold_median, _) = distribution(sequence.len(), |i| {
+            warm.reset();
+            black_box(warm.solve(&sequence[i]).map(|s| s.u0).ok());
         });
         let mut condensed = Solver::new();
         condensed.settings_mut().riccati = false;
@@ -42,7 +63,7 @@ macro_rules! vertical {
             black_box(reference::solve(&inputs[i]).objective);
         });
         eprintln!(
-            "vertical N={N}: generated (Riccati) cold median {cold_median:.1} µs p99 {cold_p99:.1} µs ({:.1} iterations); warm median {warm_median:.1} p99 {warm_p99:.1}; condensed cold median {cond_median:.1} p99 {cond_p99:.1}; Clarabel sparse median {ref_median:.1} p99 {ref_p99:.1}; ratio Clarabel/generated (median, cold) {:.1}",
+            "vertical N={N}: generated (Riccati) cold median {cold_median:.1} µs p99 {cold_p99:.1} µs ({:.1} iterations); along closed-loop sequences warm median {warm_median:.1} p99 {warm_p99:.1} (cold {seq_cold_median:.1}); condensed cold median {cond_median:.1} p99 {cond_p99:.1}; Clarabel sparse median {ref_median:.1} p99 {ref_p99:.1}; ratio Clarabel/generated (median, cold) {:.1}",
             iterations as f64 / inputs.len() as f64,
             ref_median / cold_median
         );

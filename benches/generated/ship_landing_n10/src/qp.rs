@@ -275,9 +275,24 @@ pub struct Ipm<
     /// Riccati recursion: Cholesky factor of R̃_k = R_k + B_kᵀP_{k+1}B_k, and the feedback K_k.
     ric_l: [[[f64; NU]; NU]; N],
     ric_k: [[[f64; NX]; NU]; N],
+    /// Multipliers of the last solve by slot (stage, row, side), for a warm start.
+    prev_lambda: [f64; MS],
+    /// Whether the next solve starts its hard sides from `prev_lambda`.
+    warm_duals: bool,
+    /// Stages the previous solution is shifted by.
+    warm_shift: usize,
     /// Iterations used by the last solve.
     pub iterations: usize,
 }
+
+/// Slot of side (stage k, row r, lower/upper) in per-slot arrays of length 2·NC·(N + 1).
+#[inline(always)]
+fn slot<const NC: usize>(k: usize, r: usize, sign: f64) -> usize {
+    (k * NC + r) * 2 + usize::from(sign > 0.0)
+}
+
+/// Floor of the warm-started multipliers and slacks of hard sides.
+const WARM_FLOOR: f64 = 1e-1;
 
 /// The average complementarity t·λ must fall below this fraction of the tolerance: a row that
 /// is only weakly active (both t and λ small) makes the solution's error grow like √μ, so μ is
@@ -304,6 +319,23 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         // SAFETY: every field is an array of `f64`, of `Side` (a struct of `f64`, `usize` and
         // `bool`), a `bool` or a `usize`; the all-zero bit pattern is valid for each.
         unsafe { Box::<Self>::new_zeroed().assume_init() }
+    }
+
+    /// Starts the next solve's hard sides from the multipliers of the last solve, shifted by
+    /// `shift` stages (1 for a real-time iteration on a shifted trajectory); `None` for a cold
+    /// start.
+    pub fn warm_start_duals(&mut self, shift: Option<usize>) {
+        self.warm_duals = shift.is_some();
+        self.warm_shift = shift.unwrap_or(0);
+    }
+
+    /// Keeps the multipliers of the solve just finished for a warm start.
+    fn remember_duals(&mut self) {
+        self.prev_lambda = [0.0; MS];
+        for i in 0..self.count {
+            let s = self.sides[i];
+            self.prev_lambda[slot::<NC>(s.k, s.r, s.sign)] = s.lambda;
+        }
     }
 
     /// The active sides.
@@ -395,6 +427,17 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                         let price = (l1 + 2.0 * l2 * s.s).max(2.0);
                         s.lambda = price * s.t2 / (s.t + s.t2);
                         s.lambda2 = price * s.t / (s.t + s.t2);
+                    } else if self.warm_duals {
+                        // The previous QP's multiplier (shifted by `warm_shift` stages), with
+                        // both it and the slack kept away from zero.
+                        let from = k + self.warm_shift;
+                        let prev = if from <= N {
+                            self.prev_lambda[slot::<NC>(from, r, sign)]
+                        } else {
+                            0.0
+                        };
+                        s.lambda = larger(prev, WARM_FLOOR);
+                        s.t = larger(-g, WARM_FLOOR);
                     } else {
                         s.t = (-g).max(1.0);
                     }
@@ -532,6 +575,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             self.iterations = it + 1;
         }
         qp.simulate(&self.u, &mut self.x);
+        self.remember_duals();
+        self.warm_duals = false;
         status
     }
 

@@ -184,11 +184,14 @@ impl Solver {
         }
         self.form(input);
         if WARM_START && self.has_previous {
+            // The previous plan and multipliers, shifted by one stage.
             for k in 0..N {
                 self.ipm.u[k] = self.solution.u[(k + 1).min(N - 1)];
             }
+            self.ipm.warm_start_duals(Some(1));
         } else {
             self.ipm.u = [[0.0; NU]; N];
+            self.ipm.warm_start_duals(None);
         }
         let status = self.ipm.solve(&self.qp, &self.settings);
         let iterations = self.ipm.iterations;

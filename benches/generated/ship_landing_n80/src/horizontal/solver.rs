@@ -290,6 +290,8 @@ impl Solver {
         }
         self.ipm.u = [[0.0; NU]; N];
         let status = self.ipm.solve(&self.qp, &self.settings);
+        // The next real-time iteration's QP is this one shifted by a stage.
+        self.ipm.warm_start_duals(if WARM_START { Some(1) } else { None });
         let status = match status {
             QpStatus::Solved => Status::Solved,
             QpStatus::MaxIterations => Status::MaxIterations,
