@@ -109,6 +109,8 @@ fn yaml_error(src: &SourceFile, e: &serde_saphyr::Error) -> SpecError {
         "remove the key or correct its spelling; the keys allowed here are listed above"
     } else if msg.contains("missing field") {
         "add the missing key; see docs/spec-format.md"
+    } else if msg.contains("invalid type: boolean") {
+        "YAML reads bare `y`, `n`, `yes`, `no`, `on`, `off`, `true` and `false` as booleans: quote a name such as \"y\""
     } else if msg.contains("invalid type") || msg.starts_with("expected") {
         "write a value of the type named in the message"
     } else if msg.contains("duplicate") {
