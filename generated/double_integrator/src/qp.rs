@@ -269,6 +269,11 @@ pub struct Ipm<
     p: [[[f64; NX]; NX]; N],
     at: [[[f64; NX]; NX]; N],
     bt: [[[f64; NX]; NU]; N],
+    /// The index range holding the nonzeros of each row of Aᵀ and Bᵀ (the columns of A and B):
+    /// the dot products of the Riccati recursion run over it only, which skips the zero blocks
+    /// of decoupled models (a drone's inputs never move the boat).
+    at_range: [[(usize, usize); NX]; N],
+    bt_range: [[(usize, usize); NU]; N],
     gx: [[f64; NX]; N],
     gu: [[f64; NU]; N],
     gn: [f64; NX],
@@ -316,8 +321,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
     /// A zero workspace built directly on the heap.
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
-        // SAFETY: every field is an array of `f64`, of `Side` (a struct of `f64`, `usize` and
-        // `bool`), a `bool` or a `usize`; the all-zero bit pattern is valid for each.
+        // SAFETY: every field is an array of `f64`, of `(usize, usize)`, of `Side` (a struct of
+        // `f64`, `usize` and `bool`), a `bool` or a `usize`; the all-zero bit pattern is valid
+        // for each.
         unsafe { Box::<Self>::new_zeroed().assume_init() }
     }
 
@@ -459,6 +465,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 for j in 0..NU {
                     self.bt[k][j][i] = qp.b[k][i][j];
                 }
+            }
+            for j in 0..NX {
+                self.at_range[k][j] = nonzero_range(&self.at[k][j]);
+            }
+            for j in 0..NU {
+                self.bt_range[k][j] = nonzero_range(&self.bt[k][j]);
             }
         }
         let tol = settings.tolerance;
@@ -837,18 +849,18 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             let mut btp = [[0.0; NX]; NU];
             for c in 0..NU {
                 for l in 0..NX {
-                    btp[c][l] = dot(&bt[c], &p[l]);
+                    btp[c][l] = dot_in(&bt[c], &p[l], self.bt_range[k][c]);
                 }
             }
             let mut re = self.wuu[k];
             let mut se = self.wux[k];
             for r in 0..NU {
                 for c in 0..NU {
-                    re[r][c] += dot(&btp[r], &bt[c]);
+                    re[r][c] += dot_in(&btp[r], &bt[c], self.bt_range[k][c]);
                 }
                 re[r][r] += reg;
                 for j in 0..NX {
-                    se[r][j] += dot(&btp[r], &at[j]);
+                    se[r][j] += dot_in(&btp[r], &at[j], self.at_range[k][j]);
                 }
             }
             // Cholesky of R̃ (NU × NU).
@@ -892,13 +904,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             let mut y = [[0.0; NX]; NX];
             for i in 0..NX {
                 for l2 in 0..NX {
-                    y[i][l2] = dot(&at[i], &p[l2]);
+                    y[i][l2] = dot_in(&at[i], &p[l2], self.at_range[k][i]);
                 }
             }
             let mut next = self.wxx[k];
             for i in 0..NX {
                 for j in 0..NX {
-                    let mut v = dot(&y[i], &at[j]);
+                    let mut v = dot_in(&y[i], &at[j], self.at_range[k][j]);
                     for c in 0..NU {
                         v += se[c][i] * kk[c][j];
                     }
@@ -934,7 +946,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             let (at, bt) = (&self.at[k], &self.bt[k]);
             let mut se = [0.0; NU];
             for c in 0..NU {
-                se[c] = gu[k][c] + dot(&bt[c], &pv);
+                se[c] = gu[k][c] + dot_in(&bt[c], &pv, self.bt_range[k][c]);
             }
             let mut f = se;
             for c in 0..NU {
@@ -945,7 +957,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             if k > 0 {
                 let mut next = gx[k];
                 for i in 0..NX {
-                    next[i] += dot(&at[i], &pv);
+                    next[i] += dot_in(&at[i], &pv, self.at_range[k][i]);
                     for c in 0..NU {
                         next[i] += self.ric_k[k][c][i] * se[c];
                     }
@@ -1349,6 +1361,25 @@ fn cholesky_solve<const NZ: usize, const NU: usize, const N: usize>(
         for (zk, lik) in z[..i].iter_mut().zip(&l[i][..i]) {
             *zk -= lik * xi;
         }
+    }
+}
+
+/// The dot product of two rows over the index range `(lo, hi)` only (where `a` is nonzero).
+#[inline(always)]
+fn dot_in<const M: usize>(a: &[f64; M], b: &[f64; M], (lo, hi): (usize, usize)) -> f64 {
+    if M < 8 {
+        return dot(a, b);
+    }
+    dot_slices(&a[lo..hi], &b[lo..hi])
+}
+
+/// The smallest index range holding every nonzero of `a` ((0, 0) if there is none).
+fn nonzero_range<const M: usize>(a: &[f64; M]) -> (usize, usize) {
+    let lo = a.iter().position(|v| *v != 0.0);
+    let hi = a.iter().rposition(|v| *v != 0.0);
+    match (lo, hi) {
+        (Some(lo), Some(hi)) => (lo, hi + 1),
+        _ => (0, 0),
     }
 }
 
