@@ -206,6 +206,9 @@ struct Side {
     /// Stage (N for the terminal rows) and row.
     k: usize,
     r: usize,
+    /// For a simple bound (one coefficient, equal to 1): the index of its variable in the
+    /// stage's (x_k, u_k); `GENERAL` for any other row.
+    unit: usize,
     /// −1 for a lower bound, +1 for an upper bound.
     sign: f64,
     /// The bound.
@@ -290,6 +293,9 @@ pub struct Ipm<
     pub iterations: usize,
 }
 
+/// `Side::unit` of a row that is not a simple bound.
+const GENERAL: usize = usize::MAX;
+
 /// Slot of side (stage k, row r, lower/upper) in per-slot arrays of length 2·NC·(N + 1).
 #[inline(always)]
 fn slot<const NC: usize>(k: usize, r: usize, sign: f64) -> usize {
@@ -366,6 +372,69 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         dot(&qp.cx[k][r], xk) + dot(&qp.cu[k][r], &u[k])
     }
 
+    /// The index of the only coefficient of row (k, r) if it is 1 (a simple bound), else
+    /// `GENERAL`.
+    fn unit_of(qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> usize {
+        let (mut found, mut count) = (GENERAL, 0);
+        let mut look = |i: usize, c: f64| {
+            if c != 0.0 {
+                count += 1;
+                found = if c == 1.0 { i } else { GENERAL };
+            }
+        };
+        if k == N {
+            for (i, c) in qp.cxn[r].iter().enumerate() {
+                look(i, *c);
+            }
+        } else {
+            for (i, c) in qp.cx[k][r].iter().enumerate() {
+                look(i, *c);
+            }
+            for (i, c) in qp.cu[k][r].iter().enumerate() {
+                look(NX + i, *c);
+            }
+        }
+        if count == 1 { found } else { GENERAL }
+    }
+
+    /// The value of side `s`'s row at states `x` (x_1 … x_N) and inputs `u`, x_0 given; a
+    /// simple bound reads its variable.
+    #[inline(always)]
+    fn side_value(
+        qp: &StageQp<NX, NU, NC, N>,
+        s: &Side,
+        x0: &[f64; NX],
+        x: &[[f64; NX]; N],
+        u: &[[f64; NU]; N],
+    ) -> f64 {
+        if s.unit == GENERAL {
+            return Self::row_at(qp, s.k, s.r, x0, x, u);
+        }
+        if s.unit < NX {
+            if s.k == 0 { x0[s.unit] } else { x[s.k - 1][s.unit] }
+        } else {
+            u[s.k][s.unit - NX]
+        }
+    }
+
+    /// Adds `w` times side `s`'s row coefficients to the stage gradients.
+    #[inline(always)]
+    fn add_side(
+        qp: &StageQp<NX, NU, NC, N>,
+        s: &Side,
+        w: f64,
+        gx: &mut [[f64; NX]; N],
+        gu: &mut [[f64; NU]; N],
+        gn: &mut [f64; NX],
+    ) {
+        match s.unit {
+            GENERAL => Self::add_row(qp, s.k, s.r, w, gx, gu, gn),
+            i if i < NX && s.k == N => gn[i] += w,
+            i if i < NX => gx[s.k][i] += w,
+            i => gu[s.k][i - NX] += w,
+        }
+    }
+
     /// The objective at the iterate: the quadratic part plus the penalties l1·s + l2·s² of the
     /// soft rows' violations s = max(0, lo − row, row − hi) at the iterate's inputs and states.
     pub fn objective(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
@@ -407,6 +476,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                     continue;
                 }
                 let v = Self::row_at(qp, k, r, &qp.x0, &self.x, &self.u);
+                let unit = Self::unit_of(qp, k, r);
                 for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
                     if !bound.is_finite() || self.count == MS {
                         continue;
@@ -416,6 +486,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                     let mut s = Side {
                         k,
                         r,
+                        unit,
                         sign,
                         bound,
                         l1,
@@ -598,8 +669,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         let mut gap = 0.0;
         let mut m = 0;
         for i in 0..self.count {
-            let (k, r) = (self.sides[i].k, self.sides[i].r);
-            let v = Self::row_at(qp, k, r, &qp.x0, &self.x, &self.u);
+            let v = Self::side_value(qp, &self.sides[i], &qp.x0, &self.x, &self.u);
             let s = &mut self.sides[i];
             let g = s.sign * (v - s.bound);
             if s.soft {
@@ -666,7 +736,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         }
         for i in 0..self.count {
             let s = self.sides[i];
-            Self::add_row(qp, s.k, s.r, s.sign * s.lambda, &mut self.gx, &mut self.gu, &mut self.gn);
+            Self::add_side(qp, &s, s.sign * s.lambda, &mut self.gx, &mut self.gu, &mut self.gn);
         }
         let (gx, gu, gn) = (self.gx, self.gu, self.gn);
         adjoint(qp, &gx, &gu, &gn, &mut self.rd);
@@ -691,6 +761,21 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             }
             let (k, r, d) = (s.k, s.r, s.d_eff);
             self.dmax = larger(self.dmax, d);
+            match s.unit {
+                GENERAL => {}
+                i if i < NX && k == N => {
+                    self.wnn[i][i] += d;
+                    continue;
+                }
+                i if i < NX => {
+                    self.wxx[k][i][i] += d;
+                    continue;
+                }
+                i => {
+                    self.wuu[k][i - NX][i - NX] += d;
+                    continue;
+                }
+            }
             if k == N {
                 let cx = &qp.cxn[r];
                 for a in 0..NX {
@@ -995,8 +1080,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             let s = &mut self.sides[i];
             let (c1, c2) = (rc(s), rc2(s));
             let e = rhs_eff(s, c1, c2);
-            let (k, r, w) = (s.k, s.r, s.sign * e);
-            Self::add_row(qp, k, r, w, &mut gx, &mut gu, &mut gn);
+            let w = s.sign * e;
+            let s = *s;
+            Self::add_side(qp, &s, w, &mut gx, &mut gu, &mut gn);
         }
         if self.riccati {
             // The stage-wise linear terms whose condensed gradient is r_d + Gᵀ(σ·e).
@@ -1066,8 +1152,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         }
         let zero = [0.0; NX];
         for i in 0..self.count {
-            let (k, r) = (self.sides[i].k, self.sides[i].r);
-            let dv = Self::row_at(qp, k, r, &zero, &self.dx, &self.du);
+            let dv = Self::side_value(qp, &self.sides[i], &zero, &self.dx, &self.du);
             let s = &mut self.sides[i];
             let l = s.sign * dv;
             recover(s, l);
@@ -1151,9 +1236,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
         let mut hy = 0.0;
         for s in self.active().iter().filter(|s| !s.soft) {
             let y = s.lambda / ymax;
-            let v0 = Self::row_at(qp, s.k, s.r, &qp.x0, &free, &zero_u);
+            let v0 = Self::side_value(qp, s, &qp.x0, &free, &zero_u);
             hy += y * (-s.sign * (v0 - s.bound));
-            Self::add_row(qp, s.k, s.r, s.sign * y, &mut gx, &mut gu, &mut gn);
+            Self::add_side(qp, s, s.sign * y, &mut gx, &mut gu, &mut gn);
         }
         let mut gy = [[0.0; NU]; N];
         adjoint(qp, &gx, &gu, &gn, &mut gy);
