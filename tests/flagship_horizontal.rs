@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use ship_landing::horizontal::solver::{Input, Solver, Status};
-use ship_landing::horizontal::{self as h, N, NU, NX, input, online, state};
+use ship_landing::horizontal::{self as h, NU, NX, online, state};
 
 #[test]
 fn closed_loop_from_thirty_metres_behind_a_cruising_boat() {
@@ -61,6 +61,4 @@ fn closed_loop_from_thirty_metres_behind_a_cruising_boat() {
     }
     let t = reached.expect("the distance never fell below 0.1 m");
     assert!(t <= 15.0, "reached 0.1 m only after {t} s");
-    assert_eq!(input::PHI_CMD, 0);
-    assert_eq!(N, 40);
 }

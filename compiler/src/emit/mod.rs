@@ -91,147 +91,15 @@ struct ReferenceRs<'a> {
 
 /// The reference's dynamics for a linear problem: its own fine RK4 discretisation (or the
 /// discrete map), independent of the solver's matrix exponential.
-const LINEAR_DYNAMICS_MAP: &str = r#"/// Substeps of the fine RK4 integration that discretises the continuous dynamics.
-const FINE_SUBSTEPS: usize = 400;
-
-/// The linearised step at stage k around `(x, u)` reaching `next`: A, B and the gap c, with
-/// Δx⁺ = A Δx + B Δu + c. The linear model's A, B and offset come from a fine RK4
-/// integration of the continuous dynamics (or the discrete map).
-#[allow(clippy::type_complexity)]
-fn dynamics_map(
-    x: &[f64; NX],
-    u: &[f64; NU],
-    next: &[f64; NX],
-    p: &[f64; NP],
-) -> ([[f64; NX]; NX], [[f64; NU]; NX], [f64; NX]) {
-    let pd = p.map(Dual64::from);
-    let flow = |x: [Dual64; NX], u: [Dual64; NU]| -> [Dual64; NX] {
-        if DISCRETE {
-            return dynamics(&x, &u, &pd);
-        }
-        let h = DT / FINE_SUBSTEPS as f64;
-        let mut s = x;
-        for _ in 0..FINE_SUBSTEPS {
-            let k1 = dynamics(&s, &u, &pd);
-            let mut t = s;
-            for i in 0..NX {
-                t[i] = s[i] + k1[i] * (h / 2.0);
-            }
-            let k2 = dynamics(&t, &u, &pd);
-            for i in 0..NX {
-                t[i] = s[i] + k2[i] * (h / 2.0);
-            }
-            let k3 = dynamics(&t, &u, &pd);
-            for i in 0..NX {
-                t[i] = s[i] + k3[i] * h;
-            }
-            let k4 = dynamics(&t, &u, &pd);
-            for i in 0..NX {
-                s[i] += (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
-            }
-        }
-        s
-    };
-    let zx = [Dual64::from(0.0); NX];
-    let zu = [Dual64::from(0.0); NU];
-    let c0 = flow(zx, zu).map(|v| v.re);
-    let mut a = [[0.0; NX]; NX];
-    let mut b = [[0.0; NU]; NX];
-    for j in 0..NX {
-        let mut xs = zx;
-        xs[j].eps = 1.0;
-        let r = flow(xs, zu);
-        for i in 0..NX {
-            a[i][j] = r[i].eps;
-        }
-    }
-    for j in 0..NU {
-        let mut us = zu;
-        us[j].eps = 1.0;
-        let r = flow(zx, us);
-        for i in 0..NX {
-            b[i][j] = r[i].eps;
-        }
-    }
-    let mut c = [0.0; NX];
-    for i in 0..NX {
-        c[i] = c0[i] - next[i];
-        for j in 0..NX {
-            c[i] += a[i][j] * x[j];
-        }
-        for j in 0..NU {
-            c[i] += b[i][j] * u[j];
-        }
-    }
-    (a, b, c)
-}"#;
+const LINEAR_DYNAMICS_MAP: &str = include_str!("../../templates/reference/linear_dynamics.rs.txt");
 
 /// The reference's dynamics for a nonlinear problem: the spec's integrator, differentiated here.
-const NONLINEAR_DYNAMICS_MAP: &str = r#"/// The linearised step at stage k around `(x, u)` reaching `next`: A, B and the gap c, with
-/// Δx⁺ = A Δx + B Δu + c, by num-dual through the spec's integrator `step`.
-#[allow(clippy::type_complexity)]
-fn dynamics_map(
-    x: &[f64; NX],
-    u: &[f64; NU],
-    next: &[f64; NX],
-    p: &[f64; NP],
-) -> ([[f64; NX]; NX], [[f64; NU]; NX], [f64; NX]) {
-    let (value, a, b) = jacobian(|x, u| step(x, u, &p.map(Dual64::from)), x, u);
-    let mut c = [0.0; NX];
-    for i in 0..NX {
-        c[i] = value[i] - next[i];
-    }
-    (a, b, c)
-}"#;
+const NONLINEAR_DYNAMICS_MAP: &str =
+    include_str!("../../templates/reference/nonlinear_dynamics.rs.txt");
 
-const LINEAR_ENTRY: &str = r#"/// Solves the linear problem for `input` with Clarabel.
-pub fn solve(input: &Input) -> Reference {
-    let xs = vec![[0.0; NX]; N + 1];
-    let us = vec![[0.0; NU]; N];
-    subproblem(&xs, &us, &input.online, &input.x0, 0.0)
-}"#;
+const LINEAR_ENTRY: &str = include_str!("../../templates/reference/linear_entry.rs.txt");
 
-const NONLINEAR_ENTRY: &str = r#"/// The reference SQP: full Gauss–Newton steps from the trajectory `(xs, us)`, each subproblem
-/// solved by Clarabel, until the largest step is below `tolerance` relative to the trajectory's
-/// scale, or `max_iterations`. Returns the last subproblem's result (its trajectory is the
-/// converged one) and the iterations used.
-pub fn sqp(
-    input: &Input,
-    xs: &[[f64; NX]; N + 1],
-    us: &[[f64; NU]; N],
-    tolerance: f64,
-    max_iterations: usize,
-) -> (Reference, usize) {
-    let mut x = xs.to_vec();
-    let mut u = us.to_vec();
-    let mut last = subproblem(&x, &u, &input.online, &input.x0, LEVENBERG_MARQUARDT);
-    for it in 0..max_iterations {
-        if last.status != ReferenceStatus::Solved {
-            return (last, it + 1);
-        }
-        let mut step = 0.0f64;
-        let mut scale = 1.0f64;
-        for k in 0..=N {
-            for i in 0..NX {
-                step = step.max((last.x[k][i] - x[k][i]).abs());
-                scale = scale.max(last.x[k][i].abs());
-            }
-        }
-        for k in 0..N {
-            for i in 0..NU {
-                step = step.max((last.u[k][i] - u[k][i]).abs());
-                scale = scale.max(last.u[k][i].abs());
-            }
-        }
-        x.clone_from(&last.x);
-        u.clone_from(&last.u);
-        if step <= tolerance * scale {
-            return (last, it + 1);
-        }
-        last = subproblem(&x, &u, &input.online, &input.x0, LEVENBERG_MARQUARDT);
-    }
-    (last, max_iterations)
-}"#;
+const NONLINEAR_ENTRY: &str = include_str!("../../templates/reference/nonlinear_entry.rs.txt");
 
 #[derive(Template)]
 #[template(path = "golden.rs.txt", escape = "none")]
@@ -299,6 +167,7 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             format!("internal error while emitting code: {e}"),
         )
     };
+    let text = |r: askama::Result<String>| r.map_err(|e| internal(e.to_string()));
     let rust = |path: &str, code: String| -> Result<GeneratedFile, SpecError> {
         let file = syn::parse_file(&code).map_err(|e| internal(format!("{path}: {e}")))?;
         Ok(GeneratedFile {
@@ -314,21 +183,20 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             contents: format!("{rs_header}\n{}\n", code.trim()),
         })
     };
+    let cargo = CargoToml {
+        header: &view.prov.header("#"),
+        package: &view.package,
+        spec_file: &view.prov.spec_file,
+        benches: view
+            .problems
+            .iter()
+            .filter(|p| p.linear)
+            .map(|p| format!("solve_{}", p.module))
+            .collect(),
+    };
     let mut files = vec![GeneratedFile {
         path: "Cargo.toml".into(),
-        contents: CargoToml {
-            header: &view.prov.header("#"),
-            package: &view.package,
-            spec_file: &view.prov.spec_file,
-            benches: view
-                .problems
-                .iter()
-                .filter(|p| p.linear)
-                .map(|p| format!("solve_{}", p.module))
-                .collect(),
-        }
-        .render()
-        .map_err(|e| internal(e.to_string()))?,
+        contents: text(cargo.render())?,
     }];
     let lib = LibRs {
         doc: &view.doc,
@@ -337,97 +205,69 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         spec_sha256: &view.prov.spec_sha256,
         modules: view.problems.iter().map(|p| p.module.as_str()).collect(),
     };
-    files.push(rust(
-        "src/lib.rs",
-        lib.render().map_err(|e| internal(e.to_string()))?,
-    )?);
-    files.push(rust(
-        "src/params.rs",
-        ParamsRs {
-            params: &view.params,
-        }
-        .render()
-        .map_err(|e| internal(e.to_string()))?,
-    )?);
-    files.push(rust(
-        "src/support.rs",
-        SupportRs.render().map_err(|e| internal(e.to_string()))?,
-    )?);
-    files.push(verbatim(
-        "src/qp.rs",
-        QpRs.render().map_err(|e| internal(e.to_string()))?,
-    )?);
-    files.push(verbatim(
-        "src/qp_json.rs",
-        QpJsonRs.render().map_err(|e| internal(e.to_string()))?,
-    )?);
+    files.push(rust("src/lib.rs", text(lib.render())?)?);
+    let params = ParamsRs {
+        params: &view.params,
+    };
+    files.push(rust("src/params.rs", text(params.render())?)?);
+    files.push(rust("src/support.rs", text(SupportRs.render())?)?);
+    files.push(verbatim("src/qp.rs", text(QpRs.render())?)?);
+    files.push(verbatim("src/qp_json.rs", text(QpJsonRs.render())?)?);
     let krate = view.package.replace('-', "_");
+    let krate = krate.as_str();
     for p in &view.problems {
-        let code = ProblemRs { p }
-            .render()
-            .map_err(|e| internal(e.to_string()))?;
-        files.push(rust(&format!("src/{}.rs", p.module), code)?);
-        let code = LineariseRs { name: &p.module }
-            .render()
-            .map_err(|e| internal(e.to_string()))?;
-        files.push(verbatim(&format!("src/{}/linearise.rs", p.module), code)?);
-        if let Some(d) = &p.discretisation {
-            let code = SolverRs {
-                name: &p.module,
-                krate: &krate,
-                discretisation: &d.how,
-                ad: &d.ad,
-                bd: &d.bd,
-                ed: &d.ed,
-            }
-            .render()
-            .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("src/{}/solver.rs", p.module), code)?);
-            let (name, krate) = (p.module.as_str(), krate.as_str());
-            let code = ReferenceRs {
-                name,
-                dynamics_doc: "The dynamics come from the reference's own fine RK4 discretisation of the continuous model (or its discrete map).",
-                dynamics_map: LINEAR_DYNAMICS_MAP,
-                entry: LINEAR_ENTRY,
-            }
-            .render()
-            .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("src/{name}/reference.rs"), code)?);
-            let code = GoldenRs { name, krate }
-                .render()
-                .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("tests/golden_{name}.rs"), code)?);
-            let code = AllocRs { name, krate }
-                .render()
-                .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
-            let code = BenchRs { name, krate }
-                .render()
-                .map_err(|e| internal(e.to_string()))?;
+        let name = p.module.as_str();
+        files.push(rust(
+            &format!("src/{name}.rs"),
+            text(ProblemRs { p }.render())?,
+        )?);
+        let code = text(LineariseRs { name }.render())?;
+        files.push(verbatim(&format!("src/{name}/linearise.rs"), code)?);
+        // Linear problems: the CVXGEN-style solver and a reference with its own
+        // discretisation; nonlinear ones: the RTI solver and a reference through `step`.
+        let (solver, reference, golden) = match &p.discretisation {
+            Some(d) => (
+                text(
+                    SolverRs {
+                        name,
+                        krate,
+                        discretisation: &d.how,
+                        ad: &d.ad,
+                        bd: &d.bd,
+                        ed: &d.ed,
+                    }
+                    .render(),
+                )?,
+                ReferenceRs {
+                    name,
+                    dynamics_doc: "The dynamics come from the reference's own fine RK4 discretisation of the continuous model (or its discrete map).",
+                    dynamics_map: LINEAR_DYNAMICS_MAP,
+                    entry: LINEAR_ENTRY,
+                },
+                text(GoldenRs { name, krate }.render())?,
+            ),
+            None => (
+                text(NmpcRs { name, krate }.render())?,
+                ReferenceRs {
+                    name,
+                    dynamics_doc: "The dynamics are linearised through the spec's integrator, differentiated here.",
+                    dynamics_map: NONLINEAR_DYNAMICS_MAP,
+                    entry: NONLINEAR_ENTRY,
+                },
+                text(GoldenNlRs { name, krate }.render())?,
+            ),
+        };
+        files.push(verbatim(&format!("src/{name}/solver.rs"), solver)?);
+        files.push(verbatim(
+            &format!("src/{name}/reference.rs"),
+            text(reference.render())?,
+        )?);
+        files.push(verbatim(&format!("tests/golden_{name}.rs"), golden)?);
+        let code = text(AllocRs { name, krate }.render())?;
+        files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
+        if p.linear {
+            let code = text(BenchRs { name, krate }.render())?;
             files.push(verbatim(&format!("benches/solve_{name}.rs"), code)?);
-        } else {
-            let (name, krate) = (p.module.as_str(), krate.as_str());
-            let code = NmpcRs { name, krate }
-                .render()
-                .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("src/{name}/solver.rs"), code)?);
-            let code = ReferenceRs {
-                name,
-                dynamics_doc: "The dynamics are linearised through the spec's integrator, differentiated here.",
-                dynamics_map: NONLINEAR_DYNAMICS_MAP,
-                entry: NONLINEAR_ENTRY,
-            }
-            .render()
-            .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("src/{name}/reference.rs"), code)?);
-            let code = GoldenNlRs { name, krate }
-                .render()
-                .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("tests/golden_{name}.rs"), code)?);
-            let code = AllocRs { name, krate }
-                .render()
-                .map_err(|e| internal(e.to_string()))?;
-            files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
         }
     }
     Ok(files)

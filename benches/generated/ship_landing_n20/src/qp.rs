@@ -948,25 +948,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                     se[r][j] += dot_in(&btp[r], &at[j], self.at_range[k][j]);
                 }
             }
-            // Cholesky of R̃ (NU × NU).
+            // Cholesky of R̃ (NU × NU); a pivot at the floor means R̃ is not positive definite.
             let mut l = re;
-            for j in 0..NU {
-                let mut d = l[j][j];
-                for m in 0..j {
-                    d -= l[j][m] * l[j][m];
-                }
-                if d.is_nan() || d <= 0.0 || d.is_infinite() {
-                    return false;
-                }
-                let d = d.sqrt();
-                l[j][j] = d;
-                for i in j + 1..NU {
-                    let mut v = l[i][j];
-                    for m in 0..j {
-                        v -= l[i][m] * l[j][m];
-                    }
-                    l[i][j] = v / d;
-                }
+            let mut diag = [0.0; NU];
+            if cholesky(&mut l, &mut diag) != Some(false) {
+                return false;
             }
             // K = −R̃⁻¹ S̃, column by column.
             let mut kk = [[0.0; NX]; NU];
@@ -975,7 +961,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
                 for i in 0..NU {
                     col[i] = -se[i][j];
                 }
-                chol_small_solve(&l, &mut col);
+                cholesky_solve(&l, &mut col);
                 for i in 0..NU {
                     kk[i][j] = col[i];
                 }
@@ -1037,7 +1023,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize, const NZ
             for c in 0..NU {
                 f[c] = -f[c];
             }
-            chol_small_solve(&self.ric_l[k], &mut f);
+            cholesky_solve(&self.ric_l[k], &mut f);
             kff[k] = f;
             if k > 0 {
                 let mut next = gx[k];
@@ -1254,24 +1240,6 @@ fn larger(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
 }
 
-/// Solves L Lᵀ z = b in place for a small dense Cholesky factor L (lower triangle).
-fn chol_small_solve<const M: usize>(l: &[[f64; M]; M], b: &mut [f64; M]) {
-    for i in 0..M {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= l[i][k] * b[k];
-        }
-        b[i] = v / l[i][i];
-    }
-    for i in (0..M).rev() {
-        let mut v = b[i];
-        for k in i + 1..M {
-            v -= l[k][i] * b[k];
-        }
-        b[i] = v / l[i][i];
-    }
-}
-
 /// The right-hand side term of a side for complementarity targets rc, rc2; stores e1, e2.
 ///
 /// Written so that no term is a difference of large numbers when the barrier weight d = λ/t is
@@ -1407,7 +1375,7 @@ fn solve_refined<const NZ: usize, const NU: usize, const N: usize>(
     steps: usize,
 ) {
     *z = *b;
-    cholesky_solve(l, z);
+    cholesky_solve(l, z.as_flattened_mut());
     let at = |v: &[[f64; NU]; N], i: usize| v[i / NU][i % NU];
     for _ in 0..steps {
         for i in 0..NZ {
@@ -1420,7 +1388,7 @@ fn solve_refined<const NZ: usize, const NU: usize, const N: usize>(
             }
             r[i / NU][i % NU] = at(b, i) - hz;
         }
-        cholesky_solve(l, r);
+        cholesky_solve(l, r.as_flattened_mut());
         for k in 0..N {
             for i in 0..NU {
                 z[k][i] += r[k][i];
@@ -1429,18 +1397,15 @@ fn solve_refined<const NZ: usize, const NU: usize, const N: usize>(
     }
 }
 
-/// Solves L Lᵀ z = b in place for the factor in the lower triangle of `l`: forward by dot
-/// products along the rows of L, backward by updates along them (both contiguous).
-fn cholesky_solve<const NZ: usize, const NU: usize, const N: usize>(
-    l: &[[f64; NZ]; NZ],
-    b: &mut [[f64; NU]; N],
-) {
-    let z = b.as_flattened_mut();
-    for i in 0..NZ {
+/// Solves L Lᵀ z = b in place (`z` holds b, then z) for the factor in the lower triangle of
+/// `l`: forward by dot products along the rows of L, backward by updates along them (both
+/// contiguous).
+fn cholesky_solve<const M: usize>(l: &[[f64; M]; M], z: &mut [f64]) {
+    for i in 0..M {
         let v = z[i] - dot_slices(&l[i][..i], &z[..i]);
         z[i] = v / l[i][i];
     }
-    for i in (0..NZ).rev() {
+    for i in (0..M).rev() {
         let xi = z[i] / l[i][i];
         z[i] = xi;
         for (zk, lik) in z[..i].iter_mut().zip(&l[i][..i]) {

@@ -48,11 +48,11 @@ impl Input {
 /// How a solve ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
-    /// Converged (the QP of a real-time iteration, or the SQP to the tolerance).
+    /// Converged to the tolerance (for a real-time iteration: its QP).
     Solved,
     /// An iteration cap was reached; the last iterate is returned.
     MaxIterations,
-    /// The linearised hard constraints cannot all hold.
+    /// The (linearised) hard constraints cannot all hold.
     PrimalInfeasible,
     /// The QP is unbounded below.
     DualInfeasible,
@@ -67,13 +67,25 @@ pub enum Status {
 pub struct Failure {
     /// Why it failed (never `Solved` or `MaxIterations`).
     pub status: Status,
-    /// QP iterations used by the failing QP.
+    /// Interior-point iterations of the failing QP.
     pub iterations: usize,
 }
 
 impl core::fmt::Display for Failure {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(f, "tracking: {:?} after {} iterations", self.status, self.iterations)
+    }
+}
+
+impl From<QpStatus> for Status {
+    fn from(s: QpStatus) -> Self {
+        match s {
+            QpStatus::Solved => Status::Solved,
+            QpStatus::MaxIterations => Status::MaxIterations,
+            QpStatus::PrimalInfeasible => Status::PrimalInfeasible,
+            QpStatus::DualInfeasible => Status::DualInfeasible,
+            QpStatus::NumericalFailure => Status::NumericalFailure,
+        }
     }
 }
 
@@ -292,13 +304,7 @@ impl Solver {
         let status = self.ipm.solve(&self.qp, &self.settings);
         // The next real-time iteration's QP is this one shifted by a stage.
         self.ipm.warm_start_duals(if WARM_START { Some(1) } else { None });
-        let status = match status {
-            QpStatus::Solved => Status::Solved,
-            QpStatus::MaxIterations => Status::MaxIterations,
-            QpStatus::PrimalInfeasible => Status::PrimalInfeasible,
-            QpStatus::DualInfeasible => Status::DualInfeasible,
-            QpStatus::NumericalFailure => Status::NumericalFailure,
-        };
+        let status = Status::from(status);
         if !matches!(status, Status::Solved | Status::MaxIterations) {
             self.has_guess = false;
             self.shift_pending = false;

@@ -48,13 +48,13 @@ impl Input {
 /// How a solve ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
-    /// Converged to the tolerance.
+    /// Converged to the tolerance (for a real-time iteration: its QP).
     Solved,
-    /// The iteration cap was reached; the last iterate is returned.
+    /// An iteration cap was reached; the last iterate is returned.
     MaxIterations,
-    /// The hard constraints cannot all hold.
+    /// The (linearised) hard constraints cannot all hold.
     PrimalInfeasible,
-    /// The objective is unbounded below.
+    /// The QP is unbounded below.
     DualInfeasible,
     /// Factorisation failed or a value was not finite.
     NumericalFailure,
@@ -67,13 +67,25 @@ pub enum Status {
 pub struct Failure {
     /// Why it failed (never `Solved` or `MaxIterations`).
     pub status: Status,
-    /// Interior-point iterations used.
+    /// Interior-point iterations of the failing QP.
     pub iterations: usize,
 }
 
 impl core::fmt::Display for Failure {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         write!(f, "vertical: {:?} after {} iterations", self.status, self.iterations)
+    }
+}
+
+impl From<QpStatus> for Status {
+    fn from(s: QpStatus) -> Self {
+        match s {
+            QpStatus::Solved => Status::Solved,
+            QpStatus::MaxIterations => Status::MaxIterations,
+            QpStatus::PrimalInfeasible => Status::PrimalInfeasible,
+            QpStatus::DualInfeasible => Status::DualInfeasible,
+            QpStatus::NumericalFailure => Status::NumericalFailure,
+        }
     }
 }
 
@@ -195,13 +207,7 @@ impl Solver {
         }
         let status = self.ipm.solve(&self.qp, &self.settings);
         let iterations = self.ipm.iterations;
-        let status = match status {
-            QpStatus::Solved => Status::Solved,
-            QpStatus::MaxIterations => Status::MaxIterations,
-            QpStatus::PrimalInfeasible => Status::PrimalInfeasible,
-            QpStatus::DualInfeasible => Status::DualInfeasible,
-            QpStatus::NumericalFailure => Status::NumericalFailure,
-        };
+        let status = Status::from(status);
         if !matches!(status, Status::Solved | Status::MaxIterations) {
             self.has_previous = false;
             return Err(Failure { status, iterations });
