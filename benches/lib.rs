@@ -29,17 +29,19 @@ impl Rng {
 }
 
 /// One landing-like vertical instance, as plain data: the initial height and vertical velocity,
-/// and per stage (deck height, deck rate, distance d(i), b₁, b₂).
+/// and per stage the online parameters in the spec's order (a_z, deck height, deck rate,
+/// distance d(i), b₁, b₂, height back-off, velocity back-off).
 pub struct VerticalCase {
     /// Initial [z, w].
     pub x0: [f64; 2],
-    /// Per stage: h_deck, w_deck, d, b1, b2.
-    pub online: Vec<[f64; 5]>,
+    /// Per stage: a_z, h_deck, w_deck, d, b1, b2, h_margin, w_margin.
+    pub online: Vec<[f64; 8]>,
 }
 
 /// `count` landing-like vertical instances over `n + 1` stages of `dt` seconds: heave with
 /// random amplitude, period and phase; an approach closing at a random rate; the binaries of
-/// Algorithm 1 (b₁ = 1 where d < 0.8·d_safe).
+/// Algorithm 1 (b₁ = 1 where d < 0.8·d_safe); a small vertical disturbance estimate and the
+/// back-offs the landing controller flies with (0.15 m, 0.25 m/s).
 pub fn vertical_cases(count: usize, n: usize, dt: f64, d_safe: f64) -> Vec<VerticalCase> {
     let mut rng = Rng(0xBE4C_0001);
     (0..count)
@@ -50,17 +52,21 @@ pub fn vertical_cases(count: usize, n: usize, dt: f64, d_safe: f64) -> Vec<Verti
             let d0 = rng.uniform(0.0, 8.0);
             let closing = rng.uniform(0.0, 2.5);
             let x0 = [rng.uniform(0.3, 8.0), rng.uniform(-2.5, 1.0)];
+            let a_z = rng.uniform(-0.3, 0.3);
             let online = (0..=n)
                 .map(|k| {
                     let t = k as f64 * dt;
                     let d = (d0 - closing * t).max(0.0);
                     let inside = d < 0.8 * d_safe;
                     [
+                        a_z,
                         amplitude * (omega * t + phase).sin(),
                         amplitude * omega * (omega * t + phase).cos(),
                         d,
                         if inside { 1.0 } else { 0.0 },
                         if inside { 0.0 } else { 1.0 },
+                        0.15,
+                        0.25,
                     ]
                 })
                 .collect();

@@ -1,7 +1,8 @@
 //! The flagship's vertical MPC (paper Section V.B) against Clarabel on 500 landing-like
 //! instances: random initial heights and vertical velocities, heave amplitudes, periods and
 //! phases, distance sequences d(i) of an approach, and the binaries Algorithm 1 derives from
-//! them (b₁ = 1 inside the landing set d < 0.8·d_safe, else b₂ = 1). Clarabel solves the sparse,
+//! them (b₁ = 1 inside the landing set d < 0.8·d_safe, else b₂ = 1), a vertical disturbance
+//! estimate a_z and the back-offs from the limits. Clarabel solves the sparse,
 //! uncondensed formulation built from the model (`ship_landing::vertical::reference`); the
 //! generated solver the condensed one. Agreement: inputs and states to 1e-6 of the problem's
 //! scale, objective to 1e-8 relative, same status.
@@ -36,6 +37,10 @@ fn instance(rng: &mut Rng) -> Input {
     let phase = rng.uniform(0.0, 2.0 * std::f64::consts::PI);
     let d0 = rng.uniform(0.0, 8.0);
     let closing = rng.uniform(0.0, 2.5);
+    // offset-free and backed-off, as the landing controller flies it: a vertical disturbance
+    // estimate and the back-offs from the region and the touchdown limit
+    let a_z = rng.uniform(-0.6, 0.6);
+    let (h_margin, w_margin) = (rng.uniform(0.0, 0.4), rng.uniform(0.0, 0.4));
     let mut x0 = [0.0; 2];
     x0[state::Z] = rng.uniform(0.3, 8.0);
     x0[state::W] = rng.uniform(-2.5, 1.0);
@@ -49,6 +54,9 @@ fn instance(rng: &mut Rng) -> Input {
         let inside = d < 0.8 * D_SAFE;
         p[online::B1] = if inside { 1.0 } else { 0.0 };
         p[online::B2] = if inside { 0.0 } else { 1.0 };
+        p[online::A_Z] = a_z;
+        p[online::H_MARGIN] = h_margin;
+        p[online::W_MARGIN] = w_margin;
     }
     input
 }

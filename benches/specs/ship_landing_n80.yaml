@@ -125,10 +125,12 @@ models:
       w: { unit: m/s, description: "vertical velocity w, positive up" }
     inputs:
       w_cmd: { lower: w_cmd_min, upper: w_cmd_max, unit: m/s, description: vertical velocity command w_cmd }
+    online:
+      a_z: { unit: m/s^2, lower: -5, upper: 5, description: "estimated external vertical acceleration a_ext,z (model error, gusts): offset-free vertical MPC" }
     dynamics:
       continuous:
         z: w
-        w: "(k_w * w_cmd - w) / tau_w"
+        w: "(k_w * w_cmd - w) / tau_w + a_z"
 
 problems:
   horizontal:
@@ -185,6 +187,8 @@ problems:
       d: { unit: m, lower: 0, upper: 30, description: predicted horizontal drone-boat distance d(i) (horizontal plan) }
       b1: { lower: 0, upper: 1, description: "binary b₁(i), 1 inside the landing set (leaves the cone)" }
       b2: { lower: 0, upper: 1, description: "binary b₂(i), 1 outside it (leaves the floor)" }
+      h_margin: { unit: m, lower: 0, upper: 2, description: "back-off of the planned height from the safety region (constraint tightening)" }
+      w_margin: { unit: m/s, lower: 0, upper: 2, description: "back-off of the planned relative vertical velocity from the touchdown limit (constraint tightening)" }
     cost:
       stage:
         - { name: height_over_deck, residual: "b1 * (z - h_deck)", weight: 1.0 }
@@ -196,7 +200,7 @@ problems:
     constraints:
       regions:
         - name: safety
-          coordinates: [d, "z - h_deck"]
+          coordinates: [d, "z - h_deck - h_margin"]
           A: A_safe
           k: k_safe
           M: big_M
@@ -205,7 +209,7 @@ problems:
           soft: { l1: slack }
       touchdown:
         height: "z - h_deck"
-        velocity: "w - w_deck"
+        velocity: "w - w_deck - w_margin"
         w_min: w_min
         k1: k_1
         w_min_land: w_min_land

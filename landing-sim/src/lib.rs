@@ -1,15 +1,19 @@
 //! Closed-loop simulation of the cooperative ship landing (Persson & Wahlberg) on the solvers
 //! generated from `specs/ship_landing.yaml`: scenarios, logs, summaries and plots.
 //!
-//! * [`scenario`]: scenario files with located diagnostics;
+//! * [`scenario`]: scenario files with located diagnostics; [`plant`]: the simulated
+//!   vehicles' own parameters (model errors);
 //! * [`horizontal`], [`vertical`]: the adapters of the generated solvers to the runtime's
 //!   planner traits;
 //! * [`sim`]: one run (world, sensors, link, both estimators, Algorithm 1, boat agent);
+//! * [`envelope`]: randomised landings over an operating envelope, judged by [`envelope::Outcome`];
 //! * [`output`], [`plot`]: `log.csv`, `summary.json` and PNG plots.
 #![warn(missing_docs)]
 
+pub mod envelope;
 pub mod horizontal;
 pub mod output;
+pub mod plant;
 pub mod plot;
 pub mod scenario;
 pub mod sim;

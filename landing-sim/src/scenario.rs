@@ -5,8 +5,12 @@
 use std::path::Path;
 
 use miette::{Diagnostic, NamedSource, SourceSpan};
-use mpcgen_runtime::landing::LandingConfig;
+use mpcgen_runtime::landing::{CommandLimits, LandingConfig, SafetyRegion, TouchdownLimit};
+use mpcgen_runtime::sim::{DeckMotion, MAX_WAVE_COMPONENTS, Waves};
 use serde::Deserialize;
+use ship_landing::params as model;
+
+use crate::plant::PlantSpec;
 
 /// A closed-loop scenario.
 #[derive(Debug, Clone, Deserialize)]
@@ -43,6 +47,9 @@ pub struct Scenario {
     /// Tolerances of the safety-violation count.
     #[serde(default)]
     pub tolerance: ToleranceSpec,
+    /// The simulated vehicles' own parameters (model errors); the model's by default.
+    #[serde(default)]
+    pub plant: PlantSpec,
 }
 
 fn default_after_touchdown() -> f64 {
@@ -124,6 +131,9 @@ pub struct WindSpec {
     /// Gust correlation time (s).
     #[serde(default = "default_gust_tau")]
     pub gust_time_constant_s: f64,
+    /// Vertical gust standard deviation (m/s); it acts through `plant.drone.vertical_drag`.
+    #[serde(default)]
+    pub vertical_gust_sigma: f64,
 }
 
 fn default_gust_tau() -> f64 {
@@ -137,21 +147,90 @@ impl Default for WindSpec {
             towards_deg: 0.0,
             gust_sigma: 0.0,
             gust_time_constant_s: default_gust_tau(),
+            vertical_gust_sigma: 0.0,
         }
     }
 }
 
-/// Deck heave, one sinusoid.
+/// Deck motion: heave as one sinusoid (`period_s`, `amplitude_m`) or an irregular sea
+/// (`spectrum`), with optional deck roll and pitch at the wave (or peak) period.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WavesSpec {
-    /// Period (s).
-    pub period_s: f64,
-    /// Amplitude (m).
-    pub amplitude_m: f64,
-    /// Phase at t = 0 (deg).
+    /// Period of the sinusoid (s).
+    pub period_s: Option<f64>,
+    /// Amplitude of the sinusoid (m).
+    pub amplitude_m: Option<f64>,
+    /// Phase of the sinusoid at t = 0 (deg).
     #[serde(default)]
     pub phase_deg: f64,
+    /// An irregular sea instead of the sinusoid.
+    pub spectrum: Option<SpectrumSpec>,
+    /// Deck roll amplitude (deg), at the wave period, a quarter period after the heave.
+    #[serde(default)]
+    pub roll_deg: f64,
+    /// Deck pitch amplitude (deg), at the wave period, in phase with the heave.
+    #[serde(default)]
+    pub pitch_deg: f64,
+}
+
+/// A Pierson–Moskowitz sea.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpectrumSpec {
+    /// Significant wave height H_s (m).
+    pub significant_height_m: f64,
+    /// Peak period T_p (s).
+    pub peak_period_s: f64,
+    /// Seed of the components' phases.
+    #[serde(default)]
+    pub seed: u64,
+    /// Number of sinusoids sampling the spectrum.
+    #[serde(default = "default_components")]
+    pub components: usize,
+}
+
+fn default_components() -> usize {
+    MAX_WAVE_COMPONENTS
+}
+
+impl WavesSpec {
+    /// The heave's period: the sinusoid's, or the spectrum's peak period.
+    fn period(&self) -> f64 {
+        self.spectrum
+            .as_ref()
+            .map_or(self.period_s.unwrap_or(f64::NAN), |s| s.peak_period_s)
+    }
+
+    /// The deck motion it describes (checked by [`Scenario::check`] first).
+    pub fn deck_motion(&self) -> Result<DeckMotion, mpcgen_runtime::estimation::ConfigError> {
+        let heave = match &self.spectrum {
+            Some(s) => Waves::pierson_moskowitz(
+                s.significant_height_m,
+                s.peak_period_s,
+                s.components,
+                s.seed,
+            )?,
+            None => Waves::single(
+                self.period(),
+                self.amplitude_m.unwrap_or(0.0),
+                self.phase_deg.to_radians(),
+            )?,
+        };
+        let phase = self.phase_deg.to_radians();
+        let tilt = |amp_deg: f64, lead: f64| {
+            if amp_deg == 0.0 {
+                Ok(Waves::calm())
+            } else {
+                Waves::single(self.period(), amp_deg.to_radians(), phase + lead)
+            }
+        };
+        Ok(DeckMotion {
+            heave,
+            roll: tilt(self.roll_deg, std::f64::consts::FRAC_PI_2)?,
+            pitch: tilt(self.pitch_deg, 0.0)?,
+        })
+    }
 }
 
 /// One direction's link parameters, applied to both directions.
@@ -210,11 +289,11 @@ pub struct LandingSpec {
     /// Feed the estimated disturbances to the horizontal MPC (Fig. 9).
     #[serde(default = "yes")]
     pub compensate_disturbances: bool,
-    /// d_land (m).
+    /// d_land (m): compiled into the vertical solver, so only its compiled value is accepted.
     pub d_land: Option<f64>,
-    /// d_safe (m).
+    /// d_safe (m): compiled, like `d_land`.
     pub d_safe: Option<f64>,
-    /// h_safe (m).
+    /// h_safe (m): compiled, like `d_land`.
     pub h_safe: Option<f64>,
     /// d_bin / d_safe.
     pub bin_factor: Option<f64>,
@@ -222,6 +301,12 @@ pub struct LandingSpec {
     pub cut_height: Option<f64>,
     /// Distance at which landing may start (m).
     pub start_distance: Option<f64>,
+    /// Back-off of the planned descent from the touchdown limit (m/s).
+    pub touchdown_margin_mps: Option<f64>,
+    /// Back-off of the planned height from the safety region (m).
+    pub region_margin_m: Option<f64>,
+    /// How many estimated standard deviations are added to the back-offs.
+    pub uncertainty_factor: Option<f64>,
     /// Relative speed at which landing may start (m/s).
     pub start_relative_speed: Option<f64>,
     /// Distance beyond which landing is aborted (m).
@@ -248,6 +333,9 @@ impl Default for LandingSpec {
             bin_factor: None,
             cut_height: None,
             start_distance: None,
+            touchdown_margin_mps: None,
+            region_margin_m: None,
+            uncertainty_factor: None,
             start_relative_speed: None,
             abort_distance: None,
             abort_height_margin: None,
@@ -287,11 +375,13 @@ impl Default for ToleranceSpec {
 }
 
 impl Scenario {
-    /// The landing configuration: the defaults with this scenario's overrides.
+    /// The landing configuration: the safety region, the touchdown limit and the command
+    /// limits the generated solvers were compiled with (`ship_landing::params`), the runtime's
+    /// defaults elsewhere, with this scenario's overrides.
     pub fn landing_config(&self) -> LandingConfig {
         let mut c = LandingConfig {
             compensate_disturbances: self.landing.compensate_disturbances,
-            ..LandingConfig::default()
+            ..compiled_landing_config()
         };
         let l = &self.landing;
         let set = |dst: &mut f64, v: Option<f64>| {
@@ -299,9 +389,6 @@ impl Scenario {
                 *dst = v;
             }
         };
-        set(&mut c.region.d_land, l.d_land);
-        set(&mut c.region.d_safe, l.d_safe);
-        set(&mut c.region.h_safe, l.h_safe);
         set(&mut c.bin_factor, l.bin_factor);
         set(&mut c.cut_height, l.cut_height);
         set(&mut c.start_distance, l.start_distance);
@@ -310,6 +397,9 @@ impl Scenario {
         set(&mut c.abort_height_margin, l.abort_height_margin);
         set(&mut c.go_around_height, l.go_around_height);
         set(&mut c.retry_delay_s, l.retry_delay_s);
+        set(&mut c.touchdown_margin_mps, l.touchdown_margin_mps);
+        set(&mut c.region_margin_m, l.region_margin_m);
+        set(&mut c.uncertainty_factor, l.uncertainty_factor);
         c
     }
 
@@ -427,31 +517,18 @@ impl Scenario {
         if !finite_nonneg(w.gust_sigma) {
             return err(&["wind", "gust_sigma"], "must be >= 0".into());
         }
+        if !finite_nonneg(w.vertical_gust_sigma) || w.vertical_gust_sigma > 3.0 {
+            return err(
+                &["wind", "vertical_gust_sigma"],
+                format!("must be in [0, 3] m/s, got {}", w.vertical_gust_sigma),
+            );
+        }
         if !finite_pos(w.gust_time_constant_s) {
             return err(&["wind", "gust_time_constant_s"], "must be > 0".into());
         }
-        if let Some(wv) = &self.waves {
-            if !finite_pos(wv.period_s) || wv.period_s < 2.0 {
-                return err(
-                    &["waves", "period_s"],
-                    format!(
-                        "must be at least 2 s (the heave estimator's band), got {}",
-                        wv.period_s
-                    ),
-                );
-            }
-            if !finite_nonneg(wv.amplitude_m) || wv.amplitude_m > 1.0 {
-                return err(
-                    &["waves", "amplitude_m"],
-                    format!(
-                        "must be in [0, 1] m (the spec's bound on h_deck), got {}",
-                        wv.amplitude_m
-                    ),
-                );
-            }
-            if !wv.phase_deg.is_finite() {
-                return err(&["waves", "phase_deg"], "must be finite".into());
-            }
+        if let Some(Err((path, msg))) = self.waves.as_ref().map(check_waves) {
+            let n = path.iter().position(|k| k.is_empty()).unwrap_or(path.len());
+            return err(&path[..n], msg);
         }
         let l = &self.link;
         if !finite_pos(l.mean_latency_ms) || l.mean_latency_ms > 2000.0 {
@@ -483,6 +560,29 @@ impl Scenario {
                 );
             }
         }
+        if let Err(e) = self.plant.check() {
+            let path = ["plant", e.path[0], e.path[1]];
+            return err(&path, e.message);
+        }
+        let compiled = compiled_landing_config().region;
+        for (key, asked, value) in [
+            ("d_land", self.landing.d_land, compiled.d_land),
+            ("d_safe", self.landing.d_safe, compiled.d_safe),
+            ("h_safe", self.landing.h_safe, compiled.h_safe),
+        ] {
+            if let Some(v) = asked
+                && v != value
+            {
+                return err(
+                    &["landing", key],
+                    format!(
+                        "is {v}, but the generated vertical solver was compiled with {key} = \
+                         {value} (specs/ship_landing.yaml); change the spec and regenerate to fly \
+                         another safety region"
+                    ),
+                );
+            }
+        }
         if let Err(e) = self.landing_config().validate() {
             let field = match e {
                 mpcgen_runtime::estimation::ConfigError::NonFinite { field }
@@ -502,6 +602,105 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// The landing configuration whose safety region, touchdown limit and command limits are those
+/// the generated solvers were compiled with: one source of truth, `specs/ship_landing.yaml`.
+pub fn compiled_landing_config() -> LandingConfig {
+    LandingConfig {
+        region: SafetyRegion {
+            d_land: model::D_LAND,
+            d_safe: model::D_SAFE,
+            h_safe: model::H_SAFE,
+        },
+        touchdown: TouchdownLimit {
+            w_min: model::W_MIN,
+            k1: model::K_1,
+            w_min_land: model::W_MIN_LAND,
+        },
+        limits: CommandLimits {
+            tilt_max: model::TILT_MAX,
+            yaw_rate_max: model::PSI_DOT_MAX,
+            w_cmd_min: model::W_CMD_MIN,
+            w_cmd_max: model::W_CMD_MAX,
+            boat_thrust_min: model::T_B_MIN,
+            boat_thrust_max: model::T_B_MAX,
+            boat_yaw_rate_max: model::PSI_DOT_B_MAX,
+        },
+        ..LandingConfig::default()
+    }
+}
+
+/// Range checks of `waves`: the key path and the message of the first failure.
+fn check_waves(wv: &WavesSpec) -> Result<(), ([&'static str; 3], String)> {
+    let fail = |k: &'static str, msg: String| Err((["waves", k, ""], msg));
+    match (&wv.spectrum, wv.period_s, wv.amplitude_m) {
+        (Some(_), None, None) => {}
+        (None, Some(_), Some(_)) => {}
+        (Some(_), _, _) => {
+            return fail(
+                "spectrum",
+                "is an irregular sea: leave out `period_s` and `amplitude_m`".into(),
+            );
+        }
+        (None, _, _) => {
+            return fail(
+                "period_s",
+                "and `amplitude_m` describe the heave; give both, or a `spectrum`".into(),
+            );
+        }
+    }
+    if let Some(p) = wv.period_s
+        && (!p.is_finite() || p < 2.0)
+    {
+        return fail(
+            "period_s",
+            format!("must be at least 2 s (the heave estimator's band), got {p}"),
+        );
+    }
+    if let Some(a) = wv.amplitude_m
+        && (!a.is_finite() || !(0.0..=1.0).contains(&a))
+    {
+        return fail(
+            "amplitude_m",
+            format!("must be in [0, 1] m (the spec's bound on h_deck), got {a}"),
+        );
+    }
+    if let Some(s) = &wv.spectrum {
+        let spec = |k: &'static str, msg: String| Err((["waves", "spectrum", k], msg));
+        let hs = s.significant_height_m;
+        if !hs.is_finite() || !(0.0..=2.0).contains(&hs) || hs == 0.0 {
+            return spec(
+                "significant_height_m",
+                format!("must be in (0, 2] m (heave within the spec's ±1 m), got {hs}"),
+            );
+        }
+        let tp = s.peak_period_s;
+        if !tp.is_finite() || tp < 4.0 {
+            return spec(
+                "peak_period_s",
+                format!("must be at least 4 s (the heave estimator's band), got {tp}"),
+            );
+        }
+        if s.components == 0 || s.components > MAX_WAVE_COMPONENTS {
+            return spec(
+                "components",
+                format!(
+                    "must be between 1 and {MAX_WAVE_COMPONENTS}, got {}",
+                    s.components
+                ),
+            );
+        }
+    }
+    if !wv.phase_deg.is_finite() {
+        return fail("phase_deg", "must be finite".into());
+    }
+    for (k, v) in [("roll_deg", wv.roll_deg), ("pitch_deg", wv.pitch_deg)] {
+        if !v.is_finite() || !(0.0..=10.0).contains(&v) {
+            return fail(k, format!("must be in [0, 10] deg, got {v}"));
+        }
+    }
+    Ok(())
 }
 
 /// A bad scenario file, located.

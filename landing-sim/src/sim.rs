@@ -19,15 +19,17 @@
 
 use mpcgen_runtime::estimation::sensors::{BoatSensorConfig, DroneSensorConfig};
 use mpcgen_runtime::estimation::{
-    BOAT_NU, BOAT_NX, BoatMeasurement, BoatModel, CooperativeEstimator, DRONE_NU, DRONE_NX,
-    DeckPoint, DroneMeasurement, EstimatorConfig, HeaveSample, Role, boat_idx, drone_idx,
+    BOAT_NU, BOAT_NX, BoatMeasurement, BoatModel, BoatParams as EstimatedBoatParams,
+    CooperativeEstimator, DRONE_NU, DRONE_NX, DeckPoint, DroneMeasurement, DroneModel,
+    DroneParams as EstimatedDroneParams, DroneProcessNoise, EstimatorConfig, HeaveConfig,
+    HeaveSample, Role, boat_idx, drone_idx,
 };
 use mpcgen_runtime::landing::{
     BoatAgent, BoatAgentConfig, BoatCommandSource, BoatMission, BoatSetpoint, ControlOutput,
     DroneSetpoint, Event, HorizontalPlanner, LandingConfig, LandingController, Observation, Phase,
     VerticalPlanner,
 };
-use mpcgen_runtime::sim::boat::cruising_state;
+use mpcgen_runtime::sim::boat::{BoatParams, cruising_state};
 use mpcgen_runtime::sim::drone::{hover_state, idx as didx};
 use mpcgen_runtime::sim::*;
 use nalgebra::{SMatrix, SVector, Vector2};
@@ -148,6 +150,9 @@ pub struct Summary {
     pub touchdown_relative_vertical_velocity_mps: Option<f64>,
     /// Whether the touchdown was on the platform (else elsewhere on the deck).
     pub touchdown_on_platform: Option<bool>,
+    /// Whether the motors had been cut before the touchdown (Algorithm 1 cuts them at
+    /// `Δh ≤ cut_height`; a touchdown with the motors on is a failure).
+    pub touchdown_motors_cut: Option<bool>,
     /// Time of the motor cut (s).
     pub motor_cut_time_s: Option<f64>,
     /// True height above the deck at the motor cut (m).
@@ -228,6 +233,35 @@ pub fn run(scenario: &Scenario) -> Result<Run, RunError> {
     )
 }
 
+/// The drone estimator's model: the numbers the solvers were compiled with.
+fn compiled_drone_model() -> EstimatedDroneParams {
+    use ship_landing::params as m;
+    EstimatedDroneParams {
+        g: m::G,
+        k_phi: m::K_PHI,
+        omega_phi: m::OMEGA_PHI,
+        xi_phi: m::XI_PHI,
+        k_theta: m::K_THETA,
+        omega_theta: m::OMEGA_THETA,
+        xi_theta: m::XI_THETA,
+        k_psi: m::K_PSI,
+        tau_psi: m::TAU_PSI,
+        k_w: m::K_W,
+        tau_w: m::TAU_W,
+        drag: [m::D[0][0], m::D[1][1]],
+    }
+}
+
+/// The boat estimator's model: the numbers the solvers were compiled with.
+fn compiled_boat_model() -> EstimatedBoatParams {
+    use ship_landing::params as m;
+    EstimatedBoatParams {
+        k_psi: m::K_B,
+        tau_psi: m::TAU_B,
+        drag: [m::D_B[0][0], m::D_B[1][1]],
+    }
+}
+
 fn rel_in_boat_frame(t: &Truth) -> [f64; 2] {
     let r = t.relative_position();
     let psi = t.boat[mpcgen_runtime::sim::boat::idx::PSI];
@@ -254,20 +288,21 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
     drone0[didx::VX] = sd.vx;
     drone0[didx::VY] = sd.vy;
     let deck = match &scenario.waves {
-        Some(w) => DeckMotion::heave_only(Waves::single(
-            w.period_s,
-            w.amplitude_m,
-            w.phase_deg.to_radians(),
-        )?),
+        Some(w) => w.deck_motion()?,
         None => DeckMotion::default(),
     };
     let sw = &scenario.wind;
-    let wind = WindConfig::steady(sw.speed, sw.towards_deg.to_radians())
-        .with_gusts(sw.gust_sigma, sw.gust_time_constant_s);
+    let wind = WindConfig {
+        vertical_gust_sigma: sw.vertical_gust_sigma,
+        ..WindConfig::steady(sw.speed, sw.towards_deg.to_radians())
+            .with_gusts(sw.gust_sigma, sw.gust_time_constant_s)
+    };
     let mut world = World::new(WorldConfig {
         seed,
         wind,
         deck,
+        drone: scenario.plant.drone.params(),
+        boat: scenario.plant.boat.params(BoatParams::default()),
         boat_initial: cruising_state(sb.x, sb.y, sb.heading_deg.to_radians(), sb.speed),
         drone_initial: drone0,
         ..WorldConfig::default()
@@ -283,9 +318,11 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
         DroneSensorConfig::default(),
         derive_seed(seed, streams::DRONE_SENSORS),
     )?;
+    // the deck as the boat senses it: heights from its GNSS, the deck accelerometer at 20 Hz
+    let deck_sensor_cfg = DeckSensorConfig::from_boat_gnss(&boat_sensor_cfg);
     let mut boat_sensors = BoatSensors::new(
         boat_sensor_cfg,
-        DeckSensorConfig::default(),
+        deck_sensor_cfg,
         derive_seed(seed, streams::BOAT_SENSORS),
     )?;
     let l = &scenario.link;
@@ -313,9 +350,20 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
 
     // the estimators: the truth with a few decimetres of error
     let est_cfg = EstimatorConfig {
-        boat_model: BoatModel::new(Default::default(), Default::default(), boat_sensor_cfg)?,
+        drone_model: DroneModel::new(
+            compiled_drone_model(),
+            DroneProcessNoise::for_uncertain_vertical_loop(),
+            DroneSensorConfig::default(),
+        )?,
+        boat_model: BoatModel::new(compiled_boat_model(), Default::default(), boat_sensor_cfg)?,
+        heave: HeaveConfig {
+            sigma_height: deck_sensor_cfg.sigma_height,
+            sigma_accel: deck_sensor_cfg.sigma_accel,
+            ..HeaveConfig::default()
+        },
         ..EstimatorConfig::default()
     };
+    let refit_every = est_cfg.heave.refit_interval_s;
     let t0 = *world.truth();
     let mut dx0 = SVector::<f64, DRONE_NX>::zeros();
     dx0.fixed_rows_mut::<12>(0).copy_from(&t0.drone);
@@ -387,6 +435,7 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
         touchdown_horizontal_error_m: None,
         touchdown_relative_vertical_velocity_mps: None,
         touchdown_on_platform: None,
+        touchdown_motors_cut: None,
         motor_cut_time_s: None,
         motor_cut_height_m: None,
         motor_cut_relative_vertical_velocity_mps: None,
@@ -412,6 +461,7 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
     };
     let (mut h_sum, mut h_n, mut v_sum, mut v_n) = (0.0, 0u64, 0.0, 0u64);
     let mut below_02 = false;
+    let mut next_refit = refit_every;
     let mut touchdown_seen_at = None;
 
     for k in 1..=total_steps {
@@ -477,8 +527,9 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
         );
         let u_boat = SVector::<f64, BOAT_NU>::new(boat_cmd.thrust, boat_cmd.yaw_rate);
         let _ = est_boat.predict_to(t, &u_boat_known, &u_boat);
-        if k % 200 == 0 {
+        if t >= next_refit {
             let _ = est_drone.update_heave();
+            next_refit += refit_every;
         }
 
         // the boat's command: the plan while fresh, else its mission
@@ -650,6 +701,7 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
             summary.touchdown_horizontal_error_m = Some(td.horizontal_error);
             summary.touchdown_relative_vertical_velocity_mps = Some(td.relative_vertical_velocity);
             summary.touchdown_on_platform = Some(td.on_platform);
+            summary.touchdown_motors_cut = Some(td.motors_cut);
             summary.landed = td.on_platform;
         }
         if crashed {

@@ -67,6 +67,9 @@ impl VerticalPlanner for ShipLandingVertical {
             p[online::D] = clamp_online(online::D, s.distance);
             p[online::B1] = if s.inside { 1.0 } else { 0.0 };
             p[online::B2] = if s.inside { 0.0 } else { 1.0 };
+            p[online::A_Z] = clamp_online(online::A_Z, s.disturbance);
+            p[online::H_MARGIN] = clamp_online(online::H_MARGIN, s.height_margin);
+            p[online::W_MARGIN] = clamp_online(online::W_MARGIN, s.velocity_margin);
         }
         match self.solver.solve(inp) {
             Ok(sol) => Ok((

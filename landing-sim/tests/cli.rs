@@ -63,16 +63,51 @@ fn out_of_range_values_are_located_at_their_key() {
         err.starts_with("FILE:11:37: error: `waves.amplitude_m` must be in [0, 1] m"),
         "{err}"
     );
-    let text = format!("{GOOD}landing:\n  d_safe: 0.2\n");
+    let text = format!("{GOOD}landing:\n  cut_height: -0.2\n");
     let (code, err) = run_bad("landing", &text);
     assert_eq!(code, 1, "{err}");
     assert!(
-        err.starts_with("FILE:12:11: error: `landing.d_safe`"),
+        err.starts_with("FILE:12:15: error: `landing.cut_height`"),
+        "{err}"
+    );
+    let text = format!("{GOOD}plant:\n  drone:\n    k_w: 1.1\n    tau_w: -0.4\n");
+    let (code, err) = run_bad("plant", &text);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.starts_with("FILE:14:12: error: `plant.drone.tau_w` must be finite and > 0"),
+        "{err}"
+    );
+    let text =
+        format!("{GOOD}waves: {{ spectrum: {{ significant_height_m: 1.0, peak_period_s: 2 }} }}\n");
+    let (code, err) = run_bad("spectrum", &text);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.starts_with("FILE:11:64: error: `waves.spectrum.peak_period_s` must be at least 4 s"),
         "{err}"
     );
     let (code, err) = run_bad("missing", "name: t\nseed: 1\n");
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("missing field"), "{err}");
+}
+
+/// The safety region is compiled into the generated vertical solver: a scenario that asks for
+/// another one is refused at its key (it could only change the controller's checks, not what the
+/// solver plans), while the compiled value itself is accepted.
+#[test]
+fn a_safety_region_the_compiled_solver_cannot_honour_is_refused() {
+    let text = format!("{GOOD}landing:\n  d_safe: 3.0\n");
+    let (code, err) = run_bad("unhonourable", &text);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.starts_with(
+            "FILE:12:11: error: `landing.d_safe` is 3, but the generated vertical solver was \
+             compiled with d_safe = 2"
+        ),
+        "{err}"
+    );
+    let text = format!("{GOOD}landing:\n  h_safe: 2.5\n  d_land: 0.5\n");
+    let s = landing_sim::Scenario::parse("t.yaml", &text).expect("the compiled values");
+    assert_eq!(s.landing_config().region.h_safe, 2.5);
 }
 
 #[test]

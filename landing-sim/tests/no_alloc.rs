@@ -91,6 +91,8 @@ fn controller_step_does_not_allocate() {
             },
             drone_disturbance: [0.0; 2],
             boat_drift: [0.0; 2],
+            vertical_disturbance: 0.0,
+            vertical_sigma: [0.0; 2],
             own_reliable: true,
             other_reliable: true,
             deck: Some(&deck),

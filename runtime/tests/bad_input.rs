@@ -280,7 +280,7 @@ fn bad_heave_samples_are_rejected_and_counted() {
     let last = 299.0 * 0.05;
     let bad = [
         HeaveSample {
-            height: f64::NAN,
+            height: f64::NEG_INFINITY,
             ..ok(last + 0.05)
         },
         HeaveSample {
@@ -292,7 +292,9 @@ fn bad_heave_samples_are_rejected_and_counted() {
             ..ok(last + 0.05)
         },
         ok(last),
-        ok(last - 3.0),
+        // a duplicate of a buffered sample (late samples are inserted in time order,
+        // duplicates are not)
+        ok(239.0 * 0.05),
     ];
     for s in bad {
         assert!(est.push(s).is_err());

@@ -250,3 +250,67 @@ fn not_enough_data_and_gaps() {
     .unwrap();
     assert_eq!((est.len(), est.restarts()), (1, 1));
 }
+
+/// Deck samples relayed over a link arrive late and out of order (here: 75 ± 20 ms latency at
+/// 20 Hz, so about one sample in 25 overtakes another, and a buffer that wraps around). Each is
+/// inserted where its timestamp belongs, so the estimator that got them reordered holds the
+/// same buffer and gives bit for bit the same estimate and deck prediction as one that got them
+/// in order; duplicates are rejected.
+#[test]
+fn reordered_samples_give_the_same_estimate_as_ordered_ones() {
+    let config = HeaveConfig::default();
+    let wave = fig6_wave();
+    let mut noise = Noise::new(11);
+    let h = config.sample_period;
+    let samples: Vec<HeaveSample> = (0..1500)
+        .map(|i| {
+            let t = i as f64 * h;
+            HeaveSample {
+                t,
+                height: wave.height(t) + noise.gauss(config.sigma_height),
+                vertical_accel: wave.accel(t) + noise.gauss(config.sigma_accel),
+            }
+        })
+        .collect();
+    // arrival times with a log-normal-like latency, then sorted by arrival
+    let mut arrivals: Vec<(f64, HeaveSample)> = samples
+        .iter()
+        .map(|s| {
+            let latency = (0.075 + noise.gauss(0.02)).max(0.005);
+            (s.t + latency, *s)
+        })
+        .collect();
+    arrivals.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let overtaken = arrivals.windows(2).filter(|w| w[1].1.t < w[0].1.t).count();
+    assert!(overtaken > 30, "only {overtaken} samples out of order");
+
+    let mut ordered = HeaveEstimator::new(config).unwrap();
+    let mut reordered = HeaveEstimator::new(config).unwrap();
+    let (mut a, mut b) = ([DeckPoint::default(); 41], [DeckPoint::default(); 41]);
+    let (mut next, mut compared) = (0, 0);
+    for (k, (arrival, s)) in arrivals.iter().enumerate() {
+        reordered.push(*s).unwrap();
+        // the in-order twin gets every sample up to the newest one the other has seen
+        while next < samples.len() && samples[next].t <= s.t {
+            ordered.push(samples[next]).unwrap();
+            next += 1;
+        }
+        // compare whenever both hold the same samples (nothing in flight)
+        let in_flight = arrivals[k + 1..].iter().any(|(_, x)| x.t < s.t);
+        if k % 50 == 0 && !in_flight && ordered.len() >= 200 {
+            let ea = *ordered.update().unwrap();
+            let eb = *reordered.update().unwrap();
+            assert_eq!(ea, eb, "at arrival {arrival}");
+            ordered.predict(*arrival, 0.1, &mut a).unwrap();
+            reordered.predict(*arrival, 0.1, &mut b).unwrap();
+            assert_eq!(a, b);
+            compared += 1;
+        }
+    }
+    assert!(compared >= 10, "compared only {compared} times");
+    assert_eq!(ordered.len(), config.capacity);
+    assert_eq!((ordered.rejected(), reordered.rejected()), (0, 0));
+    // a duplicate is refused and counted
+    assert!(reordered.push(samples[1400]).is_err());
+    assert_eq!(reordered.rejected(), 1);
+}

@@ -141,8 +141,16 @@ impl DroneParams {
 pub struct DroneProcessNoise {
     /// On positions (m²/s); small, keeps the model honest about integration error.
     pub position: f64,
-    /// On velocities: unmodelled acceleration (m²/s³).
+    /// On the horizontal velocities: unmodelled acceleration (m²/s³).
     pub velocity: f64,
+    /// On the vertical velocity: unmodelled vertical acceleration (m²/s³). The default equals
+    /// the horizontal density (a filter that trusts its vertical model). When the vertical
+    /// loop's numbers (k_w, τ_w of Table 1) are uncertain, a gain error ε turns every change
+    /// Δw_cmd of the command into an unmodelled acceleration of about ε·Δw_cmd/τ_w, which the
+    /// filter must follow from the GNSS velocity rather than its model:
+    /// [`DroneProcessNoise::for_uncertain_vertical_loop`]. The price is a slower estimate of a
+    /// constant `a_z`, which a velocity error then explains for longer.
+    pub velocity_z: f64,
     /// On the angles (rad²/s).
     pub angle: f64,
     /// On the angle rates: unmodelled angular acceleration (rad²/s³).
@@ -161,6 +169,7 @@ impl Default for DroneProcessNoise {
         Self {
             position: 1e-6,
             velocity: 1e-4,
+            velocity_z: 1e-4,
             angle: 1e-6,
             angle_rate: 0.01,
             disturbance_xy: 1e-3,
@@ -170,10 +179,29 @@ impl Default for DroneProcessNoise {
 }
 
 impl DroneProcessNoise {
+    /// Vertical-velocity density for a vertical loop whose k_w and τ_w are known to about
+    /// ±15 %: 0.05 m²/s³ (with GNSS velocity σ = 0.05 m/s at 10 Hz, the filter follows the
+    /// measured w with a bandwidth of about 14 rad/s and σ_w ≈ 0.03 m/s). In closed-loop
+    /// landings with the plant's Table 1 numbers drawn ±15 % around the model's (drag ±30 %)
+    /// it cut the runs that were not clean (sink-rate violations, touchdowns with the motors
+    /// on) from 26 of 100 with the default density to 0 of 300, with the same back-off;
+    /// 0.005–0.02 left 1–2 of 100.
+    pub const UNCERTAIN_VERTICAL_LOOP: f64 = 0.05;
+
+    /// The defaults with [`Self::UNCERTAIN_VERTICAL_LOOP`] on the vertical velocity: the tuning
+    /// for flight, where the drone is never exactly its model.
+    pub fn for_uncertain_vertical_loop() -> Self {
+        Self {
+            velocity_z: Self::UNCERTAIN_VERTICAL_LOOP,
+            ..Self::default()
+        }
+    }
+
     /// Checks that every density is finite and non-negative.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check_non_negative("position", self.position)?;
         check_non_negative("velocity", self.velocity)?;
+        check_non_negative("velocity_z", self.velocity_z)?;
         check_non_negative("angle", self.angle)?;
         check_non_negative("angle_rate", self.angle_rate)?;
         check_non_negative("disturbance_xy", self.disturbance_xy)?;
@@ -187,9 +215,9 @@ impl DroneProcessNoise {
         for i in [drone_idx::X, drone_idx::Y, drone_idx::Z] {
             q[i] = self.position;
         }
-        for i in [drone_idx::VX, drone_idx::VY, drone_idx::W] {
-            q[i] = self.velocity;
-        }
+        q[drone_idx::VX] = self.velocity;
+        q[drone_idx::VY] = self.velocity;
+        q[drone_idx::W] = self.velocity_z;
         for i in [drone_idx::PHI, drone_idx::THETA, drone_idx::PSI] {
             q[i] = self.angle;
         }

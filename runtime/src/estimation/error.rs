@@ -160,12 +160,13 @@ impl std::error::Error for NumericalError {}
 pub enum HeaveError {
     /// A sample holds a NaN or infinite value.
     NonFinite,
-    /// A sample's timestamp is not later than the previous sample's.
-    NotIncreasing {
+    /// A sample's timestamp is already in the buffer (a duplicate), or older than every
+    /// sample of a full buffer (it would be dropped at once).
+    NotNew {
         /// Timestamp of the rejected sample.
         timestamp: f64,
-        /// Timestamp of the newest sample in the buffer.
-        last: f64,
+        /// Timestamp of the oldest sample in the buffer.
+        oldest: f64,
     },
     /// Not enough samples are buffered for an estimate.
     NotEnoughData {
@@ -184,9 +185,10 @@ impl fmt::Display for HeaveError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::NonFinite => write!(f, "heave sample contains a non-finite value"),
-            Self::NotIncreasing { timestamp, last } => write!(
+            Self::NotNew { timestamp, oldest } => write!(
                 f,
-                "heave sample at {timestamp} s is not later than the last one at {last} s"
+                "heave sample at {timestamp} s is a duplicate, or older than the whole buffer \
+                 (oldest {oldest} s)"
             ),
             Self::NotEnoughData { have, need } => {
                 write!(f, "heave estimator has {have} samples, needs {need}")

@@ -75,6 +75,9 @@ pub struct HeaveConfig {
     pub refine_iterations: usize,
     /// A gap between samples longer than this (s) restarts the buffer.
     pub max_gap_s: f64,
+    /// How often the owner re-runs [`HeaveEstimator::update`] (s): the fit costs about a
+    /// millisecond, so it is refreshed at this interval rather than at every sample.
+    pub refit_interval_s: f64,
 }
 
 impl Default for HeaveConfig {
@@ -92,6 +95,7 @@ impl Default for HeaveConfig {
             amplitude_method: AmplitudeMethod::LeastSquares,
             refine_iterations: 20,
             max_gap_s: 1.0,
+            refit_interval_s: 1.0,
         }
     }
 }
@@ -105,6 +109,7 @@ impl HeaveConfig {
         check_positive("sigma_height", self.sigma_height)?;
         check_positive("sigma_accel", self.sigma_accel)?;
         check_positive("max_gap_s", self.max_gap_s)?;
+        check_positive("refit_interval_s", self.refit_interval_s)?;
         if self.capacity < 16 {
             return Err(ConfigError::Inconsistent {
                 field: "capacity",
@@ -145,15 +150,33 @@ impl HeaveConfig {
     }
 }
 
-/// One sample of the deck's vertical motion.
+/// One sample of the deck's vertical motion: the deck accelerometer at its rate, with the
+/// deck height where a position fix (the boat's GNSS) was taken at the same instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeaveSample {
     /// Timestamp (s).
     pub t: f64,
-    /// Deck height (m, up).
+    /// Deck height (m, up); NaN when the sample has none (accelerometer only, see
+    /// [`HeaveSample::accel_only`]).
     pub height: f64,
     /// Vertical acceleration (m/s², up, gravity removed).
     pub vertical_accel: f64,
+}
+
+impl HeaveSample {
+    /// A sample of the accelerometer alone, between two position fixes.
+    pub fn accel_only(t: f64, vertical_accel: f64) -> Self {
+        Self {
+            t,
+            height: f64::NAN,
+            vertical_accel,
+        }
+    }
+
+    /// Whether it carries a deck height.
+    pub fn has_height(&self) -> bool {
+        !self.height.is_nan()
+    }
 }
 
 /// One fitted sinusoid: `A sin(2π f (t − t_ref) + ξ)`.
@@ -323,41 +346,71 @@ impl HeaveEstimator {
     }
 
     fn newest_time(&self) -> Option<f64> {
-        (self.len > 0).then(|| {
-            let m = self.config.capacity;
-            self.times[(self.head + m - 1) % m]
-        })
+        (self.len > 0).then(|| self.times[self.slot(self.len - 1)])
     }
 
-    /// Adds a sample, overwriting the oldest when the buffer is full.
+    /// The ring-buffer slot of the `i`-th buffered sample, oldest first.
+    fn slot(&self, i: usize) -> usize {
+        let m = self.config.capacity;
+        (self.head + m - self.len + i) % m
+    }
+
+    /// Adds a sample in time order, overwriting the oldest when the buffer is full.
     ///
-    /// Rejects (and counts) samples with non-finite values or a timestamp not later than the
-    /// newest buffered one; a gap longer than `max_gap_s` restarts the buffer.
+    /// A sample that arrives late (over a link, after newer ones) is inserted where its
+    /// timestamp belongs, so the buffer is the same whatever order the samples came in.
+    /// Rejects (and counts) samples with non-finite values (a NaN height is a sample without a
+    /// height, not an error), duplicates of a buffered timestamp,
+    /// and samples older than every sample of a full buffer; a gap longer than `max_gap_s`
+    /// after the newest sample restarts the buffer.
     pub fn push(&mut self, s: HeaveSample) -> Result<(), HeaveError> {
-        if !(s.t.is_finite() && s.height.is_finite() && s.vertical_accel.is_finite()) {
+        let height_ok = s.height.is_finite() || !s.has_height();
+        if !(s.t.is_finite() && height_ok && s.vertical_accel.is_finite()) {
             self.rejected += 1;
             return Err(HeaveError::NonFinite);
         }
-        if let Some(last) = self.newest_time() {
-            if s.t <= last {
-                self.rejected += 1;
-                return Err(HeaveError::NotIncreasing {
-                    timestamp: s.t,
-                    last,
-                });
-            }
-            if s.t - last > self.config.max_gap_s {
-                self.len = 0;
-                self.head = 0;
-                self.restarts += 1;
-            }
-        }
         let m = self.config.capacity;
-        self.times[self.head] = s.t;
-        self.heights[self.head] = s.height;
-        self.accels[self.head] = s.vertical_accel;
+        // where it belongs: after the buffered samples older than it
+        let mut at = self.len;
+        while at > 0 && self.times[self.slot(at - 1)] > s.t {
+            at -= 1;
+        }
+        let duplicate = at > 0 && self.times[self.slot(at - 1)] == s.t;
+        let too_old = at == 0 && self.len == m;
+        if duplicate || too_old {
+            self.rejected += 1;
+            return Err(HeaveError::NotNew {
+                timestamp: s.t,
+                oldest: self.times[self.slot(0)],
+            });
+        }
+        if at == self.len
+            && let Some(last) = self.newest_time()
+            && s.t - last > self.config.max_gap_s
+        {
+            self.len = 0;
+            self.head = 0;
+            self.restarts += 1;
+            at = 0;
+        }
+        if self.len == m {
+            // drop the oldest to make room
+            self.len -= 1;
+            at -= 1;
+        }
+        // shift the newer samples up by one slot, then write the sample in its place
         self.head = (self.head + 1) % m;
-        self.len = (self.len + 1).min(m);
+        self.len += 1;
+        for i in (at + 1..self.len).rev() {
+            let (to, from) = (self.slot(i), self.slot(i - 1));
+            self.times[to] = self.times[from];
+            self.heights[to] = self.heights[from];
+            self.accels[to] = self.accels[from];
+        }
+        let k = self.slot(at);
+        self.times[k] = s.t;
+        self.heights[k] = s.height;
+        self.accels[k] = s.vertical_accel;
         Ok(())
     }
 
@@ -374,11 +427,16 @@ impl HeaveEstimator {
             let (s, c) = (w * self.work_tau[i]).sin_cos();
             let z = self.work_z[i];
             let acc = self.work_a[i];
-            let rz = Vector4::new(1.0, c, s, 0.0);
             let ra = Vector4::new(0.0, -w2 * c, -w2 * s, 1.0);
-            a += rz * rz.transpose() * wz + ra * ra.transpose() * wa;
-            b += rz * (wz * z) + ra * (wa * acc);
-            yy += wz * z * z + wa * acc * acc;
+            a += ra * ra.transpose() * wa;
+            b += ra * (wa * acc);
+            yy += wa * acc * acc;
+            if !z.is_nan() {
+                let rz = Vector4::new(1.0, c, s, 0.0);
+                a += rz * rz.transpose() * wz;
+                b += rz * (wz * z);
+                yy += wz * z * z;
+            }
         }
         let chol = a.cholesky().ok_or(HeaveError::SingularFit)?;
         let theta = chol.solve(&b);
@@ -505,14 +563,12 @@ impl HeaveEstimator {
             // ca cos + sb sin = A sin(w τ + ξ) with A cos ξ = sb, A sin ξ = ca.
             let mut amplitude = ca.hypot(sb);
             let phase = ca.atan2(sb);
-            if self.config.amplitude_method == AmplitudeMethod::SignalPower {
-                let mean = self.work_z[..n].iter().sum::<f64>() / n as f64;
-                let power = self.work_z[..n]
-                    .iter()
-                    .map(|z| (z - mean) * (z - mean))
-                    .sum::<f64>()
-                    * 2.0
-                    / n as f64;
+            let heights = || self.work_z[..n].iter().filter(|z| !z.is_nan());
+            let n_heights = heights().count();
+            if self.config.amplitude_method == AmplitudeMethod::SignalPower && n_heights >= 2 {
+                let mean = heights().sum::<f64>() / n_heights as f64;
+                let power = heights().map(|z| (z - mean) * (z - mean)).sum::<f64>() * 2.0
+                    / n_heights as f64;
                 let noise = 2.0 * self.config.sigma_height * self.config.sigma_height;
                 amplitude = (power - noise).max(0.0).sqrt();
             }

@@ -148,9 +148,19 @@ pub struct LandingConfig {
     pub retry_delay_s: f64,
     /// Deck height used before a heave estimate exists (m above the mean sea level).
     pub nominal_deck_height: f64,
-    /// Whether the estimated disturbances (wind on the drone, drift of the boat) are given to
-    /// the horizontal MPC (offset-free MPC, Fig. 9).
+    /// Whether the estimated disturbances (wind on the drone, drift of the boat, the vertical
+    /// disturbance acceleration `a_z`) are given to the MPCs (offset-free MPC, Fig. 9).
     pub compensate_disturbances: bool,
+    /// Back-off of the vertical plan from the touchdown limit (m/s): the plan keeps
+    /// `w_rel ≥ limit + touchdown_margin_mps + uncertainty_factor · σ_w`, so that the model
+    /// error the disturbance estimate has not yet absorbed does not become a violation.
+    pub touchdown_margin_mps: f64,
+    /// Back-off of the vertical plan from the safety region (m): the planned height keeps
+    /// `region_margin_m + uncertainty_factor · σ_z` above it.
+    pub region_margin_m: f64,
+    /// How many of the estimator's standard deviations (σ_w of the vertical velocity, σ_z of
+    /// the altitude) are added to the back-offs.
+    pub uncertainty_factor: f64,
     /// Command limits.
     pub limits: CommandLimits,
 }
@@ -173,6 +183,9 @@ impl Default for LandingConfig {
             retry_delay_s: 2.0,
             nominal_deck_height: 1.0,
             compensate_disturbances: true,
+            touchdown_margin_mps: 0.2,
+            region_margin_m: 0.1,
+            uncertainty_factor: 2.0,
             limits: CommandLimits::default(),
         }
     }
@@ -238,6 +251,9 @@ impl LandingConfig {
             });
         }
         positive("cut_height", self.cut_height)?;
+        non_negative("touchdown_margin_mps", self.touchdown_margin_mps)?;
+        non_negative("region_margin_m", self.region_margin_m)?;
+        non_negative("uncertainty_factor", self.uncertainty_factor)?;
         positive("start_distance", self.start_distance)?;
         positive("start_relative_speed", self.start_relative_speed)?;
         positive("abort_distance", self.abort_distance)?;

@@ -100,6 +100,10 @@ pub struct Observation<'a> {
     pub boat: BoatHorizontalState,
     /// Estimated external acceleration on the drone (m/s²).
     pub drone_disturbance: [f64; 2],
+    /// Estimated external vertical acceleration on the drone, `a_z` (m/s², up).
+    pub vertical_disturbance: f64,
+    /// Standard deviations of the drone's altitude and vertical velocity estimates (m, m/s).
+    pub vertical_sigma: [f64; 2],
     /// Estimated drift acceleration of the boat (m/s²).
     pub boat_drift: [f64; 2],
     /// Whether this vehicle's own estimate is reliable.
@@ -140,6 +144,14 @@ impl<'a> Observation<'a> {
                 heading: [xb[boat_idx::PSI], xb[boat_idx::PSI_RATE]],
             },
             drone_disturbance: [s.drone_wind.x, s.drone_wind.y],
+            vertical_disturbance: s.drone_wind.z,
+            vertical_sigma: {
+                let p = est.drone().covariance();
+                [
+                    p[(drone_idx::Z, drone_idx::Z)].max(0.0).sqrt(),
+                    p[(drone_idx::W, drone_idx::W)].max(0.0).sqrt(),
+                ]
+            },
             boat_drift: [s.boat_drift.x, s.boat_drift.y],
             own_reliable: est.own_reliable(),
             other_reliable: est.other_reliable(),
@@ -535,6 +547,12 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             deck_h
         };
         let mut inside_stages = 0;
+        let back_off = self.back_off(obs);
+        let disturbance = if cfg.compensate_disturbances {
+            finite_or_zero([obs.vertical_disturbance, 0.0])[0]
+        } else {
+            0.0
+        };
         for (i, s) in self.stages.iter_mut().enumerate() {
             let (h, w) = deck_at(deck, i, (deck_h, deck_w));
             let d = if command.is_some() {
@@ -550,6 +568,9 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
                 deck_velocity: w,
                 distance: d,
                 inside,
+                disturbance,
+                height_margin: back_off[0],
+                velocity_margin: back_off[1],
             };
         }
         out.inside_stages = inside_stages;
@@ -632,6 +653,18 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         self.last_abort = Some((t, reason));
         self.vertical.reset();
         out.event = Some(Event::Aborted(reason));
+    }
+
+    /// The vertical plan's back-off from the safety region (m) and from the touchdown limit
+    /// (m/s): the configured margins plus `uncertainty_factor` estimated standard deviations
+    /// (finite, non-negative).
+    fn back_off(&self, obs: &Observation) -> [f64; 2] {
+        let c = &self.config;
+        let sigma = finite_or_zero(obs.vertical_sigma);
+        [
+            c.region_margin_m + c.uncertainty_factor * sigma[0].max(0.0),
+            c.touchdown_margin_mps + c.uncertainty_factor * sigma[1].max(0.0),
+        ]
     }
 
     /// The go-around's bounded climb towards `target` above the deck.

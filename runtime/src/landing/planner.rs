@@ -99,6 +99,13 @@ pub struct VerticalStage {
     pub distance: f64,
     /// `b₁(i)`: inside the landing set (the cone applies); otherwise `b₂(i)`, the floor.
     pub inside: bool,
+    /// Estimated external vertical acceleration `a_z` on the drone (m/s², up); zero without
+    /// disturbance compensation.
+    pub disturbance: f64,
+    /// Back-off of the planned height from the safety region (m, ≥ 0).
+    pub height_margin: f64,
+    /// Back-off of the planned relative vertical velocity from the touchdown limit (m/s, ≥ 0).
+    pub velocity_margin: f64,
 }
 
 /// How a successful solve went.

@@ -19,9 +19,19 @@
 //! push, so the autopilot cannot pull the drone down faster than free fall.
 //!
 //! **Wind** acts through the linear drag on the *air-relative* horizontal velocity: the drag
-//! `−D (v − v_wind)` equals the paper's `−D v + a_ext` with `a_ext = D v_wind`. The vertical
-//! channel is the closed vertical-velocity loop of Eq. 2, which rejects vertical gusts, so wind
-//! is horizontal only.
+//! `−D (v − v_wind)` equals the paper's `−D v + a_ext` with `a_ext = D v_wind`.
+//!
+//! **Model errors.** The controller's model is the equations above with the spec's numbers; a
+//! scenario may give the plant other numbers and these effects the model does not have (all
+//! off by default, so the default plant is exactly the model):
+//! - quadratic drag `−D_q |v_rel| v_rel` on each horizontal axis of the air-relative velocity;
+//! - a thrust lag: the vertical loop acts on `w_cmd` seen through a first-order lag of time
+//!   constant `τ_T` (motor and ESC response), integrated exactly per step;
+//! - ground effect near the deck (Cheeseman–Bennett): the thrust grows by the factor
+//!   `1 / (1 − (R / 4Δh)²)` for a rotor radius `R` at height `Δh` above the deck (capped at
+//!   `Δh = R/2`), which adds `(factor − 1)·(g + ẇ)` to the vertical acceleration;
+//! - vertical gusts: a vertical air velocity `w_air` acts through the vertical drag `D_z` as
+//!   `D_z·w_air`, the part the closed vertical-velocity loop has not yet rejected.
 //!
 //! Signs: with ψ = φ = 0 a positive pitch θ accelerates towards +x; with ψ = θ = 0 a positive
 //! roll φ accelerates towards −y (right wing down in FLU); with ψ = π/2 a positive pitch
@@ -132,6 +142,15 @@ pub struct DroneParams {
     pub g: f64,
     /// Linear horizontal drag D = diag(d_x, d_y) (1/s), on the air-relative velocity.
     pub drag: Vector2<f64>,
+    /// Quadratic horizontal drag D_q per axis (1/m): `−D_q |v_rel| v_rel`; 0 in the model.
+    pub drag_quadratic: Vector2<f64>,
+    /// Vertical drag D_z (1/s) through which a vertical gust acts; 0 in the model.
+    pub vertical_drag: f64,
+    /// Thrust lag τ_T (s): the vertical command reaches the thrust through a first-order lag;
+    /// 0 (none) in the model.
+    pub thrust_lag_s: f64,
+    /// Rotor radius R (m) of the ground-effect term near the deck; 0 (none) in the model.
+    pub ground_effect_rotor_radius_m: f64,
     /// Command limits.
     pub limits: DroneLimits,
 }
@@ -151,6 +170,10 @@ impl Default for DroneParams {
             tau_w: 0.4,
             g: 9.81,
             drag: Vector2::new(0.1, 0.1),
+            drag_quadratic: Vector2::zeros(),
+            vertical_drag: 0.0,
+            thrust_lag_s: 0.0,
+            ground_effect_rotor_radius_m: 0.0,
             limits: DroneLimits::default(),
         }
     }
@@ -173,6 +196,20 @@ impl DroneParams {
         check_positive("g", self.g)?;
         check_non_negative("drag.x", self.drag.x)?;
         check_non_negative("drag.y", self.drag.y)?;
+        check_non_negative("drag_quadratic.x", self.drag_quadratic.x)?;
+        check_non_negative("drag_quadratic.y", self.drag_quadratic.y)?;
+        check_non_negative("vertical_drag", self.vertical_drag)?;
+        check_non_negative("thrust_lag_s", self.thrust_lag_s)?;
+        check_non_negative(
+            "ground_effect_rotor_radius_m",
+            self.ground_effect_rotor_radius_m,
+        )?;
+        if self.ground_effect_rotor_radius_m > 1.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "ground_effect_rotor_radius_m",
+                reason: "a rotor radius above 1 m is not a quadcopter's",
+            });
+        }
         let l = &self.limits;
         check_positive("max_tilt_cmd", l.max_tilt_cmd)?;
         if l.max_tilt_cmd >= 1.2 {
@@ -247,6 +284,31 @@ pub struct Drone {
     pub params: DroneParams,
     /// Current true state.
     pub state: DroneState,
+    /// The vertical command as the thrust sees it, through the thrust lag (m/s).
+    pub lagged_w_cmd: f64,
+}
+
+/// What the drone flies through at a step: the air and the deck below it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surroundings {
+    /// Air velocity (m/s, ENU horizontal).
+    pub wind: Vector2<f64>,
+    /// Vertical air velocity (m/s, up).
+    pub vertical_wind: f64,
+    /// Height of the deck below the drone (m above the mean sea level); −∞ where there is
+    /// none (no ground effect).
+    pub deck_height: f64,
+}
+
+impl Surroundings {
+    /// Horizontal wind only, far from any deck.
+    pub fn wind(wind: Vector2<f64>) -> Self {
+        Self {
+            wind,
+            vertical_wind: 0.0,
+            deck_height: f64::NEG_INFINITY,
+        }
+    }
 }
 
 impl Drone {
@@ -258,7 +320,11 @@ impl Drone {
                 field: "drone state",
             });
         }
-        Ok(Self { params, state })
+        Ok(Self {
+            params,
+            state,
+            lagged_w_cmd: state[idx::W] / params.k_w,
+        })
     }
 
     /// Vertical acceleration ẇ of the closed vertical-velocity loop (Eq. 2), bounded below by
@@ -268,22 +334,40 @@ impl Drone {
         ((p.k_w * cmd.w - s[idx::W]) / p.tau_w).max(-p.g)
     }
 
-    /// The state derivative for an already clamped command, air velocity `wind` (m/s, ENU) and
-    /// motors on or cut.
+    /// The extra vertical acceleration of the ground effect at `dh` above the deck, for a
+    /// loop acceleration `w_dot`: `(1/(1 − (R/4Δh)²) − 1)·(g + ẇ)`, with `Δh ≥ R/2`.
+    #[inline]
+    pub fn ground_effect_accel(p: &DroneParams, dh: f64, w_dot: f64) -> f64 {
+        let r = p.ground_effect_rotor_radius_m;
+        if r <= 0.0 || !dh.is_finite() {
+            return 0.0;
+        }
+        let q = (r / (4.0 * dh.max(0.5 * r))).powi(2);
+        (1.0 / (1.0 - q) - 1.0) * (p.g + w_dot)
+    }
+
+    /// The state derivative for an already clamped command, the surroundings `env` (air and
+    /// deck) and motors on or cut.
     #[inline]
     pub fn derivative(
         p: &DroneParams,
         s: &DroneState,
         cmd: &DroneCommand,
-        wind: &Vector2<f64>,
+        env: &Surroundings,
         motors_on: bool,
     ) -> DroneState {
         let (phi, theta, psi) = (s[idx::PHI], s[idx::THETA], s[idx::PSI]);
         let (sin_psi, cos_psi) = psi.sin_cos();
-        let drag_x = -p.drag.x * (s[idx::VX] - wind.x);
-        let drag_y = -p.drag.y * (s[idx::VY] - wind.y);
+        let (rx, ry) = (s[idx::VX] - env.wind.x, s[idx::VY] - env.wind.y);
+        let drag_x = -p.drag.x * rx - p.drag_quadratic.x * rx.abs() * rx;
+        let drag_y = -p.drag.y * ry - p.drag_quadratic.y * ry.abs() * ry;
         let (ax, ay, w_dot) = if motors_on {
-            let w_dot = Self::vertical_accel(p, s, cmd);
+            let w_loop = Self::vertical_accel(p, s, cmd);
+            let dh = s[idx::Z] - env.deck_height;
+            let w_dot = (w_loop
+                + Self::ground_effect_accel(p, dh, w_loop)
+                + p.vertical_drag * env.vertical_wind)
+                .max(-p.g);
             let tan_theta = theta.tan();
             let tan_phi_over_cos_theta = phi.tan() / theta.cos();
             let f = p.g + w_dot;
@@ -317,7 +401,8 @@ impl Drone {
     }
 
     /// Advances the state by one RK4 step of `h` seconds with `cmd` (clamped here) and the
-    /// air velocity `wind` held; returns the clamped command that was applied.
+    /// air velocity `wind` held, far from any deck; returns the clamped command that was
+    /// applied.
     pub fn step(
         &mut self,
         cmd: &DroneCommand,
@@ -325,10 +410,34 @@ impl Drone {
         motors_on: bool,
         h: f64,
     ) -> DroneCommand {
+        self.step_in(cmd, &Surroundings::wind(*wind), motors_on, h)
+    }
+
+    /// Advances the state by one RK4 step of `h` seconds with `cmd` (clamped here) and the
+    /// surroundings held; returns the clamped command that was applied. The thrust lag's
+    /// state advances exactly for the held command.
+    pub fn step_in(
+        &mut self,
+        cmd: &DroneCommand,
+        env: &Surroundings,
+        motors_on: bool,
+        h: f64,
+    ) -> DroneCommand {
         let c = cmd.clamped(&self.params.limits);
         let p = self.params;
+        let seen = if p.thrust_lag_s > 0.0 {
+            let a = (-h / p.thrust_lag_s).exp();
+            let start = self.lagged_w_cmd;
+            self.lagged_w_cmd = c.w + (start - c.w) * a;
+            // the mean of the lagged command over the step, for the held RK4 input
+            let mean = c.w + (start - c.w) * p.thrust_lag_s / h * (1.0 - a);
+            DroneCommand { w: mean, ..c }
+        } else {
+            self.lagged_w_cmd = c.w;
+            c
+        };
         self.state = super::rk4(&self.state, h, |s| {
-            Self::derivative(&p, s, &c, wind, motors_on)
+            Self::derivative(&p, s, &seen, env, motors_on)
         });
         c
     }

@@ -7,8 +7,10 @@
 //!   barometer at 20 Hz.
 //! * Boat ([`BoatSensors`], from [`BoatSensorConfig`] and [`DeckSensorConfig`]): GNSS at 1 Hz
 //!   (σ 0.5 m) or RTK at 10 Hz ([`BoatSensorConfig::rtk`]), IMU at 20 Hz (heading, yaw rate,
-//!   horizontal ENU acceleration), and deck heave samples at 20 Hz (deck height and vertical
-//!   acceleration, gravity removed) for the [`HeaveEstimator`](crate::estimation::HeaveEstimator).
+//!   horizontal ENU acceleration), and deck heave samples at 20 Hz (vertical acceleration,
+//!   gravity removed, with the deck height at its own rate, e.g. the boat GNSS's:
+//!   [`DeckSensorConfig::from_boat_gnss`]) for the
+//!   [`HeaveEstimator`](crate::estimation::HeaveEstimator).
 //!
 //! Noise is white Gaussian with the configured σ on every component; headings are wrapped to
 //! (−π, π]. Each measurement carries the time at which it was taken. A sensor of period `P` is
@@ -59,21 +61,27 @@ impl Schedule {
     }
 }
 
-/// Rate and noise of the deck heave samples (height and vertical acceleration).
+/// Rates and noise of the deck heave samples: the deck accelerometer at `rate_hz`, and the
+/// deck height from a position fix at `height_rate_hz` (attached to the accelerometer sample at
+/// or after each fix; the other samples carry no height).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeckSensorConfig {
-    /// Rate (Hz); 20 Hz as the boat IMU (the paper's h = 0.05 s).
+    /// Accelerometer rate (Hz); 20 Hz as the boat IMU (the paper's h = 0.05 s).
     pub rate_hz: f64,
-    /// Standard deviation of the deck height (m); RTK-grade vertical 0.05 m.
+    /// Rate of the deck height fixes (Hz), at most `rate_hz`.
+    pub height_rate_hz: f64,
+    /// Standard deviation of the deck height (m).
     pub sigma_height: f64,
     /// Standard deviation of the vertical acceleration (m/s²).
     pub sigma_accel: f64,
 }
 
 impl Default for DeckSensorConfig {
+    /// A dedicated deck sensor: a height (σ 0.05 m) with every accelerometer sample, 20 Hz.
     fn default() -> Self {
         Self {
             rate_hz: 20.0,
+            height_rate_hz: 20.0,
             sigma_height: 0.05,
             sigma_accel: 0.05,
         }
@@ -81,11 +89,35 @@ impl Default for DeckSensorConfig {
 }
 
 impl DeckSensorConfig {
-    /// Checks that every field is finite and positive.
+    /// How much larger a GNSS receiver's vertical error is than its horizontal one (typically
+    /// 1.5–2 for both RTK and stand-alone fixes; 2 is taken).
+    pub const GNSS_VERTICAL_FACTOR: f64 = 2.0;
+
+    /// The deck as the boat senses it: heights from the boat's GNSS, at its rate and with its
+    /// vertical error ([`Self::GNSS_VERTICAL_FACTOR`] × the horizontal σ), and the deck
+    /// accelerometer at the boat IMU's rate (20 Hz, σ 0.05 m/s²).
+    pub fn from_boat_gnss(boat: &BoatSensorConfig) -> Self {
+        Self {
+            rate_hz: boat.imu_rate_hz,
+            height_rate_hz: boat.gnss_rate_hz.min(boat.imu_rate_hz),
+            sigma_height: Self::GNSS_VERTICAL_FACTOR * boat.gnss_sigma_position,
+            sigma_accel: 0.05,
+        }
+    }
+
+    /// Checks that every field is finite and positive, and heights come no faster than the
+    /// accelerometer.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check_positive("rate_hz", self.rate_hz)?;
+        check_positive("height_rate_hz", self.height_rate_hz)?;
         check_positive("sigma_height", self.sigma_height)?;
         check_positive("sigma_accel", self.sigma_accel)?;
+        if self.height_rate_hz > self.rate_hz {
+            return Err(ConfigError::Inconsistent {
+                field: "height_rate_hz",
+                reason: "heights are attached to accelerometer samples: at most rate_hz",
+            });
+        }
         Ok(())
     }
 }
@@ -238,6 +270,7 @@ pub struct BoatSensors {
     gnss: Schedule,
     imu: Schedule,
     heave: Schedule,
+    deck_height: Schedule,
     rng: StdRng,
 }
 
@@ -254,6 +287,7 @@ impl BoatSensors {
             gnss: Schedule::new(config.gnss_rate_hz),
             imu: Schedule::new(config.imu_rate_hz),
             heave: Schedule::new(deck.rate_hz),
+            deck_height: Schedule::new(deck.height_rate_hz),
             config,
             deck,
             rng: StdRng::seed_from_u64(seed),
@@ -303,10 +337,12 @@ impl BoatSensors {
             });
         }
         if self.heave.due(t) {
+            let with_height = self.deck_height.due(t);
             let r = &mut self.rng;
+            let height = deck.height + self.deck.sigma_height * gauss(r);
             out.heave = Some(HeaveSample {
                 t,
-                height: deck.height + self.deck.sigma_height * gauss(r),
+                height: if with_height { height } else { f64::NAN },
                 vertical_accel: deck.vertical_accel + self.deck.sigma_accel * gauss(r),
             });
         }

@@ -17,6 +17,11 @@
 //! scale L at airspeed V). It is sampled exactly on the simulation grid,
 //! `g_{k+1} = a g_k + σ sqrt(1 − a²) n_k`, `a = exp(−Δt/τ)`, and starts from its stationary
 //! distribution. The sequence is a function of the seed only.
+//!
+//! A vertical gust (off unless `vertical_gust_sigma > 0`) is a third, independent process with
+//! the same correlation time, drawn from its own stream so that the horizontal gusts of a seed
+//! are the same with and without it. It acts on the drone through its vertical drag (see
+//! [`super::drone`]).
 
 use nalgebra::Vector2;
 use rand::SeedableRng;
@@ -24,6 +29,9 @@ use rand::rngs::StdRng;
 
 use super::gauss;
 use crate::estimation::error::{ConfigError, check_non_negative, check_positive};
+
+/// The stream (see [`super::derive_seed`]) of the vertical gust, from the wind's own seed.
+const VERTICAL_STREAM: u64 = 0x5645_5254;
 
 /// Wind configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,6 +42,8 @@ pub struct WindConfig {
     pub gust_sigma: f64,
     /// Correlation time τ of the gusts (s).
     pub gust_time_constant_s: f64,
+    /// Stationary standard deviation of the vertical gust (m/s); 0 for none.
+    pub vertical_gust_sigma: f64,
 }
 
 impl Default for WindConfig {
@@ -43,6 +53,7 @@ impl Default for WindConfig {
             mean: Vector2::zeros(),
             gust_sigma: 0.0,
             gust_time_constant_s: 2.0,
+            vertical_gust_sigma: 0.0,
         }
     }
 }
@@ -73,6 +84,7 @@ impl WindConfig {
             return Err(ConfigError::NonFinite { field: "mean" });
         }
         check_non_negative("gust_sigma", self.gust_sigma)?;
+        check_non_negative("vertical_gust_sigma", self.vertical_gust_sigma)?;
         check_positive("gust_time_constant_s", self.gust_time_constant_s)?;
         Ok(())
     }
@@ -84,6 +96,8 @@ pub struct Wind {
     config: WindConfig,
     gust: Vector2<f64>,
     rng: StdRng,
+    vertical_gust: f64,
+    vertical_rng: StdRng,
 }
 
 impl Wind {
@@ -96,7 +110,20 @@ impl Wind {
             config.gust_sigma * gauss(&mut rng),
             config.gust_sigma * gauss(&mut rng),
         );
-        Ok(Self { config, gust, rng })
+        let mut vertical_rng = StdRng::seed_from_u64(super::derive_seed(seed, VERTICAL_STREAM));
+        let vertical_gust = config.vertical_gust_sigma * gauss(&mut vertical_rng);
+        Ok(Self {
+            config,
+            gust,
+            rng,
+            vertical_gust,
+            vertical_rng,
+        })
+    }
+
+    /// The current vertical air velocity (m/s, up).
+    pub fn vertical(&self) -> f64 {
+        self.vertical_gust
     }
 
     /// The configuration.
@@ -123,10 +150,14 @@ impl Wind {
 
     /// Advances the gust by `dt` seconds (exact discretisation of the Gauss–Markov process).
     pub fn advance(&mut self, dt: f64) {
+        let a = (-dt / self.config.gust_time_constant_s).exp();
+        if self.config.vertical_gust_sigma > 0.0 {
+            let b = self.config.vertical_gust_sigma * (1.0 - a * a).sqrt();
+            self.vertical_gust = self.vertical_gust * a + b * gauss(&mut self.vertical_rng);
+        }
         if self.config.gust_sigma == 0.0 {
             return;
         }
-        let a = (-dt / self.config.gust_time_constant_s).exp();
         let b = self.config.gust_sigma * (1.0 - a * a).sqrt();
         let n = Vector2::new(gauss(&mut self.rng), gauss(&mut self.rng));
         self.gust = self.gust * a + n * b;

@@ -23,7 +23,9 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::boat::{Boat, BoatCommand, BoatParams, BoatState, DeckMotion, DeckState, idx as bidx};
-use super::drone::{Drone, DroneCommand, DroneParams, DroneState, hover_state, idx as didx};
+use super::drone::{
+    Drone, DroneCommand, DroneParams, DroneState, Surroundings, hover_state, idx as didx,
+};
 use super::wind::{Wind, WindConfig};
 use super::{derive_seed, streams};
 use crate::estimation::error::ConfigError;
@@ -314,11 +316,15 @@ impl World {
     /// Advances the world by one step with the commands held, and returns the new true state.
     pub fn step(&mut self, drone_cmd: &DroneCommand, boat_cmd: &BoatCommand) -> &Truth {
         let dt = self.dt;
-        let wind = self.wind.velocity();
+        let env = Surroundings {
+            wind: self.wind.velocity(),
+            vertical_wind: self.wind.vertical(),
+            deck_height: self.deck_below(),
+        };
         let drone_applied = match self.mode {
-            DroneMode::Flying => self.drone.step(drone_cmd, &wind, true, dt),
+            DroneMode::Flying => self.drone.step_in(drone_cmd, &env, true, dt),
             DroneMode::MotorsCut => {
-                self.drone.step(&DroneCommand::HOVER, &wind, false, dt);
+                self.drone.step_in(&DroneCommand::HOVER, &env, false, dt);
                 DroneCommand::HOVER
             }
             DroneMode::Landed { .. } | DroneMode::Crashed { .. } => DroneCommand::HOVER,
@@ -349,6 +355,19 @@ impl World {
             self.step(drone_cmd, boat_cmd);
         }
         &self.truth
+    }
+
+    /// Height of the deck below the drone (m above the mean sea level), −∞ when the drone is
+    /// not over the stern deck.
+    fn deck_below(&self) -> f64 {
+        let s = &self.drone.state;
+        let fl = Boat::to_boat_frame(&self.boat.state, &Vector2::new(s[didx::X], s[didx::Y]));
+        let half = self.config.boat.deck_half_size;
+        if fl.x.abs() <= half && fl.y.abs() <= half {
+            self.truth.deck.height_at(&fl)
+        } else {
+            f64::NEG_INFINITY
+        }
     }
 
     fn contact(&mut self, t: f64, deck: &DeckState) {

@@ -1,0 +1,72 @@
+//! Randomised landings over the envelope of issue 15 (boat 0–8 m/s, wind 0–10 m/s, heave
+//! 0–0.8 m, link drops up to 10 %), with the plant's parameters drawn around the model's:
+//!
+//! ```text
+//! cargo run --release -p landing-sim --example envelope -- RUNS SPREAD DRAG_SPREAD [FIRST_SEED]
+//! ```
+//!
+//! prints one line per run that was not clean and a table of the outcomes.
+
+use std::path::PathBuf;
+
+use landing_sim::Scenario;
+use landing_sim::envelope::{Envelope, Outcome};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, d: f64| args.get(i).and_then(|a| a.parse().ok()).unwrap_or(d);
+    let runs = arg(0, 100.0) as u64;
+    let envelope = Envelope::issue15().with_plant_error(arg(1, 0.0), arg(2, 0.0));
+    let first = arg(3, 1.0) as u64;
+    let base =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/scenarios/moving_boat.yaml");
+    let mut base = Scenario::load(&base).unwrap_or_else(|e| panic!("{}", e.short()));
+    // NO_BACK_OFF=1: fly without the vertical plan's back-off (to see what it does)
+    if std::env::var_os("NO_BACK_OFF").is_some() {
+        base.landing.touchdown_margin_mps = Some(0.0);
+        base.landing.region_margin_m = Some(0.0);
+        base.landing.uncertainty_factor = Some(0.0);
+    }
+    let mut counts = [0u32; 4];
+    let mut errors = Vec::new();
+    for seed in first..first + runs {
+        let s = envelope.draw(&base, seed);
+        let run = landing_sim::run(&s).expect("run starts");
+        let o = Outcome::of(&run.summary);
+        if std::env::var("DUMP_SEED").ok().and_then(|v| v.parse().ok()) == Some(seed) {
+            landing_sim::output::write_log(&run, std::path::Path::new("/tmp/dump.csv")).unwrap();
+        }
+        counts[o as usize] += 1;
+        if let Some(e) = run.summary.touchdown_horizontal_error_m {
+            errors.push(e);
+        }
+        if o != Outcome::Clean {
+            let r = &run.summary;
+            println!(
+                "seed {seed}: {o:?}, violations {}, aborts {}, cut w_rel {:?} (limit {:?}), k_w {:?} tau_w {:?}",
+                r.safety_violations,
+                r.aborts,
+                r.motor_cut_relative_vertical_velocity_mps,
+                r.motor_cut_velocity_limit_mps,
+                s.plant.drone.k_w,
+                s.plant.drone.tau_w
+            );
+        }
+    }
+    errors.sort_by(f64::total_cmp);
+    let pct = |q: f64| {
+        errors
+            .get(((errors.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+    };
+    println!(
+        "{runs} runs: clean {}, landed with violations {}, motors on at touchdown {}, not landed {}; \
+         touchdown error median {:?} m, p99 {:?} m",
+        counts[0],
+        counts[1],
+        counts[2],
+        counts[3],
+        pct(0.5),
+        pct(0.99)
+    );
+}
