@@ -16,7 +16,15 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let arg = |i: usize, d: f64| args.get(i).and_then(|a| a.parse().ok()).unwrap_or(d);
     let runs = arg(0, 100.0) as u64;
-    let envelope = Envelope::issue15().with_plant_error(arg(1, 0.0), arg(2, 0.0));
+    let mut envelope = Envelope::issue15().with_plant_error(arg(1, 0.0), arg(2, 0.0));
+    // PAPER=1: the paper campaign's conditions with the unmodelled effects on
+    if std::env::var_os("PAPER").is_some() {
+        envelope = Envelope {
+            plant_spread: envelope.plant_spread,
+            drag_spread: envelope.drag_spread,
+            ..Envelope::paper_with_model_error()
+        };
+    }
     let first = arg(3, 1.0) as u64;
     let base =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/scenarios/moving_boat.yaml");

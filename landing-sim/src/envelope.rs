@@ -27,6 +27,11 @@ pub struct Envelope {
     pub plant_spread: f64,
     /// Relative spread of the plant's drag around the model's.
     pub drag_spread: f64,
+    /// Whether the plant also has the effects the model leaves out, each drawn in
+    /// `[0, max]`: quadratic drag (0.02 1/m), a thrust lag (0.08 s), ground effect (rotor radius
+    /// 0.2 m), vertical gusts (σ 0.5 m/s through a vertical drag of 0.3 1/s) and a current
+    /// (0.5 m/s, any direction).
+    pub unmodelled_effects: bool,
 }
 
 impl Envelope {
@@ -41,6 +46,19 @@ impl Envelope {
             drop_max: 0.1,
             plant_spread: 0.0,
             drag_spread: 0.0,
+            unmodelled_effects: false,
+        }
+    }
+
+    /// The paper's conditions (issue 13's paper campaign): boat up to 5 m/s, wind up to
+    /// 10 m/s, heave up to 0.8 m, the 75 ms link with up to 10 % drops; every Table 1 parameter
+    /// of the plant within ±15 % of the model's, its drag within ±30 %, and the unmodelled
+    /// effects on.
+    pub fn paper_with_model_error() -> Self {
+        Self {
+            boat_speed_max: 5.0,
+            unmodelled_effects: true,
+            ..Self::issue15().with_plant_error(0.15, 0.30)
         }
     }
 
@@ -95,6 +113,16 @@ impl Envelope {
         } else {
             base.plant.clone()
         };
+        if self.unmodelled_effects {
+            let d = &mut s.plant.drone;
+            d.drag_quadratic = Some(rng.random_range(0.0..=0.02));
+            d.thrust_lag_s = Some(rng.random_range(0.0..=0.08));
+            d.ground_effect_rotor_radius_m = Some(rng.random_range(0.0..=0.2));
+            d.vertical_drag = Some(0.3);
+            s.wind.vertical_gust_sigma = rng.random_range(0.0..=0.5);
+            s.plant.boat.current_speed = rng.random_range(0.0..=0.5);
+            s.plant.boat.current_towards_deg = rng.random_range(0.0..360.0);
+        }
         s
     }
 }

@@ -147,6 +147,7 @@ impl DronePlantSpec {
             vertical_drag: v(self.vertical_drag, 0.0),
             thrust_lag_s: v(self.thrust_lag_s, 0.0),
             ground_effect_rotor_radius_m: v(self.ground_effect_rotor_radius_m, 0.0),
+            rotor_height_m: DroneParams::default().rotor_height_m,
             limits: mpcgen_runtime::sim::drone::DroneLimits {
                 max_tilt_cmd: model::TILT_MAX,
                 max_yaw_rate_cmd: model::PSI_DOT_MAX,

@@ -107,6 +107,8 @@ pub struct LogRow {
     pub boat_from_plan: bool,
     /// Stages with b₁ = 1.
     pub inside_stages: usize,
+    /// The vertical plan's back-off from the safety region (m) and the touchdown limit (m/s).
+    pub back_off: [f64; 2],
     /// Horizontal solve status code (0 skipped, 1 converged, 2 iteration cap, 3 failed).
     pub h_status: u8,
     /// Horizontal solve iterations.
@@ -681,6 +683,7 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
             boat_cmd: [boat_cmd.thrust, boat_cmd.yaw_rate],
             boat_from_plan: boat_source == BoatCommandSource::Plan,
             inside_stages: out.inside_stages,
+            back_off: out.back_off,
             h_status: out.horizontal.code(),
             h_iterations: out.horizontal.iterations(),
             h_us: out.horizontal_us,

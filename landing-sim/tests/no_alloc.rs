@@ -93,6 +93,7 @@ fn controller_step_does_not_allocate() {
             boat_drift: [0.0; 2],
             vertical_disturbance: 0.0,
             vertical_sigma: [0.0; 2],
+            deck_sigma: [0.0; 2],
             own_reliable: true,
             other_reliable: true,
             deck: Some(&deck),

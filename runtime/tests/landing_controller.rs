@@ -145,6 +145,7 @@ fn obs<'a>(t: f64, x: f64, z: f64, deck: &'a [DeckPoint]) -> Observation<'a> {
         boat_drift: [0.0; 2],
         vertical_disturbance: 0.0,
         vertical_sigma: [0.0; 2],
+        deck_sigma: [0.0; 2],
         own_reliable: true,
         other_reliable: true,
         deck: Some(deck),

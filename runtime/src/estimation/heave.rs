@@ -188,6 +188,12 @@ pub struct HeaveComponent {
     pub amplitude: f64,
     /// Phase ξ at `t_ref` (rad).
     pub phase: f64,
+    /// Covariance of the fitted coefficients `(A sin ξ, A cos ξ)` (m²), from the weighted
+    /// least-squares fit, scaled by the reduced χ² when the residuals exceed the noise model.
+    pub coefficient_covariance: [[f64; 2]; 2],
+    /// Variance of the angular frequency ω = 2πf ((rad/s)²), from the curvature of the fit's
+    /// χ² in ω (`2 / ∂²χ²/∂ω²`), scaled likewise.
+    pub frequency_variance: f64,
 }
 
 impl HeaveComponent {
@@ -212,6 +218,8 @@ pub struct HeaveEstimate {
     pub fft_frequency_hz: f64,
     /// Samples the estimate is based on.
     pub samples_used: usize,
+    /// Variance of the mean deck height c (m²).
+    pub mean_height_variance: f64,
 }
 
 /// Deck height and vertical velocity at one time.
@@ -250,6 +258,41 @@ impl HeaveEstimate {
     }
 }
 
+impl HeaveEstimate {
+    /// Standard deviations of the predicted deck height (m) and vertical velocity (m/s) at
+    /// time `t`, propagated to first order from the fit's parameter uncertainty (offset,
+    /// coefficients and frequency of each component). They grow with the distance from
+    /// `t_ref` through the frequency's uncertainty, and are large when the buffer holds less
+    /// than a period. Always finite and non-negative.
+    pub fn deck_sigma_at(&self, t: f64) -> [f64; 2] {
+        let tau = t - self.t_ref;
+        let (mut var_h, mut var_w) = (self.mean_height_variance, 0.0);
+        for c in self.components() {
+            let w = TAU * c.frequency_hz;
+            let (ca, sb) = (c.amplitude * c.phase.sin(), c.amplitude * c.phase.cos());
+            let (s, co) = (w * tau).sin_cos();
+            let h_c = ca * co + sb * s;
+            let w_c = w * (-ca * s + sb * co);
+            let cov = c.coefficient_covariance;
+            let quad = |g: [f64; 2]| {
+                g[0] * g[0] * cov[0][0] + 2.0 * g[0] * g[1] * cov[0][1] + g[1] * g[1] * cov[1][1]
+            };
+            let dh_dw = tau * (-ca * s + sb * co);
+            let dw_dw = w_c / w - w * tau * h_c;
+            var_h += quad([co, s]) + dh_dw * dh_dw * c.frequency_variance;
+            var_w += quad([-w * s, w * co]) + dw_dw * dw_dw * c.frequency_variance;
+        }
+        let sigma = |v: f64| {
+            if v.is_finite() {
+                v.max(0.0).sqrt()
+            } else {
+                f64::MAX.sqrt()
+            }
+        };
+        [sigma(var_h), sigma(var_w)]
+    }
+}
+
 /// Result of the linear least-squares fit at one frequency.
 #[derive(Debug, Clone, Copy)]
 struct Fit {
@@ -257,6 +300,11 @@ struct Fit {
     theta: Vector4<f64>,
     /// Weighted residual sum of squares.
     cost: f64,
+    /// Inverse of the weighted normal matrix: the covariance of `theta` when the noise model
+    /// holds.
+    covariance: Matrix4<f64>,
+    /// Number of residuals (heights and accelerations).
+    residuals: usize,
 }
 
 /// Estimates the heave from a ring buffer of height and vertical-acceleration samples.
@@ -423,6 +471,7 @@ impl HeaveEstimator {
         let mut a = Matrix4::<f64>::zeros();
         let mut b = Vector4::<f64>::zeros();
         let mut yy = 0.0;
+        let mut residuals = 0;
         for i in 0..n {
             let (s, c) = (w * self.work_tau[i]).sin_cos();
             let z = self.work_z[i];
@@ -431,7 +480,9 @@ impl HeaveEstimator {
             a += ra * ra.transpose() * wa;
             b += ra * (wa * acc);
             yy += wa * acc * acc;
+            residuals += 1;
             if !z.is_nan() {
+                residuals += 1;
                 let rz = Vector4::new(1.0, c, s, 0.0);
                 a += rz * rz.transpose() * wz;
                 b += rz * (wz * z);
@@ -444,7 +495,41 @@ impl HeaveEstimator {
         if !cost.is_finite() {
             return Err(HeaveError::SingularFit);
         }
-        Ok(Fit { theta, cost })
+        Ok(Fit {
+            theta,
+            cost,
+            covariance: chol.inverse(),
+            residuals,
+        })
+    }
+
+    /// The fit's uncertainty at `w`: the covariance of the coefficients `(ca, sb)`, the
+    /// variance of ω (from `2 / ∂²χ²/∂ω²` by central differences) and the offset's variance,
+    /// each scaled by the reduced χ² when it exceeds 1 (residuals larger than the noise model:
+    /// an irregular sea, or a wave the buffer does not yet resolve).
+    fn uncertainty(
+        &self,
+        fit: &Fit,
+        w: f64,
+        n: usize,
+    ) -> Result<([[f64; 2]; 2], f64, f64), HeaveError> {
+        let dof = fit.residuals.saturating_sub(5).max(1) as f64;
+        let scale = (fit.cost / dof).max(1.0);
+        let p = fit.covariance * scale;
+        let dw = 1e-3 * w;
+        let (lo, hi) = (self.fit_at(w - dw, n)?.cost, self.fit_at(w + dw, n)?.cost);
+        let curvature = (lo - 2.0 * fit.cost + hi) / (dw * dw);
+        // a flat or concave χ² says nothing about ω: take a 10 % uncertainty
+        let frequency_variance = if curvature > 0.0 && curvature.is_finite() {
+            (2.0 / curvature * scale).min((0.1 * w).powi(2))
+        } else {
+            (0.1 * w).powi(2)
+        };
+        Ok((
+            [[p[(1, 1)], p[(1, 2)]], [p[(2, 1)], p[(2, 2)]]],
+            frequency_variance,
+            p[(0, 0)],
+        ))
     }
 
     /// Dominant frequency (Hz) of the working acceleration by FFT with bin interpolation.
@@ -522,6 +607,7 @@ impl HeaveEstimator {
             n_components: 0,
             fft_frequency_hz: 0.0,
             samples_used: n,
+            mean_height_variance: 0.0,
         };
         let f_lo = self.config.min_frequency_hz;
         let f_hi = self.config.max_frequency_hz;
@@ -559,6 +645,9 @@ impl HeaveEstimator {
             };
             let w = TAU * f;
             let fit = self.fit_at(w, n)?;
+            let (coefficient_covariance, frequency_variance, offset_variance) =
+                self.uncertainty(&fit, w, n)?;
+            est.mean_height_variance += offset_variance;
             let (offset, ca, sb, bias) = (fit.theta[0], fit.theta[1], fit.theta[2], fit.theta[3]);
             // ca cos + sb sin = A sin(w τ + ξ) with A cos ξ = sb, A sin ξ = ca.
             let mut amplitude = ca.hypot(sb);
@@ -577,6 +666,8 @@ impl HeaveEstimator {
                 frequency_hz: f,
                 amplitude,
                 phase,
+                coefficient_covariance,
+                frequency_variance,
             };
             est.n_components = c + 1;
             // Deflate: remove this component (and the offsets) from the working signals.

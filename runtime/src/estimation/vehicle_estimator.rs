@@ -245,6 +245,17 @@ impl CooperativeEstimator {
         self.heave.predict(t0, dt, out)
     }
 
+    /// The largest standard deviations of the predicted deck height (m) and vertical velocity
+    /// (m/s) at the times of `deck` (a prediction from [`Self::predict_deck`]); `None` before a
+    /// heave estimate exists.
+    pub fn deck_sigma(&self, deck: &[DeckPoint]) -> Option<[f64; 2]> {
+        let e = self.heave.estimate()?;
+        Some(deck.iter().fold([0.0f64; 2], |m, p| {
+            let s = e.deck_sigma_at(p.t);
+            [m[0].max(s[0]), m[1].max(s[1])]
+        }))
+    }
+
     /// The combined state, whatever the reliability (for logging); check `reliable`.
     pub fn snapshot(&self) -> CombinedState {
         let xd = self.drone.state();

@@ -125,7 +125,8 @@ pub struct LandingConfig {
     /// `d_bin = bin_factor · d_safe`: a stage whose planned distance is below it is inside the
     /// landing set (`b₁ = 1`), else `b₂ = 1` (Algorithm 1; 0.8).
     pub bin_factor: f64,
-    /// Height above the deck at which the motors are cut (m; 0.1 in Algorithm 1).
+    /// Height above the deck at which the motors are cut (m; 0.1 in Algorithm 1), at the
+    /// `uncertainty_factor`-σ lower bound of the estimated height.
     pub cut_height: f64,
     /// The feasible landing set is entered when the distance is at most this (m) ...
     pub start_distance: f64,

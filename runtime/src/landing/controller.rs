@@ -104,6 +104,9 @@ pub struct Observation<'a> {
     pub vertical_disturbance: f64,
     /// Standard deviations of the drone's altitude and vertical velocity estimates (m, m/s).
     pub vertical_sigma: [f64; 2],
+    /// Largest standard deviations of the predicted deck height and vertical velocity over
+    /// the horizon (m, m/s), from the heave fit.
+    pub deck_sigma: [f64; 2],
     /// Estimated drift acceleration of the boat (m/s²).
     pub boat_drift: [f64; 2],
     /// Whether this vehicle's own estimate is reliable.
@@ -153,6 +156,7 @@ impl<'a> Observation<'a> {
                 ]
             },
             boat_drift: [s.boat_drift.x, s.boat_drift.y],
+            deck_sigma: deck.and_then(|d| est.deck_sigma(d)).unwrap_or([0.0; 2]),
             own_reliable: est.own_reliable(),
             other_reliable: est.other_reliable(),
             deck,
@@ -251,6 +255,8 @@ pub struct ControlOutput {
     pub inside_stages: usize,
     /// Planned distance at the last stage (m).
     pub planned_final_distance: f64,
+    /// The vertical plan's back-off from the safety region (m) and the touchdown limit (m/s).
+    pub back_off: [f64; 2],
 }
 
 /// Why a controller could not be built.
@@ -448,6 +454,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             vertical_us: 0.0,
             inside_stages: 0,
             planned_final_distance: f64::NAN,
+            back_off: [0.0; 2],
         };
         if self.phase == Phase::MotorsCut {
             out.cut_motors = true;
@@ -548,6 +555,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         };
         let mut inside_stages = 0;
         let back_off = self.back_off(obs);
+        out.back_off = back_off;
         let disturbance = if cfg.compensate_disturbances {
             finite_or_zero([obs.vertical_disturbance, 0.0])[0]
         } else {
@@ -605,7 +613,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             }
         }
 
-        if self.phase == Phase::Landing && dh <= cfg.cut_height {
+        if self.phase == Phase::Landing && self.cut_due(obs, dh, w_rel) {
             self.phase = Phase::MotorsCut;
             out.event = Some(Event::MotorsCut);
             out.cut_motors = true;
@@ -656,15 +664,35 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
     }
 
     /// The vertical plan's back-off from the safety region (m) and from the touchdown limit
-    /// (m/s): the configured margins plus `uncertainty_factor` estimated standard deviations
-    /// (finite, non-negative).
+    /// (m/s): the configured margins plus `uncertainty_factor` standard deviations of the
+    /// height and the vertical velocity relative to the deck (the drone's estimate and the
+    /// deck's prediction, independent). Finite and non-negative; an uncertainty that is not
+    /// finite counts as large (the solver clamps the back-off to its declared bound).
     fn back_off(&self, obs: &Observation) -> [f64; 2] {
         let c = &self.config;
-        let sigma = finite_or_zero(obs.vertical_sigma);
+        let sigma = |own: f64, deck: f64| {
+            let v = own * own + deck * deck;
+            if v.is_finite() { v.sqrt() } else { 1e3 }
+        };
         [
-            c.region_margin_m + c.uncertainty_factor * sigma[0].max(0.0),
-            c.touchdown_margin_mps + c.uncertainty_factor * sigma[1].max(0.0),
+            c.region_margin_m
+                + c.uncertainty_factor * sigma(obs.vertical_sigma[0], obs.deck_sigma[0]),
+            c.touchdown_margin_mps
+                + c.uncertainty_factor * sigma(obs.vertical_sigma[1], obs.deck_sigma[1]),
         ]
+    }
+
+    /// Whether the motors are to be cut now (Algorithm 1's `Δh ≤ cut_height`, made robust to
+    /// the estimate): when the height above the deck is at or below `cut_height` at the
+    /// `uncertainty_factor`-σ lower bound of its estimate, or when at that bound the drone,
+    /// sinking at its estimated relative rate, would reach the deck before the next step. So
+    /// the cut comes before the touchdown even when the estimate reads a few centimetres high.
+    fn cut_due(&self, obs: &Observation, dh: f64, w_rel: f64) -> bool {
+        let c = &self.config;
+        let sigma = (obs.vertical_sigma[0].powi(2) + obs.deck_sigma[0].powi(2)).sqrt();
+        let low = dh - c.uncertainty_factor * if sigma.is_finite() { sigma } else { 0.0 };
+        let dt = self.vertical.dt();
+        low <= c.cut_height || low + w_rel.min(0.0) * dt <= 0.0
     }
 
     /// The go-around's bounded climb towards `target` above the deck.

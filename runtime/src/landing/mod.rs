@@ -50,6 +50,7 @@
 //!     boat_drift: [0.0; 2],
 //!     vertical_disturbance: 0.0,
 //!     vertical_sigma: [0.0; 2],
+//!     deck_sigma: [0.0; 2],
 //!     own_reliable: true,
 //!     other_reliable: true,
 //!     deck: Some(&deck),

@@ -28,8 +28,9 @@
 //! - a thrust lag: the vertical loop acts on `w_cmd` seen through a first-order lag of time
 //!   constant `τ_T` (motor and ESC response), integrated exactly per step;
 //! - ground effect near the deck (Cheeseman–Bennett): the thrust grows by the factor
-//!   `1 / (1 − (R / 4Δh)²)` for a rotor radius `R` at height `Δh` above the deck (capped at
-//!   `Δh = R/2`), which adds `(factor − 1)·(g + ẇ)` to the vertical acceleration;
+//!   `1 / (1 − (R / 4z_r)²)` for a rotor radius `R` whose rotors are `z_r = Δh + H_r` above the
+//!   deck (`Δh` of the landing gear, `H_r` the rotors' height above it; `z_r ≥ R/2`), which adds
+//!   `(factor − 1)·(g + ẇ)` to the vertical acceleration;
 //! - vertical gusts: a vertical air velocity `w_air` acts through the vertical drag `D_z` as
 //!   `D_z·w_air`, the part the closed vertical-velocity loop has not yet rejected.
 //!
@@ -151,6 +152,9 @@ pub struct DroneParams {
     pub thrust_lag_s: f64,
     /// Rotor radius R (m) of the ground-effect term near the deck; 0 (none) in the model.
     pub ground_effect_rotor_radius_m: f64,
+    /// Height H_r of the rotors above the bottom of the landing gear (m), which is what `Δh`
+    /// measures; 0.25 m (a Matrice 100's gear).
+    pub rotor_height_m: f64,
     /// Command limits.
     pub limits: DroneLimits,
 }
@@ -174,6 +178,7 @@ impl Default for DroneParams {
             vertical_drag: 0.0,
             thrust_lag_s: 0.0,
             ground_effect_rotor_radius_m: 0.0,
+            rotor_height_m: 0.25,
             limits: DroneLimits::default(),
         }
     }
@@ -204,6 +209,7 @@ impl DroneParams {
             "ground_effect_rotor_radius_m",
             self.ground_effect_rotor_radius_m,
         )?;
+        check_non_negative("rotor_height_m", self.rotor_height_m)?;
         if self.ground_effect_rotor_radius_m > 1.0 {
             return Err(ConfigError::Inconsistent {
                 field: "ground_effect_rotor_radius_m",
@@ -334,15 +340,17 @@ impl Drone {
         ((p.k_w * cmd.w - s[idx::W]) / p.tau_w).max(-p.g)
     }
 
-    /// The extra vertical acceleration of the ground effect at `dh` above the deck, for a
-    /// loop acceleration `w_dot`: `(1/(1 − (R/4Δh)²) − 1)·(g + ẇ)`, with `Δh ≥ R/2`.
+    /// The extra vertical acceleration of the ground effect with the landing gear `dh` above
+    /// the deck, for a loop acceleration `w_dot`: `(1/(1 − (R/4z_r)²) − 1)·(g + ẇ)` with the
+    /// rotors at `z_r = max(dh + H_r, R/2)`.
     #[inline]
     pub fn ground_effect_accel(p: &DroneParams, dh: f64, w_dot: f64) -> f64 {
         let r = p.ground_effect_rotor_radius_m;
         if r <= 0.0 || !dh.is_finite() {
             return 0.0;
         }
-        let q = (r / (4.0 * dh.max(0.5 * r))).powi(2);
+        let z_r = (dh + p.rotor_height_m).max(0.5 * r);
+        let q = (r / (4.0 * z_r)).powi(2);
         (1.0 / (1.0 - q) - 1.0) * (p.g + w_dot)
     }
 
@@ -746,6 +754,99 @@ mod tests {
             ..DroneCommand::HOVER
         };
         assert_eq!(Drone::vertical_accel(&p, &s, &cmd), -p.g);
+    }
+
+    #[test]
+    fn quadratic_drag_lowers_the_drag_limited_speed_to_its_root() {
+        // g tan(k θ) = D v + D_q v²: the speed is the positive root
+        let p = DroneParams {
+            drag_quadratic: Vector2::new(0.02, 0.02),
+            ..DroneParams::default()
+        };
+        let mut d = Drone::new(p, hover_state(0.0, 0.0, 10.0, 0.0)).unwrap();
+        let cmd = DroneCommand {
+            theta: 0.05,
+            ..DroneCommand::HOVER
+        };
+        run(&mut d, cmd, Vector2::zeros(), 150.0);
+        let a = p.g * (p.k_theta * 0.05).tan();
+        let (dl, dq) = (p.drag.x, p.drag_quadratic.x);
+        let expected = (-dl + (dl * dl + 4.0 * dq * a).sqrt()) / (2.0 * dq);
+        let v = d.state[idx::VX];
+        assert!(
+            (v - expected).abs() < 1e-4 * expected,
+            "vx {v} expected {expected}"
+        );
+        assert!(expected < a / dl, "slower than with linear drag alone");
+    }
+
+    #[test]
+    fn thrust_lag_delays_the_vertical_response_by_its_time_constant() {
+        // w(t) for a step of w_cmd through two first-order lags (τ_T, then τ_w)
+        let p = DroneParams {
+            thrust_lag_s: 0.1,
+            ..DroneParams::default()
+        };
+        let mut d = Drone::new(p, hover_state(0.0, 0.0, 10.0, 0.0)).unwrap();
+        let cmd = DroneCommand {
+            w: 1.0,
+            ..DroneCommand::HOVER
+        };
+        let (a, b) = (p.thrust_lag_s, p.tau_w);
+        let mut worst = 0.0f64;
+        for n in 1..=400 {
+            d.step(&cmd, &Vector2::zeros(), true, H);
+            let t = n as f64 * H;
+            let exact = p.k_w * (1.0 - (a * (-t / a).exp() - b * (-t / b).exp()) / (a - b));
+            worst = worst.max((d.state[idx::W] - exact).abs());
+        }
+        assert!(worst < 2e-3, "two-lag response error {worst}");
+    }
+
+    #[test]
+    fn ground_effect_pushes_up_near_the_deck_only() {
+        let p = DroneParams {
+            ground_effect_rotor_radius_m: 0.17,
+            ..DroneParams::default()
+        };
+        let s = hover_state(0.0, 0.0, 1.1, 0.0);
+        let at = |deck: f64| {
+            let env = Surroundings {
+                deck_height: deck,
+                ..Surroundings::wind(Vector2::zeros())
+            };
+            Drone::derivative(&p, &s, &DroneCommand::HOVER, &env, true)[idx::W]
+        };
+        // 0.1 m above the deck: rotors at 0.35 m, (R/4z)² = 0.0147, +1.5 % of g
+        let q: f64 = (0.17 / (4.0 * 0.35f64)).powi(2);
+        assert!((at(1.0) - (1.0 / (1.0 - q) - 1.0) * p.g).abs() < 1e-12);
+        assert!(at(1.0) > 0.1);
+        assert!(at(-5.0) < 1e-3 && at(-5.0) > 0.0, "fades with height");
+        assert_eq!(at(f64::NEG_INFINITY), 0.0, "none without a deck below");
+    }
+
+    #[test]
+    fn vertical_gusts_act_through_the_vertical_drag() {
+        let p = DroneParams {
+            vertical_drag: 0.3,
+            ..DroneParams::default()
+        };
+        let s = hover_state(0.0, 0.0, 10.0, 0.0);
+        let env = Surroundings {
+            vertical_wind: 2.0,
+            ..Surroundings::wind(Vector2::zeros())
+        };
+        let w_dot = Drone::derivative(&p, &s, &DroneCommand::HOVER, &env, true)[idx::W];
+        assert!((w_dot - 0.6).abs() < 1e-12);
+        // the model (no vertical drag) does not feel it
+        let w0 = Drone::derivative(
+            &DroneParams::default(),
+            &s,
+            &DroneCommand::HOVER,
+            &env,
+            true,
+        );
+        assert_eq!(w0[idx::W], 0.0);
     }
 
     #[test]
