@@ -45,18 +45,6 @@ struct ParamsRs<'a> {
 }
 
 #[derive(Template)]
-#[template(path = "support.rs.txt", escape = "none")]
-struct SupportRs;
-
-#[derive(Template)]
-#[template(path = "qp.rs.txt", escape = "none")]
-struct QpRs;
-
-#[derive(Template)]
-#[template(path = "qp_json.rs.txt", escape = "none")]
-struct QpJsonRs;
-
-#[derive(Template)]
 #[template(path = "linearise.rs.txt", escape = "none")]
 struct LineariseRs<'a> {
     name: &'a str,
@@ -135,6 +123,76 @@ struct ProblemRs<'a> {
     p: &'a ProblemView,
 }
 
+/// The problem-independent solver code: every file of the `mpcgen-solvers` crate's `src/`, by its
+/// path in a generated crate, embedded byte for byte (after the generated-file header). The
+/// crate's root becomes the module `solvers`, its modules `solvers::*`.
+pub const SOLVER_FILES: &[(&str, &str)] = &[
+    (
+        "src/solvers.rs",
+        include_str!("../../../solvers/src/lib.rs"),
+    ),
+    (
+        "src/solvers/condensed.rs",
+        include_str!("../../../solvers/src/condensed.rs"),
+    ),
+    (
+        "src/solvers/data.rs",
+        include_str!("../../../solvers/src/data.rs"),
+    ),
+    (
+        "src/solvers/initialise.rs",
+        include_str!("../../../solvers/src/initialise.rs"),
+    ),
+    (
+        "src/solvers/ipm.rs",
+        include_str!("../../../solvers/src/ipm.rs"),
+    ),
+    (
+        "src/solvers/iterate.rs",
+        include_str!("../../../solvers/src/iterate.rs"),
+    ),
+    (
+        "src/solvers/kernels.rs",
+        include_str!("../../../solvers/src/kernels.rs"),
+    ),
+    (
+        "src/solvers/newton.rs",
+        include_str!("../../../solvers/src/newton.rs"),
+    ),
+    (
+        "src/solvers/qp_json.rs",
+        include_str!("../../../solvers/src/qp_json.rs"),
+    ),
+    (
+        "src/solvers/residuals.rs",
+        include_str!("../../../solvers/src/residuals.rs"),
+    ),
+    (
+        "src/solvers/riccati.rs",
+        include_str!("../../../solvers/src/riccati.rs"),
+    ),
+    (
+        "src/solvers/rows.rs",
+        include_str!("../../../solvers/src/rows.rs"),
+    ),
+    (
+        "src/solvers/settings.rs",
+        include_str!("../../../solvers/src/settings.rs"),
+    ),
+    (
+        "src/solvers/status.rs",
+        include_str!("../../../solvers/src/status.rs"),
+    ),
+    (
+        "src/solvers/step.rs",
+        include_str!("../../../solvers/src/step.rs"),
+    ),
+    (
+        "src/solvers/support.rs",
+        include_str!("../../../solvers/src/support.rs"),
+    ),
+];
+
 /// One file of a generated crate: path relative to the crate folder, and contents.
 pub struct GeneratedFile {
     /// Relative path, `/`-separated.
@@ -183,6 +241,14 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             contents: format!("{rs_header}\n{}\n", code.trim()),
         })
     };
+    // The solver crate's files go in byte for byte after the header (checked to parse, too).
+    let embedded = |path: &str, code: &str| -> Result<GeneratedFile, SpecError> {
+        syn::parse_file(code).map_err(|e| internal(format!("{path}: {e}")))?;
+        Ok(GeneratedFile {
+            path: path.to_string(),
+            contents: format!("{rs_header}\n{code}"),
+        })
+    };
     let cargo = CargoToml {
         header: &view.prov.header("#"),
         package: &view.package,
@@ -210,9 +276,9 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         params: &view.params,
     };
     files.push(rust("src/params.rs", text(params.render())?)?);
-    files.push(rust("src/support.rs", text(SupportRs.render())?)?);
-    files.push(verbatim("src/qp.rs", text(QpRs.render())?)?);
-    files.push(verbatim("src/qp_json.rs", text(QpJsonRs.render())?)?);
+    for (path, code) in SOLVER_FILES {
+        files.push(embedded(path, code)?);
+    }
     let krate = view.package.replace('-', "_");
     let krate = krate.as_str();
     for p in &view.problems {

@@ -157,12 +157,12 @@ fn print(e: &Expr, a: ArgNames) -> (String, u8) {
             let s = match f {
                 Func::Atan2 => format!("{x}.atan2({})", print(&args[1], a).0),
                 Func::Min => format!(
-                    "crate::support::min({}, {})",
+                    "crate::solvers::support::min({}, {})",
                     print(&args[0], a).0,
                     print(&args[1], a).0
                 ),
                 Func::Max => format!(
-                    "crate::support::max({}, {})",
+                    "crate::solvers::support::max({}, {})",
                     print(&args[0], a).0,
                     print(&args[1], a).0
                 ),

@@ -16,10 +16,6 @@ pub const SPEC_SHA256: &str = "ca39b7f30b8bd6e3e18b8820663b7987c213f0dd8e35d3979
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod regulator;

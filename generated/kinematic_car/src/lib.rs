@@ -16,10 +16,6 @@ pub const SPEC_SHA256: &str = "d7c2ff492cd65491897c37e0348c0349695511add0dc802a6
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod tracking;

@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "6aa988c010293dd686187b7b4dc2db707a003f1f885150870
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

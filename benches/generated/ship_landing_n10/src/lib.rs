@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "adc6eb38a432cab84c48ea7ae02928261cb9b05cff46632b1
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "79ec5e1e37efbc83f93d801f53a985d98651bbdee7adbb525
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "6dbc9178bfcaf231059b8c936b37126831c303d445e33b824
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

@@ -2,7 +2,7 @@
 //! The nonlinear MPC solver of problem `tracking`, in the manner of ACADO: multiple shooting
 //! over N intervals, the spec's integrator with exact sensitivities (num-dual through every RK4
 //! stage), Gauss–Newton Hessians of the least-squares costs, condensing into a dense QP in the
-//! input steps, and the interior-point QP solver of `crate::qp`.
+//! input steps, and the interior-point QP solver of `crate::solvers`.
 //!
 //! Real-time iterations split the work: [`Solver::preparation`] integrates, differentiates and
 //! forms the QP before the new state is known; [`Solver::feedback`] sets the initial-state step,
@@ -21,7 +21,7 @@ use num_dual::Dual64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::qp::{Ipm, QpSettings, QpStatus};
+use crate::solvers::{Ipm, QpSettings, QpStatus};
 
 /// Number of condensed QP variables (the input steps over the horizon).
 pub const NZ: usize = N * NU;
@@ -419,9 +419,9 @@ impl Solver {
     }
 
     /// Writes the QP formed by the last preparation, condensed, as JSON (format `mpcgen-qp-1`,
-    /// see `crate::qp_json`); its variables are the input steps. Allocates; not for the loop.
+    /// see `crate::solvers::qp_json`); its variables are the input steps. Allocates; not for the loop.
     pub fn write_qp_json(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
-        crate::qp_json::write(&self.qp, "tracking", out)
+        crate::solvers::qp_json::write(&self.qp, "tracking", out)
     }
 }
 

@@ -9,7 +9,7 @@
 use num_dual::Dual64;
 
 use super::*;
-use crate::qp::StageQp;
+use crate::solvers::StageQp;
 
 /// Stage rows: state bounds, input bounds, path constraints.
 const NC_BOUNDS_PATH: usize = NX + NU + NC_PATH;

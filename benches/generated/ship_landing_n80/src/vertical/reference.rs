@@ -3,7 +3,7 @@
 //! model alone: the sparse, uncondensed QP with states, inputs and slacks as variables, the
 //! (linearised) dynamics as equality constraints, and every cost and constraint row
 //! differentiated here with num-dual. The dynamics come from the reference's own fine RK4 discretisation of the continuous model (or its discrete map). It shares no code with the condensed
-//! interior-point solver it checks (`solver`, `linearise`, `crate::qp`), only the spec's
+//! interior-point solver it checks (`solver`, `linearise`, `crate::solvers`), only the spec's
 //! functions.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};

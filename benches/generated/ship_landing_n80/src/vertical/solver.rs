@@ -14,7 +14,7 @@ use num_dual::Dual64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::qp::{Ipm, QpSettings, QpStatus};
+use crate::solvers::{Ipm, QpSettings, QpStatus};
 
 /// Number of condensed QP variables (the inputs over the horizon).
 pub const NZ: usize = N * NU;
@@ -231,8 +231,8 @@ impl Solver {
     }
 
     /// Writes the QP formed by the last solve, condensed, as JSON (format `mpcgen-qp-1`, see
-    /// `crate::qp_json`). Allocates; not for the control loop.
+    /// `crate::solvers::qp_json`). Allocates; not for the control loop.
     pub fn write_qp_json(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
-        crate::qp_json::write(&self.qp, "vertical", out)
+        crate::solvers::qp_json::write(&self.qp, "vertical", out)
     }
 }

@@ -1,0 +1,162 @@
+//! The condensed Newton system: the normal matrix Σ Γᵀ W Γ in the inputs by a backward recursion
+//! over the dynamics, its product with a vector stage by stage, and the refined solve with its
+//! dense Cholesky factor.
+
+use super::data::{StageQp, adjoint};
+use super::ipm::Ipm;
+use super::kernels::{cholesky_solve, dot};
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> Ipm<NX, NU, NC, N, NZ, MS>
+{
+    /// The condensed normal matrix Σ Γᵀ W Γ by the backward recursion over the dynamics. All
+    /// products are dot products of contiguous rows: A_k and B_k are kept transposed
+    /// (`self.at`, `self.bt`), P_k is symmetric, and G is carried transposed.
+    pub(crate) fn normal_matrix(&mut self, reg: f64) {
+        // P_k = W_k + A_kᵀ P_{k+1} A_k, P_N = W_N; stored as p[k-1] = P_k for k = 1 … N.
+        self.p[N - 1] = self.wnn;
+        for k in (1..N).rev() {
+            let next = &self.p[k];
+            let at = &self.at[k];
+            // Y = A_kᵀ P: Y[j][l] = A_k[:, j] · P[l] (P symmetric).
+            let mut y = [[0.0; NX]; NX];
+            for j in 0..NX {
+                for l in 0..NX {
+                    y[j][l] = dot(&at[j], &next[l]);
+                }
+            }
+            let mut pk = self.wxx[k];
+            for i in 0..NX {
+                for j in 0..NX {
+                    pk[i][j] += dot(&y[i], &at[j]);
+                }
+            }
+            self.p[k - 1] = pk;
+        }
+        for j in 0..N {
+            let pn = &self.p[j];
+            let bt = &self.bt[j];
+            // (P_{j+1} B_j)ᵀ
+            let mut pbt = [[0.0; NX]; NU];
+            for c in 0..NU {
+                for i in 0..NX {
+                    pbt[c][i] = dot(&pn[i], &bt[c]);
+                }
+            }
+            // Diagonal block R_j + B_jᵀ P_{j+1} B_j.
+            for r in 0..NU {
+                for c in 0..NU {
+                    self.h[j * NU + r][j * NU + c] = self.wuu[j][r][c] + dot(&bt[r], &pbt[c]);
+                }
+                self.h[j * NU + r][j * NU + r] += reg;
+            }
+            if j == 0 {
+                continue;
+            }
+            // Gᵀ = (A_jᵀ P_{j+1} B_j + S_jᵀ)ᵀ, then H_ij = B_iᵀ (A_{i+1}ᵀ … A_{j-1}ᵀ) G_j.
+            let at = &self.at[j];
+            let mut gt = [[0.0; NX]; NU];
+            for c in 0..NU {
+                for i in 0..NX {
+                    gt[c][i] = self.wux[j][c][i] + dot(&pbt[c], &at[i]);
+                }
+            }
+            for i in (0..j).rev() {
+                let bti = &self.bt[i];
+                for r in 0..NU {
+                    for c in 0..NU {
+                        let v = dot(&bti[r], &gt[c]);
+                        self.h[i * NU + r][j * NU + c] = v;
+                        self.h[j * NU + c][i * NU + r] = v;
+                    }
+                }
+                if i > 0 {
+                    let ati = &self.at[i];
+                    let mut next = [[0.0; NX]; NU];
+                    for c in 0..NU {
+                        for l in 0..NX {
+                            next[c][l] = dot(&ati[l], &gt[c]);
+                        }
+                    }
+                    gt = next;
+                }
+            }
+        }
+    }
+
+    /// H·v for the condensed Newton matrix (with the regularisation `reg`), applied stage by
+    /// stage: the state response of v, the stage weights, and the adjoint recursion.
+    pub(crate) fn hessian_times(
+        &self,
+        qp: &StageQp<NX, NU, NC, N>,
+        v: &[[f64; NU]; N],
+        reg: f64,
+    ) -> [[f64; NU]; N] {
+        let mut gx = [[0.0; NX]; N];
+        let mut gu = [[0.0; NU]; N];
+        let mut x = [0.0; NX];
+        for k in 0..N {
+            for i in 0..NX {
+                let mut g = dot(&self.wxx[k][i], &x);
+                for c in 0..NU {
+                    g += self.wux[k][c][i] * v[k][c];
+                }
+                gx[k][i] = g;
+            }
+            for c in 0..NU {
+                gu[k][c] = dot(&self.wux[k][c], &x) + dot(&self.wuu[k][c], &v[k]) + reg * v[k][c];
+            }
+            let mut next = [0.0; NX];
+            for i in 0..NX {
+                next[i] = dot(&qp.a[k][i], &x) + dot(&qp.b[k][i], &v[k]);
+            }
+            x = next;
+        }
+        let mut gn = [0.0; NX];
+        for i in 0..NX {
+            gn[i] = dot(&self.wnn[i], &x);
+        }
+        let mut out = [[0.0; NU]; N];
+        adjoint(qp, &gx, &gu, &gn, &mut out);
+        out
+    }
+}
+
+/// Solves H z = b by the factor in `l` and refines the solution against H (its strict upper
+/// triangle in `l`, its diagonal in `diag`); `z` receives the solution, `r` is scratch.
+pub(crate) fn solve_refined<const NZ: usize, const NU: usize, const N: usize>(
+    l: &[[f64; NZ]; NZ],
+    diag: &[f64; NZ],
+    b: &[[f64; NU]; N],
+    z: &mut [[f64; NU]; N],
+    r: &mut [[f64; NU]; N],
+    steps: usize,
+) {
+    *z = *b;
+    cholesky_solve(l, z.as_flattened_mut());
+    let at = |v: &[[f64; NU]; N], i: usize| v[i / NU][i % NU];
+    for _ in 0..steps {
+        for i in 0..NZ {
+            let mut hz = diag[i] * at(z, i);
+            for k in 0..i {
+                hz += l[k][i] * at(z, k);
+            }
+            for k in i + 1..NZ {
+                hz += l[i][k] * at(z, k);
+            }
+            r[i / NU][i % NU] = at(b, i) - hz;
+        }
+        cholesky_solve(l, r.as_flattened_mut());
+        for k in 0..N {
+            for i in 0..NU {
+                z[k][i] += r[k][i];
+            }
+        }
+    }
+}

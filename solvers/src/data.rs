@@ -1,0 +1,194 @@
+//! The problem data: one stage-wise QP (dynamics, stage costs, rows), what its inputs give
+//! (states, cost), and the condensed gradient of stage-wise linear terms (the adjoint recursion).
+
+/// The data of one stage-wise QP. Rows with an infinite bound on a side have no such side.
+#[derive(Clone, Copy)]
+pub struct StageQp<const NX: usize, const NU: usize, const NC: usize, const N: usize> {
+    /// Dynamics A_k.
+    pub a: [[[f64; NX]; NX]; N],
+    /// Dynamics B_k.
+    pub b: [[[f64; NU]; NX]; N],
+    /// Dynamics offset c_k.
+    pub c: [[f64; NX]; N],
+    /// Initial state x_0.
+    pub x0: [f64; NX],
+    /// Stage Hessian blocks Q_k (states).
+    pub qxx: [[[f64; NX]; NX]; N],
+    /// Stage Hessian blocks S_k (input × state).
+    pub qux: [[[f64; NX]; NU]; N],
+    /// Stage Hessian blocks R_k (inputs).
+    pub quu: [[[f64; NU]; NU]; N],
+    /// Stage gradients q_k (states).
+    pub qx: [[f64; NX]; N],
+    /// Stage gradients r_k (inputs).
+    pub qu: [[f64; NU]; N],
+    /// Terminal Hessian Q_N.
+    pub qnn: [[f64; NX]; NX],
+    /// Terminal gradient q_N.
+    pub qn: [f64; NX],
+    /// Constant part of the objective.
+    pub constant: f64,
+    /// Row coefficients on the states, stages 0 … N−1.
+    pub cx: [[[f64; NX]; NC]; N],
+    /// Row coefficients on the inputs.
+    pub cu: [[[f64; NU]; NC]; N],
+    /// Lower and upper bounds of each row.
+    pub bounds: [[(f64, f64); NC]; N],
+    /// Slack weights (L1, L2) of each row; (0, 0) for a hard row.
+    pub soft: [[(f64, f64); NC]; N],
+    /// Terminal row coefficients.
+    pub cxn: [[f64; NX]; NC],
+    /// Terminal row bounds.
+    pub bounds_n: [(f64, f64); NC],
+    /// Terminal row slack weights.
+    pub soft_n: [(f64, f64); NC],
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> StageQp<NX, NU, NC, N> {
+    /// All-zero data with every row inactive (infinite bounds).
+    pub fn new() -> Self {
+        let free = (f64::NEG_INFINITY, f64::INFINITY);
+        Self {
+            a: [[[0.0; NX]; NX]; N],
+            b: [[[0.0; NU]; NX]; N],
+            c: [[0.0; NX]; N],
+            x0: [0.0; NX],
+            qxx: [[[0.0; NX]; NX]; N],
+            qux: [[[0.0; NX]; NU]; N],
+            quu: [[[0.0; NU]; NU]; N],
+            qx: [[0.0; NX]; N],
+            qu: [[0.0; NU]; N],
+            qnn: [[0.0; NX]; NX],
+            qn: [0.0; NX],
+            constant: 0.0,
+            cx: [[[0.0; NX]; NC]; N],
+            cu: [[[0.0; NU]; NC]; N],
+            bounds: [[free; NC]; N],
+            soft: [[(0.0, 0.0); NC]; N],
+            cxn: [[0.0; NX]; NC],
+            bounds_n: [free; NC],
+            soft_n: [(0.0, 0.0); NC],
+        }
+    }
+
+    /// All-zero data with every row inactive, built directly on the heap (the data of a long
+    /// horizon does not fit a thread's stack comfortably).
+    pub fn boxed() -> Box<Self> {
+        // SAFETY: every field is an array (or tuple, or array of tuples) of `f64`, for which
+        // the all-zero bit pattern is a valid value (0.0).
+        let mut b = unsafe { Box::<Self>::new_zeroed().assume_init() };
+        let free = (f64::NEG_INFINITY, f64::INFINITY);
+        b.bounds = [[free; NC]; N];
+        b.bounds_n = [free; NC];
+        b
+    }
+
+    /// The states x_1 … x_N that the inputs `u` give (x_0 from the data).
+    pub fn simulate(&self, u: &[[f64; NU]; N], x: &mut [[f64; NX]; N]) {
+        let mut prev = self.x0;
+        for k in 0..N {
+            let mut next = self.c[k];
+            for i in 0..NX {
+                let mut v = 0.0;
+                for j in 0..NX {
+                    v += self.a[k][i][j] * prev[j];
+                }
+                for j in 0..NU {
+                    v += self.b[k][i][j] * u[k][j];
+                }
+                next[i] += v;
+            }
+            x[k] = next;
+            prev = next;
+        }
+    }
+
+    /// The quadratic part of the objective at inputs `u` and states `x` (x_1 … x_N), without
+    /// the slack penalties.
+    pub fn cost(&self, u: &[[f64; NU]; N], x: &[[f64; NX]; N]) -> f64 {
+        let mut f = self.constant;
+        for k in 0..N {
+            let xk = if k == 0 { &self.x0 } else { &x[k - 1] };
+            let uk = &u[k];
+            for i in 0..NX {
+                let mut qx = 0.0;
+                for j in 0..NX {
+                    qx += self.qxx[k][i][j] * xk[j];
+                }
+                f += xk[i] * (0.5 * qx + self.qx[k][i]);
+            }
+            for i in 0..NU {
+                let mut v = 0.0;
+                for j in 0..NX {
+                    v += self.qux[k][i][j] * xk[j];
+                }
+                for j in 0..NU {
+                    v += 0.5 * self.quu[k][i][j] * uk[j];
+                }
+                f += uk[i] * (v + self.qu[k][i]);
+            }
+        }
+        let xn = &x[N - 1];
+        for i in 0..NX {
+            let mut qx = 0.0;
+            for j in 0..NX {
+                qx += self.qnn[i][j] * xn[j];
+            }
+            f += xn[i] * (0.5 * qx + self.qn[i]);
+        }
+        f
+    }
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> Default
+    for StageQp<NX, NU, NC, N>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The condensed gradient of Σ gx_kᵀx_k + gu_kᵀu_k + gnᵀx_N with respect to the inputs.
+pub(crate) fn adjoint<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+    gx: &[[f64; NX]; N],
+    gu: &[[f64; NU]; N],
+    gn: &[f64; NX],
+    out: &mut [[f64; NU]; N],
+) {
+    let mut lam = *gn;
+    for k in (0..N).rev() {
+        for i in 0..NU {
+            let mut v = gu[k][i];
+            for l in 0..NX {
+                v += qp.b[k][l][i] * lam[l];
+            }
+            out[k][i] = v;
+        }
+        if k > 0 {
+            let mut next = gx[k];
+            for i in 0..NX {
+                for l in 0..NX {
+                    next[i] += qp.a[k][l][i] * lam[l];
+                }
+            }
+            lam = next;
+        }
+    }
+}
+
+pub(crate) fn max_abs_gradient<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+>(
+    qp: &StageQp<NX, NU, NC, N>,
+) -> f64 {
+    qp.qx
+        .iter()
+        .flatten()
+        .chain(qp.qu.iter().flatten())
+        .chain(qp.qn.iter())
+        .fold(0.0f64, |a, v| a.max(v.abs()))
+}

@@ -1,0 +1,111 @@
+//! The starting point of a solve: the sides with a finite bound collected, their slacks and
+//! multipliers set cold or from the last solve's multipliers (warm start).
+
+use super::data::StageQp;
+use super::ipm::Ipm;
+use super::iterate::Side;
+use super::kernels::larger;
+
+/// Slot of side (stage k, row r, lower/upper) in per-slot arrays of length 2·NC·(N + 1).
+#[inline(always)]
+pub(crate) fn slot<const NC: usize>(k: usize, r: usize, sign: f64) -> usize {
+    (k * NC + r) * 2 + usize::from(sign > 0.0)
+}
+
+/// Floor of the warm-started multipliers and slacks of hard sides.
+pub(crate) const WARM_FLOOR: f64 = 1e-1;
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> Ipm<NX, NU, NC, N, NZ, MS>
+{
+    /// Starts the next solve's hard sides from the multipliers of the last solve, shifted by
+    /// `shift` stages (1 for a real-time iteration on a shifted trajectory); `None` for a cold
+    /// start.
+    pub fn warm_start_duals(&mut self, shift: Option<usize>) {
+        self.warm_duals = shift.is_some();
+        self.warm_shift = shift.unwrap_or(0);
+    }
+
+    /// Keeps the multipliers of the solve just finished for a warm start.
+    pub(crate) fn remember_duals(&mut self) {
+        self.prev_lambda = [0.0; MS];
+        for i in 0..self.count {
+            let s = self.sides[i];
+            self.prev_lambda[slot::<NC>(s.k, s.r, s.sign)] = s.lambda;
+        }
+    }
+
+    /// Collects the sides with a finite bound (leaving out rows of stage 0 that do not involve
+    /// u_0) and initialises slacks and multipliers from `u` (the warm start, or zero).
+    pub(crate) fn initialise(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        qp.simulate(&self.u, &mut self.x);
+        self.count = 0;
+        for k in 0..=N {
+            for r in 0..NC {
+                let ((lo, hi), (l1, l2)) = if k < N {
+                    (qp.bounds[k][r], qp.soft[k][r])
+                } else {
+                    (qp.bounds_n[r], qp.soft_n[r])
+                };
+                if k == 0 && qp.cu[0][r].iter().all(|c| *c == 0.0) {
+                    continue;
+                }
+                if !lo.is_finite() && !hi.is_finite() {
+                    continue;
+                }
+                let v = Self::row_at(qp, k, r, &qp.x0, &self.x, &self.u);
+                let unit = Self::unit_of(qp, k, r);
+                for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
+                    if !bound.is_finite() || self.count == MS {
+                        continue;
+                    }
+                    let g = sign * (v - bound);
+                    let soft = l1 > 0.0 || l2 > 0.0;
+                    let mut s = Side {
+                        k,
+                        r,
+                        unit,
+                        sign,
+                        bound,
+                        l1,
+                        l2,
+                        soft,
+                        lambda: 1.0,
+                        ..Side::default()
+                    };
+                    if soft {
+                        // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so
+                        // r_s = 0), split so that both complementarity products are equal.
+                        s.s = g.max(0.0) + 1.0;
+                        s.t = s.s - g;
+                        s.t2 = s.s;
+                        let price = (l1 + 2.0 * l2 * s.s).max(2.0);
+                        s.lambda = price * s.t2 / (s.t + s.t2);
+                        s.lambda2 = price * s.t / (s.t + s.t2);
+                    } else if self.warm_duals {
+                        // The previous QP's multiplier (shifted by `warm_shift` stages), with
+                        // both it and the slack kept away from zero.
+                        let from = k + self.warm_shift;
+                        let prev = if from <= N {
+                            self.prev_lambda[slot::<NC>(from, r, sign)]
+                        } else {
+                            0.0
+                        };
+                        s.lambda = larger(prev, WARM_FLOOR);
+                        s.t = larger(-g, WARM_FLOOR);
+                    } else {
+                        s.t = (-g).max(1.0);
+                    }
+                    self.sides[self.count] = s;
+                    self.count += 1;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,244 @@
+//! The interior-point method: its workspace and the Mehrotra predictor–corrector iteration.
+
+use super::data::{StageQp, max_abs_gradient};
+use super::iterate::Side;
+use super::kernels::{cholesky, larger, nonzero_range};
+use super::settings::QpSettings;
+use super::status::QpStatus;
+use super::step::{MAX_STEP_FRACTION, STEP_FRACTION};
+
+/// Workspace and iterate of the interior-point method, allocated once. `NZ` must equal `N · NU`
+/// and `MS` (the capacity for inequality sides) `2 · NC · (N + 1)`.
+#[derive(Clone)]
+pub struct Ipm<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> {
+    /// Inputs (the primal iterate).
+    pub u: [[f64; NU]; N],
+    /// States x_1 … x_N of the iterate.
+    pub x: [[f64; NX]; N],
+    pub(crate) sides: [Side; MS],
+    pub(crate) count: usize,
+    /// Condensed normal matrix, then its Cholesky factor (lower triangle).
+    pub(crate) h: [[f64; NZ]; NZ],
+    pub(crate) hdiag: [f64; NZ],
+    pub(crate) refine: bool,
+    pub(crate) riccati: bool,
+    pub(crate) reg: f64,
+    pub(crate) dmax: f64,
+    pub(crate) scratch: [[f64; NU]; N],
+    pub(crate) rd: [[f64; NU]; N],
+    pub(crate) rhs: [[f64; NU]; N],
+    pub(crate) du: [[f64; NU]; N],
+    pub(crate) dx: [[f64; NX]; N],
+    pub(crate) wxx: [[[f64; NX]; NX]; N],
+    pub(crate) wux: [[[f64; NX]; NU]; N],
+    pub(crate) wuu: [[[f64; NU]; NU]; N],
+    pub(crate) wnn: [[f64; NX]; NX],
+    pub(crate) p: [[[f64; NX]; NX]; N],
+    pub(crate) at: [[[f64; NX]; NX]; N],
+    pub(crate) bt: [[[f64; NX]; NU]; N],
+    /// The index range holding the nonzeros of each row of Aᵀ and Bᵀ (the columns of A and B):
+    /// the dot products of the Riccati recursion run over it only, which skips the zero blocks
+    /// of decoupled models (a drone's inputs never move the boat).
+    pub(crate) at_range: [[(usize, usize); NX]; N],
+    pub(crate) bt_range: [[(usize, usize); NU]; N],
+    pub(crate) gx: [[f64; NX]; N],
+    pub(crate) gu: [[f64; NU]; N],
+    pub(crate) gn: [f64; NX],
+    /// Riccati recursion: Cholesky factor of R̃_k = R_k + B_kᵀP_{k+1}B_k, and the feedback K_k.
+    pub(crate) ric_l: [[[f64; NU]; NU]; N],
+    pub(crate) ric_k: [[[f64; NX]; NU]; N],
+    /// Multipliers of the last solve by slot (stage, row, side), for a warm start.
+    pub(crate) prev_lambda: [f64; MS],
+    /// Whether the next solve starts its hard sides from `prev_lambda`.
+    pub(crate) warm_duals: bool,
+    /// Stages the previous solution is shifted by.
+    pub(crate) warm_shift: usize,
+    /// Iterations used by the last solve.
+    pub iterations: usize,
+}
+
+/// The average complementarity t·λ must fall below this fraction of the tolerance: a row that
+/// is only weakly active (both t and λ small) makes the solution's error grow like √μ, so μ is
+/// driven further than the residuals for the solution to be accurate to about the tolerance.
+pub(crate) const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> Ipm<NX, NU, NC, N, NZ, MS>
+{
+    const SIZES_AGREE: () = assert!(
+        NZ == N * NU && MS == 2 * NC * (N + 1),
+        "NZ must equal N * NU and MS 2 * NC * (N + 1)"
+    );
+
+    /// A zero workspace built directly on the heap.
+    pub fn boxed() -> Box<Self> {
+        let () = Self::SIZES_AGREE;
+        // SAFETY: every field is an array of `f64`, of `(usize, usize)`, of `Side` (a struct of
+        // `f64`, `usize` and `bool`), a `bool` or a `usize`; the all-zero bit pattern is valid
+        // for each.
+        unsafe { Box::<Self>::new_zeroed().assume_init() }
+    }
+
+    /// Solves `qp` from the inputs in `self.u` (the caller's warm start, or zero).
+    pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
+        self.initialise(qp);
+        for k in 0..N {
+            for i in 0..NX {
+                for j in 0..NX {
+                    self.at[k][j][i] = qp.a[k][i][j];
+                }
+                for j in 0..NU {
+                    self.bt[k][j][i] = qp.b[k][i][j];
+                }
+            }
+            for j in 0..NX {
+                self.at_range[k][j] = nonzero_range(&self.at[k][j]);
+            }
+            for j in 0..NU {
+                self.bt_range[k][j] = nonzero_range(&self.bt[k][j]);
+            }
+        }
+        let tol = settings.tolerance;
+        let gradient_scale = 1.0 + max_abs_gradient(qp);
+        // Largest row coefficient, for the scale of the multipliers' part of the dual residual.
+        let mut coefficient_scale = 0.0f64;
+        for s in self.active() {
+            let c = if s.k == N {
+                qp.cxn[s.r].iter().fold(0.0f64, |a, v| larger(a, v.abs()))
+            } else {
+                qp.cx[s.k][s.r]
+                    .iter()
+                    .chain(&qp.cu[s.k][s.r])
+                    .fold(0.0f64, |a, v| larger(a, v.abs()))
+            };
+            coefficient_scale = larger(coefficient_scale, c);
+        }
+        let mut status = QpStatus::MaxIterations;
+        self.iterations = 0;
+        for it in 0..settings.max_iterations {
+            // Residuals at the iterate.
+            qp.simulate(&self.u, &mut self.x);
+            let (rp_max, mu, m_total) = self.side_residuals(qp);
+            self.dual_residual(qp);
+            // The dual residual ∇f + Gᵀλ is measured against the size of its terms.
+            let lambda_max = self
+                .active()
+                .iter()
+                .fold(0.0f64, |a, s| larger(a, s.lambda));
+            let scale_d = gradient_scale + lambda_max * coefficient_scale;
+            let rd_max = self
+                .rd
+                .iter()
+                .flatten()
+                .fold(0.0f64, |a, v| larger(a, v.abs()));
+            // Sums propagate NaN, where maxima would skip it.
+            let rd_sum: f64 = self.rd.iter().flatten().map(|v| v.abs()).sum();
+            let x_sum: f64 = self.x.iter().flatten().chain(self.u.iter().flatten()).sum();
+            if !(rp_max.is_finite() && rd_sum.is_finite() && x_sum.is_finite() && mu.is_finite()) {
+                status = QpStatus::NumericalFailure;
+                break;
+            }
+            let gap = mu * m_total as f64;
+            if rp_max <= tol
+                && rd_max <= tol * scale_d
+                && mu <= COMPLEMENTARITY_FACTOR * tol
+                && gap <= tol * (1.0 + self.objective(qp).abs())
+            {
+                status = QpStatus::Solved;
+                self.iterations = it;
+                break;
+            }
+            if self.primal_infeasible(qp) {
+                status = QpStatus::PrimalInfeasible;
+                self.iterations = it;
+                break;
+            }
+            if self.u.iter().flatten().any(|v| v.abs() > 1e12) {
+                status = QpStatus::DualInfeasible;
+                self.iterations = it;
+                break;
+            }
+            // Newton system factorisation (shared by predictor and corrector).
+            self.weights(qp);
+            self.riccati = settings.riccati;
+            self.reg = settings.regularisation;
+            let factored = if settings.riccati {
+                self.riccati_factor(settings.regularisation)
+                    .then_some(false)
+            } else {
+                self.normal_matrix(settings.regularisation);
+                cholesky(&mut self.h, &mut self.hdiag)
+            };
+            match factored {
+                Some(floored) => self.refine = floored,
+                None => {
+                    // The iterate is untouched: if it already meets the tolerance with the
+                    // plain complementarity test (μ ≤ tol), it is the answer.
+                    let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
+                    status = if acceptable {
+                        QpStatus::Solved
+                    } else {
+                        QpStatus::NumericalFailure
+                    };
+                    self.iterations = it;
+                    break;
+                }
+            }
+            // Predictor (affine scaling).
+            self.direction(qp, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
+            let alpha_aff = self.step_length();
+            let mu_aff = if m_total > 0 {
+                self.mu_after(alpha_aff) / m_total as f64
+            } else {
+                0.0
+            };
+            let sigma = if mu > 0.0 {
+                (mu_aff / mu).powi(3).min(1.0)
+            } else {
+                0.0
+            };
+            let target = sigma * mu;
+            // Corrector, with the second-order term of the affine step.
+            self.direction(
+                qp,
+                |s| s.lambda * s.t + s.dl * s.dt - target,
+                |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
+            );
+            // Fraction to the boundary: 0.995 far from the solution, closer to 1 as μ falls, so
+            // that the last iterations converge as fast as the predictor allows.
+            let fraction = larger(STEP_FRACTION, (1.0 - mu).min(MAX_STEP_FRACTION));
+            let alpha = (fraction * self.step_length_unbounded()).min(1.0);
+            if !alpha.is_finite() || self.du.iter().flatten().any(|v| !v.is_finite()) {
+                // A direction the factorisation could not resolve: keep the iterate, and
+                // accept it if it meets the tolerance with the plain complementarity test.
+                let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
+                status = if acceptable {
+                    QpStatus::Solved
+                } else {
+                    QpStatus::NumericalFailure
+                };
+                self.iterations = it;
+                break;
+            }
+            self.take_step(alpha);
+            self.iterations = it + 1;
+        }
+        qp.simulate(&self.u, &mut self.x);
+        self.remember_duals();
+        self.warm_duals = false;
+        status
+    }
+}

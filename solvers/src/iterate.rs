@@ -1,0 +1,85 @@
+//! The iterate of the inequality rows (one `Side` per finite bound: slack, multiplier, soft
+//! violation and their steps) and what is read off the iterate: objective and violations.
+
+use super::data::StageQp;
+use super::ipm::Ipm;
+
+/// One inequality side `σ·(row − bound) ≤ s` (s = 0 for a hard row) in the interior-point
+/// method: where it is, its data, its slack t ≥ 0 and multiplier λ ≥ 0, for soft rows the
+/// violation s ≥ 0 with its own slack t₂ and multiplier λ₂, and the Newton quantities. Only
+/// sides with a finite bound are stored, contiguously, so each pass touches only those.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Side {
+    /// Stage (N for the terminal rows) and row.
+    pub(crate) k: usize,
+    pub(crate) r: usize,
+    /// For a simple bound (one coefficient, equal to 1): the index of its variable in the
+    /// stage's (x_k, u_k); `GENERAL` for any other row.
+    pub(crate) unit: usize,
+    /// −1 for a lower bound, +1 for an upper bound.
+    pub(crate) sign: f64,
+    /// The bound.
+    pub(crate) bound: f64,
+    /// Slack weights (both zero for a hard side).
+    pub(crate) l1: f64,
+    pub(crate) l2: f64,
+    pub(crate) soft: bool,
+    pub(crate) t: f64,
+    pub(crate) lambda: f64,
+    pub(crate) s: f64,
+    pub(crate) t2: f64,
+    pub(crate) lambda2: f64,
+    pub(crate) rp: f64,
+    pub(crate) rp2: f64,
+    pub(crate) rs: f64,
+    pub(crate) d: f64,
+    pub(crate) d2: f64,
+    pub(crate) m: f64,
+    pub(crate) d_eff: f64,
+    pub(crate) dt: f64,
+    pub(crate) dl: f64,
+    pub(crate) ds: f64,
+    pub(crate) dt2: f64,
+    pub(crate) dl2: f64,
+}
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> Ipm<NX, NU, NC, N, NZ, MS>
+{
+    /// The active sides.
+    pub(crate) fn active(&self) -> &[Side] {
+        &self.sides[..self.count]
+    }
+
+    /// The objective at the iterate: the quadratic part plus the penalties l1·s + l2·s² of the
+    /// soft rows' violations s = max(0, lo − row, row − hi) at the iterate's inputs and states.
+    pub fn objective(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
+        let mut f = qp.cost(&self.u, &self.x);
+        for s in self.active().iter().filter(|s| s.soft) {
+            let v = Self::row_at(qp, s.k, s.r, &qp.x0, &self.x, &self.u);
+            let g = (s.sign * (v - s.bound)).max(0.0);
+            f += s.l1 * g + s.l2 * g * g;
+        }
+        f
+    }
+
+    /// The slack s (soft-constraint violation) of each side ([lower, upper]) of row `r` at stage
+    /// `k` (`k == N` for the terminal rows); zero for hard or absent sides.
+    pub fn violation(&self, k: usize, r: usize) -> [f64; 2] {
+        let mut out = [0.0; 2];
+        for s in self
+            .active()
+            .iter()
+            .filter(|s| s.k == k && s.r == r && s.soft)
+        {
+            out[usize::from(s.sign > 0.0)] = s.s;
+        }
+        out
+    }
+}

@@ -1,0 +1,117 @@
+//! Dense kernels on fixed-size rows and matrices: dot products, the Cholesky factorisation and
+//! its solve.
+
+/// The larger of two numbers, without `f64::max`'s NaN handling (NaN residuals are caught
+/// separately, by the finiteness test of the iteration).
+#[inline(always)]
+pub(crate) fn larger(a: f64, b: f64) -> f64 {
+    if b > a { b } else { a }
+}
+
+/// In-place Cholesky factorisation into the lower triangle; the strict upper triangle keeps the
+/// matrix and `diag` receives its diagonal, for iterative refinement. A pivot that rounding has
+/// pushed below a small floor (relative to its own diagonal entry: all its digits cancelled) is
+/// raised to the floor (dynamic regularisation); false if the matrix is not finite.
+pub(crate) fn cholesky<const NZ: usize>(
+    h: &mut [[f64; NZ]; NZ],
+    diag: &mut [f64; NZ],
+) -> Option<bool> {
+    let mut floored = false;
+    for j in 0..NZ {
+        diag[j] = h[j][j];
+    }
+    for j in 0..NZ {
+        let floor = PIVOT_FLOOR * diag[j].abs().max(f64::MIN_POSITIVE);
+        let row_j = &mut h[j];
+        let d = row_j[j] - dot_slices(&row_j[..j], &row_j[..j]);
+        if !d.is_finite() {
+            return None;
+        }
+        floored |= d < floor;
+        let d = d.max(floor).sqrt();
+        row_j[j] = d;
+        let inv = 1.0 / d;
+        let (upper, lower) = h.split_at_mut(j + 1);
+        let lj = &upper[j][..j];
+        for row_i in lower.iter_mut() {
+            let v = row_i[j] - dot_slices(&row_i[..j], lj);
+            row_i[j] = v * inv;
+        }
+    }
+    Some(floored)
+}
+
+/// Relative floor of the pivots of the Cholesky factorisation.
+pub(crate) const PIVOT_FLOOR: f64 = 1e-14;
+
+/// Solves L Lᵀ z = b in place (`z` holds b, then z) for the factor in the lower triangle of
+/// `l`: forward by dot products along the rows of L, backward by updates along them (both
+/// contiguous).
+pub(crate) fn cholesky_solve<const M: usize>(l: &[[f64; M]; M], z: &mut [f64]) {
+    for i in 0..M {
+        let v = z[i] - dot_slices(&l[i][..i], &z[..i]);
+        z[i] = v / l[i][i];
+    }
+    for i in (0..M).rev() {
+        let xi = z[i] / l[i][i];
+        z[i] = xi;
+        for (zk, lik) in z[..i].iter_mut().zip(&l[i][..i]) {
+            *zk -= lik * xi;
+        }
+    }
+}
+
+/// The dot product of two rows over the index range `(lo, hi)` only (where `a` is nonzero).
+#[inline(always)]
+pub(crate) fn dot_in<const M: usize>(a: &[f64; M], b: &[f64; M], (lo, hi): (usize, usize)) -> f64 {
+    if M < 8 {
+        return dot(a, b);
+    }
+    dot_slices(&a[lo..hi], &b[lo..hi])
+}
+
+/// The smallest index range holding every nonzero of `a` ((0, 0) if there is none).
+pub(crate) fn nonzero_range<const M: usize>(a: &[f64; M]) -> (usize, usize) {
+    let lo = a.iter().position(|v| *v != 0.0);
+    let hi = a.iter().rposition(|v| *v != 0.0);
+    match (lo, hi) {
+        (Some(lo), Some(hi)) => (lo, hi + 1),
+        _ => (0, 0),
+    }
+}
+
+/// The dot product of two rows, with four independent accumulators so that the additions
+/// pipeline (and vectorise) instead of waiting on one another.
+#[inline(always)]
+pub(crate) fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
+    if M < 8 {
+        // Short rows: a plain loop the compiler unrolls completely.
+        let mut s = 0.0;
+        for i in 0..M {
+            s += a[i] * b[i];
+        }
+        return s;
+    }
+    dot_slices(a, b)
+}
+
+/// The dot product of two slices of equal length (see [`dot`]).
+#[inline(always)]
+pub(crate) fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        s += x * y;
+    }
+    s
+}

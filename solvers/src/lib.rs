@@ -1,0 +1,58 @@
+//! The problem-independent solver code of mpcgen: the stage-wise quadratic program every
+//! generated solver forms, and its primal-dual interior-point solver.
+//!
+//! The QP, in the inputs `u_0 … u_{N-1}` only (the states are eliminated — condensed — by the
+//! dynamics `x_{k+1} = A_k x_k + B_k u_k + c_k`, `x_0` given):
+//!
+//! ```text
+//! minimise  Σ_k ½ x_kᵀQ_k x_k + u_kᵀS_k x_k + ½ u_kᵀR_k u_k + q_kᵀx_k + r_kᵀu_k
+//!           + ½ x_NᵀQ_N x_N + q_Nᵀx_N + Σ_rows (l1·s + l2·s²)
+//! subject to lo − s_lo ≤ Cx x_k + Cu u_k ≤ hi + s_hi  for every row of every stage,
+//!            s ≥ 0 (soft rows only; hard rows have no slack)
+//! ```
+//!
+//! The solver is a primal-dual interior-point method with Mehrotra's predictor–corrector. Every
+//! inequality row touches one stage, so the Newton system never forms the condensed constraint
+//! matrix: the barrier weights are added to the stage Hessians, and the Newton system is solved
+//! either by a Riccati recursion over the stages or through the condensed normal matrix, built by
+//! a backward recursion over the dynamics (`P_k = W_k + A_kᵀP_{k+1}A_k`) and factorised by a
+//! dense Cholesky. The slacks of soft rows are eliminated analytically row by row. Sizes are
+//! const generics, fixed when the generated crate instantiates them; only the constructors
+//! (`boxed`) and the JSON dump allocate, never a solve.
+//!
+//! One concept per module: the problem data ([`data`]), the settings and the status, the
+//! iterate of the inequality rows ([`iterate`]) and its starting point ([`initialise`]), the
+//! rows ([`rows`]), the residuals ([`residuals`]), the Newton system ([`newton`], solved by
+//! [`riccati`] or [`condensed`]), the step ([`step`]), the method's loop ([`ipm`]) and the dense
+//! kernels ([`kernels`]).
+//!
+//! This code is written, linted, tested and benchmarked once, here, and `mpcgen generate` embeds
+//! every file of this crate's `src/` byte for byte (after a generated-file header) in each
+//! generated crate, as its module `solvers`: this file becomes `src/solvers.rs`, the others
+//! `src/solvers/*.rs`. A generated crate therefore depends on nothing of mpcgen. For the same
+//! text to compile in both places, the modules name one another relatively (`super::…`), never
+//! through `crate::`, and this file holds nothing that only a crate root may hold.
+#![allow(clippy::too_many_arguments)]
+// The numerical kernels index several fixed-size arrays in lockstep.
+#![allow(clippy::needless_range_loop)]
+
+pub mod condensed;
+pub mod data;
+pub mod initialise;
+pub mod ipm;
+pub mod iterate;
+pub mod kernels;
+pub mod newton;
+pub mod qp_json;
+pub mod residuals;
+pub mod riccati;
+pub mod rows;
+pub mod settings;
+pub mod status;
+pub mod step;
+pub mod support;
+
+pub use data::StageQp;
+pub use ipm::Ipm;
+pub use settings::QpSettings;
+pub use status::QpStatus;

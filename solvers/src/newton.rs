@@ -1,0 +1,241 @@
+//! The Newton system of an interior-point iteration: stage weights with the barrier terms, the
+//! direction for given complementarity targets (by the Riccati recursion or the condensed normal
+//! matrix), and each side's step recovered from the input step.
+
+use super::condensed::solve_refined;
+use super::data::{StageQp, adjoint};
+use super::ipm::Ipm;
+use super::iterate::Side;
+use super::kernels::{dot, larger};
+use super::rows::GENERAL;
+
+/// Barrier weight above which the Riccati solves are refined.
+pub(crate) const REFINE_ABOVE_WEIGHT: f64 = 1e10;
+
+/// Steps of iterative refinement after each solve with a factor whose pivots were raised.
+pub(crate) const REFINEMENT_STEPS: usize = 2;
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> Ipm<NX, NU, NC, N, NZ, MS>
+{
+    /// Stage weights W_k: the cost Hessians plus the barrier weights of the rows.
+    pub(crate) fn weights(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.dmax = 0.0;
+        self.wxx = qp.qxx;
+        self.wux = qp.qux;
+        self.wuu = qp.quu;
+        self.wnn = qp.qnn;
+        for i in 0..self.count {
+            let s = &mut self.sides[i];
+            s.d = s.lambda / s.t;
+            if s.soft {
+                s.d2 = s.lambda2 / s.t2;
+                s.m = 2.0 * s.l2 + s.d + s.d2;
+                s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
+            } else {
+                s.d_eff = s.d;
+            }
+            let (k, r, d) = (s.k, s.r, s.d_eff);
+            self.dmax = larger(self.dmax, d);
+            match s.unit {
+                GENERAL => {}
+                i if i < NX && k == N => {
+                    self.wnn[i][i] += d;
+                    continue;
+                }
+                i if i < NX => {
+                    self.wxx[k][i][i] += d;
+                    continue;
+                }
+                i => {
+                    self.wuu[k][i - NX][i - NX] += d;
+                    continue;
+                }
+            }
+            if k == N {
+                let cx = &qp.cxn[r];
+                for a in 0..NX {
+                    if cx[a] == 0.0 {
+                        continue;
+                    }
+                    for b in 0..NX {
+                        self.wnn[a][b] += d * cx[a] * cx[b];
+                    }
+                }
+                continue;
+            }
+            let (cx, cu) = (&qp.cx[k][r], &qp.cu[k][r]);
+            for a in 0..NX {
+                if cx[a] == 0.0 {
+                    continue;
+                }
+                for b in 0..NX {
+                    self.wxx[k][a][b] += d * cx[a] * cx[b];
+                }
+            }
+            for a in 0..NU {
+                if cu[a] == 0.0 {
+                    continue;
+                }
+                for b in 0..NX {
+                    self.wux[k][a][b] += d * cu[a] * cx[b];
+                }
+                for b in 0..NU {
+                    self.wuu[k][a][b] += d * cu[a] * cu[b];
+                }
+            }
+        }
+    }
+
+    /// Computes the Newton direction for the complementarity residuals `rc` (rows) and `rc2`
+    /// (soft slacks): t·λ for the affine predictor, t·λ + Δt·Δλ − σμ for the corrector.
+    pub(crate) fn direction(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        rc: impl Fn(&Side) -> f64,
+        rc2: impl Fn(&Side) -> f64,
+    ) {
+        let mut gx = [[0.0; NX]; N];
+        let mut gu = [[0.0; NU]; N];
+        let mut gn = [0.0; NX];
+        for i in 0..self.count {
+            let s = &mut self.sides[i];
+            let (c1, c2) = (rc(s), rc2(s));
+            let e = rhs_eff(s, c1, c2);
+            let w = s.sign * e;
+            let s = *s;
+            Self::add_side(qp, &s, w, &mut gx, &mut gu, &mut gn);
+        }
+        if self.riccati {
+            // The stage-wise linear terms whose condensed gradient is r_d + Gᵀ(σ·e).
+            for k in 0..N {
+                for j in 0..NX {
+                    gx[k][j] += self.gx[k][j];
+                }
+                for j in 0..NU {
+                    gu[k][j] += self.gu[k][j];
+                }
+            }
+            for j in 0..NX {
+                gn[j] += self.gn[j];
+            }
+            self.riccati_solve(qp, &gx, &gu, &gn);
+            if self.dmax <= REFINE_ABOVE_WEIGHT {
+                return self.recover_all(qp);
+            }
+            // One step of iterative refinement against the condensed system H·Δu = rhs (H
+            // applied stage by stage), once the barrier weights are so large that the
+            // recursion loses digits.
+            let mut cg = [[0.0; NU]; N];
+            adjoint(qp, &gx, &gu, &gn, &mut cg);
+            for k in 0..N {
+                for i in 0..NU {
+                    self.rhs[k][i] = -cg[k][i];
+                }
+            }
+            let hdu = self.hessian_times(qp, &self.du, self.reg);
+            let first = self.du;
+            let mut res_u = [[0.0; NU]; N];
+            for k in 0..N {
+                for i in 0..NU {
+                    res_u[k][i] = -(self.rhs[k][i] - hdu[k][i]);
+                }
+            }
+            self.riccati_solve(qp, &[[0.0; NX]; N], &res_u, &[0.0; NX]);
+            for k in 0..N {
+                for i in 0..NU {
+                    self.du[k][i] += first[k][i];
+                }
+            }
+        } else {
+            let mut cg = [[0.0; NU]; N];
+            adjoint(qp, &gx, &gu, &gn, &mut cg);
+            for k in 0..N {
+                for i in 0..NU {
+                    self.rhs[k][i] = -self.rd[k][i] - cg[k][i];
+                }
+            }
+            let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
+            solve_refined(
+                &self.h,
+                &self.hdiag,
+                &self.rhs,
+                &mut self.du,
+                &mut self.scratch,
+                steps,
+            );
+        }
+        self.recover_all(qp);
+    }
+
+    /// Δx by the linear part of the dynamics from `self.du`, then every side's step.
+    pub(crate) fn recover_all(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        let mut prev = [0.0; NX];
+        for k in 0..N {
+            let mut next = [0.0; NX];
+            for i in 0..NX {
+                next[i] = dot(&qp.a[k][i], &prev) + dot(&qp.b[k][i], &self.du[k]);
+            }
+            self.dx[k] = next;
+            prev = next;
+        }
+        let zero = [0.0; NX];
+        for i in 0..self.count {
+            let dv = Self::side_value(qp, &self.sides[i], &zero, &self.dx, &self.du);
+            let s = &mut self.sides[i];
+            let l = s.sign * dv;
+            recover(s, l);
+        }
+    }
+}
+
+/// The right-hand side term of a side for complementarity targets rc, rc2; stores e1, e2.
+///
+/// Written so that no term is a difference of large numbers when the barrier weight d = λ/t is
+/// large (an active row): d/m ≤ 1 and (m − d) = 2·l2 + d₂ are used instead of 1 − d/m.
+pub(crate) fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
+    let e1 = (s.lambda * s.rp - rc) / s.t;
+    if s.soft {
+        let e2 = (s.lambda2 * s.rp2 - rc2) / s.t2;
+        // Keep e1, e2 in the step fields until the recovery.
+        s.dl = e1;
+        s.dl2 = e2;
+        (e1 * (s.m - s.d) - s.d * (e2 - s.rs)) / s.m
+    } else {
+        s.dl = e1;
+        e1
+    }
+}
+
+/// Recovers the side's step from ℓΔu (the change of its row function g).
+pub(crate) fn recover(s: &mut Side, l: f64) {
+    let e1 = s.dl;
+    if s.soft {
+        let e2 = s.dl2;
+        // ℓ − Δs without cancellation: ((m − d)·ℓ − e1 − e2 + r_s) / m.
+        let l_minus_ds = ((s.m - s.d) * l - e1 - e2 + s.rs) / s.m;
+        s.ds = l - l_minus_ds;
+        s.dt = -s.rp - l_minus_ds;
+        s.dt2 = -s.rp2 + s.ds;
+        // The multiplier with the smaller barrier weight comes from its complementarity
+        // equation, the other from stationarity in s (2·l2·Δs − Δλ − Δλ₂ = −r_s), which keeps
+        // r_s exact however large the other weight grows.
+        let l2x2 = larger(s.m - s.d - s.d2, 0.0);
+        if s.d > s.d2 {
+            s.dl2 = -s.d2 * s.ds + e2;
+            s.dl = l2x2 * s.ds - s.dl2 + s.rs;
+        } else {
+            s.dl = s.d * l_minus_ds + e1;
+            s.dl2 = l2x2 * s.ds - s.dl + s.rs;
+        }
+    } else {
+        s.dt = -s.rp - l;
+        s.dl = s.d * l + e1;
+    }
+}

@@ -1,0 +1,109 @@
+//! The residuals at the iterate (primal, complementarity, dual by the adjoint recursion) and
+//! the certificate of primal infeasibility.
+
+use super::data::{StageQp, adjoint};
+use super::ipm::Ipm;
+use super::kernels::{dot, larger};
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> Ipm<NX, NU, NC, N, NZ, MS>
+{
+    /// Residuals of every side; returns (max |r_p|, μ, number of complementarity pairs).
+    pub(crate) fn side_residuals(&mut self, qp: &StageQp<NX, NU, NC, N>) -> (f64, f64, usize) {
+        let mut rp_max = 0.0f64;
+        let mut gap = 0.0;
+        let mut m = 0;
+        for i in 0..self.count {
+            let v = Self::side_value(qp, &self.sides[i], &qp.x0, &self.x, &self.u);
+            let s = &mut self.sides[i];
+            let g = s.sign * (v - s.bound);
+            if s.soft {
+                s.rp = g - s.s + s.t;
+                s.rp2 = -s.s + s.t2;
+                s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
+                rp_max = larger(larger(rp_max, s.rp.abs()), larger(s.rp2.abs(), s.rs.abs()));
+                gap += s.t * s.lambda + s.t2 * s.lambda2;
+                m += 2;
+            } else {
+                s.rp = g + s.t;
+                rp_max = larger(rp_max, s.rp.abs());
+                gap += s.t * s.lambda;
+                m += 1;
+            }
+        }
+        let mu = if m > 0 { gap / m as f64 } else { 0.0 };
+        (rp_max, mu, m)
+    }
+
+    /// The dual residual ∇f + Gᵀλ in the inputs, by the adjoint recursion.
+    pub(crate) fn dual_residual(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        for k in 0..N {
+            let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
+            let uk = self.u[k];
+            for i in 0..NX {
+                let mut v = qp.qx[k][i] + dot(&qp.qxx[k][i], &xk);
+                for j in 0..NU {
+                    v += qp.qux[k][j][i] * uk[j];
+                }
+                self.gx[k][i] = v;
+            }
+            for i in 0..NU {
+                self.gu[k][i] = qp.qu[k][i] + dot(&qp.qux[k][i], &xk) + dot(&qp.quu[k][i], &uk);
+            }
+        }
+        let xn = self.x[N - 1];
+        for i in 0..NX {
+            self.gn[i] = qp.qn[i] + dot(&qp.qnn[i], &xn);
+        }
+        for i in 0..self.count {
+            let s = self.sides[i];
+            Self::add_side(
+                qp,
+                &s,
+                s.sign * s.lambda,
+                &mut self.gx,
+                &mut self.gu,
+                &mut self.gn,
+            );
+        }
+        let (gx, gu, gn) = (self.gx, self.gu, self.gn);
+        adjoint(qp, &gx, &gu, &gn, &mut self.rd);
+    }
+
+    /// Whether the hard rows' multipliers form a Farkas certificate: y ≥ 0 with Gᵀy = 0 in the
+    /// inputs and hᵀy < 0.
+    pub(crate) fn primal_infeasible(&mut self, qp: &StageQp<NX, NU, NC, N>) -> bool {
+        let ymax = self
+            .active()
+            .iter()
+            .filter(|s| !s.soft)
+            .fold(0.0f64, |a, s| larger(a, s.lambda));
+        if ymax < 1e6 {
+            return false;
+        }
+        // Gᵀy by the adjoint of the rows alone, and hᵀy with the rows' values at u = 0.
+        let mut gx = [[0.0; NX]; N];
+        let mut gu = [[0.0; NU]; N];
+        let mut gn = [0.0; NX];
+        let mut free = [[0.0; NX]; N];
+        let zero_u = [[0.0; NU]; N];
+        qp.simulate(&zero_u, &mut free);
+        let mut hy = 0.0;
+        for s in self.active().iter().filter(|s| !s.soft) {
+            let y = s.lambda / ymax;
+            let v0 = Self::side_value(qp, s, &qp.x0, &free, &zero_u);
+            hy += y * (-s.sign * (v0 - s.bound));
+            Self::add_side(qp, s, s.sign * y, &mut gx, &mut gu, &mut gn);
+        }
+        let mut gy = [[0.0; NU]; N];
+        adjoint(qp, &gx, &gu, &gn, &mut gy);
+        let gmax = gy.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+        hy < -1e-6 && gmax <= 1e-6 * (-hy)
+    }
+}
