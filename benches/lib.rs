@@ -82,3 +82,41 @@ pub fn distribution(count: usize, mut f: impl FnMut(usize)) -> (f64, f64) {
     let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
     (at(0.5), at(0.99))
 }
+
+/// The largest difference between `ours` and `reference`, relative to the reference's scale
+/// (1 + its largest magnitude).
+pub fn relative_error(ours: &[f64], reference: &[f64]) -> f64 {
+    assert_eq!(
+        ours.len(),
+        reference.len(),
+        "trajectories of different lengths"
+    );
+    let scale = 1.0 + reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let diff = ours
+        .iter()
+        .zip(reference)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    diff / scale
+}
+
+/// Panics unless a timed solution agrees with Clarabel's as the generated crates' golden tests
+/// require: inputs and states to 1e-6 relative to their scale, and (where both are given) the
+/// objective to 1e-8 relative. So the timings are of solves that are right.
+pub fn assert_agrees(
+    what: &str,
+    (u, x, objective): (&[f64], &[f64], Option<f64>),
+    (ref_u, ref_x, ref_objective): (&[f64], &[f64], Option<f64>),
+) {
+    let (eu, ex) = (relative_error(u, ref_u), relative_error(x, ref_x));
+    assert!(
+        eu <= 1e-6 && ex <= 1e-6,
+        "{what}: inputs differ from Clarabel's by {eu:e}, states by {ex:e} (relative)"
+    );
+    if let (Some(f), Some(r)) = (objective, ref_objective) {
+        let d = (f - r).abs();
+        assert!(
+            d <= 1e-8 * (1.0 + r.abs()),
+            "{what}: objective {f} against Clarabel's {r} (difference {d:e})"
+        );
+    }
+}

@@ -3,11 +3,12 @@
 //! behind a boat cruising at 5 m/s, against Clarabel solving the same QP subproblem in its
 //! sparse form, at N = 10, 20, 40. The feedback is timed with the Riccati recursion (the spec's
 //! choice) and with the condensed normal matrix. Prints median and p99 over the closed-loop
-//! steps.
+//! steps. Before timing, every tenth step's feedback (both Newton paths) is checked against
+//! Clarabel's solution of the same subproblem.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
-use mpcgen_benches::distribution;
+use mpcgen_benches::{assert_agrees, distribution};
 
 macro_rules! horizontal {
     ($c:expr, $krate:ident) => {{
@@ -29,6 +30,32 @@ macro_rules! horizontal {
             states.push(x);
             let s = *solver.solve(&input).expect("the approach solves");
             x = h::step(&x, &s.u0, &input.online[0]);
+        }
+        // What is timed is checked: every tenth step of the same approach, both Newton paths,
+        // the feedback against Clarabel on the subproblem at the held trajectory.
+        for riccati in [true, false] {
+            let mut check = Solver::new();
+            check.settings_mut().riccati = riccati;
+            check.solve(&Input { x0: states[0], ..input }).ok();
+            for (i, x0) in states.iter().enumerate().skip(1) {
+                check.preparation(&input.online);
+                let (xs, us) = {
+                    let (x, u) = check.trajectory();
+                    (*x, *u)
+                };
+                let s = *check.feedback(x0).expect("the approach solves");
+                if i % 10 != 0 {
+                    continue;
+                }
+                let r = reference::subproblem(&xs, &us, &input.online, x0, h::LEVENBERG_MARQUARDT);
+                let what = format!("horizontal N={N}, step {i}, riccati {riccati}");
+                assert!(matches!(r.status, reference::ReferenceStatus::Solved), "{what}: Clarabel {:?}", r.status);
+                assert_agrees(
+                    &what,
+                    (s.u.as_flattened(), s.x.as_flattened(), None),
+                    (r.u.as_flattened(), r.x.as_flattened(), None),
+                );
+            }
         }
         // Timings along the same approach, from a fresh solver.
         let mut solver = Solver::new();

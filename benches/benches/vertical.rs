@@ -2,11 +2,12 @@
 //! Newton systems by the Riccati recursion, as the spec chooses, and by the condensed normal
 //! matrix with a dense Cholesky) against Clarabel on the sparse formulation, on the same
 //! landing-like instances, at N = 10, 20, 40, 80. Besides criterion's figures it prints the
-//! median and p99 over 200 instances of each.
+//! median and p99 over 200 instances of each. Before timing, a sample of the instances is solved
+//! by both Newton paths and checked against Clarabel.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
-use mpcgen_benches::{distribution, vertical_cases};
+use mpcgen_benches::{assert_agrees, distribution, vertical_cases};
 
 macro_rules! vertical {
     ($c:expr, $krate:ident) => {{
@@ -23,6 +24,27 @@ macro_rules! vertical {
                 input
             })
             .collect();
+        // What is timed is checked: every tenth instance, both Newton paths, against Clarabel.
+        for riccati in [true, false] {
+            let mut check = Solver::new();
+            check.settings_mut().riccati = riccati;
+            for (i, input) in inputs.iter().enumerate().step_by(10) {
+                let what = format!("vertical N={N}, instance {i}, riccati {riccati}");
+                let reference = reference::solve(input);
+                match (reference.status, check.solve(input)) {
+                    (reference::ReferenceStatus::Solved, Ok(s)) => assert_agrees(
+                        &what,
+                        (s.u.as_flattened(), s.x.as_flattened(), Some(s.objective)),
+                        (
+                            reference.u.as_flattened(),
+                            reference.x.as_flattened(),
+                            Some(reference.objective),
+                        ),
+                    ),
+                    (r, s) => panic!("{what}: Clarabel {r:?}, generated {:?}", s.map(|s| s.status)),
+                }
+            }
+        }
         let mut solver = Solver::new();
         let mut iterations = 0;
         let (cold_median, cold_p99) = distribution(inputs.len(), |i| {

@@ -42,7 +42,7 @@ pub(crate) fn cholesky<const NZ: usize>(
 }
 
 /// Relative floor of the pivots of the Cholesky factorisation.
-pub(crate) const PIVOT_FLOOR: f64 = 1e-14;
+const PIVOT_FLOOR: f64 = 1e-14;
 
 /// Solves L Lᵀ z = b in place (`z` holds b, then z) for the factor in the lower triangle of
 /// `l`: forward by dot products along the rows of L, backward by updates along them (both
@@ -97,7 +97,7 @@ pub(crate) fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
 
 /// The dot product of two slices of equal length (see [`dot`]).
 #[inline(always)]
-pub(crate) fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
+fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0; 4];

@@ -6,14 +6,15 @@ use super::condensed::solve_refined;
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
 use super::iterate::Side;
-use super::kernels::{dot, larger};
+use super::kernels::{cholesky, dot, larger, nonzero_range};
 use super::rows::GENERAL;
+use super::settings::QpSettings;
 
 /// Barrier weight above which the Riccati solves are refined.
-pub(crate) const REFINE_ABOVE_WEIGHT: f64 = 1e10;
+const REFINE_ABOVE_WEIGHT: f64 = 1e10;
 
 /// Steps of iterative refinement after each solve with a factor whose pivots were raised.
-pub(crate) const REFINEMENT_STEPS: usize = 2;
+const REFINEMENT_STEPS: usize = 2;
 
 impl<
     const NX: usize,
@@ -24,6 +25,51 @@ impl<
     const MS: usize,
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
+    /// Aᵀ and Bᵀ of every stage, and the index ranges of their rows' nonzeros, for the
+    /// contiguous dot products of both Newton solvers.
+    pub(crate) fn transpose_dynamics(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        for k in 0..N {
+            for i in 0..NX {
+                for j in 0..NX {
+                    self.at[k][j][i] = qp.a[k][i][j];
+                }
+                for j in 0..NU {
+                    self.bt[k][j][i] = qp.b[k][i][j];
+                }
+            }
+            for j in 0..NX {
+                self.at_range[k][j] = nonzero_range(&self.at[k][j]);
+            }
+            for j in 0..NU {
+                self.bt_range[k][j] = nonzero_range(&self.bt[k][j]);
+            }
+        }
+    }
+
+    /// Forms and factorises the Newton system at the iterate, shared by predictor and
+    /// corrector: the stage weights, then the Riccati recursion or the condensed normal matrix
+    /// and its Cholesky factor (whose raised pivots switch on iterative refinement). False if
+    /// the factorisation failed.
+    pub(crate) fn factor(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> bool {
+        self.weights(qp);
+        self.riccati = settings.riccati;
+        self.reg = settings.regularisation;
+        let factored = if settings.riccati {
+            self.riccati_factor(settings.regularisation)
+                .then_some(false)
+        } else {
+            self.normal_matrix(settings.regularisation);
+            cholesky(&mut self.h, &mut self.hdiag)
+        };
+        match factored {
+            Some(floored) => {
+                self.refine = floored;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// Stage weights W_k: the cost Hessians plus the barrier weights of the rows.
     pub(crate) fn weights(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.dmax = 0.0;
@@ -175,7 +221,7 @@ impl<
     }
 
     /// Δx by the linear part of the dynamics from `self.du`, then every side's step.
-    pub(crate) fn recover_all(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    fn recover_all(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         let mut prev = [0.0; NX];
         for k in 0..N {
             let mut next = [0.0; NX];
@@ -199,7 +245,7 @@ impl<
 ///
 /// Written so that no term is a difference of large numbers when the barrier weight d = λ/t is
 /// large (an active row): d/m ≤ 1 and (m − d) = 2·l2 + d₂ are used instead of 1 − d/m.
-pub(crate) fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
+fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
     let e1 = (s.lambda * s.rp - rc) / s.t;
     if s.soft {
         let e2 = (s.lambda2 * s.rp2 - rc2) / s.t2;
@@ -214,7 +260,7 @@ pub(crate) fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
 }
 
 /// Recovers the side's step from ℓΔu (the change of its row function g).
-pub(crate) fn recover(s: &mut Side, l: f64) {
+fn recover(s: &mut Side, l: f64) {
     let e1 = s.dl;
     if s.soft {
         let e2 = s.dl2;

@@ -49,6 +49,8 @@ pub fn check_problems(
     out
 }
 
+/// Checks one problem, concept by concept: its models, their stacked variables and the scope,
+/// sampling, integrator, extra bounds, costs, constraints, regions, touchdown, solver options.
 fn check_problem(
     c: &mut Checker<'_>,
     params: &ParamTable,
@@ -62,7 +64,62 @@ fn check_problem(
         ProblemKindDecl::Linear => ProblemKind::Linear,
         ProblemKindDecl::Nonlinear => ProblemKind::Nonlinear,
     };
-    // The models, in stacking order.
+    let used = listed_models(c, models, declared, name, decl)?;
+    let time = common_time(c, name, &used, span_of(&decl.models))?;
+    let Stacked {
+        mut states,
+        mut inputs,
+        mut online,
+        dynamics,
+        entries,
+    } = stack(&used);
+    let scope = problem_scope(c, params, &used, entries, &mut online, decl);
+    let (dt, horizon) = sampling(c, &scope, decl);
+    let integrator = integrator(c, decl, kind, time);
+    extra_bounds(c, &scope, decl, &mut states, &mut inputs);
+    let (stage_cost, terminal_cost) = costs(c, &scope, decl);
+    let path = constraints(c, &scope, &decl.constraints.path, false);
+    let terminal = constraints(c, &scope, &decl.constraints.terminal, true);
+    let regions = decl
+        .constraints
+        .regions
+        .iter()
+        .filter_map(|r| region(c, &scope, r))
+        .collect();
+    let touchdown = touchdown(c, &scope, decl);
+    let solver = solver_options(c, &scope, decl, kind);
+    Some(ir::Problem {
+        name: name.to_string(),
+        description: decl.description.clone(),
+        kind,
+        models: used.iter().map(|m| m.model.name.clone()).collect(),
+        dt,
+        horizon,
+        integrator: integrator?,
+        time,
+        states,
+        inputs,
+        online,
+        dynamics,
+        stage_cost,
+        terminal_cost,
+        path,
+        terminal,
+        regions,
+        touchdown,
+        solver,
+    })
+}
+
+/// The problem's models, in stacking order; `None` (reported) if one is listed twice or
+/// undefined, or if there is none.
+fn listed_models<'m>(
+    c: &mut Checker<'_>,
+    models: &'m [CheckedModel],
+    declared: &[&str],
+    name: &str,
+    decl: &ProblemDecl,
+) -> Option<Vec<&'m CheckedModel>> {
     let mut used: Vec<&CheckedModel> = Vec::new();
     let mut failed = false;
     for m in &decl.models.value {
@@ -102,12 +159,11 @@ fn check_problem(
             }
         }
     }
-    let models_span = span_of(&decl.models);
     if decl.models.value.is_empty() {
         c.diags.push(
             SpecError::new(
                 ErrorCode::Range,
-                models_span,
+                span_of(&decl.models),
                 format!("problem `{name}` uses no model"),
             )
             .label("empty list")
@@ -118,6 +174,16 @@ fn check_problem(
     if failed {
         return None;
     }
+    Some(used)
+}
+
+/// The time base all the models share; `None` (reported) if they mix continuous and discrete.
+fn common_time(
+    c: &mut Checker<'_>,
+    name: &str,
+    used: &[&CheckedModel],
+    models_span: Span,
+) -> Option<TimeKind> {
     let time = used[0].model.time;
     if let Some(other) = used.iter().find(|m| m.model.time != time) {
         c.diags.push(
@@ -134,11 +200,23 @@ fn check_problem(
         );
         return None;
     }
+    Some(time)
+}
 
-    // Stacked variables and the problem scope.
+/// The models' variables and dynamics stacked in order, indices shifted past the models before.
+struct Stacked {
+    states: Vec<Variable>,
+    inputs: Vec<Variable>,
+    online: Vec<Variable>,
+    dynamics: Vec<Located>,
+    entries: Vec<VarEntry>,
+}
+
+/// Stacks the models' states, inputs, online parameters, dynamics and scope entries.
+fn stack(used: &[&CheckedModel]) -> Stacked {
     let (mut states, mut inputs, mut online, mut dynamics, mut entries) =
         (vec![], vec![], vec![], vec![], vec![]);
-    for m in &used {
+    for m in used {
         let (dx, du, dp) = (states.len(), inputs.len(), online.len());
         let shift = |v: &Variable| Variable {
             lower: v.lower.as_ref().map(|l| Located {
@@ -168,6 +246,25 @@ fn check_problem(
             ..e.clone()
         }));
     }
+    Stacked {
+        states,
+        inputs,
+        online,
+        dynamics,
+        entries,
+    }
+}
+
+/// The problem's scope: the models' variables, then the problem's own online parameters
+/// (declared here and appended to `online`).
+fn problem_scope<'t>(
+    c: &mut Checker<'_>,
+    params: &'t ParamTable,
+    used: &[&CheckedModel],
+    mut entries: Vec<VarEntry>,
+    online: &mut Vec<Variable>,
+    decl: &ProblemDecl,
+) -> Scope<'t> {
     let mut seen: BTreeMap<String, (Span, &'static str)> = BTreeMap::new();
     for e in &entries {
         seen.entry(e.name.clone())
@@ -194,10 +291,14 @@ fn check_problem(
         models: used.iter().map(|m| m.model.name.clone()).collect(),
     };
     online.extend(problem_online(c, &scope, &decl.online));
+    scope
+}
 
-    // Sampling.
+/// The sample time dt (positive) and the horizon N (1 … `MAX_HORIZON`, clamped there after
+/// an error is reported).
+fn sampling(c: &mut Checker<'_>, scope: &Scope<'_>, decl: &ProblemDecl) -> (f64, usize) {
     let dt_span = span_of(&decl.dt);
-    let dt = constant(c, &scope, &decl.dt, "the sample time").unwrap_or(1.0);
+    let dt = constant(c, scope, &decl.dt, "the sample time").unwrap_or(1.0);
     if dt <= 0.0 {
         c.diags.push(
             SpecError::new(
@@ -221,9 +322,18 @@ fn check_problem(
             .help("the horizon counts intervals; write for example `horizon: 40`"),
         );
     }
-    let integrator = integrator(c, decl, kind, time);
+    (dt, horizon.clamp(1, MAX_HORIZON) as usize)
+}
 
-    // Extra bounds.
+/// The problem's extra bounds (`constraints.bounds`) on stacked states and inputs; only state
+/// bounds may be soft.
+fn extra_bounds(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    decl: &ProblemDecl,
+    states: &mut [Variable],
+    inputs: &mut [Variable],
+) {
     for (bname, bspan, b) in decl.constraints.bounds.iter() {
         let path: Vec<String> = bname.split('.').map(str::to_string).collect();
         let target = match scope.resolve(&path, &[], bspan, Allow::Everything, "a bound") {
@@ -245,14 +355,14 @@ fn check_problem(
         let Some(var) = target else { continue };
         let what = format!("the bound of `{bname}`");
         if let Some(v) = &b.lower {
-            var.lower = expression(c, &scope, v, Allow::OnlineOnly, &what);
+            var.lower = expression(c, scope, v, Allow::OnlineOnly, &what);
         }
         if let Some(v) = &b.upper {
-            var.upper = expression(c, &scope, v, Allow::OnlineOnly, &what);
+            var.upper = expression(c, scope, v, Allow::OnlineOnly, &what);
         }
         bound_order(c, &var.lower, &var.upper, &format!("`{bname}`"));
         if let Some(s) = &b.soft {
-            var.soft = soft(c, &scope, s, bspan);
+            var.soft = soft(c, scope, s, bspan);
         }
     }
     for (bname, bspan, b) in decl.constraints.bounds.iter() {
@@ -276,66 +386,66 @@ fn check_problem(
             );
         }
     }
+}
 
-    let stage_cost = decl
+/// The stage and terminal cost terms.
+fn costs(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    decl: &ProblemDecl,
+) -> (Vec<CostTerm>, Vec<CostTerm>) {
+    let stage = decl
         .cost
         .stage
         .iter()
-        .filter_map(|t| cost_term(c, &scope, t, false))
+        .filter_map(|t| cost_term(c, scope, t, false))
         .collect();
-    let terminal_cost = decl
+    let terminal = decl
         .cost
         .terminal
         .iter()
-        .filter_map(|t| cost_term(c, &scope, t, true))
+        .filter_map(|t| cost_term(c, scope, t, true))
         .collect();
-    let path = constraints(c, &scope, &decl.constraints.path, false);
-    let terminal = constraints(c, &scope, &decl.constraints.terminal, true);
-    let regions = decl
-        .constraints
-        .regions
-        .iter()
-        .filter_map(|r| region(c, &scope, r))
-        .collect();
-    let touchdown = decl.constraints.touchdown.as_ref().and_then(|t| {
-        let s = span_of(t);
-        let t = &t.value;
-        let height = expression(c, &scope, &t.height, Allow::Everything, "the touchdown height")?;
-        let velocity = expression(c, &scope, &t.velocity, Allow::Everything, "the touchdown velocity")?;
-        let w_min = constant(c, &scope, &t.w_min, "w_min")?;
-        let k1 = constant(c, &scope, &t.k1, "k1")?;
-        let w_min_land = constant(c, &scope, &t.w_min_land, "w_min_land")?;
-        if w_min_land < 0.0 {
-            c.diags.push(
-                SpecError::new(ErrorCode::Range, span_of(&t.w_min_land), format!("w_min_land is the allowed sink rate at the deck and must be >= 0, found {w_min_land}"))
-                    .label("negative")
-                    .help("write the sink rate as a positive number, for example 0.5 (m/s)"),
-            );
-        }
-        let soft = t.soft.as_ref().and_then(|d| soft(c, &scope, d, s));
-        Some(Touchdown { height, velocity, w_min, k1, w_min_land, soft })
-    });
-    let solver = solver_options(c, &scope, decl, kind);
-    Some(ir::Problem {
-        name: name.to_string(),
-        description: decl.description.clone(),
-        kind,
-        models: used.iter().map(|m| m.model.name.clone()).collect(),
-        dt,
-        horizon: horizon.clamp(1, MAX_HORIZON) as usize,
-        integrator: integrator?,
-        time,
-        states,
-        inputs,
-        online,
-        dynamics,
-        stage_cost,
-        terminal_cost,
-        path,
-        terminal,
-        regions,
-        touchdown,
-        solver,
+    (stage, terminal)
+}
+
+/// The touchdown rows' data (`constraints.touchdown`), if given.
+fn touchdown(c: &mut Checker<'_>, scope: &Scope<'_>, decl: &ProblemDecl) -> Option<Touchdown> {
+    let t = decl.constraints.touchdown.as_ref()?;
+    let s = span_of(t);
+    let t = &t.value;
+    let height = expression(
+        c,
+        scope,
+        &t.height,
+        Allow::Everything,
+        "the touchdown height",
+    )?;
+    let velocity = expression(
+        c,
+        scope,
+        &t.velocity,
+        Allow::Everything,
+        "the touchdown velocity",
+    )?;
+    let w_min = constant(c, scope, &t.w_min, "w_min")?;
+    let k1 = constant(c, scope, &t.k1, "k1")?;
+    let w_min_land = constant(c, scope, &t.w_min_land, "w_min_land")?;
+    if w_min_land < 0.0 {
+        c.diags.push(
+            SpecError::new(ErrorCode::Range, span_of(&t.w_min_land), format!("w_min_land is the allowed sink rate at the deck and must be >= 0, found {w_min_land}"))
+                .label("negative")
+                .help("write the sink rate as a positive number, for example 0.5 (m/s)"),
+        );
+    }
+    let soft = t.soft.as_ref().and_then(|d| soft(c, scope, d, s));
+    Some(Touchdown {
+        height,
+        velocity,
+        w_min,
+        k1,
+        w_min_land,
+        soft,
     })
 }
 

@@ -275,7 +275,35 @@ fn matrix_literal(m: &[Vec<f64>]) -> String {
     format!("[{}]", rows.join(", "))
 }
 
-fn problem_view(p: &ir::Problem) -> ProblemView {
+/// The `[a, b, …]` literal of the items.
+fn list(items: impl IntoIterator<Item = String>) -> String {
+    format!("[{}]", items.into_iter().collect::<Vec<_>>().join(", "))
+}
+
+/// The `(L1, L2)` slack weights of a row, `(0.0, 0.0)` for a hard one.
+fn soft_literal(soft: Option<ir::Soft>) -> String {
+    soft.map_or("(0.0, 0.0)".to_string(), |s| {
+        format!("({}, {})", f64_literal(s.l1), f64_literal(s.l2))
+    })
+}
+
+/// What a problem module declares, accumulated by the builders below in the order the module
+/// prints them.
+#[derive(Default)]
+struct Parts {
+    consts: Vec<ConstView>,
+    functions: Vec<FnView>,
+    bounds: Vec<BoundsView>,
+}
+
+impl Parts {
+    fn push(&mut self, doc: &str, name: &str, ty: &str, value: String) {
+        self.consts.push(c(doc, name, ty, value));
+    }
+}
+
+/// The module doc: kind, models and the spec's description.
+fn problem_doc(p: &ir::Problem) -> Vec<String> {
     let mut doc = vec![format!(
         "Problem `{}`: {} MPC over {}.",
         p.name,
@@ -294,113 +322,114 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
         doc.push(String::new());
         doc.extend(doc_lines(d));
     }
-    let mut consts = vec![
-        c(
-            "Number of states (models stacked in order).",
-            "NX",
-            "usize",
-            p.nx().to_string(),
-        ),
-        c("Number of inputs.", "NU", "usize", p.nu().to_string()),
-        c(
-            "Number of online parameters (values given at each solve, per stage).",
-            "NP",
-            "usize",
-            p.np().to_string(),
-        ),
-        c(
-            "Horizon length N (intervals).",
-            "N",
-            "usize",
-            p.horizon.to_string(),
-        ),
-        c("Sample time dt in seconds.", "DT", "f64", f64_literal(p.dt)),
-        c(
-            "Iteration cap of the outer method.",
-            "MAX_ITERATIONS",
-            "usize",
-            p.solver.max_iterations.to_string(),
-        ),
-        c(
-            "Iteration cap of the QP subproblem solver.",
-            "QP_MAX_ITERATIONS",
-            "usize",
-            p.solver.qp_max_iterations.to_string(),
-        ),
-        c(
-            "Convergence tolerance.",
-            "TOLERANCE",
-            "f64",
-            f64_literal(p.solver.tolerance),
-        ),
-        c(
-            "Warm start from the previous, shifted solution.",
-            "WARM_START",
-            "bool",
-            p.solver.warm_start.to_string(),
-        ),
-        c(
-            "Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages.",
-            "CONDENSED",
-            "bool",
-            (p.solver.condensing == ir::Condensing::Full).to_string(),
-        ),
-        c(
-            "Levenberg–Marquardt term added to the Gauss–Newton Hessian.",
-            "LEVENBERG_MARQUARDT",
-            "f64",
-            f64_literal(p.solver.levenberg_marquardt),
-        ),
-    ];
+    doc
+}
+
+/// Sizes: NX, NU, NP, the horizon N and the sample time DT.
+fn sizes(p: &ir::Problem, out: &mut Parts) {
+    out.push(
+        "Number of states (models stacked in order).",
+        "NX",
+        "usize",
+        p.nx().to_string(),
+    );
+    out.push("Number of inputs.", "NU", "usize", p.nu().to_string());
+    out.push(
+        "Number of online parameters (values given at each solve, per stage).",
+        "NP",
+        "usize",
+        p.np().to_string(),
+    );
+    out.push(
+        "Horizon length N (intervals).",
+        "N",
+        "usize",
+        p.horizon.to_string(),
+    );
+    out.push("Sample time dt in seconds.", "DT", "f64", f64_literal(p.dt));
+}
+
+/// The spec's `solver` options: iteration caps, tolerance, warm start, condensing, LM term.
+fn solver_options(p: &ir::Problem, out: &mut Parts) {
+    let s = &p.solver;
+    out.push(
+        "Iteration cap of the outer method.",
+        "MAX_ITERATIONS",
+        "usize",
+        s.max_iterations.to_string(),
+    );
+    out.push(
+        "Iteration cap of the QP subproblem solver.",
+        "QP_MAX_ITERATIONS",
+        "usize",
+        s.qp_max_iterations.to_string(),
+    );
+    out.push(
+        "Convergence tolerance.",
+        "TOLERANCE",
+        "f64",
+        f64_literal(s.tolerance),
+    );
+    out.push(
+        "Warm start from the previous, shifted solution.",
+        "WARM_START",
+        "bool",
+        s.warm_start.to_string(),
+    );
+    out.push(
+        "Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages.",
+        "CONDENSED",
+        "bool",
+        (s.condensing == ir::Condensing::Full).to_string(),
+    );
+    out.push(
+        "Levenberg–Marquardt term added to the Gauss–Newton Hessian.",
+        "LEVENBERG_MARQUARDT",
+        "f64",
+        f64_literal(s.levenberg_marquardt),
+    );
+}
+
+/// The integrator's substeps (RK4 only).
+fn integrator(p: &ir::Problem, out: &mut Parts) {
     if let Integrator::Rk4 { substeps } = p.integrator {
-        consts.push(c(
+        out.push(
             "RK4 substeps per sample interval.",
             "SUBSTEPS",
             "usize",
             substeps.to_string(),
-        ));
+        );
     }
-    let names = |vs: &[Variable]| {
-        format!(
-            "[{}]",
-            vs.iter()
-                .map(|v| format!("{:?}", v.name))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    };
-    consts.push(c(
+}
+
+/// The names of states, inputs and online parameters, and the online parameters' defaults and
+/// constant bounds.
+fn variables(p: &ir::Problem, out: &mut Parts) {
+    let names = |vs: &[Variable]| list(vs.iter().map(|v| format!("{:?}", v.name)));
+    out.push(
         "State names in order.",
         "STATE_NAMES",
         "[&str; NX]",
         names(&p.states),
-    ));
-    consts.push(c(
+    );
+    out.push(
         "Input names in order.",
         "INPUT_NAMES",
         "[&str; NU]",
         names(&p.inputs),
-    ));
-    consts.push(c(
+    );
+    out.push(
         "Online parameter names in order.",
         "ONLINE_NAMES",
         "[&str; NP]",
         names(&p.online),
-    ));
-    consts.push(c(
+    );
+    out.push(
         "Default value of each online parameter.",
         "ONLINE_DEFAULTS",
         "[f64; NP]",
-        format!(
-            "[{}]",
-            p.online
-                .iter()
-                .map(|v| f64_literal(v.default))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    ));
-
+        list(p.online.iter().map(|v| f64_literal(v.default))),
+    );
     let online_bound = |b: &Option<Located>, inf: f64| {
         b.as_ref()
             .filter(|l| l.expr.is_constant())
@@ -418,172 +447,156 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
             f64::INFINITY,
         ),
     ] {
-        let vals: Vec<String> = p
-            .online
-            .iter()
-            .map(|v| {
-                let b = if inf < 0.0 { &v.lower } else { &v.upper };
-                f64_literal(online_bound(b, inf))
-            })
-            .collect();
-        consts.push(c(doc, name, "[f64; NP]", format!("[{}]", vals.join(", "))));
+        let vals = p.online.iter().map(|v| {
+            let b = if inf < 0.0 { &v.lower } else { &v.upper };
+            f64_literal(online_bound(b, inf))
+        });
+        out.push(doc, name, "[f64; NP]", list(vals));
     }
-    consts.push(c(
+}
+
+/// The model functions: whether time is discrete, and the dynamics.
+fn model_functions(p: &ir::Problem, out: &mut Parts) {
+    out.push(
         "Whether the models are discrete-time (`dynamics` is the next state).",
         "DISCRETE",
         "bool",
         (p.time == TimeKind::Discrete).to_string(),
-    ));
-
-    let mut functions = Vec::new();
+    );
     let dyn_doc = if p.time == TimeKind::Continuous {
         vec!["Continuous-time dynamics: the time derivative of every state.".to_string()]
     } else {
         vec!["Discrete-time dynamics: the state at the next sample.".to_string()]
     };
-    functions.push(expr_fn(
+    out.functions.push(expr_fn(
         dyn_doc,
         "dynamics",
         "NX".into(),
         &p.dynamics.iter().collect::<Vec<_>>(),
         true,
     ));
+}
 
-    let mut bounds = vec![
-        bounds_fn(
-            vec!["Lower and upper bound of every state (±∞ where unbounded).".into()],
-            "state_bounds",
-            "NX",
-            p.states.iter().map(|v| (&v.lower, &v.upper)).collect(),
-        ),
-        bounds_fn(
-            vec!["Lower and upper bound of every input (±∞ where unbounded).".into()],
-            "input_bounds",
-            "NU",
-            p.inputs.iter().map(|v| (&v.lower, &v.upper)).collect(),
-        ),
-    ];
-    consts.push(c(
+/// The simple-bound rows: state and input bounds, and the soft state bounds' weights.
+fn simple_bounds(p: &ir::Problem, out: &mut Parts) {
+    out.bounds.push(bounds_fn(
+        vec!["Lower and upper bound of every state (±∞ where unbounded).".into()],
+        "state_bounds",
+        "NX",
+        p.states.iter().map(|v| (&v.lower, &v.upper)).collect(),
+    ));
+    out.bounds.push(bounds_fn(
+        vec!["Lower and upper bound of every input (±∞ where unbounded).".into()],
+        "input_bounds",
+        "NU",
+        p.inputs.iter().map(|v| (&v.lower, &v.upper)).collect(),
+    ));
+    out.push(
         "Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.",
         "STATE_SOFT",
         "[(f64, f64); NX]",
-        format!(
-            "[{}]",
-            p.states
-                .iter()
-                .map(|v| v.soft.map_or("(0.0, 0.0)".to_string(), |s| format!(
-                    "({}, {})",
-                    f64_literal(s.l1),
-                    f64_literal(s.l2)
-                )))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    ));
+        list(p.states.iter().map(|v| soft_literal(v.soft))),
+    );
+}
 
+/// The least-squares costs, stage and terminal: sizes, weights, term names, residual and
+/// reference functions.
+fn costs(p: &ir::Problem, out: &mut Parts) {
     for (terms, which, with_u) in [
         (&p.stage_cost, "stage", true),
         (&p.terminal_cost, "terminal", false),
     ] {
-        let res: Vec<&Located> = terms.iter().flat_map(|t| &t.residual).collect();
-        let refs: Vec<&Located> = terms.iter().flat_map(|t| &t.reference).collect();
-        let n = res.len();
-        let up = which.to_uppercase();
-        consts.push(c(
-            &format!("Number of {which} cost residuals."),
-            &format!("NR_{up}"),
-            "usize",
-            n.to_string(),
-        ));
-        let mut w = vec![vec![0.0; n]; n];
-        let mut off = 0;
-        let mut names = Vec::new();
-        for t in terms.iter() {
-            for i in 0..t.residual.len() {
-                for j in 0..t.residual.len() {
-                    w[off + i][off + j] = t.weight[i][j];
-                }
-                names.push(format!("{:?}", t.name));
-            }
-            off += t.residual.len();
-        }
-        consts.push(c(
-            &format!("Weight of the {which} cost (block diagonal over its terms)."),
-            &format!("W_{up}"),
-            &format!("[[f64; NR_{up}]; NR_{up}]"),
-            matrix_literal(&w),
-        ));
-        consts.push(c(
-            &format!("Term name of each {which} residual."),
-            &format!("{up}_TERMS"),
-            &format!("[&str; NR_{up}]"),
-            format!("[{}]", names.join(", ")),
-        ));
-        functions.push(expr_fn(
-            vec![format!(
-                "Residuals r of the {which} cost (r - ref)ᵀ W (r - ref)."
-            )],
-            &format!("{which}_residual"),
-            format!("NR_{up}"),
-            &res,
-            with_u,
-        ));
-        let mut f = expr_fn(
-            vec![format!("References of the {which} cost residuals.")],
-            &format!("{which}_reference"),
-            format!("NR_{up}"),
-            &refs,
-            false,
-        );
-        f.args = format!(
-            "{}p: &[D; NP]",
-            if Uses::of(refs.iter().map(|l| &l.expr)).p {
-                ""
-            } else {
-                "_"
-            }
-        );
-        functions.push(f);
+        cost(terms, which, with_u, out);
     }
+}
 
+/// One least-squares cost (`which` is "stage" or "terminal").
+fn cost(terms: &[ir::CostTerm], which: &str, with_u: bool, out: &mut Parts) {
+    let res: Vec<&Located> = terms.iter().flat_map(|t| &t.residual).collect();
+    let refs: Vec<&Located> = terms.iter().flat_map(|t| &t.reference).collect();
+    let n = res.len();
+    let up = which.to_uppercase();
+    out.push(
+        &format!("Number of {which} cost residuals."),
+        &format!("NR_{up}"),
+        "usize",
+        n.to_string(),
+    );
+    let mut w = vec![vec![0.0; n]; n];
+    let mut off = 0;
+    let mut names = Vec::new();
+    for t in terms {
+        for i in 0..t.residual.len() {
+            for j in 0..t.residual.len() {
+                w[off + i][off + j] = t.weight[i][j];
+            }
+            names.push(format!("{:?}", t.name));
+        }
+        off += t.residual.len();
+    }
+    out.push(
+        &format!("Weight of the {which} cost (block diagonal over its terms)."),
+        &format!("W_{up}"),
+        &format!("[[f64; NR_{up}]; NR_{up}]"),
+        matrix_literal(&w),
+    );
+    out.push(
+        &format!("Term name of each {which} residual."),
+        &format!("{up}_TERMS"),
+        &format!("[&str; NR_{up}]"),
+        list(names),
+    );
+    out.functions.push(expr_fn(
+        vec![format!(
+            "Residuals r of the {which} cost (r - ref)ᵀ W (r - ref)."
+        )],
+        &format!("{which}_residual"),
+        format!("NR_{up}"),
+        &res,
+        with_u,
+    ));
+    let mut f = expr_fn(
+        vec![format!("References of the {which} cost residuals.")],
+        &format!("{which}_reference"),
+        format!("NR_{up}"),
+        &refs,
+        false,
+    );
+    f.args = format!(
+        "{}p: &[D; NP]",
+        if Uses::of(refs.iter().map(|l| &l.expr)).p {
+            ""
+        } else {
+            "_"
+        }
+    );
+    out.functions.push(f);
+}
+
+/// The constraint rows, path and terminal: sizes, names, soft weights, expressions, bounds.
+fn constraints(p: &ir::Problem, out: &mut Parts) {
     for (cons, which, with_u) in [(&p.path, "path", true), (&p.terminal, "terminal", false)] {
         let up = which.to_uppercase();
-        consts.push(c(
+        out.push(
             &format!("Number of {which} constraints."),
             &format!("NC_{up}"),
             "usize",
             cons.len().to_string(),
-        ));
-        consts.push(c(
+        );
+        out.push(
             &format!("Name of each {which} constraint."),
             &format!("{up}_NAMES"),
             &format!("[&str; NC_{up}]"),
-            format!(
-                "[{}]",
-                cons.iter()
-                    .map(|k| format!("{:?}", k.name))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        ));
-        consts.push(c(
+            list(cons.iter().map(|k| format!("{:?}", k.name))),
+        );
+        out.push(
             &format!("Soft {which} constraints: (L1, L2) slack weights, zero where hard."),
             &format!("{up}_SOFT"),
             &format!("[(f64, f64); NC_{up}]"),
-            format!(
-                "[{}]",
-                cons.iter()
-                    .map(|k| k.soft.map_or("(0.0, 0.0)".to_string(), |s| format!(
-                        "({}, {})",
-                        f64_literal(s.l1),
-                        f64_literal(s.l2)
-                    )))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        ));
+            list(cons.iter().map(|k| soft_literal(k.soft))),
+        );
         let exprs: Vec<&Located> = cons.iter().map(|k| &k.expr).collect();
-        functions.push(expr_fn(
+        out.functions.push(expr_fn(
             vec![format!(
                 "The {which} constraint expressions g, bounded by `{which}_bounds`."
             )],
@@ -592,7 +605,7 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
             &exprs,
             with_u,
         ));
-        bounds.push(bounds_fn(
+        out.bounds.push(bounds_fn(
             vec![format!(
                 "Lower and upper bounds of the {which} constraints."
             )],
@@ -601,22 +614,25 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
             cons.iter().map(|k| (&k.lower, &k.upper)).collect(),
         ));
     }
+}
 
-    // Big-M regions: rows A·c >= k - M·b, stacked over regions.
+/// The big-M regions: rows A·c >= k - M·b stacked over regions, their coordinates c, and the
+/// cap on active binaries.
+fn regions(p: &ir::Problem, out: &mut Parts) {
     let rows: usize = p.regions.iter().map(|r| r.k.len()).sum();
     let coords: Vec<&Located> = p.regions.iter().flat_map(|r| &r.coordinates).collect();
-    consts.push(c(
+    out.push(
         "Number of big-M region rows A·c >= k - M·b (all regions).",
         "NREGION",
         "usize",
         rows.to_string(),
-    ));
-    consts.push(c(
+    );
+    out.push(
         "Number of region coordinates c (all regions).",
         "NCOORD",
         "usize",
         coords.len().to_string(),
-    ));
+    );
     let mut a = vec![vec![0.0; coords.len()]; rows];
     let (mut k, mut m, mut b, mut soft) = (vec![], vec![], vec![], vec![]);
     let (mut r0, mut c0) = (0, 0);
@@ -628,68 +644,59 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
             k.push(f64_literal(r.k[i]));
             m.push(f64_literal(r.big_m));
             b.push(r.binaries[i].to_string());
-            soft.push(r.soft.map_or("(0.0, 0.0)".to_string(), |s| {
-                format!("({}, {})", f64_literal(s.l1), f64_literal(s.l2))
-            }));
+            soft.push(soft_literal(r.soft));
         }
         r0 += r.k.len();
         c0 += r.coordinates.len();
     }
-    consts.push(c(
+    out.push(
         "Region matrix A (block diagonal over regions).",
         "REGION_A",
         "[[f64; NCOORD]; NREGION]",
         matrix_literal(&a),
-    ));
-    consts.push(c(
-        "Region vector k.",
-        "REGION_K",
-        "[f64; NREGION]",
-        format!("[{}]", k.join(", ")),
-    ));
-    consts.push(c(
+    );
+    out.push("Region vector k.", "REGION_K", "[f64; NREGION]", list(k));
+    out.push(
         "Big-M constant of each row.",
         "REGION_M",
         "[f64; NREGION]",
-        format!("[{}]", m.join(", ")),
-    ));
-    consts.push(c(
+        list(m),
+    );
+    out.push(
         "Online parameter index of each row's binary b.",
         "REGION_BINARY",
         "[usize; NREGION]",
-        format!("[{}]", b.join(", ")),
-    ));
-    consts.push(c(
+        list(b),
+    );
+    out.push(
         "Soft region rows: (L1, L2) slack weights, zero where hard.",
         "REGION_SOFT",
         "[(f64, f64); NREGION]",
-        format!("[{}]", soft.join(", ")),
-    ));
-    let max_active = p
-        .regions
-        .iter()
-        .map(|r| {
-            r.max_active
-                .map_or("None".to_string(), |m| format!("Some({m})"))
-        })
-        .collect::<Vec<_>>();
-    consts.push(c(
+        list(soft),
+    );
+    let max_active = p.regions.iter().map(|r| {
+        r.max_active
+            .map_or("None".to_string(), |m| format!("Some({m})"))
+    });
+    out.push(
         "Per region: at most this many binaries may be 1 at one stage (Eq. 11).",
         "REGION_MAX_ACTIVE",
         &format!("[Option<usize>; {}]", p.regions.len()),
-        format!("[{}]", max_active.join(", ")),
-    ));
-    functions.push(expr_fn(
+        list(max_active),
+    );
+    out.functions.push(expr_fn(
         vec!["Region coordinates c (for the paper: distance d and height above deck Δh).".into()],
         "region_coordinates",
         "NCOORD".into(),
         &coords,
         true,
     ));
+}
 
-    // Touchdown: w_rel >= w_min and w_rel - k1·Δh >= -w_min_land.
-    let td: Vec<Located>;
-    let (nt, lo) = match &p.touchdown {
+/// The touchdown rows: w_rel >= w_min and w_rel - k1·Δh >= -w_min_land (none without a
+/// `touchdown`).
+fn touchdown(p: &ir::Problem, out: &mut Parts) {
+    let (td, lo) = match &p.touchdown {
         Some(t) => {
             let row2 = ir::Expr::Binary(
                 crate::expr::ast::BinOp::Sub,
@@ -700,77 +707,90 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
                     Box::new(t.height.expr.clone()),
                 )),
             );
-            td = vec![
+            let rows = vec![
                 t.velocity.clone(),
                 Located {
                     expr: row2,
                     span: t.velocity.span,
                 },
             ];
-            (2, vec![f64_literal(t.w_min), f64_literal(-t.w_min_land)])
+            (rows, vec![f64_literal(t.w_min), f64_literal(-t.w_min_land)])
         }
-        None => {
-            td = vec![];
-            (0, vec![])
-        }
+        None => (vec![], vec![]),
     };
-    consts.push(c(
+    let nt = td.len();
+    out.push(
         "Number of touchdown rows (0 or 2).",
         "NTOUCHDOWN",
         "usize",
         nt.to_string(),
-    ));
-    consts.push(c(
+    );
+    out.push(
         "Lower bounds of the touchdown rows: w_min and -w_min,land.",
         "TOUCHDOWN_LOWER",
         "[f64; NTOUCHDOWN]",
-        format!("[{}]", lo.join(", ")),
-    ));
-    consts.push(c(
+        list(lo),
+    );
+    let soft = p.touchdown.as_ref().and_then(|t| t.soft);
+    out.push(
         "Soft touchdown rows: (L1, L2) slack weights, zero where hard.",
         "TOUCHDOWN_SOFT",
         "[(f64, f64); NTOUCHDOWN]",
-        format!(
-            "[{}]",
-            (0..nt)
-                .map(|_| p.touchdown.as_ref().and_then(|t| t.soft).map_or(
-                    "(0.0, 0.0)".to_string(),
-                    |s| format!("({}, {})", f64_literal(s.l1), f64_literal(s.l2))
-                ))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    ));
-    functions.push(expr_fn(
+        list((0..nt).map(|_| soft_literal(soft))),
+    );
+    out.functions.push(expr_fn(
         vec!["Touchdown rows [w_rel, w_rel - k1·Δh], each bounded below by `TOUCHDOWN_LOWER` (Section III.D).".into()],
         "touchdown_rows",
         "NTOUCHDOWN".into(),
         &td.iter().collect::<Vec<_>>(),
         true,
     ));
+}
 
+/// For a linear problem, A_d, B_d, E_d as literals and how they were obtained.
+fn discretisation(p: &ir::Problem) -> Option<DiscreteView> {
+    super::discretise::discretise(p).map(|d| DiscreteView {
+        ad: matrix_literal(&d.a),
+        bd: matrix_literal(&d.b),
+        ed: matrix_literal(&d.e),
+        how: if p.integrator == Integrator::Discrete {
+            "discrete-time model".into()
+        } else {
+            "exact zero-order hold by the matrix exponential".into()
+        },
+    })
+}
+
+/// The view of one problem module: each builder above adds the declarations of one concept.
+fn problem_view(p: &ir::Problem) -> ProblemView {
+    let mut parts = Parts::default();
+    for build in [
+        sizes,
+        solver_options,
+        integrator,
+        variables,
+        model_functions,
+        simple_bounds,
+        costs,
+        constraints,
+        regions,
+        touchdown,
+    ] {
+        build(p, &mut parts);
+    }
     ProblemView {
         module: p.name.clone(),
-        doc,
-        consts,
+        doc: problem_doc(p),
+        consts: parts.consts,
         states: indices(&p.states, "State"),
         inputs: indices(&p.inputs, "Input"),
         online: indices(&p.online, "Online parameter"),
-        functions,
-        bounds,
+        functions: parts.functions,
+        bounds: parts.bounds,
         rk4: matches!(p.integrator, Integrator::Rk4 { .. }),
         discrete: p.time == TimeKind::Discrete,
         linear: p.kind == ir::ProblemKind::Linear,
-        discretisation: super::discretise::discretise(p).map(|d| DiscreteView {
-            ad: matrix_literal(&d.a),
-            bd: matrix_literal(&d.b),
-            ed: matrix_literal(&d.e),
-            how: if p.integrator == Integrator::Discrete {
-                "discrete-time model".into()
-            } else {
-                "exact zero-order hold by the matrix exponential".into()
-            },
-        }),
+        discretisation: discretisation(p),
     }
 }
 

@@ -104,7 +104,7 @@ impl<
     }
 
     /// Adds `w` times row (k, r)'s coefficients to the stage gradients gx/gu (or gn).
-    pub(crate) fn add_row(
+    fn add_row(
         qp: &StageQp<NX, NU, NC, N>,
         k: usize,
         r: usize,

@@ -14,7 +14,7 @@ pub(crate) fn slot<const NC: usize>(k: usize, r: usize, sign: f64) -> usize {
 }
 
 /// Floor of the warm-started multipliers and slacks of hard sides.
-pub(crate) const WARM_FLOOR: f64 = 1e-1;
+const WARM_FLOOR: f64 = 1e-1;
 
 impl<
     const NX: usize,

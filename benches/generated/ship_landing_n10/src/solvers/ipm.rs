@@ -3,7 +3,7 @@
 
 use super::data::{StageQp, max_abs_gradient};
 use super::iterate::Side;
-use super::kernels::{cholesky, larger, nonzero_range};
+use super::kernels::larger;
 use super::settings::QpSettings;
 use super::status::QpStatus;
 use super::step::{MAX_STEP_FRACTION, STEP_FRACTION};
@@ -68,7 +68,7 @@ pub struct Ipm<
 /// The average complementarity t·λ must fall below this fraction of the tolerance: a row that
 /// is only weakly active (both t and λ small) makes the solution's error grow like √μ, so μ is
 /// driven further than the residuals for the solution to be accurate to about the tolerance.
-pub(crate) const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
+const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 
 impl<
     const NX: usize,
@@ -96,37 +96,10 @@ impl<
     /// Solves `qp` from the inputs in `self.u` (the caller's warm start, or zero).
     pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
         self.initialise(qp);
-        for k in 0..N {
-            for i in 0..NX {
-                for j in 0..NX {
-                    self.at[k][j][i] = qp.a[k][i][j];
-                }
-                for j in 0..NU {
-                    self.bt[k][j][i] = qp.b[k][i][j];
-                }
-            }
-            for j in 0..NX {
-                self.at_range[k][j] = nonzero_range(&self.at[k][j]);
-            }
-            for j in 0..NU {
-                self.bt_range[k][j] = nonzero_range(&self.bt[k][j]);
-            }
-        }
+        self.transpose_dynamics(qp);
         let tol = settings.tolerance;
         let gradient_scale = 1.0 + max_abs_gradient(qp);
-        // Largest row coefficient, for the scale of the multipliers' part of the dual residual.
-        let mut coefficient_scale = 0.0f64;
-        for s in self.active() {
-            let c = if s.k == N {
-                qp.cxn[s.r].iter().fold(0.0f64, |a, v| larger(a, v.abs()))
-            } else {
-                qp.cx[s.k][s.r]
-                    .iter()
-                    .chain(&qp.cu[s.k][s.r])
-                    .fold(0.0f64, |a, v| larger(a, v.abs()))
-            };
-            coefficient_scale = larger(coefficient_scale, c);
-        }
+        let coefficient_scale = self.coefficient_scale(qp);
         let mut status = QpStatus::MaxIterations;
         self.iterations = 0;
         for it in 0..settings.max_iterations {
@@ -172,56 +145,19 @@ impl<
                 self.iterations = it;
                 break;
             }
-            // Newton system factorisation (shared by predictor and corrector).
-            self.weights(qp);
-            self.riccati = settings.riccati;
-            self.reg = settings.regularisation;
-            let factored = if settings.riccati {
-                self.riccati_factor(settings.regularisation)
-                    .then_some(false)
-            } else {
-                self.normal_matrix(settings.regularisation);
-                cholesky(&mut self.h, &mut self.hdiag)
-            };
-            match factored {
-                Some(floored) => self.refine = floored,
-                None => {
-                    // The iterate is untouched: if it already meets the tolerance with the
-                    // plain complementarity test (μ ≤ tol), it is the answer.
-                    let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
-                    status = if acceptable {
-                        QpStatus::Solved
-                    } else {
-                        QpStatus::NumericalFailure
-                    };
-                    self.iterations = it;
-                    break;
-                }
+            if !self.factor(qp, settings) {
+                // The iterate is untouched: if it already meets the tolerance with the plain
+                // complementarity test (μ ≤ tol), it is the answer.
+                let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
+                status = if acceptable {
+                    QpStatus::Solved
+                } else {
+                    QpStatus::NumericalFailure
+                };
+                self.iterations = it;
+                break;
             }
-            // Predictor (affine scaling).
-            self.direction(qp, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
-            let alpha_aff = self.step_length();
-            let mu_aff = if m_total > 0 {
-                self.mu_after(alpha_aff) / m_total as f64
-            } else {
-                0.0
-            };
-            let sigma = if mu > 0.0 {
-                (mu_aff / mu).powi(3).min(1.0)
-            } else {
-                0.0
-            };
-            let target = sigma * mu;
-            // Corrector, with the second-order term of the affine step.
-            self.direction(
-                qp,
-                |s| s.lambda * s.t + s.dl * s.dt - target,
-                |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
-            );
-            // Fraction to the boundary: 0.995 far from the solution, closer to 1 as μ falls, so
-            // that the last iterations converge as fast as the predictor allows.
-            let fraction = larger(STEP_FRACTION, (1.0 - mu).min(MAX_STEP_FRACTION));
-            let alpha = (fraction * self.step_length_unbounded()).min(1.0);
+            let alpha = self.predictor_corrector(qp, mu, m_total);
             if !alpha.is_finite() || self.du.iter().flatten().any(|v| !v.is_finite()) {
                 // A direction the factorisation could not resolve: keep the iterate, and
                 // accept it if it meets the tolerance with the plain complementarity test.
@@ -241,5 +177,35 @@ impl<
         self.remember_duals();
         self.warm_duals = false;
         status
+    }
+
+    /// Mehrotra's predictor–corrector on the factorised Newton system, at complementarity `mu`
+    /// over `m_total` pairs: the affine direction, the centring target from how far it gets, the
+    /// corrected direction (with the affine step's second-order term), and the step length
+    /// along it: 0.995 of the way to the boundary far from the solution, closer to 1 as μ falls,
+    /// so that the last iterations converge as fast as the predictor allows.
+    fn predictor_corrector(&mut self, qp: &StageQp<NX, NU, NC, N>, mu: f64, m_total: usize) -> f64 {
+        // Predictor (affine scaling).
+        self.direction(qp, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
+        let alpha_aff = self.step_length();
+        let mu_aff = if m_total > 0 {
+            self.mu_after(alpha_aff) / m_total as f64
+        } else {
+            0.0
+        };
+        let sigma = if mu > 0.0 {
+            (mu_aff / mu).powi(3).min(1.0)
+        } else {
+            0.0
+        };
+        let target = sigma * mu;
+        // Corrector, with the second-order term of the affine step.
+        self.direction(
+            qp,
+            |s| s.lambda * s.t + s.dl * s.dt - target,
+            |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
+        );
+        let fraction = larger(STEP_FRACTION, (1.0 - mu).min(MAX_STEP_FRACTION));
+        (fraction * self.step_length_unbounded()).min(1.0)
     }
 }

@@ -15,6 +15,24 @@ impl<
     const MS: usize,
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
+    /// The largest coefficient of the active sides' rows: the scale of the multipliers' part
+    /// of the dual residual.
+    pub(crate) fn coefficient_scale(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
+        let mut coefficient_scale = 0.0f64;
+        for s in self.active() {
+            let c = if s.k == N {
+                qp.cxn[s.r].iter().fold(0.0f64, |a, v| larger(a, v.abs()))
+            } else {
+                qp.cx[s.k][s.r]
+                    .iter()
+                    .chain(&qp.cu[s.k][s.r])
+                    .fold(0.0f64, |a, v| larger(a, v.abs()))
+            };
+            coefficient_scale = larger(coefficient_scale, c);
+        }
+        coefficient_scale
+    }
+
     /// Residuals of every side; returns (max |r_p|, μ, number of complementarity pairs).
     pub(crate) fn side_residuals(&mut self, qp: &StageQp<NX, NU, NC, N>) -> (f64, f64, usize) {
         let mut rp_max = 0.0f64;
