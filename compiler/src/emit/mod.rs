@@ -160,6 +160,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/newton.rs"),
     ),
     (
+        "src/solvers/least_squares.rs",
+        include_str!("../../../solvers/src/least_squares.rs"),
+    ),
+    (
         "src/solvers/qp_json.rs",
         include_str!("../../../solvers/src/qp_json.rs"),
     ),

@@ -19,13 +19,17 @@
 //! a backward recursion over the dynamics (`P_k = W_k + A_kᵀP_{k+1}A_k`) and factorised by a
 //! dense Cholesky. The slacks of soft rows are eliminated analytically row by row. Sizes are
 //! const generics, fixed when the generated crate instantiates them; only the constructors
-//! (`boxed`) and the JSON dump allocate, never a solve.
+//! (`boxed`) and the JSON dump allocate, never a solve. The solve path needs nothing of `std`
+//! but `f64::sqrt` and `f64::powi`, which `core` lacks on stable Rust; that, the boxed
+//! constructors and the dump (`std::io`) are why the crate is not `#![no_std]`.
 //!
 //! One concept per module: the problem data ([`data`]), the settings and the status, the
 //! iterate of the inequality rows ([`iterate`]) and its starting point ([`initialise`]), the
 //! rows ([`rows`]), the residuals ([`residuals`]), the Newton system ([`newton`], solved by
 //! [`riccati`] or [`condensed`]), the step ([`step`]), the method's loop ([`ipm`]) and the dense
-//! kernels ([`kernels`]).
+//! kernels ([`kernels`]); besides, what forms the QP of a spec's least-squares costs and rows
+//! ([`least_squares`]), the QP dump ([`qp_json`]) and the helpers the spec's expressions call
+//! ([`support`]).
 //!
 //! This code is written, linted, tested and benchmarked once, here, and `mpcgen generate` embeds
 //! every file of this crate's `src/` byte for byte (after a generated-file header) in each
@@ -43,6 +47,7 @@ pub mod initialise;
 pub mod ipm;
 pub mod iterate;
 pub mod kernels;
+pub mod least_squares;
 pub mod newton;
 pub mod qp_json;
 pub mod residuals;

@@ -10,6 +10,7 @@ use num_dual::Dual64;
 
 use super::*;
 use crate::solvers::StageQp;
+use crate::solvers::least_squares::{jacobian, least_squares, penalty, quadratic};
 
 /// Stage rows: state bounds, input bounds, path constraints.
 const NC_BOUNDS_PATH: usize = NX + NU + NC_PATH;
@@ -35,103 +36,6 @@ pub const ROW_TERMINAL: usize = NX;
 
 /// The stage-wise QP of this problem.
 pub type Qp = StageQp<NX, NU, NC, N>;
-
-/// Value and Jacobian (with respect to states and inputs) of `f` at `(x, u)`.
-#[allow(clippy::type_complexity)]
-fn jacobian<const M: usize>(
-    f: impl Fn(&[Dual64; NX], &[Dual64; NU]) -> [Dual64; M],
-    x: &[f64; NX],
-    u: &[f64; NU],
-) -> ([f64; M], [[f64; NX]; M], [[f64; NU]; M]) {
-    let mut value = [0.0; M];
-    let mut jx = [[0.0; NX]; M];
-    let mut ju = [[0.0; NU]; M];
-    let xd = x.map(Dual64::from);
-    let ud = u.map(Dual64::from);
-    for j in 0..NX {
-        let mut xs = xd;
-        xs[j].eps = 1.0;
-        let r = f(&xs, &ud);
-        for (i, ri) in r.iter().enumerate() {
-            value[i] = ri.re;
-            jx[i][j] = ri.eps;
-        }
-    }
-    for j in 0..NU {
-        let mut us = ud;
-        us[j].eps = 1.0;
-        let r = f(&xd, &us);
-        for (i, ri) in r.iter().enumerate() {
-            value[i] = ri.re;
-            ju[i][j] = ri.eps;
-        }
-    }
-    if NX + NU == 0 {
-        value = f(&xd, &ud).map(|v| v.re);
-    }
-    (value, jx, ju)
-}
-
-/// Adds the Gauss–Newton terms of `(r − ref)ᵀ W (r − ref)`, linearised at the point, to the
-/// Hessian blocks and gradients (deviation coordinates); returns the cost at the point.
-#[allow(clippy::too_many_arguments)]
-fn least_squares<const M: usize>(
-    e: &[f64; M],
-    jx: &[[f64; NX]; M],
-    ju: &[[f64; NU]; M],
-    w: &[[f64; M]; M],
-    qxx: &mut [[f64; NX]; NX],
-    qux: &mut [[f64; NX]; NU],
-    quu: &mut [[f64; NU]; NU],
-    qx: &mut [f64; NX],
-    qu: &mut [f64; NU],
-) -> f64 {
-    // WJ and We, then the blocks 2 JᵀWJ and 2 JᵀWe.
-    let mut wjx = [[0.0; NX]; M];
-    let mut wju = [[0.0; NU]; M];
-    let mut we = [0.0; M];
-    let mut cost = 0.0;
-    for i in 0..M {
-        for l in 0..M {
-            let wil = w[i][l];
-            if wil == 0.0 {
-                continue;
-            }
-            for j in 0..NX {
-                wjx[i][j] += wil * jx[l][j];
-            }
-            for j in 0..NU {
-                wju[i][j] += wil * ju[l][j];
-            }
-            we[i] += wil * e[l];
-        }
-        cost += e[i] * we[i];
-    }
-    for l in 0..M {
-        for i in 0..NX {
-            if jx[l][i] == 0.0 {
-                continue;
-            }
-            for j in 0..NX {
-                qxx[i][j] += 2.0 * jx[l][i] * wjx[l][j];
-            }
-            qx[i] += 2.0 * jx[l][i] * we[l];
-        }
-        for i in 0..NU {
-            if ju[l][i] == 0.0 {
-                continue;
-            }
-            for j in 0..NX {
-                qux[i][j] += 2.0 * ju[l][i] * wjx[l][j];
-            }
-            for j in 0..NU {
-                quu[i][j] += 2.0 * ju[l][i] * wju[l][j];
-            }
-            qu[i] += 2.0 * ju[l][i] * we[l];
-        }
-    }
-    cost
-}
 
 /// Fills the cost terms and rows of stage `k < N` of `qp`, linearised at `(x, u)` with online
 /// parameters `p`; `lm` is a Levenberg–Marquardt term added to the Hessian's diagonal.
@@ -303,15 +207,6 @@ pub fn terminal(qp: &mut Qp, x: &[f64; NX], p: &[f64; NP], lm: f64) -> f64 {
     cost
 }
 
-/// The penalty l1·s + l2·s² of a soft row with value `v`, s its violation of `(lo, hi)`.
-fn penalty(v: f64, (lo, hi): (f64, f64), (l1, l2): (f64, f64)) -> f64 {
-    if l1 == 0.0 && l2 == 0.0 {
-        return 0.0;
-    }
-    let s = (lo - v).max(v - hi).max(0.0);
-    l1 * s + l2 * s * s
-}
-
 /// The objective of stage k < N at `(x, u)`: ‖r − ref‖²_W plus the soft rows' penalties.
 pub fn stage_objective(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> f64 {
     let r = stage_residual(x, u, p);
@@ -360,17 +255,6 @@ fn region_touchdown_penalties(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> f6
     let t = touchdown_rows(x, u, p);
     for i in 0..NTOUCHDOWN {
         f += penalty(t[i], (TOUCHDOWN_LOWER[i], f64::INFINITY), TOUCHDOWN_SOFT[i]);
-    }
-    f
-}
-
-/// (r − ref)ᵀ W (r − ref).
-fn quadratic<const M: usize>(r: &[f64; M], reference: &[f64; M], w: &[[f64; M]; M]) -> f64 {
-    let mut f = 0.0;
-    for i in 0..M {
-        for j in 0..M {
-            f += (r[i] - reference[i]) * w[i][j] * (r[j] - reference[j]);
-        }
     }
     f
 }

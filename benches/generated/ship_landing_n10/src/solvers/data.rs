@@ -178,6 +178,7 @@ pub(crate) fn adjoint<const NX: usize, const NU: usize, const NC: usize, const N
     }
 }
 
+/// The largest gradient entry of the data: the scale of the cost's part of the dual residual.
 pub(crate) fn max_abs_gradient<
     const NX: usize,
     const NU: usize,

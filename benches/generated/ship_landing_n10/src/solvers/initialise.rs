@@ -9,7 +9,7 @@ use super::kernels::larger;
 
 /// Slot of side (stage k, row r, lower/upper) in per-slot arrays of length 2·NC·(N + 1).
 #[inline(always)]
-pub(crate) fn slot<const NC: usize>(k: usize, r: usize, sign: f64) -> usize {
+fn slot<const NC: usize>(k: usize, r: usize, sign: f64) -> usize {
     (k * NC + r) * 2 + usize::from(sign > 0.0)
 }
 

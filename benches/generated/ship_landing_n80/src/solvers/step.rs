@@ -58,6 +58,7 @@ impl<
         gap
     }
 
+    /// Moves the iterate (inputs, slacks, multipliers, soft violations) `alpha` along the step.
     pub(crate) fn take_step(&mut self, alpha: f64) {
         for k in 0..N {
             for i in 0..NU {
