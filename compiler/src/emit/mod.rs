@@ -184,6 +184,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/settings.rs"),
     ),
     (
+        "src/solvers/sqp.rs",
+        include_str!("../../../solvers/src/sqp.rs"),
+    ),
+    (
         "src/solvers/status.rs",
         include_str!("../../../solvers/src/status.rs"),
     ),

@@ -27,9 +27,10 @@
 //! iterate of the inequality rows ([`iterate`]) and its starting point ([`initialise`]), the
 //! rows ([`rows`]), the residuals ([`residuals`]), the Newton system ([`newton`], solved by
 //! [`riccati`] or [`condensed`]), the step ([`step`]), the method's loop ([`ipm`]) and the dense
-//! kernels ([`kernels`]); besides, what forms the QP of a spec's least-squares costs and rows
-//! ([`least_squares`]), the QP dump ([`qp_json`]) and the helpers the spec's expressions call
-//! ([`support`]).
+//! kernels ([`kernels`]); besides, the nonlinear method built on it — multiple shooting,
+//! real-time iterations and full SQP — generic over the problem ([`sqp`]), what forms the QP of
+//! a spec's least-squares costs and rows ([`least_squares`]), the QP dump ([`qp_json`]) and the
+//! helpers the spec's expressions call ([`support`]).
 //!
 //! This code is written, linted, tested and benchmarked once, here, and `mpcgen generate` embeds
 //! every file of this crate's `src/` byte for byte (after a generated-file header) in each
@@ -54,6 +55,7 @@ pub mod residuals;
 pub mod riccati;
 pub mod rows;
 pub mod settings;
+pub mod sqp;
 pub mod status;
 pub mod step;
 pub mod support;

@@ -2,7 +2,8 @@
 //! The nonlinear MPC solver of problem `horizontal`, in the manner of ACADO: multiple shooting
 //! over N intervals, the spec's integrator with exact sensitivities (num-dual through every RK4
 //! stage), Gauss–Newton Hessians of the least-squares costs, condensing into a dense QP in the
-//! input steps, and the interior-point QP solver of `crate::solvers`.
+//! input steps, and the interior-point QP solver of `crate::solvers`: the method is
+//! `crate::solvers::sqp`, and this module gives it the problem (`Model`).
 //!
 //! Real-time iterations split the work: [`Solver::preparation`] integrates, differentiates and
 //! forms the QP before the new state is known; [`Solver::feedback`] sets the initial-state step,
@@ -21,7 +22,8 @@ use num_dual::Dual64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::solvers::{Ipm, QpSettings, QpStatus};
+use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
+use crate::solvers::{QpSettings, QpStatus};
 
 /// Number of condensed QP variables (the input steps over the horizon).
 pub const NZ: usize = N * NU;
@@ -111,21 +113,47 @@ pub struct Solution {
     pub u0: [f64; NU],
 }
 
+/// The problem as the shooting method of `crate::solvers::sqp` sees it: this module's
+/// integrator, input bounds, linearisation and objective.
+pub struct Model;
+
+impl Shooting<NX, NU, NP, NC, N> for Model {
+    fn step(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> [f64; NX] {
+        super::step(x, u, p)
+    }
+
+    fn step_jacobian(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
+        step_jacobian(x, u, p)
+    }
+
+    fn input_bounds(p: &[f64; NP]) -> [(f64, f64); NU] {
+        super::input_bounds(p)
+    }
+
+    fn stage(qp: &mut Qp, k: usize, x: &[f64; NX], u: &[f64; NU], p: &[f64; NP], lm: f64) -> f64 {
+        linearise::stage(qp, k, x, u, p, lm)
+    }
+
+    fn terminal(qp: &mut Qp, x: &[f64; NX], p: &[f64; NP], lm: f64) -> f64 {
+        linearise::terminal(qp, x, p, lm)
+    }
+
+    fn stage_objective(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> f64 {
+        linearise::stage_objective(x, u, p)
+    }
+
+    fn terminal_objective(x: &[f64; NX], p: &[f64; NP]) -> f64 {
+        linearise::terminal_objective(x, p)
+    }
+}
+
+/// The shooting method at this problem's sizes.
+type Method = Sqp<Model, NX, NU, NP, NC, N, { N + 1 }, NZ, MS>;
+
 /// The solver: allocated once by `new`, then every method below runs without heap allocation.
 pub struct Solver {
-    qp: Box<Qp>,
-    ipm: Box<Ipm<NX, NU, NC, N, NZ, MS>>,
-    settings: QpSettings,
-    xs: [[f64; NX]; N + 1],
-    us: [[f64; NU]; N],
-    online: [[f64; NP]; N + 1],
+    sqp: Method,
     solution: Solution,
-    /// Whether `xs`, `us` hold a trajectory (else the next solve starts from x0 at rest).
-    has_guess: bool,
-    /// Whether the guess is the last solution, to be shifted by one stage before use.
-    shift_pending: bool,
-    /// Whether `preparation` has run for the current guess.
-    prepared: bool,
 }
 
 impl Default for Solver {
@@ -134,21 +162,31 @@ impl Default for Solver {
     }
 }
 
+/// A failure of the method as this module reports it.
+fn failure(f: SqpFailure) -> Failure {
+    Failure {
+        status: f.status.map_or(Status::InvalidInput, Status::from),
+        iterations: f.iterations,
+    }
+}
+
 impl Solver {
     /// Allocates the solver with the spec's settings.
     pub fn new() -> Self {
+        let settings = QpSettings {
+            max_iterations: QP_MAX_ITERATIONS,
+            tolerance: TOLERANCE,
+            regularisation: 1e-11,
+            riccati: !CONDENSED,
+        };
+        let options = SqpOptions {
+            max_iterations: MAX_ITERATIONS,
+            tolerance: TOLERANCE,
+            warm_start: WARM_START,
+            levenberg_marquardt: LEVENBERG_MARQUARDT,
+        };
         Self {
-            qp: Qp::boxed(),
-            ipm: Ipm::boxed(),
-            settings: QpSettings {
-                max_iterations: QP_MAX_ITERATIONS,
-                tolerance: TOLERANCE,
-                regularisation: 1e-11,
-                riccati: !CONDENSED,
-            },
-            xs: [[0.0; NX]; N + 1],
-            us: [[0.0; NU]; N],
-            online: [ONLINE_DEFAULTS; N + 1],
+            sqp: Method::new(settings, options, ONLINE_DEFAULTS),
             solution: Solution {
                 status: Status::Solved,
                 iterations: 0,
@@ -159,277 +197,95 @@ impl Solver {
                 u: [[0.0; NU]; N],
                 u0: [0.0; NU],
             },
-            has_guess: false,
-            shift_pending: false,
-            prepared: false,
         }
     }
 
     /// The QP settings (iteration cap, tolerance, regularisation).
     pub fn settings_mut(&mut self) -> &mut QpSettings {
-        &mut self.settings
+        &mut self.sqp.settings
     }
 
     /// Forgets the trajectory, so the next solve starts from x0 at rest.
     pub fn reset(&mut self) {
-        self.has_guess = false;
-        self.shift_pending = false;
-        self.prepared = false;
+        self.sqp.reset();
     }
 
     /// Sets the trajectory the next preparation linearises around (no shift).
     pub fn initialise(&mut self, x: &[[f64; NX]; N + 1], u: &[[f64; NU]; N]) {
-        self.xs = *x;
-        self.us = *u;
-        self.has_guess = true;
-        self.shift_pending = false;
-        self.prepared = false;
+        self.sqp.initialise(x, u);
     }
 
     /// The trajectory the solver holds (the linearisation point before a feedback, the
     /// solution after it).
     pub fn trajectory(&self) -> (&[[f64; NX]; N + 1], &[[f64; NU]; N]) {
-        (&self.xs, &self.us)
+        (&self.sqp.xs, &self.sqp.us)
     }
 
     /// The QP formed by the last preparation.
     pub fn qp(&self) -> &Qp {
-        &self.qp
-    }
-
-    /// Builds a trajectory from x0 by integrating with every input at zero, clamped into its
-    /// bounds.
-    fn cold_guess(&mut self, x0: &[f64; NX]) {
-        self.xs[0] = *x0;
-        for k in 0..N {
-            let bounds = input_bounds(&self.online[k]);
-            for i in 0..NU {
-                self.us[k][i] = 0.0f64.clamp(bounds[i].0.min(bounds[i].1), bounds[i].1.max(bounds[i].0));
-            }
-            self.xs[k + 1] = step(&self.xs[k], &self.us[k], &self.online[k]);
-        }
-        self.has_guess = true;
-        self.shift_pending = false;
-    }
-
-    /// Shifts the last solution by one stage: x_k ← x_{k+1}, u_k ← u_{k+1}, the last input
-    /// kept and the last state integrated from it.
-    fn shift(&mut self) {
-        for k in 0..N {
-            self.xs[k] = self.xs[k + 1];
-        }
-        for k in 0..N - 1 {
-            self.us[k] = self.us[k + 1];
-        }
-        self.xs[N] = step(&self.xs[N - 1], &self.us[N - 1], &self.online[N - 1]);
-        self.shift_pending = false;
+        &self.sqp.qp
     }
 
     /// The first half of a real-time iteration: stores the online parameters, shifts the last
     /// solution if one is pending, integrates every interval with its sensitivities and forms
     /// the condensed QP's stage data. Runs before the new state is known.
     pub fn preparation(&mut self, online: &[[f64; NP]; N + 1]) {
-        self.online = *online;
-        if self.shift_pending {
-            self.shift();
-        }
-        if self.has_guess {
-            self.linearise();
-        }
-        self.prepared = self.has_guess;
-    }
-
-    /// Linearises the dynamics, costs and constraints around the held trajectory.
-    fn linearise(&mut self) {
-        let qp = &mut *self.qp;
-        qp.constant = 0.0;
-        for k in 0..N {
-            let (xk, uk, pk) = (self.xs[k], self.us[k], self.online[k]);
-            let (next, a, b) = step_jacobian(&xk, &uk, &pk);
-            qp.a[k] = a;
-            qp.b[k] = b;
-            for i in 0..NX {
-                qp.c[k][i] = next[i] - self.xs[k + 1][i];
-            }
-            qp.constant += linearise::stage(qp, k, &xk, &uk, &pk, LEVENBERG_MARQUARDT);
-        }
-        qp.constant += linearise::terminal(qp, &self.xs[N], &self.online[N], LEVENBERG_MARQUARDT);
+        self.sqp.preparation(online);
     }
 
     /// The second half of a real-time iteration: the QP with the initial-state step
     /// x0 − x̄_0, solved and expanded into the new trajectory. The solution is shifted at the
     /// next preparation.
     pub fn feedback(&mut self, x0: &[f64; NX]) -> Result<&Solution, Failure> {
-        if x0.iter().any(|v| !v.is_finite()) {
-            return Err(Failure {
-                status: Status::InvalidInput,
-                iterations: 0,
-            });
-        }
-        if !self.prepared {
-            self.cold_guess(x0);
-            self.linearise();
-            self.prepared = true;
-        }
-        let status = self.qp_step(x0);
-        self.prepared = false;
-        let status = status?;
-        self.shift_pending = true;
+        let status = self.sqp.feedback(x0).map_err(failure)?;
         self.finish(status, 1);
         Ok(&self.solution)
     }
 
     /// One real-time iteration: preparation with `input.online`, then feedback with `input.x0`.
     pub fn solve(&mut self, input: &Input) -> Result<&Solution, Failure> {
-        if !input_is_finite(input) {
-            return Err(Failure {
-                status: Status::InvalidInput,
-                iterations: 0,
-            });
-        }
-        if !self.has_guess {
-            self.online = input.online;
-            self.cold_guess(&input.x0);
-        }
-        self.preparation(&input.online);
-        self.feedback(&input.x0)
-    }
-
-    /// Solves the QP at the prepared linearisation and takes the full step.
-    fn qp_step(&mut self, x0: &[f64; NX]) -> Result<Status, Failure> {
-        for i in 0..NX {
-            self.qp.x0[i] = x0[i] - self.xs[0][i];
-        }
-        self.ipm.u = [[0.0; NU]; N];
-        let status = self.ipm.solve(&self.qp, &self.settings);
-        // The next real-time iteration's QP is this one shifted by a stage.
-        self.ipm.warm_start_duals(if WARM_START { Some(1) } else { None });
-        let status = Status::from(status);
-        if !matches!(status, Status::Solved | Status::MaxIterations) {
-            self.has_guess = false;
-            self.shift_pending = false;
-            return Err(Failure {
-                status,
-                iterations: self.ipm.iterations,
-            });
-        }
-        self.xs[0] = *x0;
-        for k in 0..N {
-            for i in 0..NU {
-                self.us[k][i] += self.ipm.u[k][i];
-            }
-            for i in 0..NX {
-                self.xs[k + 1][i] += self.ipm.x[k][i];
-            }
-        }
-        Ok(status)
+        let status = self.sqp.solve(&input.x0, &input.online).map_err(failure)?;
+        self.finish(status, 1);
+        Ok(&self.solution)
     }
 
     /// Full SQP from the held trajectory (or from x0 at rest): Gauss–Newton steps with a
     /// backtracking line search on an ℓ1 merit function (objective plus a weighted sum of the
     /// shooting gaps), until the step is below the tolerance or `MAX_ITERATIONS`.
     pub fn solve_to_convergence(&mut self, input: &Input) -> Result<&Solution, Failure> {
-        if !input_is_finite(input) {
-            return Err(Failure {
-                status: Status::InvalidInput,
-                iterations: 0,
-            });
-        }
-        self.online = input.online;
-        if self.shift_pending {
-            self.shift();
-        }
-        if !self.has_guess {
-            self.cold_guess(&input.x0);
-        }
-        let mut status = Status::MaxIterations;
-        let mut iterations = 0;
-        let mut qp_status = Status::Solved;
-        for it in 0..MAX_ITERATIONS {
-            self.linearise();
-            let (xs, us) = (self.xs, self.us);
-            let weight = MERIT_GAP_WEIGHT;
-            let before = merit(&xs, &us, &input.x0, &self.online, weight);
-            qp_status = self.qp_step(&input.x0)?;
-            // The full step is in (self.xs, self.us); back off along it while the merit rises.
-            let (full_x, full_u) = (self.xs, self.us);
-            let mut alpha = 1.0;
-            let mut step_norm = 0.0f64;
-            for k in 0..N {
-                for i in 0..NU {
-                    step_norm = step_norm.max((full_u[k][i] - us[k][i]).abs());
-                }
-            }
-            for k in 0..=N {
-                for i in 0..NX {
-                    step_norm = step_norm.max((full_x[k][i] - xs[k][i]).abs());
-                }
-            }
-            loop {
-                let after = merit(&self.xs, &self.us, &input.x0, &self.online, weight);
-                if after <= before + 1e-12 * before.abs() || alpha < 1e-3 {
-                    break;
-                }
-                alpha *= 0.5;
-                for k in 0..=N {
-                    for i in 0..NX {
-                        self.xs[k][i] = xs[k][i] + alpha * (full_x[k][i] - xs[k][i]);
-                    }
-                }
-                for k in 0..N {
-                    for i in 0..NU {
-                        self.us[k][i] = us[k][i] + alpha * (full_u[k][i] - us[k][i]);
-                    }
-                }
-            }
-            iterations = it + 1;
-            let scale = 1.0
-                + self.xs.iter().flatten().chain(self.us.iter().flatten()).fold(0.0f64, |a, v| a.max(v.abs()));
-            if alpha == 1.0 && step_norm <= TOLERANCE * scale {
-                status = Status::Solved;
-                break;
-            }
-        }
-        if qp_status == Status::MaxIterations {
-            status = Status::MaxIterations;
-        }
-        self.shift_pending = false;
-        self.prepared = false;
+        let (status, iterations) = self
+            .sqp
+            .solve_to_convergence(&input.x0, &input.online)
+            .map_err(failure)?;
         self.finish(status, iterations);
         Ok(&self.solution)
     }
 
     /// Fills the solution from the held trajectory.
-    fn finish(&mut self, status: Status, sqp_iterations: usize) {
+    fn finish(&mut self, status: QpStatus, sqp_iterations: usize) {
         let s = &mut self.solution;
-        s.status = status;
-        s.iterations = self.ipm.iterations;
+        let sqp = &self.sqp;
+        s.status = Status::from(status);
+        s.iterations = sqp.ipm.iterations;
         s.sqp_iterations = sqp_iterations;
-        s.objective = objective(&self.xs, &self.us, &self.online);
-        s.gap = max_gap(&self.xs, &self.us, &self.online);
-        s.x = self.xs;
-        s.u = self.us;
-        s.u0 = self.us[0];
+        s.objective = objective(&sqp.xs, &sqp.us, &sqp.online);
+        s.gap = max_gap(&sqp.xs, &sqp.us, &sqp.online);
+        s.x = sqp.xs;
+        s.u = sqp.us;
+        s.u0 = sqp.us[0];
     }
 
     /// The soft-constraint violation s of each side ([lower, upper]) of row `r` at stage `k`
     /// in the last QP (`k == N` for the terminal rows).
     pub fn violation(&self, k: usize, r: usize) -> [f64; 2] {
-        self.ipm.violation(k, r)
+        self.sqp.ipm.violation(k, r)
     }
 
     /// Writes the QP formed by the last preparation, condensed, as JSON (format `mpcgen-qp-1`,
     /// see `crate::solvers::qp_json`); its variables are the input steps. Allocates; not for the loop.
     pub fn write_qp_json(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
-        crate::solvers::qp_json::write(&self.qp, "horizontal", out)
+        crate::solvers::qp_json::write(&self.sqp.qp, "horizontal", out)
     }
-}
-
-/// Weight of the shooting gaps in the line search's merit function.
-const MERIT_GAP_WEIGHT: f64 = 1e4;
-
-fn input_is_finite(input: &Input) -> bool {
-    input.x0.iter().chain(input.online.iter().flatten()).all(|v| v.is_finite())
 }
 
 /// The state after one interval and its exact Jacobians ∂x⁺/∂x, ∂x⁺/∂u, by num-dual through
@@ -468,43 +324,10 @@ pub fn step_jacobian(
 
 /// The objective of a trajectory (see [`Solution::objective`]).
 pub fn objective(x: &[[f64; NX]; N + 1], u: &[[f64; NU]; N], online: &[[f64; NP]; N + 1]) -> f64 {
-    let mut f = 0.0;
-    for k in 0..N {
-        f += linearise::stage_objective(&x[k], &u[k], &online[k]);
-    }
-    f + linearise::terminal_objective(&x[N], &online[N])
+    Method::objective(x, u, online)
 }
 
 /// The largest shooting gap of a trajectory.
 pub fn max_gap(x: &[[f64; NX]; N + 1], u: &[[f64; NU]; N], online: &[[f64; NP]; N + 1]) -> f64 {
-    let mut g = 0.0f64;
-    for k in 0..N {
-        let next = step(&x[k], &u[k], &online[k]);
-        for i in 0..NX {
-            g = g.max((next[i] - x[k + 1][i]).abs());
-        }
-    }
-    g
-}
-
-/// The line search's merit: objective plus `weight` times the ℓ1 norm of the shooting gaps and
-/// of the initial-state mismatch.
-fn merit(
-    x: &[[f64; NX]; N + 1],
-    u: &[[f64; NU]; N],
-    x0: &[f64; NX],
-    online: &[[f64; NP]; N + 1],
-    weight: f64,
-) -> f64 {
-    let mut gaps = 0.0;
-    for i in 0..NX {
-        gaps += (x[0][i] - x0[i]).abs();
-    }
-    for k in 0..N {
-        let next = step(&x[k], &u[k], &online[k]);
-        for i in 0..NX {
-            gaps += (next[i] - x[k + 1][i]).abs();
-        }
-    }
-    objective(x, u, online) + weight * gaps
+    Method::max_gap(x, u, online)
 }

@@ -1,0 +1,444 @@
+//! The nonlinear MPC method, in the manner of ACADO: multiple shooting over N intervals, the
+//! problem's integrator with exact sensitivities, Gauss–Newton Hessians of the least-squares
+//! costs, and the stage-wise QP solved by the interior-point method of [`super::ipm`].
+//!
+//! Real-time iterations split the work: [`Sqp::preparation`] integrates, differentiates and
+//! forms the QP before the new state is known; [`Sqp::feedback`] sets the initial-state step,
+//! solves the QP and expands the solution as soon as the state arrives. The next preparation
+//! starts from the solution shifted by one stage. [`Sqp::solve_to_convergence`] runs full SQP
+//! with a line search, for offline use and tests. What the method needs of a problem — its
+//! integrator, input bounds, linearisation and objective — comes through [`Shooting`].
+
+use core::marker::PhantomData;
+
+use super::data::StageQp;
+use super::ipm::Ipm;
+use super::settings::QpSettings;
+use super::status::QpStatus;
+
+/// What the shooting method needs of a problem with NX states, NU inputs, NP online
+/// parameters, NC rows per stage and horizon N.
+pub trait Shooting<
+    const NX: usize,
+    const NU: usize,
+    const NP: usize,
+    const NC: usize,
+    const N: usize,
+>
+{
+    /// The state after one sample interval from `x` under input `u`.
+    fn step(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> [f64; NX];
+
+    /// The state after one interval and its exact Jacobians ∂x⁺/∂x, ∂x⁺/∂u.
+    #[allow(clippy::type_complexity)]
+    fn step_jacobian(
+        x: &[f64; NX],
+        u: &[f64; NU],
+        p: &[f64; NP],
+    ) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]);
+
+    /// Lower and upper bound of every input.
+    fn input_bounds(p: &[f64; NP]) -> [(f64, f64); NU];
+
+    /// Fills the cost terms and rows of stage `k < N` of `qp`, linearised at `(x, u)` (`lm`: a
+    /// Levenberg–Marquardt term on the Hessian's diagonal); returns the stage cost there.
+    fn stage(
+        qp: &mut StageQp<NX, NU, NC, N>,
+        k: usize,
+        x: &[f64; NX],
+        u: &[f64; NU],
+        p: &[f64; NP],
+        lm: f64,
+    ) -> f64;
+
+    /// Fills the terminal cost and rows of `qp`, linearised at `x`; returns the terminal cost.
+    fn terminal(qp: &mut StageQp<NX, NU, NC, N>, x: &[f64; NX], p: &[f64; NP], lm: f64) -> f64;
+
+    /// The objective of stage k < N at `(x, u)`, soft rows' penalties included.
+    fn stage_objective(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> f64;
+
+    /// The objective of stage N at `x`, soft rows' penalties included.
+    fn terminal_objective(x: &[f64; NX], p: &[f64; NP]) -> f64;
+}
+
+/// The options of the method that come from the spec.
+#[derive(Clone, Copy, Debug)]
+pub struct SqpOptions {
+    /// Iteration cap of full SQP.
+    pub max_iterations: usize,
+    /// Step tolerance of full SQP, relative to the trajectory's size.
+    pub tolerance: f64,
+    /// Whether a real-time iteration starts its QP's multipliers from the last ones, shifted.
+    pub warm_start: bool,
+    /// Levenberg–Marquardt term added to the Gauss–Newton Hessian's diagonal.
+    pub levenberg_marquardt: f64,
+}
+
+/// A failed iteration: the QP's status (`None`: the input held a value that is not finite) and
+/// the interior-point iterations used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SqpFailure {
+    /// Why the QP failed (never `Solved` or `MaxIterations`); `None` for a non-finite input.
+    pub status: Option<QpStatus>,
+    /// Interior-point iterations of the failing QP.
+    pub iterations: usize,
+}
+
+/// Weight of the shooting gaps in the line search's merit function.
+const MERIT_GAP_WEIGHT: f64 = 1e4;
+
+/// The method's state: the QP and its solver, allocated once, and the trajectory it
+/// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters).
+pub struct Sqp<
+    M,
+    const NX: usize,
+    const NU: usize,
+    const NP: usize,
+    const NC: usize,
+    const N: usize,
+    const N1: usize,
+    const NZ: usize,
+    const MS: usize,
+> {
+    /// The QP formed by the last preparation.
+    pub qp: Box<StageQp<NX, NU, NC, N>>,
+    /// The interior-point method and its iterate.
+    pub ipm: Box<Ipm<NX, NU, NC, N, NZ, MS>>,
+    /// The QP settings.
+    pub settings: QpSettings,
+    /// The spec's options.
+    pub options: SqpOptions,
+    /// Shooting nodes x_0 … x_N (the linearisation point before a feedback, the solution
+    /// after it).
+    pub xs: [[f64; NX]; N1],
+    /// Inputs u_0 … u_{N−1}.
+    pub us: [[f64; NU]; N],
+    /// Online parameters of stages 0 … N.
+    pub online: [[f64; NP]; N1],
+    /// Whether `xs`, `us` hold a trajectory (else the next solve starts from x0 at rest).
+    has_guess: bool,
+    /// Whether the guess is the last solution, to be shifted by one stage before use.
+    shift_pending: bool,
+    /// Whether `preparation` has run for the current guess.
+    prepared: bool,
+    model: PhantomData<M>,
+}
+
+impl<
+    M: Shooting<NX, NU, NP, NC, N>,
+    const NX: usize,
+    const NU: usize,
+    const NP: usize,
+    const NC: usize,
+    const N: usize,
+    const N1: usize,
+    const NZ: usize,
+    const MS: usize,
+> Sqp<M, NX, NU, NP, NC, N, N1, NZ, MS>
+{
+    const SIZES_AGREE: () = assert!(N1 == N + 1, "N1 must equal N + 1");
+
+    /// Allocates the method with the given settings, the online parameters at `online`.
+    pub fn new(settings: QpSettings, options: SqpOptions, online: [f64; NP]) -> Self {
+        let () = Self::SIZES_AGREE;
+        Self {
+            qp: StageQp::boxed(),
+            ipm: Ipm::boxed(),
+            settings,
+            options,
+            xs: [[0.0; NX]; N1],
+            us: [[0.0; NU]; N],
+            online: [online; N1],
+            has_guess: false,
+            shift_pending: false,
+            prepared: false,
+            model: PhantomData,
+        }
+    }
+
+    /// Forgets the trajectory, so the next solve starts from x0 at rest.
+    pub fn reset(&mut self) {
+        self.has_guess = false;
+        self.shift_pending = false;
+        self.prepared = false;
+    }
+
+    /// Sets the trajectory the next preparation linearises around (no shift).
+    pub fn initialise(&mut self, x: &[[f64; NX]; N1], u: &[[f64; NU]; N]) {
+        self.xs = *x;
+        self.us = *u;
+        self.has_guess = true;
+        self.shift_pending = false;
+        self.prepared = false;
+    }
+
+    /// Builds a trajectory from x0 by integrating with every input at zero, clamped into its
+    /// bounds.
+    fn cold_guess(&mut self, x0: &[f64; NX]) {
+        self.xs[0] = *x0;
+        for k in 0..N {
+            let bounds = M::input_bounds(&self.online[k]);
+            for i in 0..NU {
+                self.us[k][i] =
+                    0.0f64.clamp(bounds[i].0.min(bounds[i].1), bounds[i].1.max(bounds[i].0));
+            }
+            self.xs[k + 1] = M::step(&self.xs[k], &self.us[k], &self.online[k]);
+        }
+        self.has_guess = true;
+        self.shift_pending = false;
+    }
+
+    /// Shifts the last solution by one stage: x_k ← x_{k+1}, u_k ← u_{k+1}, the last input
+    /// kept and the last state integrated from it.
+    fn shift(&mut self) {
+        for k in 0..N {
+            self.xs[k] = self.xs[k + 1];
+        }
+        for k in 0..N - 1 {
+            self.us[k] = self.us[k + 1];
+        }
+        self.xs[N] = M::step(&self.xs[N - 1], &self.us[N - 1], &self.online[N - 1]);
+        self.shift_pending = false;
+    }
+
+    /// The first half of a real-time iteration: stores the online parameters, shifts the last
+    /// solution if one is pending, integrates every interval with its sensitivities and forms
+    /// the condensed QP's stage data. Runs before the new state is known.
+    pub fn preparation(&mut self, online: &[[f64; NP]; N1]) {
+        self.online = *online;
+        if self.shift_pending {
+            self.shift();
+        }
+        if self.has_guess {
+            self.linearise();
+        }
+        self.prepared = self.has_guess;
+    }
+
+    /// Linearises the dynamics, costs and constraints around the held trajectory.
+    fn linearise(&mut self) {
+        let lm = self.options.levenberg_marquardt;
+        let qp = &mut *self.qp;
+        qp.constant = 0.0;
+        for k in 0..N {
+            let (xk, uk, pk) = (self.xs[k], self.us[k], self.online[k]);
+            let (next, a, b) = M::step_jacobian(&xk, &uk, &pk);
+            qp.a[k] = a;
+            qp.b[k] = b;
+            for i in 0..NX {
+                qp.c[k][i] = next[i] - self.xs[k + 1][i];
+            }
+            qp.constant += M::stage(qp, k, &xk, &uk, &pk, lm);
+        }
+        qp.constant += M::terminal(qp, &self.xs[N], &self.online[N], lm);
+    }
+
+    /// The second half of a real-time iteration: the QP with the initial-state step
+    /// x0 − x̄_0, solved and expanded into the new trajectory. The solution is shifted at the
+    /// next preparation. Returns the QP's status (`Solved` or `MaxIterations`).
+    pub fn feedback(&mut self, x0: &[f64; NX]) -> Result<QpStatus, SqpFailure> {
+        if x0.iter().any(|v| !v.is_finite()) {
+            return Err(SqpFailure {
+                status: None,
+                iterations: 0,
+            });
+        }
+        if !self.prepared {
+            self.cold_guess(x0);
+            self.linearise();
+            self.prepared = true;
+        }
+        let status = self.qp_step(x0);
+        self.prepared = false;
+        let status = status?;
+        self.shift_pending = true;
+        Ok(status)
+    }
+
+    /// One real-time iteration: preparation with `online`, then feedback with `x0`.
+    pub fn solve(
+        &mut self,
+        x0: &[f64; NX],
+        online: &[[f64; NP]; N1],
+    ) -> Result<QpStatus, SqpFailure> {
+        if !Self::finite(x0, online) {
+            return Err(SqpFailure {
+                status: None,
+                iterations: 0,
+            });
+        }
+        if !self.has_guess {
+            self.online = *online;
+            self.cold_guess(x0);
+        }
+        self.preparation(online);
+        self.feedback(x0)
+    }
+
+    /// Solves the QP at the prepared linearisation and takes the full step.
+    fn qp_step(&mut self, x0: &[f64; NX]) -> Result<QpStatus, SqpFailure> {
+        for i in 0..NX {
+            self.qp.x0[i] = x0[i] - self.xs[0][i];
+        }
+        self.ipm.u = [[0.0; NU]; N];
+        let status = self.ipm.solve(&self.qp, &self.settings);
+        // The next real-time iteration's QP is this one shifted by a stage.
+        self.ipm.warm_start_duals(if self.options.warm_start {
+            Some(1)
+        } else {
+            None
+        });
+        if !matches!(status, QpStatus::Solved | QpStatus::MaxIterations) {
+            self.has_guess = false;
+            self.shift_pending = false;
+            return Err(SqpFailure {
+                status: Some(status),
+                iterations: self.ipm.iterations,
+            });
+        }
+        self.xs[0] = *x0;
+        for k in 0..N {
+            for i in 0..NU {
+                self.us[k][i] += self.ipm.u[k][i];
+            }
+            for i in 0..NX {
+                self.xs[k + 1][i] += self.ipm.x[k][i];
+            }
+        }
+        Ok(status)
+    }
+
+    /// Full SQP from the held trajectory (or from x0 at rest): Gauss–Newton steps with a
+    /// backtracking line search on an ℓ1 merit function (objective plus a weighted sum of the
+    /// shooting gaps), until the step is below the tolerance or the iteration cap. Returns the
+    /// status (`Solved`, or `MaxIterations` if the cap or a QP's cap was reached) and the SQP
+    /// iterations.
+    pub fn solve_to_convergence(
+        &mut self,
+        x0: &[f64; NX],
+        online: &[[f64; NP]; N1],
+    ) -> Result<(QpStatus, usize), SqpFailure> {
+        if !Self::finite(x0, online) {
+            return Err(SqpFailure {
+                status: None,
+                iterations: 0,
+            });
+        }
+        self.online = *online;
+        if self.shift_pending {
+            self.shift();
+        }
+        if !self.has_guess {
+            self.cold_guess(x0);
+        }
+        let mut status = QpStatus::MaxIterations;
+        let mut iterations = 0;
+        let mut qp_status = QpStatus::Solved;
+        for it in 0..self.options.max_iterations {
+            self.linearise();
+            let (xs, us) = (self.xs, self.us);
+            let weight = MERIT_GAP_WEIGHT;
+            let before = Self::merit(&xs, &us, x0, &self.online, weight);
+            qp_status = self.qp_step(x0)?;
+            // The full step is in (self.xs, self.us); back off along it while the merit rises.
+            let (full_x, full_u) = (self.xs, self.us);
+            let mut alpha = 1.0;
+            let mut step_norm = 0.0f64;
+            for k in 0..N {
+                for i in 0..NU {
+                    step_norm = step_norm.max((full_u[k][i] - us[k][i]).abs());
+                }
+            }
+            for k in 0..=N {
+                for i in 0..NX {
+                    step_norm = step_norm.max((full_x[k][i] - xs[k][i]).abs());
+                }
+            }
+            loop {
+                let after = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
+                if after <= before + 1e-12 * before.abs() || alpha < 1e-3 {
+                    break;
+                }
+                alpha *= 0.5;
+                for k in 0..=N {
+                    for i in 0..NX {
+                        self.xs[k][i] = xs[k][i] + alpha * (full_x[k][i] - xs[k][i]);
+                    }
+                }
+                for k in 0..N {
+                    for i in 0..NU {
+                        self.us[k][i] = us[k][i] + alpha * (full_u[k][i] - us[k][i]);
+                    }
+                }
+            }
+            iterations = it + 1;
+            let scale = 1.0
+                + self
+                    .xs
+                    .iter()
+                    .flatten()
+                    .chain(self.us.iter().flatten())
+                    .fold(0.0f64, |a, v| a.max(v.abs()));
+            if alpha == 1.0 && step_norm <= self.options.tolerance * scale {
+                status = QpStatus::Solved;
+                break;
+            }
+        }
+        if qp_status == QpStatus::MaxIterations {
+            status = QpStatus::MaxIterations;
+        }
+        self.shift_pending = false;
+        self.prepared = false;
+        Ok((status, iterations))
+    }
+
+    /// Whether the initial state and every online parameter are finite.
+    fn finite(x0: &[f64; NX], online: &[[f64; NP]; N1]) -> bool {
+        x0.iter()
+            .chain(online.iter().flatten())
+            .all(|v| v.is_finite())
+    }
+
+    /// The objective of a trajectory: the stage and terminal objectives summed.
+    pub fn objective(x: &[[f64; NX]; N1], u: &[[f64; NU]; N], online: &[[f64; NP]; N1]) -> f64 {
+        let mut f = 0.0;
+        for k in 0..N {
+            f += M::stage_objective(&x[k], &u[k], &online[k]);
+        }
+        f + M::terminal_objective(&x[N], &online[N])
+    }
+
+    /// The largest shooting gap of a trajectory, |x_{k+1} − F(x_k, u_k)|∞.
+    pub fn max_gap(x: &[[f64; NX]; N1], u: &[[f64; NU]; N], online: &[[f64; NP]; N1]) -> f64 {
+        let mut g = 0.0f64;
+        for k in 0..N {
+            let next = M::step(&x[k], &u[k], &online[k]);
+            for i in 0..NX {
+                g = g.max((next[i] - x[k + 1][i]).abs());
+            }
+        }
+        g
+    }
+
+    /// The line search's merit: objective plus `weight` times the ℓ1 norm of the shooting gaps
+    /// and of the initial-state mismatch.
+    fn merit(
+        x: &[[f64; NX]; N1],
+        u: &[[f64; NU]; N],
+        x0: &[f64; NX],
+        online: &[[f64; NP]; N1],
+        weight: f64,
+    ) -> f64 {
+        let mut gaps = 0.0;
+        for i in 0..NX {
+            gaps += (x[0][i] - x0[i]).abs();
+        }
+        for k in 0..N {
+            let next = M::step(&x[k], &u[k], &online[k]);
+            for i in 0..NX {
+                gaps += (next[i] - x[k + 1][i]).abs();
+            }
+        }
+        Self::objective(x, u, online) + weight * gaps
+    }
+}
