@@ -6,6 +6,7 @@
 use num_dual::Dual64;
 
 /// Value and Jacobian (with respect to states and inputs) of `f` at `(x, u)`.
+#[inline]
 #[allow(clippy::type_complexity)]
 pub fn jacobian<const NX: usize, const NU: usize, const M: usize>(
     f: impl Fn(&[Dual64; NX], &[Dual64; NU]) -> [Dual64; M],
@@ -43,6 +44,7 @@ pub fn jacobian<const NX: usize, const NU: usize, const M: usize>(
 
 /// Adds the Gauss–Newton terms of `(r − ref)ᵀ W (r − ref)`, linearised at the point, to the
 /// Hessian blocks and gradients (deviation coordinates); returns the cost at the point.
+#[inline]
 #[allow(clippy::too_many_arguments)]
 pub fn least_squares<const NX: usize, const NU: usize, const M: usize>(
     e: &[f64; M],
@@ -103,6 +105,7 @@ pub fn least_squares<const NX: usize, const NU: usize, const M: usize>(
 }
 
 /// (r − ref)ᵀ W (r − ref).
+#[inline]
 pub fn quadratic<const M: usize>(r: &[f64; M], reference: &[f64; M], w: &[[f64; M]; M]) -> f64 {
     let mut f = 0.0;
     for i in 0..M {
@@ -114,6 +117,7 @@ pub fn quadratic<const M: usize>(r: &[f64; M], reference: &[f64; M], w: &[[f64; 
 }
 
 /// The penalty l1·s + l2·s² of a soft row with value `v`, s its violation of `(lo, hi)`.
+#[inline]
 pub fn penalty(v: f64, (lo, hi): (f64, f64), (l1, l2): (f64, f64)) -> f64 {
     if l1 == 0.0 && l2 == 0.0 {
         return 0.0;

@@ -20,6 +20,7 @@ impl<
 {
     /// Row `r` of stage `k` (k = N: terminal) at states `x` (x_1 … x_N) and inputs `u`, with
     /// x_0 given.
+    #[inline]
     pub(crate) fn row_at(
         qp: &StageQp<NX, NU, NC, N>,
         k: usize,
@@ -103,6 +104,7 @@ impl<
     }
 
     /// Adds `w` times row (k, r)'s coefficients to the stage gradients gx/gu (or gn).
+    #[inline]
     fn add_row(
         qp: &StageQp<NX, NU, NC, N>,
         k: usize,

@@ -38,6 +38,11 @@
 //! `src/solvers/*.rs`. A generated crate therefore depends on nothing of mpcgen. For the same
 //! text to compile in both places, the modules name one another relatively (`super::…`), never
 //! through `crate::`, and this file holds nothing that only a crate root may hold.
+//!
+//! The compiler splits a crate into codegen units by module, and a call between units is not
+//! inlined unless the callee is `#[inline]`; the small functions that the solve path calls
+//! from other modules (kernels, rows, the step, the linearisation helpers) are marked so,
+//! which keeps the speed the solver had as one module.
 #![allow(clippy::too_many_arguments)]
 // The numerical kernels index several fixed-size arrays in lockstep.
 #![allow(clippy::needless_range_loop)]

@@ -13,6 +13,7 @@ pub(crate) fn larger(a: f64, b: f64) -> f64 {
 /// matrix and `diag` receives its diagonal, for iterative refinement. A pivot that rounding has
 /// pushed below a small floor (relative to its own diagonal entry: all its digits cancelled) is
 /// raised to the floor (dynamic regularisation); false if the matrix is not finite.
+#[inline]
 pub(crate) fn cholesky<const NZ: usize>(
     h: &mut [[f64; NZ]; NZ],
     diag: &mut [f64; NZ],
@@ -48,6 +49,7 @@ const PIVOT_FLOOR: f64 = 1e-14;
 /// Solves L Lᵀ z = b in place (`z` holds b, then z) for the factor in the lower triangle of
 /// `l`: forward by dot products along the rows of L, backward by updates along them (both
 /// contiguous).
+#[inline]
 pub(crate) fn cholesky_solve<const M: usize>(l: &[[f64; M]; M], z: &mut [f64]) {
     for i in 0..M {
         let v = z[i] - dot_slices(&l[i][..i], &z[..i]);
@@ -72,6 +74,7 @@ pub(crate) fn dot_in<const M: usize>(a: &[f64; M], b: &[f64; M], (lo, hi): (usiz
 }
 
 /// The smallest index range holding every nonzero of `a` ((0, 0) if there is none).
+#[inline]
 pub(crate) fn nonzero_range<const M: usize>(a: &[f64; M]) -> (usize, usize) {
     let lo = a.iter().position(|v| *v != 0.0);
     let hi = a.iter().rposition(|v| *v != 0.0);

@@ -131,6 +131,7 @@ impl<
 
 /// Solves H z = b by the factor in `l` and refines the solution against H (its strict upper
 /// triangle in `l`, its diagonal in `diag`); `z` receives the solution, `r` is scratch.
+#[inline]
 pub(crate) fn solve_refined<const NZ: usize, const NU: usize, const N: usize>(
     l: &[[f64; NZ]; NZ],
     diag: &[f64; NZ],

@@ -118,30 +118,37 @@ pub struct Solution {
 pub struct Model;
 
 impl Shooting<NX, NU, NP, NC, N> for Model {
+    #[inline]
     fn step(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> [f64; NX] {
         super::step(x, u, p)
     }
 
+    #[inline]
     fn step_jacobian(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
         step_jacobian(x, u, p)
     }
 
+    #[inline]
     fn input_bounds(p: &[f64; NP]) -> [(f64, f64); NU] {
         super::input_bounds(p)
     }
 
+    #[inline]
     fn stage(qp: &mut Qp, k: usize, x: &[f64; NX], u: &[f64; NU], p: &[f64; NP], lm: f64) -> f64 {
         linearise::stage(qp, k, x, u, p, lm)
     }
 
+    #[inline]
     fn terminal(qp: &mut Qp, x: &[f64; NX], p: &[f64; NP], lm: f64) -> f64 {
         linearise::terminal(qp, x, p, lm)
     }
 
+    #[inline]
     fn stage_objective(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> f64 {
         linearise::stage_objective(x, u, p)
     }
 
+    #[inline]
     fn terminal_objective(x: &[f64; NX], p: &[f64; NP]) -> f64 {
         linearise::terminal_objective(x, p)
     }

@@ -150,6 +150,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> Default
 }
 
 /// The condensed gradient of Σ gx_kᵀx_k + gu_kᵀu_k + gnᵀx_N with respect to the inputs.
+#[inline]
 pub(crate) fn adjoint<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
     qp: &StageQp<NX, NU, NC, N>,
     gx: &[[f64; NX]; N],

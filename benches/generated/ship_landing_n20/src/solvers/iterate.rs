@@ -54,6 +54,7 @@ impl<
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The active sides.
+    #[inline]
     pub(crate) fn active(&self) -> &[Side] {
         &self.sides[..self.count]
     }

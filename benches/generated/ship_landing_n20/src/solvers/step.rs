@@ -22,6 +22,7 @@ impl<
     /// The largest step in (0, 1] that keeps every slack and multiplier non-negative. A side
     /// limits the step only if it would cross zero within the current bound, so most sides cost
     /// a comparison, not a division.
+    #[inline]
     pub(crate) fn step_length(&self) -> f64 {
         self.step_length_unbounded().min(1.0)
     }
@@ -47,6 +48,7 @@ impl<
     }
 
     /// Σ tλ after a step of length `alpha`.
+    #[inline]
     pub(crate) fn mu_after(&self, alpha: f64) -> f64 {
         let mut gap = 0.0;
         for s in self.active() {
