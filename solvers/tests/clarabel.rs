@@ -406,3 +406,26 @@ fn contradictory_rows_are_primal_infeasible() {
         assert_eq!(status, QpStatus::PrimalInfeasible, "riccati: {riccati}");
     }
 }
+
+/// A reproduction, not a check that passes today: on these longer, degenerate QPs (N = 40, 8
+/// states; many hard rows active at once) the method stops with `NumericalFailure` on about
+/// half of the solves, both Newton paths, where Clarabel solves them all. The iterate is close
+/// (primal residual below the tolerance, dual residual a few times above it) when the barrier
+/// weights reach 1e16–1e20 and the factorisation fails. Run with `--ignored`.
+#[test]
+#[ignore = "known: NumericalFailure on about half of these N = 40 degenerate QPs"]
+fn long_degenerate_qps_agree_with_clarabel() {
+    const NX: usize = 8;
+    const NU: usize = 2;
+    const NC: usize = rows(NX, NU);
+    const N: usize = 40;
+    let mut ipm = Ipm::<NX, NU, NC, N, { N * NU }, { 2 * NC * (N + 1) }>::boxed();
+    let mut rng = Rng(0xBE4C_0002);
+    let mut failures = Vec::new();
+    let mut coverage = Coverage::default();
+    for case in 0..20 {
+        let qp = random_qp::<NX, NU, NC, N>(&mut rng, Some(5));
+        failures.extend(compare(&qp, &mut ipm, case, &mut coverage));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
