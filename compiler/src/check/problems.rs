@@ -807,6 +807,8 @@ fn constraints(
     out
 }
 
+/// Checks one big-M region: coordinates, A, k, M, that their shapes agree, the binaries and the
+/// cap on active ones, and the soft weights.
 fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl) -> Option<Region> {
     let name = d
         .name
@@ -824,9 +826,36 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
         ParamValue::Vector(v) => vec![v],
         ParamValue::Scalar(s) => vec![vec![s]],
     };
-    let k = match array(c, scope, &d.k, "the region vector k")? {
-        ParamValue::Vector(v) => v,
-        ParamValue::Scalar(s) => vec![s],
+    let k = region_k(c, scope, d)?;
+    let big_m = region_big_m(c, scope, d)?;
+    region_shapes(c, d, &a, &k, coordinates.len())?;
+    let binaries = region_binaries(c, scope, d)?;
+    let max_active = region_max_active(c, d, binaries.len())?;
+    let soft = d
+        .soft
+        .as_ref()
+        .and_then(|s| soft(c, scope, s, span_of(&d.binaries)));
+    Some(Region {
+        name,
+        coordinates,
+        a,
+        k,
+        big_m,
+        binaries,
+        max_active,
+        soft,
+    })
+}
+
+/// The region vector k (a scalar is a vector of one).
+fn region_k(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    d: &crate::syntax::RegionDecl,
+) -> Option<Vec<f64>> {
+    match array(c, scope, &d.k, "the region vector k")? {
+        ParamValue::Vector(v) => Some(v),
+        ParamValue::Scalar(s) => Some(vec![s]),
         m @ ParamValue::Matrix(_) => {
             c.diags.push(
                 SpecError::new(
@@ -837,9 +866,17 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
                 .label("not a vector")
                 .help("write k as a list, one entry per row of A"),
             );
-            return None;
+            None
         }
-    };
+    }
+}
+
+/// The big-M constant (positive).
+fn region_big_m(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    d: &crate::syntax::RegionDecl,
+) -> Option<f64> {
     let big_m = constant(c, scope, &d.big_m, "the big-M constant")?;
     if big_m <= 0.0 {
         c.diags.push(
@@ -853,6 +890,17 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
         );
         return None;
     }
+    Some(big_m)
+}
+
+/// That A has one row per entry of k and per binary, and one column per coordinate.
+fn region_shapes(
+    c: &mut Checker<'_>,
+    d: &crate::syntax::RegionDecl,
+    a: &[Vec<f64>],
+    k: &[f64],
+    coordinates: usize,
+) -> Option<()> {
     if a.len() != k.len() {
         c.diags.push(
             SpecError::new(
@@ -865,7 +913,7 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
         );
         return None;
     }
-    if a[0].len() != coordinates.len() {
+    if a[0].len() != coordinates {
         c.diags.push(
             SpecError::new(
                 ErrorCode::Shape,
@@ -873,7 +921,7 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
                 format!(
                     "A has {} columns but the region has {} coordinates",
                     a[0].len(),
-                    coordinates.len()
+                    coordinates
                 ),
             )
             .label(format!("{} columns", a[0].len()))
@@ -898,6 +946,15 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
         );
         return None;
     }
+    Some(())
+}
+
+/// The binaries: one online parameter per row of A, by index.
+fn region_binaries(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    d: &crate::syntax::RegionDecl,
+) -> Option<Vec<usize>> {
     let mut binaries = Vec::new();
     for b in &d.binaries.value {
         let path: Vec<String> = b.value.split('.').map(str::to_string).collect();
@@ -917,16 +974,24 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
             }
         }
     }
+    Some(binaries)
+}
+
+/// The cap on the binaries active at one stage (0 … their number), if given.
+fn region_max_active(
+    c: &mut Checker<'_>,
+    d: &crate::syntax::RegionDecl,
+    binaries: usize,
+) -> Option<Option<usize>> {
     let max_active = match &d.max_active {
-        Some(m) if m.value < 0 || m.value as usize > binaries.len() => {
+        Some(m) if m.value < 0 || m.value as usize > binaries => {
             c.diags.push(
                 SpecError::new(
                     ErrorCode::Range,
                     span_of(m),
                     format!(
                         "max_active must be between 0 and {}, found {}",
-                        binaries.len(),
-                        m.value
+                        binaries, m.value
                     ),
                 )
                 .label("out of range")
@@ -937,17 +1002,7 @@ fn region(c: &mut Checker<'_>, scope: &Scope<'_>, d: &crate::syntax::RegionDecl)
         Some(m) => Some(m.value as usize),
         None => None,
     };
-    let soft = d.soft.as_ref().and_then(|s| soft(c, scope, s, bspan));
-    Some(Region {
-        name,
-        coordinates,
-        a,
-        k,
-        big_m,
-        binaries,
-        max_active,
-        soft,
-    })
+    Some(max_active)
 }
 
 fn solver_options(
