@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "f99822183b7fd6cca069b895658e3f79df41721cef4ddb581
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "017e32bc5647f800753939965e0b8ec4ff6fb2bd75b78cb9b
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

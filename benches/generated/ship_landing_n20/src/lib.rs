@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "ea4607acd4e1329584eba9f8c3a8ec94268d47da01796f0f9
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

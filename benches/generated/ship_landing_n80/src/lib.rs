@@ -18,11 +18,7 @@ pub const SPEC_SHA256: &str = "cefcf4646b7fb9ea804447e939d7c2bfe4075b84f0d1033cd
 #[rustfmt::skip]
 pub mod params;
 #[rustfmt::skip]
-pub mod support;
-#[rustfmt::skip]
-pub mod qp;
-#[rustfmt::skip]
-pub mod qp_json;
+pub mod solvers;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]
