@@ -126,8 +126,7 @@ fn estimator_on_the_drone_tracks_the_simulated_world() {
         while let Some(d) = link.poll(t) {
             match d.payload {
                 ToDrone::Boat(m) => est.push_boat(m).expect("relayed boat measurement accepted"),
-                // the heave buffer takes samples in time order only: a sample overtaken on the
-                // link is discarded
+                // a sample overtaken on the link is inserted where its time belongs
                 ToDrone::Heave(h) => {
                     if est.push_heave(h).is_err() {
                         heave_discarded += 1;
@@ -174,13 +173,17 @@ fn estimator_on_the_drone_tracks_the_simulated_world() {
     println!(
         "RMS errors 30–90 s: drone {rd:.3} m, boat {rb:.3} m, relative {rr:.3} m, height above \
          deck {rh:.3} m ({} samples); D·v_wind est {wind_est:?} true {wind_true:?}; heave \
-         f {:.4} Hz A {:.3} m; link {stats:?}; heave samples discarded {heave_discarded}; unreliable steps \
+         f {:.4} Hz A {:.3} m; link {stats:?}; heave samples refused {heave_discarded}; unreliable steps \
          {unreliable_steps}",
         e_dh.len(),
         comp.frequency_hz,
         comp.amplitude
     );
     assert_eq!(unreliable_steps, 0);
+    assert_eq!(
+        heave_discarded, 0,
+        "reordered heave samples are inserted, not dropped"
+    );
     assert!(stats.dropped > 0 && stats.reordered > 0, "a realistic link");
     assert!(rd < 0.06, "drone horizontal RMS {rd}");
     assert!(rb < 0.5, "boat RMS {rb}");

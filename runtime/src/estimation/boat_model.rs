@@ -298,6 +298,10 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
                 ));
                 ekf.update(&y, &h, &r, gate.threshold(4))
             }
+            BoatMeasurement::Relative(f) => {
+                let z = SVector::<f64, 2>::new(f.position.x, f.position.y);
+                selection_update(ekf, &z, [X, Y], [f.sigma, f.sigma], [false; 2], gate)
+            }
         }
     }
 

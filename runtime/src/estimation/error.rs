@@ -104,6 +104,9 @@ pub enum MeasurementError {
     },
     /// The measurement buffer is full (its capacity is too small for the rates and latency).
     BufferFull,
+    /// The measurement belongs to a sensor the estimator's vehicle does not carry (a marker
+    /// observation on the boat).
+    WrongRole,
 }
 
 impl fmt::Display for MeasurementError {
@@ -122,6 +125,7 @@ impl fmt::Display for MeasurementError {
                 write!(f, "duplicate measurement at {timestamp} s")
             }
             Self::BufferFull => write!(f, "measurement buffer is full"),
+            Self::WrongRole => write!(f, "this vehicle does not carry that sensor"),
         }
     }
 }

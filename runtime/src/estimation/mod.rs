@@ -32,8 +32,8 @@ pub use heave::{
     HeaveSample, MAX_HEAVE_COMPONENTS,
 };
 pub use sensors::{
-    BoatGnss, BoatImu, BoatMeasurement, BoatSensorConfig, DroneBaro, DroneGnss, DroneImu,
-    DroneMeasurement, DroneSensorConfig, TimedMeasurement,
+    BoatGnss, BoatImu, BoatMeasurement, BoatPositionFix, BoatSensorConfig, DroneBaro, DroneGnss,
+    DroneImu, DroneMeasurement, DroneSensorConfig, MarkerObservation, TimedMeasurement,
 };
 pub use vehicle_estimator::{
     BoatFilter, CombinedState, CooperativeEstimator, DisturbanceParameters, DroneFilter,

@@ -7,7 +7,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::error::{ConfigError, check_positive};
+use super::error::{ConfigError, check_non_negative, check_positive};
 
 /// A timestamped measurement that the delay buffer can sort, de-duplicate and check.
 pub trait TimedMeasurement: Copy + core::fmt::Debug {
@@ -20,7 +20,7 @@ pub trait TimedMeasurement: Copy + core::fmt::Debug {
     fn is_finite(&self) -> bool;
 }
 
-fn all_finite(values: &[f64]) -> bool {
+pub(crate) fn all_finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
@@ -201,6 +201,33 @@ pub struct BoatImu {
     pub accel: Vector2<f64>,
 }
 
+/// A fix of the boat's horizontal position (the platform centre) made on the drone from a
+/// relative sensor that sees the platform (a camera on a deck marker): the drone's own estimated
+/// position plus the measured offset, with the standard deviation of both together. See
+/// [`CooperativeEstimator::push_marker`](crate::estimation::CooperativeEstimator::push_marker).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoatPositionFix {
+    /// Time the relative measurement was taken (s).
+    pub t: f64,
+    /// East, north position of the platform centre (m).
+    pub position: Vector2<f64>,
+    /// Standard deviation of each axis (m): the relative sensor's and the drone position's.
+    pub sigma: f64,
+}
+
+/// The deck marker (the landing platform's centre) as the drone's downward camera sees it:
+/// its position relative to the drone in the drone's body frame (forward, left, up; m), with
+/// the standard deviation of each axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarkerObservation {
+    /// Time the image was taken (s).
+    pub t: f64,
+    /// The marker relative to the drone, body frame FLU (m).
+    pub offset_body: Vector3<f64>,
+    /// Standard deviation of each axis (m).
+    pub sigma: f64,
+}
+
 /// Any boat measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BoatMeasurement {
@@ -208,6 +235,8 @@ pub enum BoatMeasurement {
     Gnss(BoatGnss),
     /// IMU sample.
     Imu(BoatImu),
+    /// Position fix from the drone's relative sensor.
+    Relative(BoatPositionFix),
 }
 
 impl TimedMeasurement for BoatMeasurement {
@@ -215,12 +244,14 @@ impl TimedMeasurement for BoatMeasurement {
         match self {
             Self::Gnss(m) => m.t,
             Self::Imu(m) => m.t,
+            Self::Relative(m) => m.t,
         }
     }
     fn sensor_id(&self) -> u8 {
         match self {
             Self::Gnss(_) => 0,
             Self::Imu(_) => 1,
+            Self::Relative(_) => 2,
         }
     }
     fn is_finite(&self) -> bool {
@@ -235,6 +266,12 @@ impl TimedMeasurement for BoatMeasurement {
                     && m.heading.is_finite()
                     && m.yaw_rate.is_finite()
                     && all_finite(m.accel.as_slice())
+            }
+            Self::Relative(m) => {
+                m.t.is_finite()
+                    && all_finite(m.position.as_slice())
+                    && m.sigma.is_finite()
+                    && m.sigma > 0.0
             }
         }
     }
@@ -257,10 +294,13 @@ pub struct BoatSensorConfig {
     pub imu_sigma_yaw_rate: f64,
     /// Standard deviation of the horizontal acceleration, each axis (m/s²).
     pub imu_sigma_accel: f64,
+    /// Rate of the position fixes a relative sensor on the drone adds (Hz; 0 without one):
+    /// sizes the filter's delay buffer ([`BoatPositionFix`] carries its own σ).
+    pub relative_rate_hz: f64,
 }
 
 impl Default for BoatSensorConfig {
-    /// The real boat: NMEA GNSS at 1 Hz with σ ≈ 0.5 m, IMU at 20 Hz.
+    /// The real boat: NMEA GNSS at 1 Hz with σ ≈ 0.5 m, IMU at 20 Hz, no relative sensor.
     fn default() -> Self {
         Self {
             gnss_rate_hz: 1.0,
@@ -270,6 +310,7 @@ impl Default for BoatSensorConfig {
             imu_sigma_heading: 0.02,
             imu_sigma_yaw_rate: 0.005,
             imu_sigma_accel: 0.1,
+            relative_rate_hz: 0.0,
         }
     }
 }
@@ -294,16 +335,19 @@ impl BoatSensorConfig {
         check_positive("imu_sigma_heading", self.imu_sigma_heading)?;
         check_positive("imu_sigma_yaw_rate", self.imu_sigma_yaw_rate)?;
         check_positive("imu_sigma_accel", self.imu_sigma_accel)?;
+        check_non_negative("relative_rate_hz", self.relative_rate_hz)?;
         Ok(())
     }
 
     /// The fastest sensor rate (Hz).
     pub fn fastest_rate_hz(&self) -> f64 {
-        self.gnss_rate_hz.max(self.imu_rate_hz)
+        self.gnss_rate_hz
+            .max(self.imu_rate_hz)
+            .max(self.relative_rate_hz)
     }
 
     /// Total measurements per second over all sensors.
     pub fn total_rate_hz(&self) -> f64 {
-        self.gnss_rate_hz + self.imu_rate_hz
+        self.gnss_rate_hz + self.imu_rate_hz + self.relative_rate_hz
     }
 }

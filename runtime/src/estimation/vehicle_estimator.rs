@@ -13,7 +13,9 @@ use super::boat_model::{BOAT_NU, BOAT_NX, BoatModel, boat_idx};
 use super::drone_model::{DRONE_NU, DRONE_NX, DroneModel, drone_idx};
 use super::error::{ConfigError, HeaveError, MeasurementError, StepError};
 use super::heave::{DeckPoint, HeaveConfig, HeaveEstimate, HeaveEstimator, HeaveSample};
-use super::sensors::{BoatMeasurement, DroneMeasurement};
+use super::sensors::{
+    BoatMeasurement, BoatPositionFix, DroneMeasurement, MarkerObservation, all_finite,
+};
 use super::vehicle_filter::{FilterConfig, VehicleFilter};
 
 /// The drone's filter.
@@ -190,6 +192,46 @@ impl CooperativeEstimator {
     /// Hands a boat measurement (local or relayed) to the boat filter.
     pub fn push_boat(&mut self, m: BoatMeasurement) -> Result<(), MeasurementError> {
         self.boat.push(m)
+    }
+
+    /// Hands the drone's observation of the deck marker (the platform centre relative to the
+    /// drone, in the drone's body frame) to the boat filter, on the drone: the drone's own
+    /// estimate at the observation's time (attitude now, position moved back along the
+    /// estimated velocity) turns it into a fix of the boat's position, with the marker's σ and
+    /// the drone position's combined. The boat filter gates it like any measurement and
+    /// re-propagates when it is older than data already applied (late-data replay), so the
+    /// relative fixes and the link-delayed boat GNSS are fused consistently in time order.
+    ///
+    /// Refused (`MeasurementError::NonFinite`) for non-finite data, and
+    /// ([`MeasurementError::WrongRole`]) on the boat, which has no marker camera.
+    pub fn push_marker(&mut self, m: &MarkerObservation) -> Result<(), MeasurementError> {
+        if self.role != Role::OnDrone {
+            return Err(MeasurementError::WrongRole);
+        }
+        let finite = m.t.is_finite() && all_finite(m.offset_body.as_slice()) && m.sigma > 0.0;
+        if !finite || !m.sigma.is_finite() {
+            return Err(MeasurementError::NonFinite);
+        }
+        let x = self.drone.state();
+        let p = self.drone.covariance();
+        let attitude = nalgebra::Rotation3::from_euler_angles(
+            x[drone_idx::PHI],
+            x[drone_idx::THETA],
+            x[drone_idx::PSI],
+        );
+        let offset = attitude * m.offset_body;
+        let back = self.drone.time() - m.t;
+        let position = Vector2::new(
+            x[drone_idx::X] - x[drone_idx::VX] * back + offset.x,
+            x[drone_idx::Y] - x[drone_idx::VY] * back + offset.y,
+        );
+        let drone_var = 0.5 * (p[(drone_idx::X, drone_idx::X)] + p[(drone_idx::Y, drone_idx::Y)]);
+        let sigma = (m.sigma * m.sigma + drone_var.max(0.0)).sqrt();
+        self.boat.push(BoatMeasurement::Relative(BoatPositionFix {
+            t: m.t,
+            position,
+            sigma,
+        }))
     }
 
     /// Hands a deck height / vertical acceleration sample to the heave estimator.

@@ -87,7 +87,10 @@ pub mod world;
 pub use boat::{Boat, BoatCommand, BoatLimits, BoatParams, BoatState, DeckMotion, DeckState};
 pub use drone::{Drone, DroneCommand, DroneLimits, DroneParams, DroneState};
 pub use link::{Delivery, Link, LinkConfig, LinkStats, Outage, SendOutcome};
-pub use sensors::{BoatSamples, BoatSensors, DeckSensorConfig, DroneSamples, DroneSensors};
+pub use sensors::{
+    BoatSamples, BoatSensors, DeckSensorConfig, DroneSamples, DroneSensors, MarkerCamera,
+    MarkerCameraConfig,
+};
 pub use waves::{MAX_WAVE_COMPONENTS, WaveComponent, WaveSample, Waves};
 pub use wind::{Wind, WindConfig};
 pub use world::{DroneMode, TouchdownEvent, Truth, World, WorldConfig};

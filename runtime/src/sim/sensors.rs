@@ -355,6 +355,172 @@ impl BoatSensors {
     }
 }
 
+/// The drone's downward camera and the marker on the landing platform.
+///
+/// Each frame at `rate_hz` (taken at the first simulation instant at or after `k/rate_hz`), the
+/// marker at the platform centre is seen when it is below the drone within `half_fov_deg` of
+/// the camera's axis (the body's down axis), within `max_range_m`, with the drone tilted at most
+/// `max_tilt_deg` (motion blur beyond), and the frame is not lost (`dropout_probability`). The
+/// observation is the marker's position in the body frame with independent Gaussian noise of
+/// standard deviation `sigma_m + sigma_per_m · range` on each axis, and one frame in
+/// `1/outlier_probability` is a gross outlier (`outlier_m` off on each axis: a false
+/// detection). It becomes available `latency_s` after it was taken (image processing).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarkerCameraConfig {
+    /// Frame rate (Hz).
+    pub rate_hz: f64,
+    /// Time from exposure to the observation being available (s).
+    pub latency_s: f64,
+    /// Half the field of view, about the camera axis (deg).
+    pub half_fov_deg: f64,
+    /// Largest range at which the marker is detected (m).
+    pub max_range_m: f64,
+    /// Largest roll or pitch at which the marker is detected (deg).
+    pub max_tilt_deg: f64,
+    /// Noise standard deviation at zero range (m).
+    pub sigma_m: f64,
+    /// Growth of the noise standard deviation with range (m per m).
+    pub sigma_per_m: f64,
+    /// Probability that a frame with the marker in view is lost.
+    pub dropout_probability: f64,
+    /// Probability that a detection is a gross outlier.
+    pub outlier_probability: f64,
+    /// Offset of an outlier on each axis (m).
+    pub outlier_m: f64,
+}
+
+impl Default for MarkerCameraConfig {
+    /// A 20 Hz camera with a 90° field of view seeing a 0.5 m marker up to 15 m: 1 cm noise
+    /// plus 1 % of the range, 40 ms latency, 2 % lost frames, 1 % false detections 1.5 m off.
+    fn default() -> Self {
+        Self {
+            rate_hz: 20.0,
+            latency_s: 0.04,
+            half_fov_deg: 45.0,
+            max_range_m: 15.0,
+            max_tilt_deg: 30.0,
+            sigma_m: 0.01,
+            sigma_per_m: 0.01,
+            dropout_probability: 0.02,
+            outlier_probability: 0.01,
+            outlier_m: 1.5,
+        }
+    }
+}
+
+impl MarkerCameraConfig {
+    /// Checks that every field is finite, rates and ranges positive, probabilities in [0, 1].
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_positive("rate_hz", self.rate_hz)?;
+        check_positive("half_fov_deg", self.half_fov_deg)?;
+        check_positive("max_range_m", self.max_range_m)?;
+        check_positive("max_tilt_deg", self.max_tilt_deg)?;
+        check_positive("sigma_m", self.sigma_m)?;
+        for (field, v) in [
+            ("latency_s", self.latency_s),
+            ("sigma_per_m", self.sigma_per_m),
+            ("outlier_m", self.outlier_m),
+        ] {
+            crate::estimation::error::check_non_negative(field, v)?;
+        }
+        for (field, v) in [
+            ("dropout_probability", self.dropout_probability),
+            ("outlier_probability", self.outlier_probability),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(ConfigError::Inconsistent {
+                    field,
+                    reason: "must be a probability in [0, 1]",
+                });
+            }
+        }
+        if self.half_fov_deg >= 90.0 {
+            return Err(ConfigError::Inconsistent {
+                field: "half_fov_deg",
+                reason: "must be below 90° (the camera looks down)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The drone's marker camera: [`MarkerCameraConfig`] applied to the true states.
+#[derive(Debug, Clone)]
+pub struct MarkerCamera {
+    config: MarkerCameraConfig,
+    frames: Schedule,
+    rng: StdRng,
+}
+
+impl MarkerCamera {
+    /// A camera with the given configuration, drawing noise from a generator seeded by `seed`.
+    pub fn new(config: MarkerCameraConfig, seed: u64) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self {
+            frames: Schedule::new(config.rate_hz),
+            config,
+            rng: StdRng::seed_from_u64(seed),
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &MarkerCameraConfig {
+        &self.config
+    }
+
+    /// The marker relative to the drone in the body frame (FLU), exactly, at the truth's
+    /// instant.
+    pub fn true_offset(truth: &Truth) -> Vector3<f64> {
+        let d = &truth.drone;
+        let enu = Vector3::new(
+            truth.boat[bidx::X] - d[didx::X],
+            truth.boat[bidx::Y] - d[didx::Y],
+            truth.deck.height - d[didx::Z],
+        );
+        let attitude =
+            nalgebra::Rotation3::from_euler_angles(d[didx::PHI], d[didx::THETA], d[didx::PSI]);
+        attitude.inverse() * enu
+    }
+
+    /// Whether the marker at body-frame `offset` can be seen with the drone's attitude.
+    fn in_view(&self, offset: &Vector3<f64>, roll: f64, pitch: f64) -> bool {
+        let c = &self.config;
+        let range = offset.norm();
+        let below = offset.z < 0.0;
+        let off_axis = (offset.xy().norm() / -offset.z).atan().to_degrees();
+        let steady = roll.abs().max(pitch.abs()).to_degrees() <= c.max_tilt_deg;
+        below && off_axis <= c.half_fov_deg && range <= c.max_range_m && steady
+    }
+
+    /// The frame due at the truth's instant, if one is and the marker is seen in it.
+    pub fn sample_truth(&mut self, truth: &Truth) -> Option<crate::estimation::MarkerObservation> {
+        use rand::Rng;
+        if !self.frames.due(truth.t) {
+            return None;
+        }
+        let offset = Self::true_offset(truth);
+        let d = &truth.drone;
+        let c = self.config;
+        let lost = self.rng.random::<f64>() < c.dropout_probability;
+        if lost || !self.in_view(&offset, d[didx::PHI], d[didx::THETA]) {
+            return None;
+        }
+        let sigma = c.sigma_m + c.sigma_per_m * offset.norm();
+        let r = &mut self.rng;
+        let noise = Vector3::new(gauss(r), gauss(r), gauss(r)) * sigma;
+        let outlier = if r.random::<f64>() < c.outlier_probability {
+            Vector3::from_element(c.outlier_m)
+        } else {
+            Vector3::zeros()
+        };
+        Some(crate::estimation::MarkerObservation {
+            t: truth.t,
+            offset_body: offset + noise + outlier,
+            sigma,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
