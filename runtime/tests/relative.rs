@@ -42,9 +42,14 @@ fn rms(v: &[f64]) -> f64 {
 
 /// Flies `duration` s; `camera` is `None` for the GNSS-only run; between `blind.0` and
 /// `blind.1` seconds the drone holds 8 m to the side of the platform, the marker out of view.
-fn fly(camera: Option<MarkerCameraConfig>, blind: (f64, f64), seed: u64) -> Errors {
+fn fly(
+    camera: Option<MarkerCameraConfig>,
+    uwb: Option<UwbConfig>,
+    blind: (f64, f64),
+    seed: u64,
+) -> Errors {
     let boat_sensor_cfg = BoatSensorConfig {
-        relative_rate_hz: camera.map_or(0.0, |c| c.rate_hz),
+        relative_rate_hz: camera.map_or(0.0, |c| c.rate_hz) + uwb.map_or(0.0, |u| 4.0 * u.rate_hz),
         ..BoatSensorConfig::default()
     };
     let speed = 3.0;
@@ -63,6 +68,7 @@ fn fly(camera: Option<MarkerCameraConfig>, blind: (f64, f64), seed: u64) -> Erro
     let mut boat_sensors =
         BoatSensors::new(boat_sensor_cfg, DeckSensorConfig::default(), seed ^ 2).unwrap();
     let mut cam = camera.map(|c| MarkerCamera::new(c, seed ^ 3).unwrap());
+    let mut tag = uwb.map(|u| UwbTag::new(u, seed ^ 5).unwrap());
     let mut link: Link<BoatMeasurement> = Link::new(LinkConfig::default(), seed ^ 4).unwrap();
     let t0 = *world.truth();
     let mut dx0 = SVector::<f64, DRONE_NX>::zeros();
@@ -127,6 +133,13 @@ fn fly(camera: Option<MarkerCameraConfig>, blind: (f64, f64), seed: u64) -> Erro
         {
             pending.push_back(o);
         }
+        if let Some(tag) = tag.as_mut() {
+            if let Some(r) = tag.sample_truth(&truth)
+                && est.push_uwb(&r, 1.0).is_ok()
+            {
+                out.fused += 1;
+            }
+        }
         while pending.front().is_some_and(|o| o.t + latency <= t) {
             let o = pending.pop_front().unwrap();
             if est.push_marker(&o).is_ok() {
@@ -183,8 +196,8 @@ fn fly(camera: Option<MarkerCameraConfig>, blind: (f64, f64), seed: u64) -> Erro
 #[test]
 fn the_marker_camera_makes_the_boat_estimate_centimetre_accurate_and_consistent() {
     let no_blind = (f64::INFINITY, f64::INFINITY);
-    let gnss_only = fly(None, no_blind, 7);
-    let with_camera = fly(Some(MarkerCameraConfig::default()), no_blind, 7);
+    let gnss_only = fly(None, None, no_blind, 7);
+    let with_camera = fly(Some(MarkerCameraConfig::default()), None, no_blind, 7);
     let (b0, r0) = (rms(&gnss_only.boat), rms(&gnss_only.relative));
     let (b1, r1) = (rms(&with_camera.boat), rms(&with_camera.relative));
     let inside = with_camera.nees.iter().filter(|n| **n <= 5.99).count() as f64
@@ -215,7 +228,7 @@ fn the_marker_camera_makes_the_boat_estimate_centimetre_accurate_and_consistent(
 #[test]
 fn losing_the_marker_decays_to_gnss_and_reacquiring_recovers_within_seconds() {
     let (lost, back) = (30.0, 42.0);
-    let r = fly(Some(MarkerCameraConfig::default()), (lost, back), 8);
+    let r = fly(Some(MarkerCameraConfig::default()), None, (lost, back), 8);
     let window = |a: f64, b: f64| -> Vec<f64> {
         r.t.iter()
             .zip(&r.boat)
@@ -230,6 +243,25 @@ fn losing_the_marker_decays_to_gnss_and_reacquiring_recovers_within_seconds() {
     assert!(before < 0.05, "{before}");
     assert!(blind > 2.0 * before, "blind {blind} against {before}");
     assert!(after < 0.05, "after reacquisition {after}");
+}
+
+/// UWB alone (four anchors on the stern deck, 10 Hz, σ 0.1 m, 2 % non-line-of-sight ranges 1 m
+/// too long) also brings the boat estimate well below the NMEA fix, and keeps it consistent.
+#[test]
+fn uwb_ranges_to_the_deck_anchors_sharpen_the_boat_estimate() {
+    let no_blind = (f64::INFINITY, f64::INFINITY);
+    let gnss_only = fly(None, None, no_blind, 9);
+    let with_uwb = fly(None, Some(UwbConfig::default()), no_blind, 9);
+    let (b0, b1) = (rms(&gnss_only.boat), rms(&with_uwb.boat));
+    let mean_nees = with_uwb.nees.iter().sum::<f64>() / with_uwb.nees.len() as f64;
+    println!(
+        "boat RMS: GNSS only {b0:.3} m, with UWB {b1:.3} m; NEES mean {mean_nees:.2}; {} ranges \
+         fused, {} gated",
+        with_uwb.fused, with_uwb.gated
+    );
+    assert!(b1 < b0 / 2.0, "UWB {b1} against GNSS only {b0}");
+    assert!((0.5..4.0).contains(&mean_nees), "mean NEES {mean_nees}");
+    assert!(with_uwb.gated > 0, "non-line-of-sight ranges gated");
 }
 
 #[test]

@@ -259,6 +259,32 @@ impl ProcessModel<BOAT_NX, BOAT_NU> for BoatModel {
     }
 }
 
+/// The EKF update of a UWB range: `r = |p_b + R(ψ_b) a − p_d, Δz|`, linearised in the boat's
+/// position and heading (the drone's position is the measurement's, its σ already in `sigma`).
+fn range_update(
+    ekf: &mut Ekf<BOAT_NX>,
+    m: &super::sensors::BoatRange,
+    gate: &InnovationGate,
+) -> Result<UpdateOutcome, NumericalError> {
+    use boat_idx::*;
+    let x = ekf.state();
+    let (s, c) = x[PSI].sin_cos();
+    let (ax, ay) = (m.anchor.x, m.anchor.y);
+    let dx = x[X] + c * ax - s * ay - m.drone_position.x;
+    let dy = x[Y] + s * ax + c * ay - m.drone_position.y;
+    let predicted = (dx * dx + dy * dy + m.vertical_offset * m.vertical_offset).sqrt();
+    if predicted < 1e-3 {
+        return Err(NumericalError::InnovationNotPositiveDefinite);
+    }
+    let mut h = SMatrix::<f64, 1, BOAT_NX>::zeros();
+    h[(0, X)] = dx / predicted;
+    h[(0, Y)] = dy / predicted;
+    h[(0, PSI)] = (dx * (-s * ax - c * ay) + dy * (c * ax - s * ay)) / predicted;
+    let y = SVector::<f64, 1>::new(m.range - predicted);
+    let r = SMatrix::<f64, 1, 1>::new(m.sigma * m.sigma);
+    ekf.update(&y, &h, &r, gate.threshold(1))
+}
+
 impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
     type Measurement = BoatMeasurement;
 
@@ -302,6 +328,7 @@ impl VehicleModel<BOAT_NX, BOAT_NU> for BoatModel {
                 let z = SVector::<f64, 2>::new(f.position.x, f.position.y);
                 selection_update(ekf, &z, [X, Y], [f.sigma, f.sigma], [false; 2], gate)
             }
+            BoatMeasurement::Range(m) => range_update(ekf, m, gate),
         }
     }
 

@@ -32,8 +32,9 @@ pub use heave::{
     HeaveSample, MAX_HEAVE_COMPONENTS,
 };
 pub use sensors::{
-    BoatGnss, BoatImu, BoatMeasurement, BoatPositionFix, BoatSensorConfig, DroneBaro, DroneGnss,
-    DroneImu, DroneMeasurement, DroneSensorConfig, MarkerObservation, TimedMeasurement,
+    BoatGnss, BoatImu, BoatMeasurement, BoatPositionFix, BoatRange, BoatSensorConfig, DroneBaro,
+    DroneGnss, DroneImu, DroneMeasurement, DroneSensorConfig, MarkerObservation, TimedMeasurement,
+    UwbRange,
 };
 pub use vehicle_estimator::{
     BoatFilter, CombinedState, CooperativeEstimator, DisturbanceParameters, DroneFilter,

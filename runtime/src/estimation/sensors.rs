@@ -228,6 +228,39 @@ pub struct MarkerObservation {
     pub sigma: f64,
 }
 
+/// A UWB range between the tag on the drone and an anchor on the boat, with what the drone
+/// knew when it took it: its own estimated position, and the anchor's height above the drone
+/// (from the deck estimate). See
+/// [`CooperativeEstimator::push_uwb`](crate::estimation::CooperativeEstimator::push_uwb).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoatRange {
+    /// Time of the range (s).
+    pub t: f64,
+    /// The anchor in the boat frame: forward and left of the platform centre (m).
+    pub anchor: Vector2<f64>,
+    /// The drone's estimated horizontal position at `t` (m, ENU).
+    pub drone_position: Vector2<f64>,
+    /// The anchor's height minus the drone's (m).
+    pub vertical_offset: f64,
+    /// The measured range (m).
+    pub range: f64,
+    /// Standard deviation of the range and of the drone position together (m).
+    pub sigma: f64,
+}
+
+/// One UWB range as the drone's tag measures it (before the estimator adds what it knows).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UwbRange {
+    /// Time of the range (s).
+    pub t: f64,
+    /// The anchor on the boat: forward, left of the platform centre, and up from the deck (m).
+    pub anchor: Vector3<f64>,
+    /// The measured range (m).
+    pub range: f64,
+    /// Its standard deviation (m).
+    pub sigma: f64,
+}
+
 /// Any boat measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BoatMeasurement {
@@ -237,6 +270,8 @@ pub enum BoatMeasurement {
     Imu(BoatImu),
     /// Position fix from the drone's relative sensor.
     Relative(BoatPositionFix),
+    /// UWB range from the drone's tag to an anchor on the boat.
+    Range(BoatRange),
 }
 
 impl TimedMeasurement for BoatMeasurement {
@@ -245,6 +280,7 @@ impl TimedMeasurement for BoatMeasurement {
             Self::Gnss(m) => m.t,
             Self::Imu(m) => m.t,
             Self::Relative(m) => m.t,
+            Self::Range(m) => m.t,
         }
     }
     fn sensor_id(&self) -> u8 {
@@ -252,6 +288,7 @@ impl TimedMeasurement for BoatMeasurement {
             Self::Gnss(_) => 0,
             Self::Imu(_) => 1,
             Self::Relative(_) => 2,
+            Self::Range(_) => 3,
         }
     }
     fn is_finite(&self) -> bool {
@@ -271,6 +308,12 @@ impl TimedMeasurement for BoatMeasurement {
                 m.t.is_finite()
                     && all_finite(m.position.as_slice())
                     && m.sigma.is_finite()
+                    && m.sigma > 0.0
+            }
+            Self::Range(m) => {
+                all_finite(&[m.t, m.vertical_offset, m.range, m.sigma])
+                    && all_finite(m.anchor.as_slice())
+                    && all_finite(m.drone_position.as_slice())
                     && m.sigma > 0.0
             }
         }
@@ -294,8 +337,9 @@ pub struct BoatSensorConfig {
     pub imu_sigma_yaw_rate: f64,
     /// Standard deviation of the horizontal acceleration, each axis (m/s²).
     pub imu_sigma_accel: f64,
-    /// Rate of the position fixes a relative sensor on the drone adds (Hz; 0 without one):
-    /// sizes the filter's delay buffer ([`BoatPositionFix`] carries its own σ).
+    /// Rate of the position fixes and ranges the drone's relative sensors add (Hz; 0 without
+    /// any): sizes the filter's delay buffer ([`BoatPositionFix`] and [`BoatRange`] carry their
+    /// own σ).
     pub relative_rate_hz: f64,
 }
 

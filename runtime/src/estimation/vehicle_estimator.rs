@@ -14,7 +14,8 @@ use super::drone_model::{DRONE_NU, DRONE_NX, DroneModel, drone_idx};
 use super::error::{ConfigError, HeaveError, MeasurementError, StepError};
 use super::heave::{DeckPoint, HeaveConfig, HeaveEstimate, HeaveEstimator, HeaveSample};
 use super::sensors::{
-    BoatMeasurement, BoatPositionFix, DroneMeasurement, MarkerObservation, all_finite,
+    BoatMeasurement, BoatPositionFix, BoatRange, DroneMeasurement, MarkerObservation, UwbRange,
+    all_finite,
 };
 use super::vehicle_filter::{FilterConfig, VehicleFilter};
 
@@ -231,6 +232,47 @@ impl CooperativeEstimator {
             t: m.t,
             position,
             sigma,
+        }))
+    }
+
+    /// Hands a UWB range from the drone's tag to an anchor on the boat to the boat filter, on
+    /// the drone, with the drone's estimated position at the range's time and the anchor's
+    /// height above the drone from the deck estimate (the nominal deck height
+    /// `nominal_deck_height` before one exists); the drone position's σ is added to the range's.
+    /// Gated and time-ordered like the other boat measurements.
+    pub fn push_uwb(
+        &mut self,
+        m: &UwbRange,
+        nominal_deck_height: f64,
+    ) -> Result<(), MeasurementError> {
+        if self.role != Role::OnDrone {
+            return Err(MeasurementError::WrongRole);
+        }
+        let ok = all_finite(&[m.t, m.range, m.sigma, nominal_deck_height])
+            && all_finite(m.anchor.as_slice());
+        if !ok || m.sigma <= 0.0 {
+            return Err(MeasurementError::NonFinite);
+        }
+        let x = self.drone.state();
+        let p = self.drone.covariance();
+        let back = self.drone.time() - m.t;
+        let drone_position = Vector2::new(
+            x[drone_idx::X] - x[drone_idx::VX] * back,
+            x[drone_idx::Y] - x[drone_idx::VY] * back,
+        );
+        let deck = self
+            .heave
+            .estimate()
+            .map_or(nominal_deck_height, |e| e.deck_at(m.t).height);
+        let vertical_offset = deck + m.anchor.z - (x[drone_idx::Z] - x[drone_idx::W] * back);
+        let drone_var = 0.5 * (p[(drone_idx::X, drone_idx::X)] + p[(drone_idx::Y, drone_idx::Y)]);
+        self.boat.push(BoatMeasurement::Range(BoatRange {
+            t: m.t,
+            anchor: m.anchor.xy(),
+            drone_position,
+            vertical_offset,
+            range: m.range,
+            sigma: (m.sigma * m.sigma + drone_var.max(0.0)).sqrt(),
         }))
     }
 

@@ -89,7 +89,7 @@ pub use drone::{Drone, DroneCommand, DroneLimits, DroneParams, DroneState};
 pub use link::{Delivery, Link, LinkConfig, LinkStats, Outage, SendOutcome};
 pub use sensors::{
     BoatSamples, BoatSensors, DeckSensorConfig, DroneSamples, DroneSensors, MarkerCamera,
-    MarkerCameraConfig,
+    MarkerCameraConfig, UwbConfig, UwbTag,
 };
 pub use waves::{MAX_WAVE_COMPONENTS, WaveComponent, WaveSample, Waves};
 pub use wind::{Wind, WindConfig};

@@ -521,6 +521,122 @@ impl MarkerCamera {
     }
 }
 
+/// UWB ranging between a tag on the drone and four anchors at the corners of the boat's stern
+/// deck: two-way ranging to one anchor after the other (time-division), so each anchor is
+/// ranged at `rate_hz`, within `max_range_m`, with Gaussian noise `sigma_m` and, with
+/// `outlier_probability`, a non-line-of-sight outlier `outlier_m` too long.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UwbConfig {
+    /// Ranging rate per anchor (Hz).
+    pub rate_hz: f64,
+    /// Range noise (m).
+    pub sigma_m: f64,
+    /// Largest range measured (m).
+    pub max_range_m: f64,
+    /// Probability that a range is a non-line-of-sight outlier.
+    pub outlier_probability: f64,
+    /// How much too long an outlier is (m).
+    pub outlier_m: f64,
+    /// The anchors: forward, left of the platform centre, up from the deck (m).
+    pub anchors: [Vector3<f64>; 4],
+}
+
+impl Default for UwbConfig {
+    /// 10 Hz, σ 0.1 m, up to 60 m, 2 % outliers 1 m long, anchors 0.3 m up at the corners of
+    /// the 4 × 4 m stern deck.
+    fn default() -> Self {
+        Self {
+            rate_hz: 10.0,
+            sigma_m: 0.1,
+            max_range_m: 60.0,
+            outlier_probability: 0.02,
+            outlier_m: 1.0,
+            anchors: [
+                Vector3::new(2.0, 2.0, 0.3),
+                Vector3::new(2.0, -2.0, 0.3),
+                Vector3::new(-2.0, 2.0, 0.3),
+                Vector3::new(-2.0, -2.0, 0.3),
+            ],
+        }
+    }
+}
+
+impl UwbConfig {
+    /// Checks rates, noise and range positive, the anchors finite, probabilities in [0, 1].
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_positive("rate_hz", self.rate_hz)?;
+        check_positive("sigma_m", self.sigma_m)?;
+        check_positive("max_range_m", self.max_range_m)?;
+        crate::estimation::error::check_non_negative("outlier_m", self.outlier_m)?;
+        if !(0.0..=1.0).contains(&self.outlier_probability) {
+            return Err(ConfigError::Inconsistent {
+                field: "outlier_probability",
+                reason: "must be a probability in [0, 1]",
+            });
+        }
+        if !self.anchors.iter().all(|a| a.iter().all(|v| v.is_finite())) {
+            return Err(ConfigError::NonFinite { field: "anchors" });
+        }
+        Ok(())
+    }
+}
+
+/// The UWB tag on the drone: [`UwbConfig`] applied to the true states.
+#[derive(Debug, Clone)]
+pub struct UwbTag {
+    config: UwbConfig,
+    schedule: Schedule,
+    next_anchor: usize,
+    rng: StdRng,
+}
+
+impl UwbTag {
+    /// A tag with the given configuration, drawing noise from a generator seeded by `seed`.
+    pub fn new(config: UwbConfig, seed: u64) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(Self {
+            schedule: Schedule::new(config.rate_hz * config.anchors.len() as f64),
+            next_anchor: 0,
+            config,
+            rng: StdRng::seed_from_u64(seed),
+        })
+    }
+
+    /// The true range to `anchor` at the truth's instant.
+    pub fn true_range(truth: &Truth, anchor: &Vector3<f64>) -> f64 {
+        let b = &truth.boat;
+        let (s, c) = b[bidx::PSI].sin_cos();
+        let d = &truth.drone;
+        Vector3::new(
+            b[bidx::X] + c * anchor.x - s * anchor.y - d[didx::X],
+            b[bidx::Y] + s * anchor.x + c * anchor.y - d[didx::Y],
+            truth.deck.height + anchor.z - d[didx::Z],
+        )
+        .norm()
+    }
+
+    /// The range due at the truth's instant, if one is and its anchor is in range (the
+    /// anchors take turns).
+    pub fn sample_truth(&mut self, truth: &Truth) -> Option<crate::estimation::UwbRange> {
+        use rand::Rng;
+        if !self.schedule.due(truth.t) {
+            return None;
+        }
+        let c = self.config;
+        let a = c.anchors[self.next_anchor];
+        self.next_anchor = (self.next_anchor + 1) % c.anchors.len();
+        let r = Self::true_range(truth, &a);
+        let noise = c.sigma_m * gauss(&mut self.rng);
+        let nlos = self.rng.random::<f64>() < c.outlier_probability;
+        (r <= c.max_range_m).then(|| crate::estimation::UwbRange {
+            t: truth.t,
+            anchor: a,
+            range: r + noise + if nlos { c.outlier_m } else { 0.0 },
+            sigma: c.sigma_m,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
