@@ -628,7 +628,7 @@ impl UwbTag {
         let r = Self::true_range(truth, &a);
         let noise = c.sigma_m * gauss(&mut self.rng);
         let nlos = self.rng.random::<f64>() < c.outlier_probability;
-        (r <= c.max_range_m).then(|| crate::estimation::UwbRange {
+        (r <= c.max_range_m).then_some(crate::estimation::UwbRange {
             t: truth.t,
             anchor: a,
             range: r + noise + if nlos { c.outlier_m } else { 0.0 },
