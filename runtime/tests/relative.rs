@@ -133,12 +133,10 @@ fn fly(
         {
             pending.push_back(o);
         }
-        if let Some(tag) = tag.as_mut() {
-            if let Some(r) = tag.sample_truth(&truth)
-                && est.push_uwb(&r, 1.0).is_ok()
-            {
-                out.fused += 1;
-            }
+        if let Some(r) = tag.as_mut().and_then(|tag| tag.sample_truth(&truth))
+            && est.push_uwb(&r, 1.0).is_ok()
+        {
+            out.fused += 1;
         }
         while pending.front().is_some_and(|o| o.t + latency <= t) {
             let o = pending.pop_front().unwrap();
