@@ -15,6 +15,7 @@ pub mod horizontal;
 pub mod output;
 pub mod plant;
 pub mod plot;
+pub mod relative;
 pub mod scenario;
 pub mod sim;
 pub mod vertical;

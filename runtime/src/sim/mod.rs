@@ -133,6 +133,10 @@ pub mod streams {
     pub const LINK_DRONE_TO_BOAT: u64 = 4;
     /// Link from the boat to the drone.
     pub const LINK_BOAT_TO_DRONE: u64 = 5;
+    /// The drone's marker camera.
+    pub const MARKER_CAMERA: u64 = 6;
+    /// The drone's UWB tag.
+    pub const UWB: u64 = 7;
 }
 
 /// A standard normal sample from `rng`.

@@ -602,6 +602,11 @@ impl UwbTag {
         })
     }
 
+    /// The configuration.
+    pub fn config(&self) -> &UwbConfig {
+        &self.config
+    }
+
     /// The true range to `anchor` at the truth's instant.
     pub fn true_range(truth: &Truth, anchor: &Vector3<f64>) -> f64 {
         let b = &truth.boat;

@@ -1,0 +1,20 @@
+# The real boat's positioning (Persson & Wahlberg): NMEA GNSS at 1 Hz with σ ≈ 0.5 m instead of
+# RTK, with the drone's downward camera on the deck marker and UWB ranging to the stern deck
+# (on by default; `sensing:` shows the keys). The drone returns to the boat cruising at 3 m/s
+# as in Fig. 8; near the deck the relative sensors make the landing as precise as with RTK.
+name: standard_gnss
+description: boat with 1 Hz / 0.5 m NMEA GNSS, drone with a marker camera and UWB; calm air and sea
+seed: 16
+duration_s: 60
+boat:
+  speed: 3.0
+  heading_deg: 0
+  gnss: standard
+drone:
+  x: -20
+  y: 5
+  z: 8
+  vx: 3.0
+sensing:
+  camera: { enabled: true }
+  uwb: { enabled: true }
