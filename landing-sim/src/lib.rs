@@ -6,10 +6,13 @@
 //! * [`horizontal`], [`vertical`]: the adapters of the generated solvers to the runtime's
 //!   planner traits;
 //! * [`sim`]: one run (world, sensors, link, both estimators, Algorithm 1, boat agent);
+//! * [`campaign`]: Monte Carlo campaigns (distributions over scenario fields), in parallel,
+//!   sharded, with statistics, reports and replayable failures;
 //! * [`envelope`]: randomised landings over an operating envelope, judged by [`envelope::Outcome`];
 //! * [`output`], [`plot`]: `log.csv`, `summary.json` and PNG plots.
 #![warn(missing_docs)]
 
+pub mod campaign;
 pub mod envelope;
 pub mod horizontal;
 pub mod output;
@@ -18,6 +21,7 @@ pub mod plot;
 pub mod scenario;
 pub mod sim;
 pub mod vertical;
+pub mod yaml;
 
 pub use scenario::{Scenario, ScenarioError};
 pub use sim::{LogRow, Run, Summary, run, run_with};

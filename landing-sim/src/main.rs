@@ -1,68 +1,141 @@
 //! `landing-sim SCENARIO --out-dir DIR`: runs a scenario and writes `DIR/log.csv`,
 //! `DIR/summary.json` and PNG plots.
+//!
+//! `landing-sim campaign CAMPAIGN --out-dir DIR [--jobs N] [--shard I/N]`: a Monte Carlo
+//! campaign (docs/campaigns.md); `landing-sim merge --out-dir DIR SHARD_DIR…` combines shards.
 
-use std::path::PathBuf;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicU64, Ordering};
 
-use clap::Parser;
+use clap::{Parser, Subcommand};
+use landing_sim::ScenarioError;
+use landing_sim::campaign::{self, Campaign, Shard};
 
-/// Runs a cooperative-landing scenario in closed loop on the generated solvers.
+/// Runs a cooperative-landing scenario in closed loop on the generated solvers, or a Monte
+/// Carlo campaign of them.
 #[derive(Parser)]
-#[command(version, about)]
+#[command(version, about, args_conflicts_with_subcommands = true)]
 struct Cli {
     /// The scenario file (YAML), e.g. specs/scenarios/moving_boat.yaml.
-    scenario: PathBuf,
+    scenario: Option<PathBuf>,
     /// Folder for log.csv, summary.json and the plots.
     #[arg(long, value_name = "DIR", default_value = "out")]
     out_dir: PathBuf,
     /// Do not draw the PNG plots.
     #[arg(long)]
     no_plots: bool,
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Runs a campaign: randomised landings drawn from a campaign file, in parallel; writes
+    /// runs.csv, summary.json, report.md and failures/run_NNNN.yaml.
+    Campaign {
+        /// The campaign file (YAML), e.g. specs/campaigns/paper.yaml.
+        campaign: PathBuf,
+        /// Output folder (empty, absent, or written by a campaign); a shard writes into
+        /// DIR/shard-I-of-N.
+        #[arg(long, value_name = "DIR")]
+        out_dir: PathBuf,
+        /// Worker threads (default: all cores). The results do not depend on it.
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Run only shard I of N (0-based). Without it, read from SLURM_ARRAY_TASK_ID /
+        /// SLURM_ARRAY_TASK_COUNT or JOB_COMPLETION_INDEX (with --shards).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// The number of shards when the index comes from JOB_COMPLETION_INDEX (Kubernetes).
+        #[arg(long, value_name = "N")]
+        shards: Option<u64>,
+        /// Check the campaign file (every run's scenario) and exit.
+        #[arg(long)]
+        check: bool,
+    },
+    /// Combines the shard folders of a campaign into one, as a single unsharded run.
+    Merge {
+        /// The shard folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder (empty, absent, or written by a campaign).
+        #[arg(long, value_name = "DIR")]
+        out_dir: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let scenario = match landing_sim::Scenario::load(&cli.scenario) {
-        Ok(s) => s,
-        Err(e) => {
+    let result = match cli.command {
+        Some(Command::Campaign {
+            campaign,
+            out_dir,
+            jobs,
+            shard,
+            shards,
+            check,
+        }) => run_campaign(&campaign, &out_dir, jobs, shard.as_deref(), shards, check),
+        Some(Command::Merge { shards, out_dir }) => merge(&shards, &out_dir),
+        None => match cli.scenario {
+            Some(s) => run_scenario(&s, &cli.out_dir, cli.no_plots),
+            None => Err(Failure::Message(
+                "give a scenario file, or a subcommand (campaign, merge); see --help".into(),
+            )),
+        },
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Located(e)) => {
             eprintln!("{}", e.short());
             let mut out = String::new();
-            if miette::GraphicalReportHandler::new()
-                .render_report(&mut out, e.as_ref())
-                .is_ok()
+            if e.line > 0
+                && miette::GraphicalReportHandler::new()
+                    .render_report(&mut out, e.as_ref())
+                    .is_ok()
             {
                 eprintln!("{out}");
             }
-            return ExitCode::from(1);
+            ExitCode::from(1)
         }
-    };
-    let run = match landing_sim::run(&scenario) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
+        Err(Failure::Message(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(1)
         }
-    };
-    let files = if cli.no_plots {
-        std::fs::create_dir_all(&cli.out_dir)
+    }
+}
+
+/// Why a command failed.
+enum Failure {
+    /// A bad input file, located.
+    Located(Box<ScenarioError>),
+    /// Anything else.
+    Message(String),
+}
+
+impl From<String> for Failure {
+    fn from(m: String) -> Self {
+        Failure::Message(m)
+    }
+}
+
+fn run_scenario(path: &Path, out_dir: &Path, no_plots: bool) -> Result<(), Failure> {
+    let scenario = landing_sim::Scenario::load(path).map_err(Failure::Located)?;
+    let run = landing_sim::run(&scenario).map_err(|e| e.to_string())?;
+    let files = if no_plots {
+        std::fs::create_dir_all(out_dir)
             .map_err(|e| e.to_string())
             .and_then(|_| {
-                let log = cli.out_dir.join("log.csv");
-                let sum = cli.out_dir.join("summary.json");
+                let log = out_dir.join("log.csv");
+                let sum = out_dir.join("summary.json");
                 landing_sim::output::write_log(&run, &log).map_err(|e| e.to_string())?;
                 landing_sim::output::write_summary(&run, &sum).map_err(|e| e.to_string())?;
                 Ok(vec![log, sum])
             })
     } else {
-        landing_sim::output::write_all(&run, &cli.out_dir)
-    };
-    let files = match files {
-        Ok(f) => f,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
-    };
+        landing_sim::output::write_all(&run, out_dir)
+    }?;
     let s = &run.summary;
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
     println!(
@@ -87,5 +160,101 @@ fn main() -> ExitCode {
     for f in files {
         println!("wrote {}", f.display());
     }
-    ExitCode::SUCCESS
+    Ok(())
+}
+
+fn run_campaign(
+    path: &Path,
+    out_dir: &Path,
+    jobs: Option<usize>,
+    shard: Option<&str>,
+    shards: Option<u64>,
+    check: bool,
+) -> Result<(), Failure> {
+    if jobs == Some(0) {
+        return Err("--jobs must be at least 1".to_string().into());
+    }
+    let shard = match shard {
+        Some(s) => Some(Shard::parse(s)?),
+        None => Shard::from_env(|k| std::env::var(k).ok(), shards)?,
+    };
+    let campaign = Campaign::load(path).map_err(Failure::Located)?;
+    if check {
+        println!(
+            "{}: {} runs, {} drawn keys: every run's scenario is valid",
+            path.display(),
+            campaign.count,
+            campaign.vary.len()
+        );
+        return Ok(());
+    }
+    let dir = match shard {
+        Some(s) if s.count > 1 => out_dir.join(format!("shard-{}-of-{}", s.index, s.count)),
+        _ => out_dir.to_path_buf(),
+    };
+    campaign::output::check_out_dir(&dir)?;
+    let shard = shard.unwrap_or(Shard::ALL);
+    let range = shard.range(campaign.count);
+    let n = range.end - range.start;
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(n)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} runs, {msg}, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let done = AtomicU64::new(0);
+    let ok = AtomicU64::new(0);
+    let wall = std::time::Instant::now();
+    let progress = |success: bool| {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        let s = ok.fetch_add(success as u64, Ordering::Relaxed) + success as u64;
+        bar.set_message(format!("{s} clean ({:.1} %)", 100.0 * s as f64 / d as f64));
+        bar.inc(1);
+    };
+    let records = campaign::execute(&campaign, range, jobs, &progress)?;
+    bar.finish_and_clear();
+    let wall_s = wall.elapsed().as_secs_f64();
+    let keys: Vec<String> = campaign.vary.keys().cloned().collect();
+    let summary = campaign::output::write(
+        &dir,
+        &campaign::output::manifest(&campaign, shard),
+        &keys,
+        &records,
+        &|i| campaign.index_label(i),
+        Some(wall_s),
+    )?;
+    print_summary(&summary, &dir, Some(wall_s));
+    Ok(())
+}
+
+fn merge(shards: &[PathBuf], out_dir: &Path) -> Result<(), Failure> {
+    let summary = campaign::output::merge(shards, out_dir)?;
+    print_summary(&summary, out_dir, None);
+    Ok(())
+}
+
+fn print_summary(s: &campaign::stats::CampaignSummary, dir: &Path, wall_s: Option<f64>) {
+    let cm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.1}", 100.0 * v));
+    println!(
+        "{}: {} of {} runs clean ({:.1} %, 95 % Wilson [{:.1} %, {:.1} %]); touchdown error \
+         median {} cm, p99 {} cm; {} runs with violations, {} with aborts{}",
+        s.campaign,
+        s.successes,
+        s.runs,
+        100.0 * s.success_rate,
+        100.0 * s.success_rate_wilson95[0],
+        100.0 * s.success_rate_wilson95[1],
+        cm(s.touchdown_error_m.p50),
+        cm(s.touchdown_error_m.p99),
+        s.runs_with_violations,
+        s.runs_with_aborts,
+        wall_s.map_or(String::new(), |w| format!("; {w:.1} s wall"))
+    );
+    println!("wrote {}", dir.display());
 }

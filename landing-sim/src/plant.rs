@@ -219,6 +219,35 @@ impl PlantSpec {
         Ok(())
     }
 
+    /// The same with every parameter set to its value (the model's where this spec has none),
+    /// so that the plant a scenario flies is explicit (and can be scaled by a campaign).
+    pub fn resolved(&self) -> Self {
+        let mut d = self.drone.clone();
+        let set = |x: &mut Option<f64>, m: f64| {
+            x.get_or_insert(m);
+        };
+        set(&mut d.k_phi, model::K_PHI);
+        set(&mut d.omega_phi, model::OMEGA_PHI);
+        set(&mut d.xi_phi, model::XI_PHI);
+        set(&mut d.k_theta, model::K_THETA);
+        set(&mut d.omega_theta, model::OMEGA_THETA);
+        set(&mut d.xi_theta, model::XI_THETA);
+        set(&mut d.k_psi, model::K_PSI);
+        set(&mut d.tau_psi, model::TAU_PSI);
+        set(&mut d.k_w, model::K_W);
+        set(&mut d.tau_w, model::TAU_W);
+        set(&mut d.drag, model::D[0][0]);
+        set(&mut d.drag_quadratic, 0.0);
+        set(&mut d.vertical_drag, 0.0);
+        set(&mut d.thrust_lag_s, 0.0);
+        set(&mut d.ground_effect_rotor_radius_m, 0.0);
+        let mut b = self.boat.clone();
+        set(&mut b.k_b, model::K_B);
+        set(&mut b.tau_b, model::TAU_B);
+        set(&mut b.drag, model::D_B[0][0]);
+        Self { drone: d, boat: b }
+    }
+
     /// Every Table 1 parameter of the drone and the boat's dynamics drawn uniformly within
     /// `± spread` (relative) of the model's, the drags within `± drag_spread`; the effects the
     /// model leaves out keep this spec's values.

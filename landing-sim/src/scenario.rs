@@ -7,13 +7,13 @@ use std::path::Path;
 use miette::{Diagnostic, NamedSource, SourceSpan};
 use mpcgen_runtime::landing::{CommandLimits, LandingConfig, SafetyRegion, TouchdownLimit};
 use mpcgen_runtime::sim::{DeckMotion, MAX_WAVE_COMPONENTS, Waves};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use ship_landing::params as model;
 
 use crate::plant::PlantSpec;
 
 /// A closed-loop scenario.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Short name (used in plot titles).
@@ -50,6 +50,70 @@ pub struct Scenario {
     /// The simulated vehicles' own parameters (model errors); the model's by default.
     #[serde(default)]
     pub plant: PlantSpec,
+    /// What the controller's computation costs: when a controller step's commands take effect.
+    #[serde(default)]
+    pub compute: ComputeSpec,
+}
+
+/// When the commands of a controller step take effect.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ComputeDelay {
+    /// At once: the computation is free (the solve times are only logged).
+    #[default]
+    None,
+    /// After the step's measured solve time (horizontal + vertical) times `factor`: slow
+    /// solves degrade the landing, but the run depends on the machine's speed.
+    Measured,
+    /// After `fixed_ms` (deterministic: a compute model, e.g. a multiple of a reference
+    /// machine's solve time).
+    Fixed,
+}
+
+/// The compute model (`compute:` in a scenario). The delay is rounded up to the simulation
+/// step (5 ms); the motor cut is not delayed (it is a threshold, not a solve).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComputeSpec {
+    /// Which delay.
+    #[serde(default)]
+    pub delay: ComputeDelay,
+    /// Multiplier of the measured solve time (`delay: measured`).
+    #[serde(default = "one")]
+    pub factor: f64,
+    /// The delay of `delay: fixed` (ms).
+    #[serde(default)]
+    pub fixed_ms: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for ComputeSpec {
+    fn default() -> Self {
+        Self {
+            delay: ComputeDelay::None,
+            factor: 1.0,
+            fixed_ms: 0.0,
+        }
+    }
+}
+
+impl ComputeSpec {
+    /// Whether the run depends on the wall clock (a measured delay).
+    pub fn is_measured(&self) -> bool {
+        self.delay == ComputeDelay::Measured
+    }
+
+    /// The delay (s) of a controller step whose solves took `solve_us` (µs).
+    pub fn delay_s(&self, solve_us: f64) -> f64 {
+        match self.delay {
+            ComputeDelay::None => 0.0,
+            ComputeDelay::Measured => self.factor * solve_us * 1e-6,
+            ComputeDelay::Fixed => self.fixed_ms * 1e-3,
+        }
+    }
 }
 
 fn default_after_touchdown() -> f64 {
@@ -57,7 +121,7 @@ fn default_after_touchdown() -> f64 {
 }
 
 /// The boat's initial state, mission and positioning.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoatSpec {
     /// Initial east position (m).
@@ -84,7 +148,7 @@ pub struct BoatSpec {
 }
 
 /// The boat's GNSS.
-#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, Default, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Gnss {
     /// RTK at 10 Hz, σ = 0.05 m.
@@ -95,7 +159,7 @@ pub enum Gnss {
 }
 
 /// The drone's initial state.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct DroneSpec {
     /// East position (m).
@@ -116,7 +180,7 @@ pub struct DroneSpec {
 }
 
 /// Wind: mean plus Gauss–Markov gusts, acting through drag on the air-relative velocity.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSpec {
     /// Mean speed (m/s).
@@ -154,7 +218,7 @@ impl Default for WindSpec {
 
 /// Deck motion: heave as one sinusoid (`period_s`, `amplitude_m`) or an irregular sea
 /// (`spectrum`), with optional deck roll and pitch at the wave (or peak) period.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WavesSpec {
     /// Period of the sinusoid (s).
@@ -175,7 +239,7 @@ pub struct WavesSpec {
 }
 
 /// A Pierson–Moskowitz sea.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpectrumSpec {
     /// Significant wave height H_s (m).
@@ -234,7 +298,7 @@ impl WavesSpec {
 }
 
 /// One direction's link parameters, applied to both directions.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkSpec {
     /// Mean latency (ms).
@@ -273,7 +337,7 @@ impl Default for LinkSpec {
 }
 
 /// A link outage.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutageSpec {
     /// Start (s).
@@ -283,7 +347,7 @@ pub struct OutageSpec {
 }
 
 /// Overrides of the landing controller's configuration ([`LandingConfig`]).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LandingSpec {
     /// Feed the estimated disturbances to the horizontal MPC (Fig. 9).
@@ -347,7 +411,7 @@ impl Default for LandingSpec {
 
 /// Tolerances of the safety-violation count (the true state against the region and the
 /// touchdown constraint).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ToleranceSpec {
     /// Height below the safety region that still counts as inside (m).
@@ -423,6 +487,13 @@ impl Scenario {
             .map_err(|e| Box::new(ScenarioError::from_yaml(name, text, &e)))?;
         s.check(name, text)?;
         Ok(s)
+    }
+
+    /// The scenario as a YAML document that [`Scenario::parse`] reads back to an equal
+    /// scenario (floats bit for bit): what a campaign writes for each failed run.
+    pub fn to_yaml(&self) -> String {
+        let value = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
+        crate::yaml::to_yaml(&value)
     }
 
     /// Reads and parses a scenario file.
@@ -593,6 +664,19 @@ impl Scenario {
             let key = field.rsplit('.').next().unwrap_or(field);
             return err(&["landing", key], e.to_string());
         }
+        let c = &self.compute;
+        if !finite_pos(c.factor) || c.factor > 1000.0 {
+            return err(
+                &["compute", "factor"],
+                format!("must be in (0, 1000], got {}", c.factor),
+            );
+        }
+        if !finite_nonneg(c.fixed_ms) || c.fixed_ms > 1000.0 {
+            return err(
+                &["compute", "fixed_ms"],
+                format!("must be in [0, 1000] ms, got {}", c.fixed_ms),
+            );
+        }
         let t = &self.tolerance;
         if !finite_nonneg(t.height_m) {
             return err(&["tolerance", "height_m"], "must be >= 0".into());
@@ -754,7 +838,26 @@ impl ScenarioError {
         )
     }
 
-    fn new(file: &str, text: &str, offset: usize, len: usize, message: String) -> Self {
+    /// An error without a location (e.g. an unreadable file).
+    pub(crate) fn unlocated(file: &str, message: String) -> Self {
+        Self {
+            file: file.to_string(),
+            line: 0,
+            column: 0,
+            message,
+            src: NamedSource::new(file, String::new()),
+            span: None,
+            help: None,
+        }
+    }
+
+    /// The same with another help line.
+    pub(crate) fn with_help(mut self, help: &str) -> Self {
+        self.help = Some(help.to_string());
+        self
+    }
+
+    pub(crate) fn new(file: &str, text: &str, offset: usize, len: usize, message: String) -> Self {
         let offset = offset.min(text.len());
         let (line, column) = line_col(text, offset);
         Self {
@@ -768,7 +871,7 @@ impl ScenarioError {
         }
     }
 
-    fn from_yaml(file: &str, text: &str, e: &serde_saphyr::Error) -> Self {
+    pub(crate) fn from_yaml(file: &str, text: &str, e: &serde_saphyr::Error) -> Self {
         let mut msg = e.without_snippet().to_string();
         if let Some(i) = msg.rfind(" at line ") {
             msg.truncate(i);
@@ -792,7 +895,7 @@ impl ScenarioError {
     }
 
     /// An error at the value of the key `path` (e.g. `["waves", "period_s"]`).
-    fn at_key(file: &str, text: &str, path: &[&str], message: String) -> Self {
+    pub(crate) fn at_key(file: &str, text: &str, path: &[&str], message: String) -> Self {
         let (offset, len) = locate_key(text, path).unwrap_or((0, 1));
         Self::new(
             file,

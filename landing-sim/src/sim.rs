@@ -14,8 +14,12 @@
 //!    predicted deck, cuts the motors or sets the drone's commands, and sends the boat its
 //!    inputs over the link; the boat applies them while fresh, else follows its mission.
 //!
-//! Everything random is seeded from the scenario's seed, so a run is deterministic (the solve
-//! times, measured on the wall clock, are only logged).
+//! A step's commands take effect once its computation has finished, by the scenario's compute
+//! model (`compute:`): at once by default, after a fixed delay, or after the measured solve time.
+//!
+//! Everything random is seeded from the scenario's seed, so a run is deterministic unless its
+//! compute model is the measured solve time (the solve times, measured on the wall clock, are
+//! otherwise only logged).
 
 use mpcgen_runtime::estimation::sensors::{BoatSensorConfig, DroneSensorConfig};
 use mpcgen_runtime::estimation::{
@@ -54,6 +58,18 @@ enum ToBoat {
         boat: BoatSetpoint,
         drone: DroneSetpoint,
     },
+}
+
+/// A controller step's commands, waiting for its computation to finish.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    /// When they take effect (s).
+    apply_at: f64,
+    /// The time of the state they were computed from (s).
+    computed_at: f64,
+    drone_cmd: DroneCommand,
+    drone: DroneSetpoint,
+    boat: Option<BoatSetpoint>,
 }
 
 /// One row of the log, at the controller's rate.
@@ -192,6 +208,9 @@ pub struct Summary {
     pub mean_vertical_solve_us: f64,
     /// Controller period, the solve budget (µs).
     pub step_budget_us: f64,
+    /// Longest delay between a controller step and its commands taking effect (ms): the
+    /// scenario's compute model (`compute:`).
+    pub max_command_delay_ms: f64,
     /// Simulated time (s).
     pub simulated_s: f64,
     /// Wall time of the run (s).
@@ -455,6 +474,7 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
         max_vertical_solve_us: 0.0,
         mean_vertical_solve_us: 0.0,
         step_budget_us: dt_c * 1e6,
+        max_command_delay_ms: 0.0,
         simulated_s: 0.0,
         wall_s: 0.0,
         unreliable_steps: 0,
@@ -466,7 +486,31 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
     let mut next_refit = refit_every;
     let mut touchdown_seen_at = None;
 
+    // commands computed but not yet in effect (the compute model), in computation order
+    let mut pending: std::collections::VecDeque<Pending> = std::collections::VecDeque::new();
+    let mut last_apply = f64::NEG_INFINITY;
+
     for k in 1..=total_steps {
+        // the commands whose computation has finished take effect
+        let now = world.time();
+        while let Some(p) = pending.front().copied() {
+            if p.apply_at > now + 1e-9 {
+                break;
+            }
+            pending.pop_front();
+            drone_cmd = p.drone_cmd;
+            if let Some(b) = p.boat {
+                planned_boat = b;
+                to_boat.send(
+                    now,
+                    ToBoat::Plan {
+                        sent_at: p.computed_at,
+                        boat: b,
+                        drone: p.drone,
+                    },
+                );
+            }
+        }
         let truth = *world.step(&drone_cmd, &boat_cmd);
         let t = truth.t;
         let landed = matches!(truth.drone_mode, DroneMode::Landed { .. });
@@ -576,23 +620,27 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
             summary.motor_cut_velocity_limit_mps =
                 Some(config.touchdown.min_velocity(truth.height_above_deck()));
         }
-        drone_cmd = DroneCommand {
+        let new_cmd = DroneCommand {
             phi: out.drone.roll,
             theta: out.drone.pitch,
             psi_rate: out.drone.yaw_rate,
             w: out.drone.w,
         };
-        if let Some(b) = out.boat {
-            planned_boat = b;
-            to_boat.send(
-                t,
-                ToBoat::Plan {
-                    sent_at: t,
-                    boat: b,
-                    drone: out.drone,
-                },
-            );
-        }
+        // one processor: a step's commands take effect after its computation, never before
+        // those of the step before
+        let delay = scenario
+            .compute
+            .delay_s(out.horizontal_us + out.vertical_us);
+        summary.max_command_delay_ms = summary.max_command_delay_ms.max(delay * 1e3);
+        let apply_at = (t + delay).max(last_apply);
+        last_apply = apply_at;
+        pending.push_back(Pending {
+            apply_at,
+            computed_at: t,
+            drone_cmd: new_cmd,
+            drone: out.drone,
+            boat: out.boat,
+        });
         if let Some(Event::Aborted(r)) = out.event {
             summary.abort_times_s.push(t);
             summary.abort_reasons.push(format!("{r:?}"));
@@ -674,12 +722,7 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
             est_wind: [snap.drone_wind.x, snap.drone_wind.y],
             true_wind: [truth.wind.x * drag.x, truth.wind.y * drag.y],
             boat_est_distance: boat_snap.relative_position.norm(),
-            drone_cmd: [
-                drone_cmd.phi,
-                drone_cmd.theta,
-                drone_cmd.psi_rate,
-                drone_cmd.w,
-            ],
+            drone_cmd: [new_cmd.phi, new_cmd.theta, new_cmd.psi_rate, new_cmd.w],
             boat_cmd: [boat_cmd.thrust, boat_cmd.yaw_rate],
             boat_from_plan: boat_source == BoatCommandSource::Plan,
             inside_stages: out.inside_stages,

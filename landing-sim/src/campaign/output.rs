@@ -1,0 +1,240 @@
+//! A campaign's output folder: `campaign.json` (what was run: the marker that the folder is a
+//! campaign's), `runs.csv`, `summary.json`, `report.md` and `failures/run_NNNN.yaml`.
+//!
+//! A folder is written only if it is empty, absent, or was written by a campaign (it holds a
+//! `campaign.json`); in that last case the campaign's files are replaced and its old failure
+//! files removed, nothing else is touched.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::stats::{self, CampaignSummary, RunRecord};
+use super::{Campaign, Shard};
+
+/// `campaign.json`: what a folder holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Campaign name.
+    pub campaign: String,
+    /// The campaign's digest.
+    pub fingerprint: String,
+    /// Runs in the whole campaign.
+    pub count: u64,
+    /// The campaign's seed.
+    pub seed: u64,
+    /// The controller period (µs).
+    pub step_budget_us: f64,
+    /// The runs in this folder: `[first, end)`, or the runs of the merged shards.
+    pub runs: [u64; 2],
+    /// This folder's shard (`[index, count]`), `[0, 1]` for a whole campaign or a merge.
+    pub shard: [u64; 2],
+    /// The folders merged into this one (empty unless a merge).
+    #[serde(default)]
+    pub merged_from: Vec<String>,
+}
+
+const MANIFEST: &str = "campaign.json";
+
+/// Checks that `dir` may be written: absent, empty, or a campaign's folder.
+pub fn check_out_dir(dir: &Path) -> Result<(), String> {
+    match std::fs::read_dir(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(format!("cannot read {}: {e}", dir.display())),
+        Ok(mut entries) => {
+            if entries.next().is_none() || dir.join(MANIFEST).is_file() {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{} is not empty and was not written by a campaign (no {MANIFEST}): \
+                     refusing to write into it",
+                    dir.display()
+                ))
+            }
+        }
+    }
+}
+
+/// Writes the campaign's files for `records` into `dir` (checked by [`check_out_dir`]);
+/// returns the summary.
+pub fn write(
+    dir: &Path,
+    manifest: &Manifest,
+    keys: &[String],
+    records: &[RunRecord],
+    label: &dyn Fn(u64) -> String,
+    wall_s: Option<f64>,
+) -> Result<CampaignSummary, String> {
+    check_out_dir(dir)?;
+    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    // the marker first, so a folder half-written is still recognised as a campaign's
+    let mpath = dir.join(MANIFEST);
+    let json = serde_json::to_string_pretty(manifest).map_err(|e| e.to_string())? + "\n";
+    std::fs::write(&mpath, json).map_err(|e| io(&mpath, e))?;
+    let fdir = dir.join("failures");
+    if fdir.is_dir() {
+        for e in std::fs::read_dir(&fdir)
+            .map_err(|e| io(&fdir, e))?
+            .flatten()
+        {
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.starts_with("run_") && name.ends_with(".yaml") {
+                std::fs::remove_file(e.path()).map_err(|er| io(&e.path(), er))?;
+            }
+        }
+    }
+    let mut sorted: Vec<&RunRecord> = records.iter().collect();
+    sorted.sort_by_key(|r| r.index);
+    let failures: Vec<&RunRecord> = sorted.iter().copied().filter(|r| !r.success()).collect();
+    if !failures.is_empty() {
+        std::fs::create_dir_all(&fdir).map_err(|e| io(&fdir, e))?;
+    }
+    let mut csv = stats::csv_header(keys) + "\n";
+    for r in &sorted {
+        let file = if r.success() {
+            String::new()
+        } else {
+            let name = format!("failures/run_{}.yaml", label(r.index));
+            if !r.scenario_yaml.is_empty() {
+                let p = dir.join(&name);
+                let text = format!(
+                    "# run {} of campaign `{}` ({}): {}; replay with `landing-sim {}`\n{}",
+                    r.index,
+                    manifest.campaign,
+                    manifest.fingerprint,
+                    r.outcome.name(),
+                    p.display(),
+                    r.scenario_yaml
+                );
+                std::fs::write(&p, text).map_err(|e| io(&p, e))?;
+            }
+            name
+        };
+        csv.push_str(&stats::csv_row(r, &file));
+        csv.push('\n');
+    }
+    let p = dir.join("runs.csv");
+    std::fs::write(&p, csv).map_err(|e| io(&p, e))?;
+    let summary = CampaignSummary::of(
+        &manifest.campaign,
+        &manifest.fingerprint,
+        manifest.count,
+        manifest.seed,
+        manifest.step_budget_us,
+        records,
+    );
+    let p = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
+    std::fs::write(&p, json).map_err(|e| io(&p, e))?;
+    let p = dir.join("report.md");
+    std::fs::write(&p, summary.report(&failures, wall_s)).map_err(|e| io(&p, e))?;
+    Ok(summary)
+}
+
+/// The manifest of `campaign`'s `shard`.
+pub fn manifest(campaign: &Campaign, shard: Shard) -> Manifest {
+    let r = shard.range(campaign.count);
+    Manifest {
+        campaign: campaign.name.clone(),
+        fingerprint: campaign.fingerprint(),
+        count: campaign.count,
+        seed: campaign.seed,
+        step_budget_us: ship_landing::vertical::DT * 1e6,
+        runs: [r.start, r.end],
+        shard: [shard.index, shard.count],
+        merged_from: Vec::new(),
+    }
+}
+
+/// Combines the shard folders `dirs` (each written by `landing-sim campaign --shard`) into
+/// `out`: the same `runs.csv`, `summary.json` and failure files as one unsharded run. The
+/// shards must be of the same campaign and together hold every run exactly once.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<CampaignSummary, String> {
+    if dirs.is_empty() {
+        return Err("merge needs at least one shard folder".into());
+    }
+    let mut manifest: Option<Manifest> = None;
+    let mut keys: Option<Vec<String>> = None;
+    let mut records: Vec<RunRecord> = Vec::new();
+    for d in dirs {
+        let read = |name: &str| {
+            let p = d.join(name);
+            std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+        };
+        let m: Manifest = serde_json::from_str(&read(MANIFEST)?)
+            .map_err(|e| format!("{}: {e}", d.join(MANIFEST).display()))?;
+        if let Some(first) = &manifest
+            && (first.fingerprint != m.fingerprint || first.count != m.count)
+        {
+            return Err(format!(
+                "{} is campaign `{}` ({}), not `{}` ({}) like {}",
+                d.display(),
+                m.campaign,
+                m.fingerprint,
+                first.campaign,
+                first.fingerprint,
+                dirs[0].display()
+            ));
+        }
+        let (k, mut r) =
+            stats::parse_csv(&read("runs.csv")?).map_err(|e| format!("{}: {e}", d.display()))?;
+        if keys.as_ref().is_some_and(|prev| *prev != k) {
+            return Err(format!("{}: runs.csv has other columns", d.display()));
+        }
+        // the failure files come along
+        for rec in &mut r {
+            if !rec.success() {
+                let label = index_label(m.count, rec.index);
+                let p = d.join(format!("failures/run_{label}.yaml"));
+                rec.scenario_yaml = std::fs::read_to_string(&p)
+                    .map_err(|e| format!("{}: {e}", p.display()))?
+                    .lines()
+                    .filter(|l| !l.starts_with("# run "))
+                    .map(|l| format!("{l}\n"))
+                    .collect();
+            }
+        }
+        keys = Some(k);
+        records.extend(r);
+        if manifest.is_none() {
+            manifest = Some(m);
+        }
+    }
+    let mut m = manifest.expect("one shard at least");
+    records.sort_by_key(|r| r.index);
+    for (expected, r) in (0..m.count).zip(&records) {
+        if r.index != expected {
+            return Err(if r.index < expected {
+                format!("run {} is in two shards", r.index)
+            } else {
+                format!("run {expected} is in no shard given")
+            });
+        }
+    }
+    if records.len() as u64 != m.count {
+        return Err(if (records.len() as u64) < m.count {
+            format!("run {} is in no shard given", records.len())
+        } else {
+            format!("{} runs for a campaign of {}", records.len(), m.count)
+        });
+    }
+    m.runs = [0, m.count];
+    m.shard = [0, 1];
+    m.merged_from = dirs.iter().map(|d| d.display().to_string()).collect();
+    let count = m.count;
+    write(
+        out,
+        &m,
+        keys.as_deref().unwrap_or(&[]),
+        &records,
+        &|i| index_label(count, i),
+        None,
+    )
+}
+
+/// Run `index` of a campaign of `count` zero-padded (at least four digits).
+pub fn index_label(count: u64, index: u64) -> String {
+    let width = count.saturating_sub(1).to_string().len().max(4);
+    format!("{index:0width$}")
+}
