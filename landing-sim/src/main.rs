@@ -54,6 +54,9 @@ enum Command {
         /// Check the campaign file (every run's scenario) and exit.
         #[arg(long)]
         check: bool,
+        /// Do not draw the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
     },
     /// Combines the shard folders of a campaign into one, as a single unsharded run.
     Merge {
@@ -63,6 +66,9 @@ enum Command {
         /// Output folder (empty, absent, or written by a campaign).
         #[arg(long, value_name = "DIR")]
         out_dir: PathBuf,
+        /// Do not draw the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
     },
 }
 
@@ -76,8 +82,21 @@ fn main() -> ExitCode {
             shard,
             shards,
             check,
-        }) => run_campaign(&campaign, &out_dir, jobs, shard.as_deref(), shards, check),
-        Some(Command::Merge { shards, out_dir }) => merge(&shards, &out_dir),
+            no_plots,
+        }) => run_campaign(
+            &campaign,
+            &out_dir,
+            jobs,
+            shard.as_deref(),
+            shards,
+            check,
+            !no_plots,
+        ),
+        Some(Command::Merge {
+            shards,
+            out_dir,
+            no_plots,
+        }) => merge(&shards, &out_dir, !no_plots),
         None => match cli.scenario {
             Some(s) => run_scenario(&s, &cli.out_dir, cli.no_plots),
             None => Err(Failure::Message(
@@ -170,6 +189,7 @@ fn run_campaign(
     shard: Option<&str>,
     shards: Option<u64>,
     check: bool,
+    plots: bool,
 ) -> Result<(), Failure> {
     if jobs == Some(0) {
         return Err("--jobs must be at least 1".to_string().into());
@@ -228,13 +248,14 @@ fn run_campaign(
         &records,
         &|i| campaign.index_label(i),
         Some(wall_s),
+        plots,
     )?;
     print_summary(&summary, &dir, Some(wall_s));
     Ok(())
 }
 
-fn merge(shards: &[PathBuf], out_dir: &Path) -> Result<(), Failure> {
-    let summary = campaign::output::merge(shards, out_dir)?;
+fn merge(shards: &[PathBuf], out_dir: &Path, plots: bool) -> Result<(), Failure> {
+    let summary = campaign::output::merge(shards, out_dir, plots)?;
     print_summary(&summary, out_dir, None);
     Ok(())
 }

@@ -14,7 +14,7 @@ use crate::sim::Run;
 const W: u32 = 1000;
 const H: u32 = 560;
 
-fn fonts() {
+pub(crate) fn fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let font = epaint_default_fonts::UBUNTU_LIGHT;

@@ -2,17 +2,21 @@
 //! vehicles, the link in both directions, one [`CooperativeEstimator`] on each vehicle, the
 //! landing controller on the drone (10 Hz) and the boat's agent.
 //!
-//! Per 5 ms simulation step:
-//! 1. the world advances with the held commands;
-//! 2. the drone's sensors go to the drone's estimator and, over the link, to the boat's; the
-//!    boat's sensors (GNSS, IMU, deck heave) go to the boat's estimator and, over the link, to
-//!    the drone's;
-//! 3. the link delivers what has arrived (measurements, and the plan's boat commands from the
+//! Per 5 ms simulation step ([`run_with`] reads as this list):
+//! 1. *act*: the commands whose computation has finished take effect (the compute model);
+//! 2. *step the world* with the commands in effect;
+//! 3. *sense*: the drone's sensors go to the drone's estimator and, over the link, to the
+//!    boat's; the boat's sensors (GNSS, IMU, deck heave) go to the boat's estimator and, over the
+//!    link, to the drone's;
+//! 4. the link *delivers* what has arrived (measurements, and the plan's boat commands from the
 //!    drone to the boat);
-//! 4. both estimators predict to the current time with the commands each vehicle knows;
-//! 5. every 20th step the drone's controller runs Algorithm 1 on its own estimate and the
-//!    predicted deck, cuts the motors or sets the drone's commands, and sends the boat its
-//!    inputs over the link; the boat applies them while fresh, else follows its mission.
+//! 5. *estimate*: both estimators predict to the current time with the commands each vehicle
+//!    knows;
+//! 6. the boat applies the plan's inputs while fresh, else follows its mission;
+//! 7. every 20th step the drone's controller *plans* (Algorithm 1 on its own estimate and the
+//!    predicted deck), *acts* (cuts the motors, or queues the drone's commands and the boat's
+//!    plan for when the computation is over), the true state is *judged* against the
+//!    constraints, and the step is *logged*.
 //!
 //! A step's commands take effect once its computation has finished, by the scenario's compute
 //! model (`compute:`): at once by default, after a fixed delay, or after the measured solve time.
@@ -290,19 +294,521 @@ fn rel_in_boat_frame(t: &Truth) -> [f64; 2] {
     [c * r.x + s * r.y, -s * r.x + c * r.y]
 }
 
-/// Runs `scenario` with the given planners.
+/// Runs `scenario` with the given planners: the closed loop of the module's documentation, one
+/// named step after the other.
 pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
     scenario: &Scenario,
     horizontal: H,
     vertical: V,
 ) -> Result<Run, RunError> {
-    let wall = std::time::Instant::now();
-    let seed = scenario.seed;
-    let config = scenario.landing_config();
-    let mut controller = LandingController::new(config, horizontal, vertical)?;
-    let (n_v, dt_c) = controller.grid();
+    let mut cl = ClosedLoop::new(scenario, horizontal, vertical)?;
+    for k in 1..=cl.total_steps {
+        cl.act_on_finished_computations();
+        let truth = cl.step_world();
+        cl.sense(&truth);
+        cl.deliver_messages(truth.t);
+        cl.estimate(truth.t);
+        cl.boat_follows_plan_or_mission(truth.t);
+        if k % cl.steps_per_control != 0 {
+            continue;
+        }
+        let out = cl.plan(&truth);
+        let new_cmd = cl.act(&truth, &out);
+        let violation = cl.judge(&truth);
+        cl.log(&truth, &out, new_cmd, violation);
+        if cl.finished(&truth) {
+            break;
+        }
+    }
+    Ok(cl.finish())
+}
 
-    // the world
+/// Everything one run holds: the world, both vehicles' sensors, estimators and links, the
+/// drone's controller and the boat's agent, what is in flight between them, and the tallies.
+struct ClosedLoop<'s, H: HorizontalPlanner, V: VerticalPlanner> {
+    scenario: &'s Scenario,
+    wall: std::time::Instant,
+    config: LandingConfig,
+    controller: LandingController<H, V>,
+    dt_c: f64,
+    steps_per_control: u64,
+    total_steps: u64,
+    world: World,
+    drag: Vector2<f64>,
+    drone_sensors: DroneSensors,
+    boat_sensors: BoatSensors,
+    to_drone: Link<ToDrone>,
+    to_boat: Link<ToBoat>,
+    est_drone: CooperativeEstimator,
+    est_boat: CooperativeEstimator,
+    refit_every: f64,
+    next_refit: f64,
+    mission: BoatMission,
+    boat_agent: BoatAgent,
+    deck_buf: Vec<DeckPoint>,
+    /// The drone's command in effect.
+    drone_cmd: DroneCommand,
+    /// The boat's command in effect.
+    boat_cmd: BoatCommand,
+    boat_source: BoatCommandSource,
+    /// What the drone believes the boat applies (the plan's inputs).
+    planned_boat: BoatSetpoint,
+    /// What the boat believes the drone applies (the set-points it was sent).
+    boat_known_drone: DroneSetpoint,
+    /// Commands computed but not yet in effect (the compute model), in computation order.
+    pending: std::collections::VecDeque<Pending>,
+    last_apply: f64,
+    log: Vec<LogRow>,
+    summary: Summary,
+    solve_sums: [(f64, u64); 2],
+    below_02: bool,
+    touchdown_seen_at: Option<f64>,
+    /// Whether the drone was on the deck / in the water before this step.
+    landed: bool,
+    crashed: bool,
+}
+
+impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
+    /// Sets up the run: the world, the sensors, the link, the estimators, the controller and
+    /// the boat's agent, all seeded from the scenario's seed.
+    fn new(scenario: &'s Scenario, horizontal: H, vertical: V) -> Result<Self, RunError> {
+        let wall = std::time::Instant::now();
+        let seed = scenario.seed;
+        let config = scenario.landing_config();
+        let controller = LandingController::new(config, horizontal, vertical)?;
+        let (n_v, dt_c) = controller.grid();
+        let world = build_world(scenario)?;
+        let drag = world.config().drone.drag;
+        let boat_sensor_cfg = match scenario.boat.gnss {
+            Gnss::Rtk => BoatSensorConfig::rtk(),
+            Gnss::Standard => BoatSensorConfig::default(),
+        };
+        let drone_sensors = DroneSensors::new(
+            DroneSensorConfig::default(),
+            derive_seed(seed, streams::DRONE_SENSORS),
+        )?;
+        // the deck as the boat senses it: heights from its GNSS, the deck accelerometer at 20 Hz
+        let deck_sensor_cfg = DeckSensorConfig::from_boat_gnss(&boat_sensor_cfg);
+        let boat_sensors = BoatSensors::new(
+            boat_sensor_cfg,
+            deck_sensor_cfg,
+            derive_seed(seed, streams::BOAT_SENSORS),
+        )?;
+        let link_cfg = link_config(scenario);
+        let to_drone = Link::new(
+            link_cfg.clone(),
+            derive_seed(seed, streams::LINK_BOAT_TO_DRONE),
+        )?;
+        let to_boat = Link::new(link_cfg, derive_seed(seed, streams::LINK_DRONE_TO_BOAT))?;
+        let est_cfg = EstimatorConfig {
+            drone_model: DroneModel::new(
+                compiled_drone_model(),
+                DroneProcessNoise::for_uncertain_vertical_loop(),
+                DroneSensorConfig::default(),
+            )?,
+            boat_model: BoatModel::new(compiled_boat_model(), Default::default(), boat_sensor_cfg)?,
+            heave: HeaveConfig {
+                sigma_height: deck_sensor_cfg.sigma_height,
+                sigma_accel: deck_sensor_cfg.sigma_accel,
+                ..HeaveConfig::default()
+            },
+            ..EstimatorConfig::default()
+        };
+        let refit_every = est_cfg.heave.refit_interval_s;
+        let (est_drone, est_boat) = build_estimators(est_cfg, world.truth())?;
+        let mission = BoatMission {
+            speed: scenario.mission_speed(),
+            heading: scenario.mission_heading(),
+        };
+        let boat_agent = BoatAgent::new(BoatAgentConfig {
+            mission,
+            drag: world.config().boat.drag.x,
+            limits: config.limits,
+            ..BoatAgentConfig::default()
+        });
+        let steps_per_control = (dt_c * world.config().rate_hz).round() as u64;
+        let total_steps = (scenario.duration_s * world.config().rate_hz).round() as u64;
+        let deck_point = DeckPoint {
+            t: 0.0,
+            height: 0.0,
+            vertical_velocity: 0.0,
+        };
+        Ok(Self {
+            scenario,
+            wall,
+            config,
+            controller,
+            dt_c,
+            steps_per_control,
+            total_steps,
+            world,
+            drag,
+            drone_sensors,
+            boat_sensors,
+            to_drone,
+            to_boat,
+            est_drone,
+            est_boat,
+            refit_every,
+            next_refit: refit_every,
+            mission,
+            boat_agent,
+            deck_buf: vec![deck_point; n_v + 1],
+            drone_cmd: DroneCommand::HOVER,
+            boat_cmd: BoatCommand::default(),
+            boat_source: BoatCommandSource::Mission,
+            planned_boat: BoatSetpoint::default(),
+            boat_known_drone: DroneSetpoint::default(),
+            pending: std::collections::VecDeque::new(),
+            last_apply: f64::NEG_INFINITY,
+            log: Vec::with_capacity((total_steps / steps_per_control + 2) as usize),
+            summary: empty_summary(scenario, dt_c),
+            solve_sums: [(0.0, 0); 2],
+            below_02: false,
+            touchdown_seen_at: None,
+            landed: false,
+            crashed: false,
+        })
+    }
+
+    /// Act: the commands whose computation has finished take effect (the drone's at once, the
+    /// boat's plan is sent over the link).
+    fn act_on_finished_computations(&mut self) {
+        let now = self.world.time();
+        while let Some(p) = self.pending.front().copied() {
+            if p.apply_at > now + 1e-9 {
+                break;
+            }
+            self.pending.pop_front();
+            self.drone_cmd = p.drone_cmd;
+            if let Some(b) = p.boat {
+                self.planned_boat = b;
+                self.to_boat.send(
+                    now,
+                    ToBoat::Plan {
+                        sent_at: p.computed_at,
+                        boat: b,
+                        drone: p.drone,
+                    },
+                );
+            }
+        }
+    }
+
+    /// Step the world: 5 ms with the commands in effect.
+    fn step_world(&mut self) -> Truth {
+        let truth = *self.world.step(&self.drone_cmd, &self.boat_cmd);
+        self.landed = matches!(truth.drone_mode, DroneMode::Landed { .. });
+        self.crashed = matches!(truth.drone_mode, DroneMode::Crashed { .. });
+        truth
+    }
+
+    /// Sense: each vehicle's sensors go to its own estimator and over the link to the other's.
+    fn sense(&mut self, truth: &Truth) {
+        let t = truth.t;
+        if !self.landed && !self.crashed {
+            for m in self.drone_sensors.sample_truth(truth).iter() {
+                let _ = self.est_drone.push_drone(m);
+                self.to_boat.send(t, ToBoat::Drone(m));
+            }
+        }
+        let b = self.boat_sensors.sample_truth(truth);
+        for m in b.iter() {
+            let _ = self.est_boat.push_boat(m);
+            self.to_drone.send(t, ToDrone::Boat(m));
+        }
+        if let Some(h) = b.heave {
+            let _ = self.est_boat.push_heave(h);
+            self.to_drone.send(t, ToDrone::Heave(h));
+        }
+    }
+
+    /// The link delivers what has arrived: measurements, and the plan to the boat.
+    fn deliver_messages(&mut self, t: f64) {
+        while let Some(d) = self.to_drone.poll(t) {
+            match d.payload {
+                ToDrone::Boat(m) => {
+                    let _ = self.est_drone.push_boat(m);
+                }
+                ToDrone::Heave(h) => {
+                    let _ = self.est_drone.push_heave(h);
+                }
+            }
+        }
+        while let Some(d) = self.to_boat.poll(t) {
+            match d.payload {
+                ToBoat::Drone(m) => {
+                    let _ = self.est_boat.push_drone(m);
+                }
+                ToBoat::Plan {
+                    sent_at,
+                    boat,
+                    drone,
+                } => {
+                    self.boat_agent.receive(sent_at, boat);
+                    self.boat_known_drone = drone;
+                }
+            }
+        }
+    }
+
+    /// Estimate: both estimators predict to `t` with the commands each vehicle knows; the
+    /// drone refits the heave at its configured interval.
+    fn estimate(&mut self, t: f64) {
+        let c = &self.drone_cmd;
+        let u_drone = SVector::<f64, DRONE_NU>::new(c.phi, c.theta, c.psi_rate, c.w);
+        let p = &self.planned_boat;
+        let u_planned = SVector::<f64, BOAT_NU>::new(p.thrust, p.yaw_rate);
+        let _ = self.est_drone.predict_to(t, &u_drone, &u_planned);
+        let k = &self.boat_known_drone;
+        let u_boat_known = SVector::<f64, DRONE_NU>::new(k.roll, k.pitch, k.yaw_rate, k.w);
+        let u_boat = SVector::<f64, BOAT_NU>::new(self.boat_cmd.thrust, self.boat_cmd.yaw_rate);
+        let _ = self.est_boat.predict_to(t, &u_boat_known, &u_boat);
+        if t >= self.next_refit {
+            let _ = self.est_drone.update_heave();
+            self.next_refit += self.refit_every;
+        }
+    }
+
+    /// The boat's agent: the plan's inputs while fresh, else the mission.
+    fn boat_follows_plan_or_mission(&mut self, t: f64) {
+        let own = self.est_boat.boat().state();
+        let (cmd, src) = self.boat_agent.command(
+            t,
+            [own[boat_idx::VX], own[boat_idx::VY]],
+            own[boat_idx::PSI],
+        );
+        self.boat_cmd = BoatCommand {
+            thrust: cmd.thrust,
+            yaw_rate: cmd.yaw_rate,
+        };
+        self.boat_source = src;
+    }
+
+    /// Plan: the drone's controller runs Algorithm 1 on its own estimate and the predicted
+    /// deck (after the touchdown it only reports the motors cut).
+    fn plan(&mut self, truth: &Truth) -> ControlOutput {
+        let t = truth.t;
+        let deck_ok = self
+            .est_drone
+            .predict_deck(t, self.dt_c, &mut self.deck_buf)
+            .is_ok();
+        let obs = Observation::from_estimator(
+            &self.est_drone,
+            if deck_ok { Some(&self.deck_buf) } else { None },
+            self.mission,
+        );
+        let out = self.controller.step(&obs);
+        if self.landed || self.crashed {
+            ControlOutput {
+                phase: Phase::MotorsCut,
+                cut_motors: true,
+                ..out
+            }
+        } else {
+            out
+        }
+    }
+
+    /// Act on the plan: cut the motors at once, queue the commands for when their computation
+    /// is over (the compute model), tally the solves and aborts. Returns the new drone command.
+    fn act(&mut self, truth: &Truth, out: &ControlOutput) -> DroneCommand {
+        let t = truth.t;
+        let s = &mut self.summary;
+        if out.cut_motors && self.world.drone_mode() == DroneMode::Flying {
+            self.world.cut_motors();
+            s.motor_cut_time_s = Some(t);
+            s.motor_cut_height_m = Some(truth.height_above_deck());
+            s.motor_cut_relative_vertical_velocity_mps = Some(truth.relative_vertical_velocity());
+            s.motor_cut_velocity_limit_mps = Some(
+                self.config
+                    .touchdown
+                    .min_velocity(truth.height_above_deck()),
+            );
+        }
+        let new_cmd = DroneCommand {
+            phi: out.drone.roll,
+            theta: out.drone.pitch,
+            psi_rate: out.drone.yaw_rate,
+            w: out.drone.w,
+        };
+        // one processor: a step's commands take effect after its computation, never before
+        // those of the step before
+        let delay = self
+            .scenario
+            .compute
+            .delay_s(out.horizontal_us + out.vertical_us);
+        s.max_command_delay_ms = s.max_command_delay_ms.max(delay * 1e3);
+        let apply_at = (t + delay).max(self.last_apply);
+        self.last_apply = apply_at;
+        self.pending.push_back(Pending {
+            apply_at,
+            computed_at: t,
+            drone_cmd: new_cmd,
+            drone: out.drone,
+            boat: out.boat,
+        });
+        if let Some(Event::Aborted(r)) = out.event {
+            s.abort_times_s.push(t);
+            s.abort_reasons.push(format!("{r:?}"));
+        }
+        use mpcgen_runtime::landing::SolveOutcome;
+        if !matches!(out.horizontal, SolveOutcome::Skipped) {
+            self.solve_sums[0].0 += out.horizontal_us;
+            self.solve_sums[0].1 += 1;
+            s.max_horizontal_solve_us = s.max_horizontal_solve_us.max(out.horizontal_us);
+        }
+        if !matches!(out.vertical, SolveOutcome::Skipped) {
+            self.solve_sums[1].0 += out.vertical_us;
+            self.solve_sums[1].1 += 1;
+            s.max_vertical_solve_us = s.max_vertical_solve_us.max(out.vertical_us);
+        }
+        new_cmd
+    }
+
+    /// The true state against the constraints (flying with the motors on): whether this step
+    /// is a safety violation; also the horizontal error once below 0.2 m.
+    fn judge(&mut self, truth: &Truth) -> bool {
+        let d = truth.horizontal_distance();
+        let dh = truth.height_above_deck();
+        let w_rel = truth.relative_vertical_velocity();
+        let flying =
+            truth.drone_mode == DroneMode::Flying && self.world.drone_mode() == DroneMode::Flying;
+        let tol = &self.scenario.tolerance;
+        let violation = flying
+            && (!self.config.region.contains(d, dh, tol.height_m)
+                || !self.config.touchdown.satisfied(dh, w_rel, tol.velocity_mps));
+        self.summary.safety_violations += violation as u64;
+        let (landed, crashed) = (self.landed, self.crashed);
+        if dh < 0.2 && !landed && !crashed {
+            self.below_02 = true;
+        }
+        if self.below_02 && !landed && !crashed {
+            let m = self
+                .summary
+                .max_horizontal_error_below_0_2m_m
+                .get_or_insert(0.0);
+            *m = m.max(d);
+        }
+        violation
+    }
+
+    /// Log: one row at the controller's rate.
+    fn log(&mut self, truth: &Truth, out: &ControlOutput, cmd: DroneCommand, violation: bool) {
+        let snap = self.est_drone.snapshot();
+        if !snap.reliable {
+            self.summary.unreliable_steps += 1;
+        }
+        let boat_snap = self.est_boat.snapshot();
+        let d = truth.horizontal_distance();
+        let dh = truth.height_above_deck();
+        self.log.push(LogRow {
+            t: truth.t,
+            phase: if self.landed { 4 } else { out.phase.code() },
+            event: match out.event {
+                None => 0,
+                Some(Event::LandingStarted) => 1,
+                Some(Event::Aborted(_)) => 2,
+                Some(Event::Retry) => 3,
+                Some(Event::MotorsCut) => 4,
+            },
+            drone: [
+                truth.drone[didx::X],
+                truth.drone[didx::Y],
+                truth.drone[didx::Z],
+            ],
+            drone_velocity: [
+                truth.drone[didx::VX],
+                truth.drone[didx::VY],
+                truth.drone[didx::W],
+            ],
+            attitude: [
+                truth.drone[didx::PHI],
+                truth.drone[didx::THETA],
+                truth.drone[didx::PSI],
+            ],
+            boat: [truth.boat[0], truth.boat[1]],
+            boat_velocity: [truth.boat[2], truth.boat[3]],
+            boat_heading: truth.boat[4],
+            deck: [truth.deck.height, truth.deck.vertical_velocity],
+            rel_boat_frame: rel_in_boat_frame(truth),
+            distance: d,
+            height_above_deck: dh,
+            relative_vertical_velocity: truth.relative_vertical_velocity(),
+            est_distance: out.distance,
+            est_height_above_deck: out.height_above_deck,
+            est_relative_vertical_velocity: out.relative_vertical_velocity,
+            est_wind: [snap.drone_wind.x, snap.drone_wind.y],
+            true_wind: [truth.wind.x * self.drag.x, truth.wind.y * self.drag.y],
+            boat_est_distance: boat_snap.relative_position.norm(),
+            drone_cmd: [cmd.phi, cmd.theta, cmd.psi_rate, cmd.w],
+            boat_cmd: [self.boat_cmd.thrust, self.boat_cmd.yaw_rate],
+            boat_from_plan: self.boat_source == BoatCommandSource::Plan,
+            inside_stages: out.inside_stages,
+            back_off: out.back_off,
+            h_status: out.horizontal.code(),
+            h_iterations: out.horizontal.iterations(),
+            h_us: out.horizontal_us,
+            v_status: out.vertical.code(),
+            v_iterations: out.vertical.iterations(),
+            v_us: out.vertical_us,
+            reliable: snap.reliable,
+            safety_min_height: self.config.region.min_height(d),
+            touchdown_min_velocity: self.config.touchdown.min_velocity(dh),
+            violation,
+        });
+    }
+
+    /// Records the touchdown; whether the run is over (in the water, or the time after the
+    /// touchdown has passed).
+    fn finished(&mut self, truth: &Truth) -> bool {
+        let t = truth.t;
+        if let Some(td) = self.world.touchdown()
+            && self.touchdown_seen_at.is_none()
+        {
+            self.touchdown_seen_at = Some(t);
+            let s = &mut self.summary;
+            s.touchdown_time_s = Some(td.t);
+            s.touchdown_horizontal_error_m = Some(td.horizontal_error);
+            s.touchdown_relative_vertical_velocity_mps = Some(td.relative_vertical_velocity);
+            s.touchdown_on_platform = Some(td.on_platform);
+            s.touchdown_motors_cut = Some(td.motors_cut);
+            s.landed = td.on_platform;
+        }
+        if self.crashed {
+            self.summary.crashed = true;
+            return true;
+        }
+        self.touchdown_seen_at
+            .is_some_and(|ts| t - ts >= self.scenario.after_touchdown_s)
+    }
+
+    /// The run: the log, the summary with the controller's and the link's counters.
+    fn finish(mut self) -> Run {
+        let c = self.controller.counters();
+        let s = &mut self.summary;
+        s.aborts = c.aborts;
+        s.landings_started = c.landings_started;
+        s.horizontal_failures = c.horizontal_failures;
+        s.vertical_failures = c.vertical_failures;
+        let mean = |(sum, n): (f64, u64)| if n > 0 { sum / n as f64 } else { 0.0 };
+        s.mean_horizontal_solve_us = mean(self.solve_sums[0]);
+        s.mean_vertical_solve_us = mean(self.solve_sums[1]);
+        s.simulated_s = self.world.time();
+        s.wall_s = self.wall.elapsed().as_secs_f64();
+        let (a, b) = (self.to_drone.stats(), self.to_boat.stats());
+        s.link_sent = [a.sent, b.sent];
+        s.link_lost = [a.dropped + a.lost_to_outage, b.dropped + b.lost_to_outage];
+        Run {
+            log: self.log,
+            summary: self.summary,
+            config: self.config,
+        }
+    }
+}
+
+/// The simulated world of `scenario`: the vehicles' initial states and plants, wind, deck.
+fn build_world(scenario: &Scenario) -> Result<World, RunError> {
     let sb = &scenario.boat;
     let sd = &scenario.drone;
     let mut drone0 = hover_state(sd.x, sd.y, sd.z, sd.heading_deg.to_radians());
@@ -318,8 +824,8 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
         ..WindConfig::steady(sw.speed, sw.towards_deg.to_radians())
             .with_gusts(sw.gust_sigma, sw.gust_time_constant_s)
     };
-    let mut world = World::new(WorldConfig {
-        seed,
+    Ok(World::new(WorldConfig {
+        seed: scenario.seed,
         wind,
         deck,
         drone: scenario.plant.drone.params(),
@@ -327,27 +833,13 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
         boat_initial: cruising_state(sb.x, sb.y, sb.heading_deg.to_radians(), sb.speed),
         drone_initial: drone0,
         ..WorldConfig::default()
-    })?;
-    let drag = world.config().drone.drag;
+    })?)
+}
 
-    // sensors, link
-    let boat_sensor_cfg = match sb.gnss {
-        Gnss::Rtk => BoatSensorConfig::rtk(),
-        Gnss::Standard => BoatSensorConfig::default(),
-    };
-    let mut drone_sensors = DroneSensors::new(
-        DroneSensorConfig::default(),
-        derive_seed(seed, streams::DRONE_SENSORS),
-    )?;
-    // the deck as the boat senses it: heights from its GNSS, the deck accelerometer at 20 Hz
-    let deck_sensor_cfg = DeckSensorConfig::from_boat_gnss(&boat_sensor_cfg);
-    let mut boat_sensors = BoatSensors::new(
-        boat_sensor_cfg,
-        deck_sensor_cfg,
-        derive_seed(seed, streams::BOAT_SENSORS),
-    )?;
+/// The link of `scenario` (both directions).
+fn link_config(scenario: &Scenario) -> LinkConfig {
     let l = &scenario.link;
-    let link_cfg = LinkConfig {
+    LinkConfig {
         mean_latency_s: l.mean_latency_ms * 1e-3,
         latency_std_s: l.jitter_ms * 1e-3,
         drop_probability: l.drop_probability,
@@ -361,31 +853,15 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
             .collect(),
         capacity: 1024,
         ..LinkConfig::default()
-    };
-    let mut to_drone: Link<ToDrone> = Link::new(
-        link_cfg.clone(),
-        derive_seed(seed, streams::LINK_BOAT_TO_DRONE),
-    )?;
-    let mut to_boat: Link<ToBoat> =
-        Link::new(link_cfg, derive_seed(seed, streams::LINK_DRONE_TO_BOAT))?;
+    }
+}
 
-    // the estimators: the truth with a few decimetres of error
-    let est_cfg = EstimatorConfig {
-        drone_model: DroneModel::new(
-            compiled_drone_model(),
-            DroneProcessNoise::for_uncertain_vertical_loop(),
-            DroneSensorConfig::default(),
-        )?,
-        boat_model: BoatModel::new(compiled_boat_model(), Default::default(), boat_sensor_cfg)?,
-        heave: HeaveConfig {
-            sigma_height: deck_sensor_cfg.sigma_height,
-            sigma_accel: deck_sensor_cfg.sigma_accel,
-            ..HeaveConfig::default()
-        },
-        ..EstimatorConfig::default()
-    };
-    let refit_every = est_cfg.heave.refit_interval_s;
-    let t0 = *world.truth();
+/// The drone's and the boat's estimators, started from the truth `t0` with a few decimetres of
+/// error.
+fn build_estimators(
+    est_cfg: EstimatorConfig,
+    t0: &Truth,
+) -> Result<(CooperativeEstimator, CooperativeEstimator), RunError> {
     let mut dx0 = SVector::<f64, DRONE_NX>::zeros();
     dx0.fixed_rows_mut::<12>(0).copy_from(&t0.drone);
     dx0[drone_idx::X] += 0.3;
@@ -415,41 +891,14 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
             SMatrix::from_diagonal(&bp0),
         )
     };
-    let mut est_drone = new_est(Role::OnDrone)?;
-    let mut est_boat = new_est(Role::OnBoat)?;
+    Ok((new_est(Role::OnDrone)?, new_est(Role::OnBoat)?))
+}
 
-    let mission = BoatMission {
-        speed: scenario.mission_speed(),
-        heading: scenario.mission_heading(),
-    };
-    let mut boat_agent = BoatAgent::new(BoatAgentConfig {
-        mission,
-        drag: world.config().boat.drag.x,
-        limits: config.limits,
-        ..BoatAgentConfig::default()
-    });
-
-    let steps_per_control = (dt_c * world.config().rate_hz).round() as u64;
-    let total_steps = (scenario.duration_s * world.config().rate_hz).round() as u64;
-    let mut deck_buf = vec![
-        DeckPoint {
-            t: 0.0,
-            height: 0.0,
-            vertical_velocity: 0.0
-        };
-        n_v + 1
-    ];
-    let mut drone_cmd = DroneCommand::HOVER;
-    let mut boat_cmd = BoatCommand::default();
-    let mut boat_source;
-    // what the drone believes the boat applies (the plan's inputs), and what the boat believes
-    // the drone applies (the set-points it was sent)
-    let mut planned_boat = BoatSetpoint::default();
-    let mut boat_known_drone = DroneSetpoint::default();
-    let mut log = Vec::with_capacity((total_steps / steps_per_control + 2) as usize);
-    let mut summary = Summary {
+/// The summary before the run.
+fn empty_summary(scenario: &Scenario, dt_c: f64) -> Summary {
+    Summary {
         scenario: scenario.name.clone(),
-        seed,
+        seed: scenario.seed,
         landed: false,
         crashed: false,
         touchdown_time_s: None,
@@ -480,302 +929,5 @@ pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
         unreliable_steps: 0,
         link_sent: [0; 2],
         link_lost: [0; 2],
-    };
-    let (mut h_sum, mut h_n, mut v_sum, mut v_n) = (0.0, 0u64, 0.0, 0u64);
-    let mut below_02 = false;
-    let mut next_refit = refit_every;
-    let mut touchdown_seen_at = None;
-
-    // commands computed but not yet in effect (the compute model), in computation order
-    let mut pending: std::collections::VecDeque<Pending> = std::collections::VecDeque::new();
-    let mut last_apply = f64::NEG_INFINITY;
-
-    for k in 1..=total_steps {
-        // the commands whose computation has finished take effect
-        let now = world.time();
-        while let Some(p) = pending.front().copied() {
-            if p.apply_at > now + 1e-9 {
-                break;
-            }
-            pending.pop_front();
-            drone_cmd = p.drone_cmd;
-            if let Some(b) = p.boat {
-                planned_boat = b;
-                to_boat.send(
-                    now,
-                    ToBoat::Plan {
-                        sent_at: p.computed_at,
-                        boat: b,
-                        drone: p.drone,
-                    },
-                );
-            }
-        }
-        let truth = *world.step(&drone_cmd, &boat_cmd);
-        let t = truth.t;
-        let landed = matches!(truth.drone_mode, DroneMode::Landed { .. });
-        let crashed = matches!(truth.drone_mode, DroneMode::Crashed { .. });
-
-        // sensors → own estimator and the link
-        if !landed && !crashed {
-            for m in drone_sensors.sample_truth(&truth).iter() {
-                let _ = est_drone.push_drone(m);
-                to_boat.send(t, ToBoat::Drone(m));
-            }
-        }
-        let b = boat_sensors.sample_truth(&truth);
-        for m in b.iter() {
-            let _ = est_boat.push_boat(m);
-            to_drone.send(t, ToDrone::Boat(m));
-        }
-        if let Some(h) = b.heave {
-            let _ = est_boat.push_heave(h);
-            to_drone.send(t, ToDrone::Heave(h));
-        }
-        while let Some(d) = to_drone.poll(t) {
-            match d.payload {
-                ToDrone::Boat(m) => {
-                    let _ = est_drone.push_boat(m);
-                }
-                ToDrone::Heave(h) => {
-                    let _ = est_drone.push_heave(h);
-                }
-            }
-        }
-        while let Some(d) = to_boat.poll(t) {
-            match d.payload {
-                ToBoat::Drone(m) => {
-                    let _ = est_boat.push_drone(m);
-                }
-                ToBoat::Plan {
-                    sent_at,
-                    boat,
-                    drone,
-                } => {
-                    boat_agent.receive(sent_at, boat);
-                    boat_known_drone = drone;
-                }
-            }
-        }
-        let u_drone = SVector::<f64, DRONE_NU>::new(
-            drone_cmd.phi,
-            drone_cmd.theta,
-            drone_cmd.psi_rate,
-            drone_cmd.w,
-        );
-        let u_planned = SVector::<f64, BOAT_NU>::new(planned_boat.thrust, planned_boat.yaw_rate);
-        let _ = est_drone.predict_to(t, &u_drone, &u_planned);
-        let u_boat_known = SVector::<f64, DRONE_NU>::new(
-            boat_known_drone.roll,
-            boat_known_drone.pitch,
-            boat_known_drone.yaw_rate,
-            boat_known_drone.w,
-        );
-        let u_boat = SVector::<f64, BOAT_NU>::new(boat_cmd.thrust, boat_cmd.yaw_rate);
-        let _ = est_boat.predict_to(t, &u_boat_known, &u_boat);
-        if t >= next_refit {
-            let _ = est_drone.update_heave();
-            next_refit += refit_every;
-        }
-
-        // the boat's command: the plan while fresh, else its mission
-        let own = est_boat.boat().state();
-        let (cmd, src) = boat_agent.command(
-            t,
-            [own[boat_idx::VX], own[boat_idx::VY]],
-            own[boat_idx::PSI],
-        );
-        boat_cmd = BoatCommand {
-            thrust: cmd.thrust,
-            yaw_rate: cmd.yaw_rate,
-        };
-        boat_source = src;
-
-        if k % steps_per_control != 0 {
-            continue;
-        }
-
-        // the drone's controller step
-        let deck_ok = est_drone.predict_deck(t, dt_c, &mut deck_buf).is_ok();
-        let obs = Observation::from_estimator(
-            &est_drone,
-            if deck_ok { Some(&deck_buf) } else { None },
-            mission,
-        );
-        let out: ControlOutput = if landed || crashed {
-            ControlOutput {
-                phase: Phase::MotorsCut,
-                cut_motors: true,
-                ..controller.step(&obs)
-            }
-        } else {
-            controller.step(&obs)
-        };
-        if out.cut_motors && world.drone_mode() == DroneMode::Flying {
-            world.cut_motors();
-            summary.motor_cut_time_s = Some(t);
-            summary.motor_cut_height_m = Some(truth.height_above_deck());
-            summary.motor_cut_relative_vertical_velocity_mps =
-                Some(truth.relative_vertical_velocity());
-            summary.motor_cut_velocity_limit_mps =
-                Some(config.touchdown.min_velocity(truth.height_above_deck()));
-        }
-        let new_cmd = DroneCommand {
-            phi: out.drone.roll,
-            theta: out.drone.pitch,
-            psi_rate: out.drone.yaw_rate,
-            w: out.drone.w,
-        };
-        // one processor: a step's commands take effect after its computation, never before
-        // those of the step before
-        let delay = scenario
-            .compute
-            .delay_s(out.horizontal_us + out.vertical_us);
-        summary.max_command_delay_ms = summary.max_command_delay_ms.max(delay * 1e3);
-        let apply_at = (t + delay).max(last_apply);
-        last_apply = apply_at;
-        pending.push_back(Pending {
-            apply_at,
-            computed_at: t,
-            drone_cmd: new_cmd,
-            drone: out.drone,
-            boat: out.boat,
-        });
-        if let Some(Event::Aborted(r)) = out.event {
-            summary.abort_times_s.push(t);
-            summary.abort_reasons.push(format!("{r:?}"));
-        }
-        if !matches!(
-            out.horizontal,
-            mpcgen_runtime::landing::SolveOutcome::Skipped
-        ) {
-            h_sum += out.horizontal_us;
-            h_n += 1;
-            summary.max_horizontal_solve_us =
-                summary.max_horizontal_solve_us.max(out.horizontal_us);
-        }
-        if !matches!(out.vertical, mpcgen_runtime::landing::SolveOutcome::Skipped) {
-            v_sum += out.vertical_us;
-            v_n += 1;
-            summary.max_vertical_solve_us = summary.max_vertical_solve_us.max(out.vertical_us);
-        }
-        let snap = est_drone.snapshot();
-        if !snap.reliable {
-            summary.unreliable_steps += 1;
-        }
-
-        // the true state against the constraints (flying with the motors on)
-        let d = truth.horizontal_distance();
-        let dh = truth.height_above_deck();
-        let w_rel = truth.relative_vertical_velocity();
-        let flying =
-            truth.drone_mode == DroneMode::Flying && world.drone_mode() == DroneMode::Flying;
-        let tol = &scenario.tolerance;
-        let violation = flying
-            && (!config.region.contains(d, dh, tol.height_m)
-                || !config.touchdown.satisfied(dh, w_rel, tol.velocity_mps));
-        summary.safety_violations += violation as u64;
-        if dh < 0.2 && !landed && !crashed {
-            below_02 = true;
-        }
-        if below_02 && !landed && !crashed {
-            let m = summary.max_horizontal_error_below_0_2m_m.get_or_insert(0.0);
-            *m = m.max(d);
-        }
-        let boat_snap = est_boat.snapshot();
-        log.push(LogRow {
-            t,
-            phase: if landed { 4 } else { out.phase.code() },
-            event: match out.event {
-                None => 0,
-                Some(Event::LandingStarted) => 1,
-                Some(Event::Aborted(_)) => 2,
-                Some(Event::Retry) => 3,
-                Some(Event::MotorsCut) => 4,
-            },
-            drone: [
-                truth.drone[didx::X],
-                truth.drone[didx::Y],
-                truth.drone[didx::Z],
-            ],
-            drone_velocity: [
-                truth.drone[didx::VX],
-                truth.drone[didx::VY],
-                truth.drone[didx::W],
-            ],
-            attitude: [
-                truth.drone[didx::PHI],
-                truth.drone[didx::THETA],
-                truth.drone[didx::PSI],
-            ],
-            boat: [truth.boat[0], truth.boat[1]],
-            boat_velocity: [truth.boat[2], truth.boat[3]],
-            boat_heading: truth.boat[4],
-            deck: [truth.deck.height, truth.deck.vertical_velocity],
-            rel_boat_frame: rel_in_boat_frame(&truth),
-            distance: d,
-            height_above_deck: dh,
-            relative_vertical_velocity: w_rel,
-            est_distance: out.distance,
-            est_height_above_deck: out.height_above_deck,
-            est_relative_vertical_velocity: out.relative_vertical_velocity,
-            est_wind: [snap.drone_wind.x, snap.drone_wind.y],
-            true_wind: [truth.wind.x * drag.x, truth.wind.y * drag.y],
-            boat_est_distance: boat_snap.relative_position.norm(),
-            drone_cmd: [new_cmd.phi, new_cmd.theta, new_cmd.psi_rate, new_cmd.w],
-            boat_cmd: [boat_cmd.thrust, boat_cmd.yaw_rate],
-            boat_from_plan: boat_source == BoatCommandSource::Plan,
-            inside_stages: out.inside_stages,
-            back_off: out.back_off,
-            h_status: out.horizontal.code(),
-            h_iterations: out.horizontal.iterations(),
-            h_us: out.horizontal_us,
-            v_status: out.vertical.code(),
-            v_iterations: out.vertical.iterations(),
-            v_us: out.vertical_us,
-            reliable: snap.reliable,
-            safety_min_height: config.region.min_height(d),
-            touchdown_min_velocity: config.touchdown.min_velocity(dh),
-            violation,
-        });
-
-        if let Some(td) = world.touchdown()
-            && touchdown_seen_at.is_none()
-        {
-            touchdown_seen_at = Some(t);
-            summary.touchdown_time_s = Some(td.t);
-            summary.touchdown_horizontal_error_m = Some(td.horizontal_error);
-            summary.touchdown_relative_vertical_velocity_mps = Some(td.relative_vertical_velocity);
-            summary.touchdown_on_platform = Some(td.on_platform);
-            summary.touchdown_motors_cut = Some(td.motors_cut);
-            summary.landed = td.on_platform;
-        }
-        if crashed {
-            summary.crashed = true;
-            break;
-        }
-        if let Some(ts) = touchdown_seen_at
-            && t - ts >= scenario.after_touchdown_s
-        {
-            break;
-        }
     }
-    let c = controller.counters();
-    summary.aborts = c.aborts;
-    summary.landings_started = c.landings_started;
-    summary.horizontal_failures = c.horizontal_failures;
-    summary.vertical_failures = c.vertical_failures;
-    summary.mean_horizontal_solve_us = if h_n > 0 { h_sum / h_n as f64 } else { 0.0 };
-    summary.mean_vertical_solve_us = if v_n > 0 { v_sum / v_n as f64 } else { 0.0 };
-    summary.simulated_s = world.time();
-    summary.wall_s = wall.elapsed().as_secs_f64();
-    let (a, b) = (to_drone.stats(), to_boat.stats());
-    summary.link_sent = [a.sent, b.sent];
-    summary.link_lost = [a.dropped + a.lost_to_outage, b.dropped + b.lost_to_outage];
-    let _ = Vector2::<f64>::zeros();
-    Ok(Run {
-        log,
-        summary,
-        config,
-    })
 }

@@ -26,6 +26,7 @@
 //! (the campaign seed, the run and the key), so adding a key does not change the others' draws.
 
 pub mod output;
+pub mod plots;
 pub mod stats;
 
 use std::collections::BTreeMap;
@@ -265,8 +266,8 @@ impl Campaign {
         drawn
     }
 
-    /// Run `index`'s scenario (its YAML text and the parsed scenario), or the campaign key that
-    /// made it invalid.
+    /// Run `index`'s scenario (as YAML that reads back to it, and parsed), or the campaign key
+    /// that made it invalid.
     pub fn draw(&self, index: u64) -> Result<(String, Scenario), Box<ScenarioError>> {
         let mut v = self.base.clone();
         set(&mut v, "name", Value::String(self.run_name(index)));
@@ -289,7 +290,9 @@ impl Campaign {
         let text = crate::yaml::to_yaml(&v);
         let name = format!("{}.yaml", self.run_name(index));
         match Scenario::parse(&name, &text) {
-            Ok(s) => Ok((text, s)),
+            // the canonical text (floats where the scenario has floats), which reads back to
+            // the same scenario (tested)
+            Ok(s) => Ok((s.to_yaml(), s)),
             Err(e) => {
                 // at the varied key the message names, else at `vary`
                 let key = self
@@ -624,4 +627,78 @@ pub fn execute(
             })
             .collect()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const C: &str = "name: c\ncount: 20\nseed: 3\nbase:\n  name: b\n  seed: 1\n  duration_s: 20\n  boat: { speed: 3.0 }\n  drone: { x: -10, y: 2, z: 7, vx: 3.0 }\nvary:\n  wind.speed: { uniform: [0, 8] }\n  boat.speed: { log_uniform: [1, 4] }\n";
+
+    #[test]
+    fn a_key_draws_the_same_whatever_the_other_keys() {
+        let a = Campaign::parse("a.yaml", C, Path::new(".")).unwrap();
+        let more = C.replace(
+            "vary:\n",
+            "vary:\n  link.jitter_ms: { normal: { mean: 20, std: 5, min: 0 } }\n",
+        );
+        let b = Campaign::parse("b.yaml", &more, Path::new(".")).unwrap();
+        for i in 0..20 {
+            let (sa, sb) = (a.draw(i).unwrap().1, b.draw(i).unwrap().1);
+            assert_eq!(sa.wind.speed, sb.wind.speed);
+            assert_eq!(sa.boat.speed, sb.boat.speed);
+            assert_eq!(sa.seed, sb.seed);
+            assert!((0.0..=8.0).contains(&sa.wind.speed));
+            assert!((1.0..=4.0).contains(&sa.boat.speed));
+            assert!(sb.link.jitter_ms >= 0.0);
+        }
+        // the runs differ from one another
+        assert_ne!(
+            a.draw(0).unwrap().1.wind.speed,
+            a.draw(1).unwrap().1.wind.speed
+        );
+        assert_ne!(a.run_seed(0), a.run_seed(1));
+    }
+
+    #[test]
+    fn shards_cover_every_run_once() {
+        for n in [1u64, 7, 1000] {
+            for count in [1u64, 3, 16] {
+                let mut all: Vec<u64> = (0..count)
+                    .flat_map(|i| Shard::new(i, count).unwrap().range(n))
+                    .collect();
+                all.sort();
+                assert_eq!(all, (0..n).collect::<Vec<_>>());
+            }
+        }
+        assert!(Shard::parse("2/2").is_err());
+        assert!(Shard::parse("1of2").is_err());
+        let env = |k: &str| match k {
+            "JOB_COMPLETION_INDEX" => Some("3".to_string()),
+            _ => None,
+        };
+        assert!(Shard::from_env(env, None).is_err());
+        assert_eq!(
+            Shard::from_env(env, Some(4)).unwrap(),
+            Some(Shard { index: 3, count: 4 })
+        );
+    }
+
+    #[test]
+    fn shipped_scenarios_and_campaign_draws_survive_the_yaml_round_trip() {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs");
+        for e in std::fs::read_dir(root.join("scenarios")).unwrap().flatten() {
+            let s = Scenario::load(&e.path()).unwrap();
+            let back = Scenario::parse("back.yaml", &s.to_yaml()).unwrap();
+            assert_eq!(back, s, "{}", e.path().display());
+        }
+        for name in ["paper.yaml", "harsh.yaml"] {
+            let c = Campaign::load(&root.join("campaigns").join(name)).unwrap();
+            for i in [0, 1, c.count - 1] {
+                let (text, s) = c.draw(i).unwrap();
+                assert_eq!(Scenario::parse("back.yaml", &text).unwrap(), s);
+                assert_eq!(s.to_yaml(), text);
+            }
+        }
+    }
 }

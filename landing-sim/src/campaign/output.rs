@@ -1,5 +1,6 @@
 //! A campaign's output folder: `campaign.json` (what was run: the marker that the folder is a
-//! campaign's), `runs.csv`, `summary.json`, `report.md` and `failures/run_NNNN.yaml`.
+//! campaign's), `runs.csv`, `summary.json`, `report.md`, `failures/run_NNNN.yaml` and the PNG
+//! plots ([`super::plots`]).
 //!
 //! A folder is written only if it is empty, absent, or was written by a campaign (it holds a
 //! `campaign.json`); in that last case the campaign's files are replaced and its old failure
@@ -64,6 +65,7 @@ pub fn write(
     records: &[RunRecord],
     label: &dyn Fn(u64) -> String,
     wall_s: Option<f64>,
+    plots: bool,
 ) -> Result<CampaignSummary, String> {
     check_out_dir(dir)?;
     let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
@@ -129,6 +131,9 @@ pub fn write(
     std::fs::write(&p, json).map_err(|e| io(&p, e))?;
     let p = dir.join("report.md");
     std::fs::write(&p, summary.report(&failures, wall_s)).map_err(|e| io(&p, e))?;
+    if plots {
+        super::plots::write_plots(records, dir)?;
+    }
     Ok(summary)
 }
 
@@ -150,7 +155,7 @@ pub fn manifest(campaign: &Campaign, shard: Shard) -> Manifest {
 /// Combines the shard folders `dirs` (each written by `landing-sim campaign --shard`) into
 /// `out`: the same `runs.csv`, `summary.json` and failure files as one unsharded run. The
 /// shards must be of the same campaign and together hold every run exactly once.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<CampaignSummary, String> {
+pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<CampaignSummary, String> {
     if dirs.is_empty() {
         return Err("merge needs at least one shard folder".into());
     }
@@ -230,6 +235,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<CampaignSummary, String> {
         &records,
         &|i| index_label(count, i),
         None,
+        plots,
     )
 }
 

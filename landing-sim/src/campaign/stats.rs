@@ -151,6 +151,30 @@ impl RunRecord {
         self.outcome == Outcome::Clean
     }
 
+    /// Why the run failed, in words (empty for a clean landing).
+    pub fn why(&self) -> String {
+        match self.outcome {
+            Outcome::Clean => String::new(),
+            Outcome::LandedWithViolations => {
+                format!(
+                    "{} controller steps broke the safety region or the touchdown limit",
+                    self.violations
+                )
+            }
+            Outcome::MotorsOnAtTouchdown => "touched the deck with the motors on".into(),
+            Outcome::NotLanded if self.crashed => "went into the water".into(),
+            Outcome::NotLanded => match self.touchdown_error_m {
+                Some(e) => {
+                    format!("touched down {e:.2} m from the platform's centre, off the platform")
+                }
+                None => format!(
+                    "no touchdown in {:.0} s ({} aborts)",
+                    self.simulated_s, self.aborts
+                ),
+            },
+        }
+    }
+
     /// The relative sink at the cut minus its limit (m/s; ≥ 0 within the limit).
     pub fn cut_margin_mps(&self) -> Option<f64> {
         Some(self.cut_w_rel_mps? - self.cut_limit_mps?)
@@ -623,9 +647,10 @@ impl CampaignSummary {
                     .collect();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.index,
                     r.outcome.name(),
+                    r.why(),
                     r.violations,
                     r.aborts,
                     f(r.touchdown_error_m, 1.0, 3),
