@@ -8,8 +8,10 @@ use serde_json::Value;
 
 /// `value` as a YAML document (a mapping at the top level gives a block mapping).
 pub fn to_yaml(value: &Value) -> String {
+    let mut value = value.clone();
+    prune(&mut value);
     let mut out = String::new();
-    match value {
+    match &value {
         Value::Object(m) if !m.is_empty() => block_map(m, 0, &mut out),
         Value::Array(a) if !a.is_empty() => block_seq(a, 0, &mut out),
         v => {
@@ -18,6 +20,18 @@ pub fn to_yaml(value: &Value) -> String {
         }
     }
     out
+}
+
+/// Removes the `null` entries of every mapping (a mapping left empty prints as `{}`).
+fn prune(v: &mut Value) {
+    match v {
+        Value::Object(m) => {
+            m.retain(|_, x| !x.is_null());
+            m.values_mut().for_each(prune);
+        }
+        Value::Array(a) => a.iter_mut().for_each(prune),
+        _ => {}
+    }
 }
 
 /// A scalar, or an empty collection, in flow form.

@@ -19,12 +19,12 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
-/// Six runs of a short approach; a third of them get 4 s, too short to land (failures), and
+/// Six runs of a short approach; about half of them get 2 s, too short to land (failures), and
 /// the rest land in wind and heave with a 30 ms compute delay.
 const TINY: &str = "\
 name: tiny
 count: 6
-seed: 11
+seed: 12
 base:
   name: t
   seed: 1
@@ -34,7 +34,7 @@ base:
 set:
   compute: { delay: fixed, fixed_ms: 30 }
 vary:
-  duration_s: { choice: [4, 25, 25] }
+  duration_s: { choice: [2, 25] }
   boat.speed: { uniform: [2, 4] }
   drone.vx: { same_as: boat.speed }
   wind.speed: { normal: { mean: 3, std: 2, min: 0, max: 6 } }
@@ -138,7 +138,7 @@ fn results_do_not_depend_on_jobs_and_shards_merge_into_the_unsharded_summary() {
     }
     let report = std::fs::read_to_string(d.join("j1/report.md")).unwrap();
     assert!(report.contains("95 % Wilson interval"), "{report}");
-    assert!(report.contains("no touchdown in 4 s"), "{report}");
+    assert!(report.contains("no touchdown in 2 s"), "{report}");
 
     // shard 0 by the flag, shard 1 from Slurm's environment, into the same folder
     let shards = d.join("shards");
@@ -196,20 +196,31 @@ fn results_do_not_depend_on_jobs_and_shards_merge_into_the_unsharded_summary() {
 }
 
 #[test]
-fn a_failure_file_replays_its_run_exactly() {
+fn a_failure_file_replays_its_run_exactly_and_so_does_any_drawn_run() {
     let d = temp("replay");
     let f = write_campaign(&d, TINY);
     ok(campaign(&f, &d.join("out"), &["--jobs", "2"]));
     let csv = deterministic_csv(&d.join("out"));
     let header = &csv[0];
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
-    let failed: Vec<&Vec<String>> = csv[1..]
+    let failed = csv[1..]
         .iter()
         .filter(|r| r[col("outcome")] != "clean")
-        .collect();
-    assert!(!failed.is_empty());
-    for row in failed {
-        let file = d.join("out").join(&row[col("scenario")]);
+        .count();
+    assert!(failed > 0 && failed < 6);
+    // the failure files; the clean runs' scenarios (which have touchdowns to compare) are
+    // drawn again by the library, as the campaign drew the failures'
+    let c = landing_sim::campaign::Campaign::load(&f).unwrap();
+    for row in &csv[1..] {
+        let file = if row[col("outcome")] != "clean" {
+            d.join("out").join(&row[col("scenario")])
+        } else {
+            assert!(row[col("scenario")].is_empty());
+            let p = d.join(format!("clean_{}.yaml", row[0]));
+            let text = c.draw(row[0].parse().unwrap()).unwrap().0;
+            std::fs::write(&p, format!("# clean run\n{text}")).unwrap();
+            p
+        };
         let text = std::fs::read_to_string(&file).unwrap();
         // the file is a scenario that reads back to the same text
         let s = landing_sim::Scenario::parse("f.yaml", &text).unwrap();
@@ -223,10 +234,26 @@ fn a_failure_file_replays_its_run_exactly() {
             .arg("--no-plots")
             .output()
             .unwrap());
-        let r: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+        let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+        let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+        // numbers from the JSON text parsed by Rust, bit for bit (serde_json's own float
+        // parsing may be one ulp off)
+        let num = |v: &serde_json::Value| {
+            let key = r
+                .as_object()
+                .unwrap()
+                .iter()
+                .find(|(_, x)| std::ptr::eq(*x, v))
+                .map(|(k, _)| k.clone())
                 .unwrap();
-        let num = |v: &serde_json::Value| v.as_f64().map(|x| x.to_string()).unwrap_or_default();
+            let at = text.find(&format!("\"{key}\": ")).unwrap() + key.len() + 4;
+            let raw = text[at..].split([',', '\n']).next().unwrap().trim();
+            if raw == "null" {
+                String::new()
+            } else {
+                raw.parse::<f64>().unwrap().to_string()
+            }
+        };
         assert_eq!(r["seed"].to_string(), row[col("seed")]);
         assert_eq!(r["landed"].to_string(), row[col("landed")]);
         assert_eq!(num(&r["simulated_s"]), row[col("simulated_s")]);
@@ -365,7 +392,8 @@ fn paper_campaign_meets_the_issue_13_targets() {
 #[test]
 fn computation_delays_the_commands() {
     use landing_sim::scenario::{ComputeDelay, ComputeSpec};
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/scenarios/moving_boat.yaml");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/scenarios/moving_boat.yaml");
     let mut s = landing_sim::Scenario::load(&path).unwrap();
     s.duration_s = 8.0;
     let free = landing_sim::run(&s).unwrap();
@@ -380,12 +408,20 @@ fn computation_delays_the_commands() {
     // the first step's commands (t = 0.1 s) act from 0.25 s on: until then both flights hold
     // the same (hover) command, after it they part
     let at = |r: &landing_sim::Run, t: f64| {
-        r.log.iter().find(|row| (row.t - t).abs() < 1e-6).unwrap().drone_velocity
+        r.log
+            .iter()
+            .find(|row| (row.t - t).abs() < 1e-6)
+            .unwrap()
+            .drone_velocity
     };
     assert_ne!(at(&free, 0.2), at(&slow, 0.2));
     assert_ne!(at(&free, 2.0), at(&slow, 2.0));
     let mut hover = s.clone();
     hover.compute.fixed_ms = 1000.0;
     let late = landing_sim::run(&hover).unwrap();
-    assert_eq!(at(&late, 0.2), at(&slow, 0.2), "both still hovering at 0.2 s");
+    assert_eq!(
+        at(&late, 0.2),
+        at(&slow, 0.2),
+        "both still hovering at 0.2 s"
+    );
 }

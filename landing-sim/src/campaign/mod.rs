@@ -689,7 +689,8 @@ mod tests {
         let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs");
         for e in std::fs::read_dir(root.join("scenarios")).unwrap().flatten() {
             let s = Scenario::load(&e.path()).unwrap();
-            let back = Scenario::parse("back.yaml", &s.to_yaml()).unwrap();
+            let back = Scenario::parse("back.yaml", &s.to_yaml())
+                .unwrap_or_else(|e| panic!("{}\n{}", e.short(), s.to_yaml()));
             assert_eq!(back, s, "{}", e.path().display());
         }
         for name in ["paper.yaml", "harsh.yaml"] {

@@ -693,7 +693,10 @@ mod tests {
         assert_eq!(lo, 0.0);
         assert!((hi - 0.2775).abs() < 1e-4, "{hi}");
         let [lo, hi] = wilson95(10, 10);
-        assert!((lo - 0.7225).abs() < 1e-4 && hi == 1.0, "{lo}");
+        assert!(
+            (lo - 0.7225).abs() < 1e-4 && (hi - 1.0).abs() < 1e-12,
+            "{lo} {hi}"
+        );
     }
 
     #[test]
