@@ -129,7 +129,7 @@ fn results_do_not_depend_on_jobs_and_shards_merge_into_the_unsharded_summary() {
     assert_eq!(summary, deterministic_summary(&d.join("j2")));
     // the tiny campaign has failures (the 4 s runs) and successes
     let failed = summary["failed_runs"].as_array().unwrap().len();
-    assert!(failed >= 1 && failed < 6, "{summary}");
+    assert!((1..6).contains(&failed), "{summary}");
     assert_eq!(failures(&d.join("j1")).len(), failed);
     assert_eq!(failures(&d.join("j1")), failures(&d.join("j2")));
     for p in ["touchdown_error.png", "cut_margin.png", "wind_heave.png"] {
@@ -207,7 +207,7 @@ fn a_failure_file_replays_its_run_exactly_and_so_does_any_drawn_run() {
         .iter()
         .filter(|r| r[col("outcome")] != "clean")
         .count();
-    assert!(failed > 0 && failed < 6);
+    assert!((1..6).contains(&failed));
     // the failure files; the clean runs' scenarios (which have touchdowns to compare) are
     // drawn again by the library, as the campaign drew the failures'
     let c = landing_sim::campaign::Campaign::load(&f).unwrap();
