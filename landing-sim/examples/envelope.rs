@@ -29,6 +29,16 @@ fn main() {
     let base =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/scenarios/moving_boat.yaml");
     let mut base = Scenario::load(&base).unwrap_or_else(|e| panic!("{}", e.short()));
+    // STANDARD=1: the real boat's 1 Hz NMEA GNSS; RELATIVE=1: with the marker camera and UWB
+    if std::env::var_os("STANDARD").is_some() {
+        base.boat.gnss = landing_sim::scenario::Gnss::Standard;
+    }
+    if std::env::var_os("RELATIVE").is_some() {
+        base.sensing = landing_sim::relative::SensingSpec {
+            camera: Some(Default::default()),
+            uwb: Some(Default::default()),
+        };
+    }
     // NO_BACK_OFF=1: fly without the vertical plan's back-off (to see what it does)
     if std::env::var_os("NO_BACK_OFF").is_some() {
         base.landing.touchdown_margin_mps = Some(0.0);

@@ -1,13 +1,16 @@
 //! The drone's relative sensors for the final approach (`sensing:` in a scenario): the
 //! downward camera on the deck marker and UWB ranging to anchors on the stern deck, both from
 //! `mpcgen_runtime::sim`, fused on the drone by
-//! [`CooperativeEstimator::push_marker`] and [`CooperativeEstimator::push_uwb`]. Both are on
-//! unless the scenario turns them off (`sensing: { camera: { enabled: false } }`).
+//! [`CooperativeEstimator::push_marker`] and [`CooperativeEstimator::push_uwb`]. Both are off
+//! unless the scenario turns them on (`sensing: { camera: {}, uwb: {} }`): the shipped
+//! scenarios and campaigns were measured without them, and with them on a link loss no longer
+//! makes the boat's estimate stale (the camera keeps it fresh), which changes what the
+//! link-loss scenario shows.
 //!
 //! ```yaml
 //! sensing:
 //!   camera: { latency_ms: 60, sigma_per_m: 0.02, dropout_probability: 0.05 }
-//!   uwb: { enabled: false }
+//!   uwb: {}
 //! ```
 
 use std::collections::VecDeque;
@@ -22,19 +25,19 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingSpec {
-    /// The marker camera.
+    /// The marker camera; none when absent.
     #[serde(default)]
-    pub camera: CameraSpec,
-    /// UWB ranging.
+    pub camera: Option<CameraSpec>,
+    /// UWB ranging; none when absent.
     #[serde(default)]
-    pub uwb: UwbSpec,
+    pub uwb: Option<UwbSpec>,
 }
 
 /// The marker camera: every field defaults to [`MarkerCameraConfig::default`].
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
-    /// Whether the drone has it.
+    /// Whether the drone has it (`true` when the key is given).
     #[serde(default = "yes")]
     pub enabled: bool,
     /// Frame rate (Hz).
@@ -61,7 +64,7 @@ pub struct CameraSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct UwbSpec {
-    /// Whether the drone and the boat have it.
+    /// Whether the drone and the boat have it (`true` when the key is given).
     #[serde(default = "yes")]
     pub enabled: bool,
     /// Ranging rate per anchor (Hz).
@@ -139,11 +142,11 @@ impl UwbSpec {
 impl SensingSpec {
     /// The first invalid field, as a key path below `sensing` and a message.
     pub fn check(&self) -> Result<(), ([&'static str; 2], String)> {
-        if let Some(c) = self.camera.config() {
+        if let Some(c) = self.camera.as_ref().and_then(CameraSpec::config) {
             c.validate()
                 .map_err(|e| (["camera", field_of(&e)], e.to_string()))?;
         }
-        if let Some(u) = self.uwb.config() {
+        if let Some(u) = self.uwb.as_ref().and_then(UwbSpec::config) {
             u.validate()
                 .map_err(|e| (["uwb", field_of(&e)], e.to_string()))?;
         }
@@ -181,7 +184,7 @@ impl RelativeSensors {
         spec: &SensingSpec,
         seed: u64,
     ) -> Result<Self, mpcgen_runtime::estimation::ConfigError> {
-        let camera = spec.camera.config();
+        let camera = spec.camera.as_ref().and_then(CameraSpec::config);
         let latency = camera.map_or(0.0, |c| c.latency_s);
         let frames = camera.map_or(0, |c| (c.rate_hz * c.latency_s).ceil() as usize + 2);
         Ok(Self {
@@ -190,7 +193,8 @@ impl RelativeSensors {
                 .transpose()?,
             uwb: spec
                 .uwb
-                .config()
+                .as_ref()
+                .and_then(UwbSpec::config)
                 .map(|u| UwbTag::new(u, derive_seed(seed, streams::UWB)))
                 .transpose()?,
             in_processing: VecDeque::with_capacity(frames),

@@ -53,6 +53,10 @@ pub struct Scenario {
     /// What the controller's computation costs: when a controller step's commands take effect.
     #[serde(default)]
     pub compute: ComputeSpec,
+    /// The drone's relative sensors for the final approach (marker camera, UWB); none unless
+    /// given.
+    #[serde(default)]
+    pub sensing: crate::relative::SensingSpec,
 }
 
 /// When the commands of a controller step take effect.
@@ -634,6 +638,9 @@ impl Scenario {
         if let Err(e) = self.plant.check() {
             let path = ["plant", e.path[0], e.path[1]];
             return err(&path, e.message);
+        }
+        if let Err((path, message)) = self.sensing.check() {
+            return err(&["sensing", path[0], path[1]], message);
         }
         let compiled = compiled_landing_config().region;
         for (key, asked, value) in [

@@ -43,6 +43,7 @@ use mpcgen_runtime::sim::*;
 use nalgebra::{SMatrix, SVector, Vector2};
 
 use crate::horizontal::ShipLandingHorizontal;
+use crate::relative::RelativeSensors;
 use crate::scenario::{Gnss, Scenario};
 use crate::vertical::ShipLandingVertical;
 
@@ -337,6 +338,8 @@ struct ClosedLoop<'s, H: HorizontalPlanner, V: VerticalPlanner> {
     drag: Vector2<f64>,
     drone_sensors: DroneSensors,
     boat_sensors: BoatSensors,
+    /// The drone's marker camera and UWB tag.
+    relative: RelativeSensors,
     to_drone: Link<ToDrone>,
     to_boat: Link<ToBoat>,
     est_drone: CooperativeEstimator,
@@ -379,9 +382,13 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         let (n_v, dt_c) = controller.grid();
         let world = build_world(scenario)?;
         let drag = world.config().drone.drag;
-        let boat_sensor_cfg = match scenario.boat.gnss {
-            Gnss::Rtk => BoatSensorConfig::rtk(),
-            Gnss::Standard => BoatSensorConfig::default(),
+        let relative = RelativeSensors::new(&scenario.sensing, seed)?;
+        let boat_sensor_cfg = BoatSensorConfig {
+            relative_rate_hz: relative.rate_hz(),
+            ..match scenario.boat.gnss {
+                Gnss::Rtk => BoatSensorConfig::rtk(),
+                Gnss::Standard => BoatSensorConfig::default(),
+            }
         };
         let drone_sensors = DroneSensors::new(
             DroneSensorConfig::default(),
@@ -445,6 +452,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             drag,
             drone_sensors,
             boat_sensors,
+            relative,
             to_drone,
             to_boat,
             est_drone,
@@ -511,6 +519,8 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
                 let _ = self.est_drone.push_drone(m);
                 self.to_boat.send(t, ToBoat::Drone(m));
             }
+            self.relative
+                .sense(truth, &mut self.est_drone, self.config.nominal_deck_height);
         }
         let b = self.boat_sensors.sample_truth(truth);
         for m in b.iter() {

@@ -85,6 +85,13 @@ fn out_of_range_values_are_located_at_their_key() {
         err.starts_with("FILE:11:64: error: `waves.spectrum.peak_period_s` must be at least 4 s"),
         "{err}"
     );
+    let text = format!("{GOOD}sensing:\n  camera: {{ dropout_probability: 1.5 }}\n");
+    let (code, err) = run_bad("sensing", &text);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.starts_with("FILE:12:34: error: `sensing.camera.dropout_probability`"),
+        "{err}"
+    );
     let (code, err) = run_bad("missing", "name: t\nseed: 1\n");
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("missing field"), "{err}");

@@ -209,3 +209,24 @@ fn runs_are_deterministic_for_a_seed() {
         assert_eq!(x, y);
     }
 }
+
+/// Issue 16's scenario: the real boat's 1 Hz, σ 0.5 m NMEA GNSS. With the drone's marker
+/// camera and UWB the horizontal touchdown error is a few centimetres; without them (the same
+/// file with `sensing` removed) it is the NMEA fix's decimetres.
+#[test]
+fn standard_gnss_with_relative_sensing_touches_down_within_centimetres() {
+    let with = load("standard_gnss");
+    assert!(with.sensing.camera.is_some() && with.sensing.uwb.is_some());
+    let without = Scenario {
+        sensing: Default::default(),
+        ..with.clone()
+    };
+    let (a, b) = (run(&with), run(&without));
+    let (ea, eb) = (
+        a.summary.touchdown_horizontal_error_m.unwrap(),
+        b.summary.touchdown_horizontal_error_m.unwrap(),
+    );
+    assert!(a.summary.landed && b.summary.landed);
+    assert!(ea < 0.1, "with the camera and UWB: {ea} m");
+    assert!(eb > 2.0 * ea, "without: {eb} m against {ea} m");
+}

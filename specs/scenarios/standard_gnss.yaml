@@ -1,7 +1,8 @@
 # The real boat's positioning (Persson & Wahlberg): NMEA GNSS at 1 Hz with σ ≈ 0.5 m instead of
-# RTK, with the drone's downward camera on the deck marker and UWB ranging to the stern deck
-# (on by default; `sensing:` shows the keys). The drone returns to the boat cruising at 3 m/s
-# as in Fig. 8; near the deck the relative sensors make the landing as precise as with RTK.
+# RTK, with the drone's downward camera on the deck marker and UWB ranging to the stern deck.
+# The drone returns to the boat cruising at 3 m/s as in Fig. 8; near the deck the relative
+# sensors make the horizontal touchdown as precise as with RTK (the deck's height still comes
+# from the 1 Hz fixes: see docs/scenarios.md).
 name: standard_gnss
 description: boat with 1 Hz / 0.5 m NMEA GNSS, drone with a marker camera and UWB; calm air and sea
 seed: 16
@@ -16,5 +17,5 @@ drone:
   z: 8
   vx: 3.0
 sensing:
-  camera: { enabled: true }
-  uwb: { enabled: true }
+  camera: {}
+  uwb: {}
