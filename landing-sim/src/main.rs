@@ -38,9 +38,9 @@ enum Command {
         /// The campaign file (YAML), e.g. specs/campaigns/paper.yaml.
         campaign: PathBuf,
         /// Output folder (empty, absent, or written by a campaign); a shard writes into
-        /// DIR/shard-I-of-N.
-        #[arg(long, value_name = "DIR")]
-        out_dir: PathBuf,
+        /// DIR/shard-I-of-N. Required unless --check.
+        #[arg(long, value_name = "DIR", required_unless_present = "check")]
+        out_dir: Option<PathBuf>,
         /// Worker threads (default: all cores). The results do not depend on it.
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
@@ -85,7 +85,7 @@ fn main() -> ExitCode {
             no_plots,
         }) => run_campaign(
             &campaign,
-            &out_dir,
+            out_dir.as_deref().unwrap_or(Path::new("")),
             jobs,
             shard.as_deref(),
             shards,

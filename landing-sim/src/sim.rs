@@ -172,6 +172,8 @@ pub struct Summary {
     pub touchdown_relative_vertical_velocity_mps: Option<f64>,
     /// Whether the touchdown was on the platform (else elsewhere on the deck).
     pub touchdown_on_platform: Option<bool>,
+    /// Where the drone touched the deck: forward and left of the platform centre (m).
+    pub touchdown_deck_position_m: Option<[f64; 2]>,
     /// Whether the motors had been cut before the touchdown (Algorithm 1 cuts them at
     /// `Δh ≤ cut_height`; a touchdown with the motors on is a failure).
     pub touchdown_motors_cut: Option<bool>,
@@ -772,6 +774,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             s.touchdown_horizontal_error_m = Some(td.horizontal_error);
             s.touchdown_relative_vertical_velocity_mps = Some(td.relative_vertical_velocity);
             s.touchdown_on_platform = Some(td.on_platform);
+            s.touchdown_deck_position_m = Some([td.deck_position.x, td.deck_position.y]);
             s.touchdown_motors_cut = Some(td.motors_cut);
             s.landed = td.on_platform;
         }
@@ -905,6 +908,7 @@ fn empty_summary(scenario: &Scenario, dt_c: f64) -> Summary {
         touchdown_horizontal_error_m: None,
         touchdown_relative_vertical_velocity_mps: None,
         touchdown_on_platform: None,
+        touchdown_deck_position_m: None,
         touchdown_motors_cut: None,
         motor_cut_time_s: None,
         motor_cut_height_m: None,

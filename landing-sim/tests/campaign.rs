@@ -132,7 +132,12 @@ fn results_do_not_depend_on_jobs_and_shards_merge_into_the_unsharded_summary() {
     assert!((1..6).contains(&failed), "{summary}");
     assert_eq!(failures(&d.join("j1")).len(), failed);
     assert_eq!(failures(&d.join("j1")), failures(&d.join("j2")));
-    for p in ["touchdown_error.png", "cut_margin.png", "wind_heave.png"] {
+    for p in [
+        "touchdown_error.png",
+        "cut_margin.png",
+        "touchdown_points.png",
+        "wind_heave.png",
+    ] {
         let b = std::fs::read(d.join("j1").join(p)).unwrap();
         assert_eq!(&b[1..4], b"PNG", "{p}");
     }

@@ -41,6 +41,13 @@ pub fn write_plots(records: &[RunRecord], dir: &Path) -> Result<Vec<PathBuf>, St
         Some(0.0),
     )?;
     files.push(p);
+    let points: Vec<(f64, f64, bool)> = records
+        .iter()
+        .filter_map(|r| Some((r.touchdown_fwd_m?, r.touchdown_left_m?, r.success())))
+        .collect();
+    let p = dir.join("touchdown_points.png");
+    deck(&p, &points)?;
+    files.push(p);
     let value = |r: &RunRecord, key: &str| {
         r.sampled
             .iter()
@@ -120,6 +127,55 @@ fn histogram(
             vec![(m, 0.0), (m, top)],
             RED.stroke_width(2),
         )))
+        .map_err(|x| e(&x))?;
+    }
+    root.present().map_err(|x| e(&x))
+}
+
+/// The touchdown points on the deck, seen from above (forward up, left to the left), with the
+/// 2 × 2 m platform and the 4 × 4 m stern deck.
+fn deck(path: &Path, points: &[(f64, f64, bool)]) -> Result<(), String> {
+    let e = |x: &dyn std::fmt::Display| format!("{}: {x}", path.display());
+    let root = BitMapBackend::new(path, (620, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let boat = mpcgen_runtime::sim::boat::BoatParams::default();
+    let (p, d) = (boat.platform_half_size, boat.deck_half_size);
+    let failed = points.iter().filter(|q| !q.2).count();
+    let mut c = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "Touchdown points: {} clean, {failed} failed",
+                points.len() - failed
+            ),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(56)
+        .build_cartesian_2d(-d..d, -d..d)
+        .map_err(|x| e(&x))?;
+    c.configure_mesh()
+        .x_desc("right of the centre (m)")
+        .y_desc("forward of the centre (m)")
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|x| e(&x))?;
+    c.draw_series(std::iter::once(Rectangle::new(
+        [(-p, -p), (p, p)],
+        BLUE.stroke_width(2),
+    )))
+    .map_err(|x| e(&x))?;
+    for want in [true, false] {
+        c.draw_series(
+            points
+                .iter()
+                .filter(|q| q.2 == want)
+                .map(|&(fwd, left, ok)| {
+                    let color = if ok { GREEN.mix(0.6) } else { RED.mix(1.0) };
+                    let at = (-left.clamp(-d, d), fwd.clamp(-d, d));
+                    Circle::new(at, if ok { 2 } else { 4 }, color.filled())
+                }),
+        )
         .map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))

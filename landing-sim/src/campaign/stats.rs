@@ -29,6 +29,10 @@ pub struct RunRecord {
     pub touchdown_time_s: Option<f64>,
     /// Horizontal distance from the platform centre at touchdown (m).
     pub touchdown_error_m: Option<f64>,
+    /// Where the drone touched the deck: forward of the platform centre (m).
+    pub touchdown_fwd_m: Option<f64>,
+    /// Where the drone touched the deck: left of the platform centre (m).
+    pub touchdown_left_m: Option<f64>,
     /// Impact speed: minus the relative vertical velocity at touchdown (m/s).
     pub impact_speed_mps: Option<f64>,
     /// Relative vertical velocity at the motor cut (m/s).
@@ -59,12 +63,14 @@ pub struct RunRecord {
 
 /// The fixed columns of `runs.csv` after `run`, `seed` and the drawn keys; the last five are
 /// measured on the wall clock (the others are deterministic).
-pub const COLUMNS: [&str; 18] = [
+pub const COLUMNS: [&str; 20] = [
     "outcome",
     "landed",
     "crashed",
     "touchdown_time_s",
     "touchdown_error_m",
+    "touchdown_fwd_m",
+    "touchdown_left_m",
     "impact_speed_mps",
     "cut_w_rel_mps",
     "cut_limit_mps",
@@ -130,6 +136,8 @@ impl RunRecord {
             crashed: s.crashed,
             touchdown_time_s: s.touchdown_time_s,
             touchdown_error_m: s.touchdown_horizontal_error_m,
+            touchdown_fwd_m: s.touchdown_deck_position_m.map(|p| p[0]),
+            touchdown_left_m: s.touchdown_deck_position_m.map(|p| p[1]),
             impact_speed_mps: s.touchdown_relative_vertical_velocity_mps.map(|w| -w),
             cut_w_rel_mps: s.motor_cut_relative_vertical_velocity_mps,
             cut_limit_mps: s.motor_cut_velocity_limit_mps,
@@ -217,6 +225,8 @@ pub fn csv_row(r: &RunRecord, scenario: &str) -> String {
         r.crashed.to_string(),
         opt(r.touchdown_time_s),
         opt(r.touchdown_error_m),
+        opt(r.touchdown_fwd_m),
+        opt(r.touchdown_left_m),
         opt(r.impact_speed_mps),
         opt(r.cut_w_rel_mps),
         opt(r.cut_limit_mps),
@@ -319,18 +329,20 @@ pub fn parse_csv(text: &str) -> Result<(Vec<String>, Vec<RunRecord>), String> {
             crashed: b(c + 2)?,
             touchdown_time_s: onum(c + 3)?,
             touchdown_error_m: onum(c + 4)?,
-            impact_speed_mps: onum(c + 5)?,
-            cut_w_rel_mps: onum(c + 6)?,
-            cut_limit_mps: onum(c + 7)?,
-            violations: int(c + 8)?,
-            aborts: int(c + 9)?,
-            solver_failures: int(c + 10)?,
-            simulated_s: num(c + 11)?,
-            max_command_delay_ms: num(c + 12)?,
-            max_horizontal_us: num(c + 13)?,
-            max_vertical_us: num(c + 14)?,
-            max_step_us: num(c + 15)?,
-            wall_s: num(c + 16)?,
+            touchdown_fwd_m: onum(c + 5)?,
+            touchdown_left_m: onum(c + 6)?,
+            impact_speed_mps: onum(c + 7)?,
+            cut_w_rel_mps: onum(c + 8)?,
+            cut_limit_mps: onum(c + 9)?,
+            violations: int(c + 10)?,
+            aborts: int(c + 11)?,
+            solver_failures: int(c + 12)?,
+            simulated_s: num(c + 13)?,
+            max_command_delay_ms: num(c + 14)?,
+            max_horizontal_us: num(c + 15)?,
+            max_vertical_us: num(c + 16)?,
+            max_step_us: num(c + 17)?,
+            wall_s: num(c + 18)?,
             scenario_yaml: String::new(),
         });
     }
