@@ -167,6 +167,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<CampaignSummar
             let p = d.join(name);
             std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
         };
+        if !d.join(MANIFEST).is_file() {
+            return Err(format!(
+                "{} is not a campaign's folder (no {MANIFEST})",
+                d.display()
+            ));
+        }
         let m: Manifest = serde_json::from_str(&read(MANIFEST)?)
             .map_err(|e| format!("{}: {e}", d.join(MANIFEST).display()))?;
         if let Some(first) = &manifest
