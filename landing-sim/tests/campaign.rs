@@ -429,4 +429,22 @@ fn computation_delays_the_commands() {
         at(&slow, 0.2),
         "both still hovering at 0.2 s"
     );
+    // measured: the delay of a step is its solves' measured time (times the factor)
+    hover.compute = ComputeSpec {
+        delay: ComputeDelay::Measured,
+        fixed_ms: 0.0,
+        factor: 2.0,
+    };
+    let measured = landing_sim::run(&hover).unwrap();
+    let longest_ms = measured
+        .log
+        .iter()
+        .map(|r| 2.0 * (r.h_us + r.v_us) * 1e-3)
+        .fold(0.0, f64::max);
+    let got = measured.summary.max_command_delay_ms;
+    assert!(longest_ms > 0.0);
+    assert!(
+        (got - longest_ms).abs() <= 1e-9 * longest_ms,
+        "{got} vs {longest_ms}"
+    );
 }
