@@ -132,7 +132,12 @@ fn results_do_not_depend_on_jobs_and_shards_merge_into_the_unsharded_summary() {
     assert!((1..6).contains(&failed), "{summary}");
     assert_eq!(failures(&d.join("j1")).len(), failed);
     assert_eq!(failures(&d.join("j1")), failures(&d.join("j2")));
-    for p in ["touchdown_error.png", "cut_margin.png", "wind_heave.png"] {
+    for p in [
+        "touchdown_error.png",
+        "cut_margin.png",
+        "touchdown_points.png",
+        "wind_heave.png",
+    ] {
         let b = std::fs::read(d.join("j1").join(p)).unwrap();
         assert_eq!(&b[1..4], b"PNG", "{p}");
     }
@@ -423,5 +428,23 @@ fn computation_delays_the_commands() {
         at(&late, 0.2),
         at(&slow, 0.2),
         "both still hovering at 0.2 s"
+    );
+    // measured: the delay of a step is its solves' measured time (times the factor)
+    hover.compute = ComputeSpec {
+        delay: ComputeDelay::Measured,
+        fixed_ms: 0.0,
+        factor: 2.0,
+    };
+    let measured = landing_sim::run(&hover).unwrap();
+    let longest_ms = measured
+        .log
+        .iter()
+        .map(|r| 2.0 * (r.h_us + r.v_us) * 1e-3)
+        .fold(0.0, f64::max);
+    let got = measured.summary.max_command_delay_ms;
+    assert!(longest_ms > 0.0);
+    assert!(
+        (got - longest_ms).abs() <= 1e-9 * longest_ms,
+        "{got} vs {longest_ms}"
     );
 }
