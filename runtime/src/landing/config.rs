@@ -184,7 +184,7 @@ impl Default for LandingConfig {
             retry_delay_s: 2.0,
             nominal_deck_height: 1.0,
             compensate_disturbances: true,
-            touchdown_margin_mps: 0.2,
+            touchdown_margin_mps: 0.3,
             region_margin_m: 0.1,
             uncertainty_factor: 2.0,
             limits: CommandLimits::default(),
