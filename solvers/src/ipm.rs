@@ -92,8 +92,27 @@ impl<
         unsafe { Box::<Self>::new_zeroed().assume_init() }
     }
 
-    /// Solves `qp` from the inputs in `self.u` (the caller's warm start, or zero).
+    /// Solves `qp` from the inputs in `self.u` (the caller's warm start, or zero), projected
+    /// onto the hard input bounds. Whatever the status, the inputs left in `self.u` satisfy the
+    /// hard simple input bounds exactly ([`Self::project_inputs`]), and when the status is
+    /// `Solved` or `MaxIterations` they and the states in `self.x` are finite.
     pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
+        Self::project_inputs(qp, &mut self.u);
+        let status = self.iterate(qp, settings);
+        Self::project_inputs(qp, &mut self.u);
+        qp.simulate(&self.u, &mut self.x);
+        let finite = self.u.iter().flatten().chain(self.x.iter().flatten()).all(|v| v.is_finite());
+        self.remember_duals();
+        self.warm_duals = false;
+        match status {
+            QpStatus::Solved | QpStatus::MaxIterations if !finite => QpStatus::NumericalFailure,
+            s => s,
+        }
+    }
+
+    /// The interior-point iteration from the inputs in `self.u`, until the tolerance, a
+    /// certificate, a numerical failure or the iteration cap.
+    fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
         self.initialise(qp);
         self.transpose_dynamics(qp);
         let tol = settings.tolerance;
@@ -172,9 +191,6 @@ impl<
             self.take_step(alpha);
             self.iterations = it + 1;
         }
-        qp.simulate(&self.u, &mut self.x);
-        self.remember_duals();
-        self.warm_duals = false;
         status
     }
 

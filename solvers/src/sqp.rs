@@ -305,7 +305,28 @@ impl<
                 self.xs[k + 1][i] += self.ipm.x[k][i];
             }
         }
+        self.clamp_inputs();
         Ok(status)
+    }
+
+    /// Clips every input of the trajectory into its bounds. The QP's iterate already satisfies
+    /// the linearised bounds; this removes the rounding of ū + Δu (and of a line search's
+    /// interpolation), so that the inputs a solution holds satisfy the bounds exactly.
+    fn clamp_inputs(&mut self) {
+        for k in 0..N {
+            let bounds = M::input_bounds(&self.online[k]);
+            for i in 0..NU {
+                let (lo, hi) = bounds[i];
+                let v = &mut self.us[k][i];
+                // Not `clamp`: it panics on lo > hi.
+                if *v > hi {
+                    *v = hi;
+                }
+                if *v < lo {
+                    *v = lo;
+                }
+            }
+        }
     }
 
     /// Full SQP from the held trajectory (or from x0 at rest): Gauss–Newton steps with a
@@ -371,6 +392,7 @@ impl<
                     }
                 }
             }
+            self.clamp_inputs();
             iterations = it + 1;
             let scale = 1.0
                 + self

@@ -62,6 +62,34 @@ impl<
         if count == 1 { found } else { GENERAL }
     }
 
+    /// Projects inputs `u` onto the QP's hard simple input bounds: every hard row of a stage
+    /// k < N whose only coefficient is a 1 on an input (`lo ≤ u_k[i] ≤ hi`) clips that input.
+    /// A solve starts from the projection of its guess and returns the projection of its last
+    /// iterate, so that every input a solution holds satisfies these bounds exactly, whatever
+    /// the status (rows on several inputs, or on states, are not projected).
+    pub fn project_inputs(qp: &StageQp<NX, NU, NC, N>, u: &mut [[f64; NU]; N]) {
+        for k in 0..N {
+            for r in 0..NC {
+                let (lo, hi) = qp.bounds[k][r];
+                if qp.soft[k][r] != (0.0, 0.0) || !(lo.is_finite() || hi.is_finite()) {
+                    continue;
+                }
+                let unit = Self::unit_of(qp, k, r);
+                if unit == GENERAL || unit < NX {
+                    continue;
+                }
+                let v = &mut u[k][unit - NX];
+                // Not `clamp`: it panics on lo > hi (infeasible bounds), and a NaN stays NaN.
+                if *v > hi {
+                    *v = hi;
+                }
+                if *v < lo {
+                    *v = lo;
+                }
+            }
+        }
+    }
+
     /// The value of side `s`'s row at states `x` (x_1 … x_N) and inputs `u`, x_0 given; a
     /// simple bound reads its variable.
     #[inline(always)]
