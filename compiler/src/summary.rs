@@ -73,8 +73,32 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
                 .map(|t| t.residual.len())
                 .sum::<usize>()
         );
+        for w in hard_state_bounds(p) {
+            let _ = writeln!(s, "    warning: {w}");
+        }
     }
     s
+}
+
+/// A warning for every state of `p` with a hard bound. The measured initial state is data, not
+/// a decision: a gust or an estimate can put it outside a state bound, and when the bounded
+/// inputs cannot bring the state back within one stage, every QP is primal infeasible and the
+/// controller gets no command. A soft bound (an exact L1 penalty: the solution is unchanged
+/// whenever the hard bound can hold) keeps a command coming.
+pub fn hard_state_bounds(p: &crate::ir::Problem) -> Vec<String> {
+    p.states
+        .iter()
+        .filter(|v| v.soft.is_none() && (v.lower.is_some() || v.upper.is_some()))
+        .map(|v| {
+            format!(
+                "state `{}` has hard bounds: a measured state outside them (a gust, an \
+                 estimate) leaves the QP infeasible and the controller without a command unless \
+                 the inputs bring it back within one stage; make them soft \
+                 (`soft: {{ l1: … }}`, an exact penalty) unless the state cannot leave them",
+                v.name
+            )
+        })
+        .collect()
 }
 
 /// Variables and one-sided inequality rows of the condensed QP over the horizon: inputs at

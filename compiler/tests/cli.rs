@@ -104,6 +104,29 @@ fn check_accepts_every_spec_and_prints_a_summary() {
 }
 
 #[test]
+fn check_warns_about_hard_state_bounds() {
+    // The kinematic car's speed bound is hard; so are the flagship's tilt and yaw-rate limits;
+    // the double integrator's speed bound is soft.
+    for (spec, states) in [
+        ("specs/kinematic_car.yaml", &["v"][..]),
+        ("specs/ship_landing.yaml", &["phi", "theta", "psi_dot"][..]),
+        ("specs/double_integrator.yaml", &[][..]),
+    ] {
+        let o = run(&root(), &["check", spec]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let out = stdout(&o);
+        let warnings: Vec<&str> = out.lines().filter(|l| l.contains("warning:")).collect();
+        assert_eq!(warnings.len(), states.len(), "{spec}: {out}");
+        for (w, s) in warnings.iter().zip(states) {
+            assert!(
+                w.contains(&format!("state `{s}` has hard bounds")),
+                "{spec}: {w}"
+            );
+        }
+    }
+}
+
+#[test]
 fn generate_writes_only_inside_its_out_dir() {
     for spec in yaml_files("specs") {
         let name = spec_name(&spec);

@@ -286,7 +286,7 @@ fn problem_function_jacobians_match_finite_differences() {
                 assert_eq!(p.path.len(), 1);
             }
             "vertical" => {
-                assert_eq!((p.nx(), p.nu(), p.np()), (2, 1, 5));
+                assert_eq!((p.nx(), p.nu(), p.np()), (2, 1, 8));
                 assert_eq!(residuals, 5);
                 assert_eq!(p.regions.len(), 1);
                 assert!(p.touchdown.is_some());

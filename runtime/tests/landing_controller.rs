@@ -398,3 +398,180 @@ impl FailForTest for LandingController<Scripted, Sink> {
         self.horizontal_mut().fail = true;
     }
 }
+
+/// A planner pair that keeps its plans: the horizontal plan pitches `0.01·(i + 1)` at stage
+/// `i`, the vertical plan sinks at `0.3 + 0.01·i` m/s; either can be told to fail or to stop
+/// at its cap.
+struct Keeping {
+    inner: Scripted,
+    capped: bool,
+}
+
+impl HorizontalPlanner for Keeping {
+    fn horizon(&self) -> usize {
+        N
+    }
+    fn dt(&self) -> f64 {
+        DT
+    }
+    fn plan(
+        &mut self,
+        r: &HorizontalRequest,
+        rel: &mut [[f64; 2]],
+    ) -> Result<(HorizontalCommand, SolveReport), PlannerFailure> {
+        let (c, mut rep) = self.inner.plan(r, rel)?;
+        rep.converged = !self.capped;
+        Ok((
+            HorizontalCommand {
+                pitch: 0.01,
+                // a roll only the capped solve commands: it must not be flown
+                roll: if self.capped { 0.3 } else { 0.0 },
+                ..c
+            },
+            rep,
+        ))
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+    fn planned_commands(&self, commands: &mut [HorizontalCommand]) -> usize {
+        for (i, c) in commands.iter_mut().enumerate() {
+            *c = HorizontalCommand {
+                pitch: 0.01 * (i + 1) as f64,
+                ..Default::default()
+            };
+        }
+        commands.len()
+    }
+}
+
+struct KeepingSink {
+    fail: bool,
+}
+
+impl VerticalPlanner for KeepingSink {
+    fn horizon(&self) -> usize {
+        N
+    }
+    fn dt(&self) -> f64 {
+        DT
+    }
+    fn plan(
+        &mut self,
+        _h: f64,
+        _w: f64,
+        _s: &[VerticalStage],
+    ) -> Result<(f64, SolveReport), PlannerFailure> {
+        if self.fail {
+            return Err(PlannerFailure {
+                status: "NumericalFailure".into(),
+                iterations: 4,
+            });
+        }
+        Ok((
+            -0.3,
+            SolveReport {
+                iterations: 1,
+                converged: true,
+            },
+        ))
+    }
+    fn reset(&mut self) {}
+    fn planned_commands(&self, commands: &mut [f64]) -> usize {
+        for (i, w) in commands.iter_mut().enumerate() {
+            *w = -0.3 - 0.01 * i as f64;
+        }
+        commands.len()
+    }
+}
+
+fn keeping(fallback_steps: usize) -> LandingController<Keeping, KeepingSink> {
+    LandingController::new(
+        LandingConfig {
+            fallback_steps,
+            ..LandingConfig::default()
+        },
+        Keeping {
+            inner: Scripted {
+                tau: 1.0,
+                fail: false,
+                nan: false,
+                resets: 0,
+            },
+            capped: false,
+        },
+        KeepingSink { fail: false },
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_failed_horizontal_solve_flies_the_last_plan_on_then_aborts() {
+    for capped in [false, true] {
+        let mut c = keeping(3);
+        let deck = flat_deck(0.0);
+        let o = c.step(&obs(0.0, 0.5, 2.0, &deck));
+        assert_eq!(o.event, Some(Event::LandingStarted));
+        assert_eq!(o.horizontal_fallback, 0);
+        c.horizontal_mut().inner.fail = !capped;
+        c.horizontal_mut().capped = capped;
+        for k in 1..=3 {
+            let o = c.step(&obs(0.1 * k as f64, 0.5, 2.0, &deck));
+            assert_eq!(o.phase, Phase::Landing, "capped {capped}, step {k}");
+            assert_eq!(o.event, None);
+            assert_eq!(o.horizontal_fallback, k);
+            assert!((o.drone.pitch - 0.01 * (k + 1) as f64).abs() < 1e-15);
+            assert_eq!(o.drone.roll, 0.0, "the capped command is not flown");
+            assert!(o.boat.is_some());
+            assert_valid(&o, &c.config().limits);
+            assert_eq!(c.counters().horizontal_fallback_steps, k as u64);
+            // the vertical stages take the distances of the plan shifted by k
+            let d = 0.5 * (-((k + 1) as f64) * DT).exp();
+            assert!((c.stages()[1].distance - d).abs() < 1e-12);
+        }
+        let o = c.step(&obs(0.4, 0.5, 2.0, &deck));
+        assert_eq!(o.horizontal_fallback, 0);
+        assert_eq!(
+            o.event,
+            Some(Event::Aborted(AbortReason::HorizontalSolver)),
+            "capped {capped}"
+        );
+        assert!(o.drone.w > 0.0, "climbs");
+        assert_eq!(c.counters().horizontal_fallback_steps, 3);
+        assert_eq!(c.counters().aborts, 1);
+    }
+}
+
+#[test]
+fn a_failed_vertical_solve_flies_the_last_plan_on_then_aborts() {
+    let mut c = keeping(2);
+    let deck = flat_deck(0.0);
+    let o = c.step(&obs(0.0, 0.5, 2.0, &deck));
+    assert_eq!(o.event, Some(Event::LandingStarted));
+    assert_eq!(o.drone.w, -0.3);
+    c.vertical_mut().fail = true;
+    for k in 1..=2 {
+        let o = c.step(&obs(0.1 * k as f64, 0.5, 2.0, &deck));
+        assert_eq!(o.event, None);
+        assert_eq!(o.vertical_fallback, k);
+        assert!((o.drone.w - (-0.3 - 0.01 * k as f64)).abs() < 1e-15);
+        assert!(matches!(o.vertical, SolveOutcome::Failed(_)));
+    }
+    let o = c.step(&obs(0.3, 0.5, 2.0, &deck));
+    assert_eq!(o.event, Some(Event::Aborted(AbortReason::VerticalSolver)));
+    assert_eq!(o.vertical_fallback, 0);
+    assert!(o.drone.w > 0.0, "climbs");
+    let n = c.counters();
+    assert_eq!((n.vertical_fallback_steps, n.vertical_failures), (2, 3));
+}
+
+#[test]
+fn no_fallback_steps_abort_at_once() {
+    let mut c = keeping(0);
+    let deck = flat_deck(0.0);
+    c.step(&obs(0.0, 0.5, 2.0, &deck));
+    c.horizontal_mut().inner.fail = true;
+    let o = c.step(&obs(0.1, 0.5, 2.0, &deck));
+    assert_eq!(o.event, Some(Event::Aborted(AbortReason::HorizontalSolver)));
+    assert_eq!(c.counters().horizontal_fallback_steps, 0);
+}

@@ -65,16 +65,26 @@ fn returned_inputs_satisfy_the_hard_input_bounds_at_any_cap() {
         let status = ipm.solve(&qp, &settings);
         capped += usize::from(status == QpStatus::MaxIterations);
         if let Err(e) = inside_hard_input_bounds(&*qp, &ipm.u) {
-            panic!("case {case} ({status:?} after {} iterations): {e}", ipm.iterations);
+            panic!(
+                "case {case} ({status:?} after {} iterations): {e}",
+                ipm.iterations
+            );
         }
         if matches!(status, QpStatus::Solved | QpStatus::MaxIterations) {
             assert!(
-                ipm.u.iter().flatten().chain(ipm.x.iter().flatten()).all(|v| v.is_finite()),
+                ipm.u
+                    .iter()
+                    .flatten()
+                    .chain(ipm.x.iter().flatten())
+                    .all(|v| v.is_finite()),
                 "case {case}: non-finite iterate with status {status:?}"
             );
         }
     }
     // The cases exercise the guarantee: capped solves and guesses outside the bounds.
     assert!(capped >= 100, "only {capped} capped solves");
-    assert!(outside_guesses >= 50, "only {outside_guesses} guesses outside the bounds");
+    assert!(
+        outside_guesses >= 50,
+        "only {outside_guesses} guesses outside the bounds"
+    );
 }

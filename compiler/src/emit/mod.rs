@@ -104,6 +104,15 @@ struct GoldenNlRs<'a> {
 }
 
 #[derive(Template)]
+#[template(path = "robust.rs.txt", escape = "none")]
+struct RobustRs<'a> {
+    name: &'a str,
+    krate: &'a str,
+    nonlinear: bool,
+    ci_solves: usize,
+}
+
+#[derive(Template)]
 #[template(path = "alloc.rs.txt", escape = "none")]
 struct AllocRs<'a> {
     name: &'a str,
@@ -339,6 +348,18 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         files.push(verbatim(&format!("tests/golden_{name}.rs"), golden)?);
         let code = text(AllocRs { name, krate }.render())?;
         files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
+        // The CI-sized campaign: about 10⁴ solves over the shipped crates, fewer of the
+        // nonlinear problems' (each a real-time iteration of a larger QP).
+        let robust = RobustRs {
+            name,
+            krate,
+            nonlinear: !p.linear,
+            ci_solves: if p.linear { 3000 } else { 1000 },
+        };
+        files.push(verbatim(
+            &format!("tests/robust_{name}.rs"),
+            text(robust.render())?,
+        )?);
         if p.linear {
             let code = text(BenchRs { name, krate }.render())?;
             files.push(verbatim(&format!("benches/solve_{name}.rs"), code)?);

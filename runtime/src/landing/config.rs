@@ -164,6 +164,10 @@ pub struct LandingConfig {
     pub uncertainty_factor: f64,
     /// Command limits.
     pub limits: CommandLimits,
+    /// How many steps the controller flies the last converged plan on, shifted a step at a
+    /// time, when a solve fails or stops at its iteration cap (0: none). Past them, a landing
+    /// aborts to the go-around's climb.
+    pub fallback_steps: usize,
 }
 
 impl Default for LandingConfig {
@@ -188,6 +192,7 @@ impl Default for LandingConfig {
             region_margin_m: 0.1,
             uncertainty_factor: 2.0,
             limits: CommandLimits::default(),
+            fallback_steps: 5,
         }
     }
 }

@@ -247,10 +247,16 @@ pub struct ControlOutput {
     pub horizontal: SolveOutcome,
     /// Wall time of the horizontal solve (µs).
     pub horizontal_us: f64,
+    /// 0 when the horizontal command is this step's solve (or there is none); `i` when the
+    /// solve failed or stopped at its cap and the command is the one the last converged plan
+    /// made for `i` steps after it (the fallback).
+    pub horizontal_fallback: usize,
     /// Vertical solve.
     pub vertical: SolveOutcome,
     /// Wall time of the vertical solve (µs).
     pub vertical_us: f64,
+    /// As `horizontal_fallback`, for the vertical command.
+    pub vertical_fallback: usize,
     /// Stages with `b₁ = 1` (inside the landing set).
     pub inside_stages: usize,
     /// Planned distance at the last stage (m).
@@ -312,6 +318,29 @@ pub struct ControllerCounters {
     pub horizontal_failures: u64,
     /// Vertical solver failures.
     pub vertical_failures: u64,
+    /// Steps that flew the last converged horizontal plan on (a solve failed or was capped).
+    pub horizontal_fallback_steps: u64,
+    /// Steps that flew the last converged vertical plan on.
+    pub vertical_fallback_steps: u64,
+}
+
+/// The estimate in the landing's terms, at one step.
+struct Measured {
+    /// Predicted deck height and vertical velocity now (the nominal deck without a forecast).
+    deck_h: f64,
+    deck_w: f64,
+    /// Whether there is a deck forecast.
+    deck_known: bool,
+    /// Horizontal distance and relative speed to the platform.
+    distance: f64,
+    relative_speed: f64,
+    /// Height and vertical velocity relative to the deck.
+    dh: f64,
+    w_rel: f64,
+    /// Whether all of the above are finite.
+    state_finite: bool,
+    /// Whether both estimates are flagged reliable and the state is finite.
+    reliable: bool,
 }
 
 /// The landing controller of Algorithm 1 on a horizontal and a vertical planner.
@@ -325,6 +354,16 @@ pub struct LandingController<H, V> {
     stages: Vec<VerticalStage>,
     counters: ControllerCounters,
     last_abort: Option<(f64, AbortReason)>,
+    /// The last converged horizontal plan: its commands (the first `kept_horizontal` valid),
+    /// its relative positions, and how many steps ago it was made (`None`: no plan to fly on).
+    kept_commands: Vec<HorizontalCommand>,
+    kept_horizontal: usize,
+    kept_relative: Vec<[f64; 2]>,
+    horizontal_age: Option<usize>,
+    /// The last converged vertical plan's commands, likewise.
+    kept_vertical: Vec<f64>,
+    kept_vertical_len: usize,
+    vertical_age: Option<usize>,
 }
 
 impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
@@ -349,6 +388,13 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             stages: vec![VerticalStage::default(); nv + 1],
             counters: ControllerCounters::default(),
             last_abort: None,
+            kept_commands: vec![HorizontalCommand::default(); nh],
+            kept_horizontal: 0,
+            kept_relative: vec![[0.0; 2]; nh + 1],
+            horizontal_age: None,
+            kept_vertical: vec![0.0; nv],
+            kept_vertical_len: 0,
+            vertical_age: None,
         })
     }
 
@@ -408,10 +454,68 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         &mut self.vertical
     }
 
-    /// One control step (Algorithm 1's loop body) at the planners' rate.
+    /// One control step (Algorithm 1's loop body) at the planners' rate: what the estimate
+    /// says, the horizontal plan (or the last one flown on), the transitions it allows, the
+    /// vertical stages and command (or the last plan flown on), the motor cut, and the
+    /// set-points, finite and clamped.
     pub fn step(&mut self, obs: &Observation) -> ControlOutput {
         self.counters.steps += 1;
-        let cfg = self.config;
+        let m = self.measure(obs);
+        let mut out = ControlOutput {
+            t: obs.t,
+            phase: self.phase,
+            event: None,
+            drone: DroneSetpoint::default(),
+            boat: None,
+            cut_motors: false,
+            distance: m.distance,
+            relative_speed: m.relative_speed,
+            height_above_deck: m.dh,
+            relative_vertical_velocity: m.w_rel,
+            horizontal: SolveOutcome::Skipped,
+            horizontal_us: 0.0,
+            horizontal_fallback: 0,
+            vertical: SolveOutcome::Skipped,
+            vertical_us: 0.0,
+            vertical_fallback: 0,
+            inside_stages: 0,
+            planned_final_distance: f64::NAN,
+            back_off: [0.0; 2],
+        };
+        if self.phase == Phase::MotorsCut {
+            out.cut_motors = true;
+            return out;
+        }
+        let command = self.horizontal_command(obs, &m, &mut out);
+        self.transitions(obs, &m, command.is_some(), &mut out);
+        let reference = self.vertical_stages(obs, &m, command.is_some(), &mut out);
+        let w_cmd = self.vertical_command(obs, reference, &mut out);
+        if self.phase == Phase::Landing && self.cut_due(obs, m.dh, m.w_rel) {
+            self.phase = Phase::MotorsCut;
+            out.event = Some(Event::MotorsCut);
+            out.cut_motors = true;
+        }
+        let w = self.vertical_setpoint(obs, &m, w_cmd, command.is_some(), &mut out);
+        let h = command.unwrap_or_default();
+        let limits = &self.config.limits;
+        out.drone = clamp_drone(
+            DroneSetpoint {
+                roll: h.roll,
+                pitch: h.pitch,
+                yaw_rate: h.yaw_rate,
+                w,
+            },
+            limits,
+        );
+        out.boat = command.map(|c| clamp_boat(&c, limits));
+        out.phase = self.phase;
+        out
+    }
+
+    /// Step 1: the estimate in the landing's terms (relative position and velocity, height
+    /// and vertical velocity over the predicted deck), and whether it can be trusted.
+    fn measure(&self, obs: &Observation) -> Measured {
+        let cfg = &self.config;
         let deck0 = obs.deck.and_then(|d| d.first().copied());
         let (deck_h, deck_w) = match deck0 {
             Some(p) if p.height.is_finite() && p.vertical_velocity.is_finite() => {
@@ -419,7 +523,6 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             }
             _ => (cfg.nominal_deck_height, 0.0),
         };
-        let deck_known = deck0.is_some();
         let rel = [
             obs.drone.position[0] - obs.boat.position[0],
             obs.drone.position[1] - obs.boat.position[1],
@@ -435,33 +538,37 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         let state_finite = [distance, relative_speed, dh, w_rel]
             .iter()
             .all(|v| v.is_finite());
-        let reliable = obs.own_reliable && obs.other_reliable && state_finite;
-
-        let mut out = ControlOutput {
-            t: obs.t,
-            phase: self.phase,
-            event: None,
-            drone: DroneSetpoint::default(),
-            boat: None,
-            cut_motors: false,
+        Measured {
+            deck_h,
+            deck_w,
+            deck_known: deck0.is_some(),
             distance,
             relative_speed,
-            height_above_deck: dh,
-            relative_vertical_velocity: w_rel,
-            horizontal: SolveOutcome::Skipped,
-            horizontal_us: 0.0,
-            vertical: SolveOutcome::Skipped,
-            vertical_us: 0.0,
-            inside_stages: 0,
-            planned_final_distance: f64::NAN,
-            back_off: [0.0; 2],
-        };
-        if self.phase == Phase::MotorsCut {
-            out.cut_motors = true;
-            return out;
+            dh,
+            w_rel,
+            state_finite,
+            reliable: obs.own_reliable && obs.other_reliable && state_finite,
         }
+    }
 
-        // the horizontal plan of both vehicles
+    /// Step 2: the horizontal plan of both vehicles. A converged plan is kept; a failed or
+    /// capped solve flies the kept plan on ([`Self::horizontal_fallback`]) while it lasts.
+    /// Past it, a failure leaves no command (a landing aborts); a capped solve's command
+    /// (inside the bounds) is flown outside a landing or when the planner keeps no plans.
+    fn horizontal_command(
+        &mut self,
+        obs: &Observation,
+        m: &Measured,
+        out: &mut ControlOutput,
+    ) -> Option<HorizontalCommand> {
+        if !m.state_finite {
+            out.horizontal = SolveOutcome::Failed(PlannerFailure {
+                status: "NonFiniteState".into(),
+                iterations: 0,
+            });
+            return self.horizontal_failed(out);
+        }
+        let cfg = &self.config;
         let (dist_x, dist_b) = if cfg.compensate_disturbances {
             (obs.drone_disturbance, obs.boat_drift)
         } else {
@@ -474,86 +581,156 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             boat_drift: finite_or_zero(dist_b),
             mission: obs.mission,
         };
-        let mut command = None;
-        if state_finite {
-            let t0 = Instant::now();
-            let r = self.horizontal.plan(&request, &mut self.relative);
-            out.horizontal_us = t0.elapsed().as_secs_f64() * 1e6;
-            out.horizontal = match r {
-                Ok((c, rep))
-                    if c.is_finite() && self.relative.iter().flatten().all(|v| v.is_finite()) =>
-                {
-                    command = Some(c);
-                    SolveOutcome::Ok(rep)
+        let t0 = Instant::now();
+        let r = self.horizontal.plan(&request, &mut self.relative);
+        out.horizontal_us = t0.elapsed().as_secs_f64() * 1e6;
+        let plan_finite = self.relative.iter().flatten().all(|v| v.is_finite());
+        let command = match r {
+            Ok((c, rep)) if c.is_finite() && plan_finite => {
+                out.horizontal = SolveOutcome::Ok(rep);
+                if rep.converged {
+                    self.keep_horizontal_plan();
+                    self.set_final_distance(out);
+                    return Some(c);
                 }
-                Ok((_, rep)) => SolveOutcome::Failed(PlannerFailure {
+                c
+            }
+            Ok((_, rep)) => {
+                out.horizontal = SolveOutcome::Failed(PlannerFailure {
                     status: "NonFiniteOutput".into(),
                     iterations: rep.iterations,
-                }),
-                Err(f) => SolveOutcome::Failed(f),
-            };
-        } else {
-            out.horizontal = SolveOutcome::Failed(PlannerFailure {
-                status: "NonFiniteState".into(),
-                iterations: 0,
-            });
+                });
+                return self.horizontal_failed(out);
+            }
+            Err(f) => {
+                out.horizontal = SolveOutcome::Failed(f);
+                return self.horizontal_failed(out);
+            }
+        };
+        // capped: the kept plan while it lasts, then (in a landing) the abort; this command
+        // outside a landing, or from a planner that keeps no plans
+        let fallback = self.horizontal_fallback(out);
+        self.set_final_distance(out);
+        let flown = self.phase != Phase::Landing || self.kept_horizontal <= 1;
+        fallback.or(flown.then_some(command))
+    }
+
+    /// A horizontal solve that gave nothing: counted, the planner reset, the kept plan flown
+    /// on while it lasts.
+    fn horizontal_failed(&mut self, out: &mut ControlOutput) -> Option<HorizontalCommand> {
+        self.counters.horizontal_failures += 1;
+        self.horizontal.reset();
+        let fallback = self.horizontal_fallback(out);
+        self.set_final_distance(out);
+        fallback
+    }
+
+    /// Keeps the converged horizontal plan: its commands and its relative positions.
+    fn keep_horizontal_plan(&mut self) {
+        let n = self.horizontal.planned_commands(&mut self.kept_commands);
+        self.kept_horizontal = n;
+        self.horizontal_age = Some(0).filter(|_| n > 1);
+        self.kept_relative.copy_from_slice(&self.relative);
+    }
+
+    /// The fallback: the kept plan's command one step further on (its relative positions
+    /// shifted likewise), for at most `fallback_steps` steps after the plan was made; counted
+    /// and marked in the output. `None` when there is no kept plan or it is used up.
+    fn horizontal_fallback(&mut self, out: &mut ControlOutput) -> Option<HorizontalCommand> {
+        let age = self.horizontal_age? + 1;
+        let c = self.kept_commands[age.min(self.kept_commands.len() - 1)];
+        if age > self.config.fallback_steps || age >= self.kept_horizontal || !c.is_finite() {
+            self.horizontal_age = None;
+            return None;
         }
-        if command.is_none() {
-            self.counters.horizontal_failures += 1;
-            self.horizontal.reset();
+        self.horizontal_age = Some(age);
+        let last = self.kept_relative.len() - 1;
+        for (i, r) in self.relative.iter_mut().enumerate() {
+            *r = self.kept_relative[(i + age).min(last)];
         }
+        self.counters.horizontal_fallback_steps += 1;
+        out.horizontal_fallback = age;
+        Some(c)
+    }
+
+    /// The planned distance at the last stage, for the log.
+    fn set_final_distance(&self, out: &mut ControlOutput) {
         if let Some(last) = self.relative.last() {
             out.planned_final_distance = last[0].hypot(last[1]);
         }
+    }
 
-        // transitions that do not depend on the vertical solve
+    /// Step 3: the transitions that do not depend on the vertical solve: the landing starts
+    /// in the feasible set, and aborts when it is left, an estimate is unreliable or there is
+    /// no horizontal command.
+    fn transitions(
+        &mut self,
+        obs: &Observation,
+        m: &Measured,
+        has_command: bool,
+        out: &mut ControlOutput,
+    ) {
+        let cfg = &self.config;
         match self.phase {
             Phase::Approach => {
-                let in_set = distance <= cfg.start_distance
-                    && relative_speed <= cfg.start_relative_speed
-                    && cfg.region.contains(distance, dh, 0.0);
-                if reliable && deck_known && command.is_some() && in_set {
+                let in_set = m.distance <= cfg.start_distance
+                    && m.relative_speed <= cfg.start_relative_speed
+                    && cfg.region.contains(m.distance, m.dh, 0.0);
+                if m.reliable && m.deck_known && has_command && in_set {
                     self.phase = Phase::Landing;
                     self.counters.landings_started += 1;
                     out.event = Some(Event::LandingStarted);
                 }
             }
             Phase::Landing => {
-                let reason = if !reliable {
+                let reason = if !m.reliable {
                     Some(AbortReason::Unreliable)
-                } else if command.is_none() {
+                } else if !has_command {
                     Some(AbortReason::HorizontalSolver)
-                } else if distance > cfg.abort_distance
-                    || relative_speed > cfg.abort_relative_speed
-                    || !cfg.region.contains(distance, dh, cfg.abort_height_margin)
+                } else if m.distance > cfg.abort_distance
+                    || m.relative_speed > cfg.abort_relative_speed
+                    || !cfg
+                        .region
+                        .contains(m.distance, m.dh, cfg.abort_height_margin)
                 {
                     Some(AbortReason::LeftFeasibleSet)
                 } else {
                     None
                 };
                 if let Some(r) = reason {
-                    self.abort(obs.t, r, &mut out);
+                    self.abort(obs.t, r, out);
                 }
             }
             Phase::GoAround | Phase::MotorsCut => {}
         }
+    }
 
-        // the vertical stages: predicted deck, planned distance, binaries
+    /// Step 4: the vertical stages: the predicted deck about its mid-range (returned, the
+    /// vertical plan's height reference), the planned distance, the binaries (`b₁` where a
+    /// landing's planned distance is below `d_bin`), the disturbance and the back-offs.
+    fn vertical_stages(
+        &mut self,
+        obs: &Observation,
+        m: &Measured,
+        has_command: bool,
+        out: &mut ControlOutput,
+    ) -> f64 {
+        let cfg = &self.config;
         let landing = self.phase == Phase::Landing;
         let d_bin = cfg.d_bin();
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let fallback = (m.deck_h, m.deck_w);
         let deck = obs.deck.filter(|d| !d.is_empty());
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for i in 0..self.stages.len() {
-            let (h, _) = deck_at(deck, i, (deck_h, deck_w));
+            let (h, _) = deck_at(deck, i, fallback);
             lo = lo.min(h);
             hi = hi.max(h);
         }
         let reference = if lo.is_finite() && hi.is_finite() {
             0.5 * (lo + hi)
         } else {
-            deck_h
+            m.deck_h
         };
-        let mut inside_stages = 0;
         let back_off = self.back_off(obs);
         out.back_off = back_off;
         let disturbance = if cfg.compensate_disturbances {
@@ -561,13 +738,14 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         } else {
             0.0
         };
+        let mut inside_stages = 0;
         for (i, s) in self.stages.iter_mut().enumerate() {
-            let (h, w) = deck_at(deck, i, (deck_h, deck_w));
-            let d = if command.is_some() {
+            let (h, w) = deck_at(deck, i, fallback);
+            let d = if has_command {
                 let r = self.relative[i];
                 r[0].hypot(r[1])
             } else {
-                distance
+                m.distance
             };
             let inside = landing && d < d_bin;
             inside_stages += inside as usize;
@@ -582,76 +760,116 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             };
         }
         out.inside_stages = inside_stages;
+        reference
+    }
 
-        // the vertical command
-        let mut w_cmd = None;
-        if matches!(self.phase, Phase::Approach | Phase::Landing) {
-            let t0 = Instant::now();
-            let r = self.vertical.plan(
-                obs.altitude - reference,
-                obs.vertical_velocity,
-                &self.stages,
-            );
-            out.vertical_us = t0.elapsed().as_secs_f64() * 1e6;
-            out.vertical = match r {
-                Ok((w, rep)) if w.is_finite() => {
-                    w_cmd = Some(w);
-                    SolveOutcome::Ok(rep)
+    /// Step 5: the vertical command, in `Approach` and `Landing`. A converged plan is kept; a
+    /// failed or capped solve flies the kept plan on while it lasts. Past it, a capped solve's
+    /// command (inside the bounds) is flown outside a landing or when the planner keeps no
+    /// plans; otherwise a landing aborts.
+    fn vertical_command(
+        &mut self,
+        obs: &Observation,
+        reference: f64,
+        out: &mut ControlOutput,
+    ) -> Option<f64> {
+        if !matches!(self.phase, Phase::Approach | Phase::Landing) {
+            return None;
+        }
+        let t0 = Instant::now();
+        let r = self.vertical.plan(
+            obs.altitude - reference,
+            obs.vertical_velocity,
+            &self.stages,
+        );
+        out.vertical_us = t0.elapsed().as_secs_f64() * 1e6;
+        let capped = match r {
+            Ok((w, rep)) if w.is_finite() => {
+                out.vertical = SolveOutcome::Ok(rep);
+                if rep.converged {
+                    let n = self.vertical.planned_commands(&mut self.kept_vertical);
+                    self.kept_vertical_len = n;
+                    self.vertical_age = Some(0).filter(|_| n > 1);
+                    return Some(w);
                 }
-                Ok((_, rep)) => SolveOutcome::Failed(PlannerFailure {
+                Some(w)
+            }
+            Ok((_, rep)) => {
+                out.vertical = SolveOutcome::Failed(PlannerFailure {
                     status: "NonFiniteOutput".into(),
                     iterations: rep.iterations,
-                }),
-                Err(f) => SolveOutcome::Failed(f),
-            };
-            if w_cmd.is_none() {
-                self.counters.vertical_failures += 1;
-                self.vertical.reset();
+                });
+                None
+            }
+            Err(f) => {
+                out.vertical = SolveOutcome::Failed(f);
+                None
+            }
+        };
+        if capped.is_none() {
+            self.counters.vertical_failures += 1;
+            self.vertical.reset();
+        }
+        if let Some(w) = self.vertical_fallback(out) {
+            return Some(w);
+        }
+        match capped {
+            Some(w) if self.phase != Phase::Landing || self.kept_vertical_len <= 1 => Some(w),
+            _ => {
                 if self.phase == Phase::Landing {
-                    self.abort(obs.t, AbortReason::VerticalSolver, &mut out);
+                    self.abort(obs.t, AbortReason::VerticalSolver, out);
                 }
+                None
             }
         }
+    }
 
-        if self.phase == Phase::Landing && self.cut_due(obs, dh, w_rel) {
-            self.phase = Phase::MotorsCut;
-            out.event = Some(Event::MotorsCut);
-            out.cut_motors = true;
+    /// The vertical fallback: the kept plan's command one step further on, for at most
+    /// `fallback_steps` steps; counted and marked in the output.
+    fn vertical_fallback(&mut self, out: &mut ControlOutput) -> Option<f64> {
+        let age = self.vertical_age? + 1;
+        let w = self.kept_vertical[age.min(self.kept_vertical.len() - 1)];
+        if age > self.config.fallback_steps || age >= self.kept_vertical_len || !w.is_finite() {
+            self.vertical_age = None;
+            return None;
         }
+        self.vertical_age = Some(age);
+        self.counters.vertical_fallback_steps += 1;
+        out.vertical_fallback = age;
+        Some(w)
+    }
 
-        let w = match self.phase {
+    /// Step 6: the vertical set-point: the go-around's climb (and its retry once the safe
+    /// height has been held), nothing after the cut, else the vertical command, or without
+    /// one a climb that holds at least the safe height.
+    fn vertical_setpoint(
+        &mut self,
+        obs: &Observation,
+        m: &Measured,
+        w_cmd: Option<f64>,
+        has_command: bool,
+        out: &mut ControlOutput,
+    ) -> f64 {
+        let cfg = self.config;
+        match self.phase {
             Phase::GoAround => {
-                if dh >= cfg.go_around_height - 0.25 && self.go_around_reached.is_none() {
+                if m.dh >= cfg.go_around_height - 0.25 && self.go_around_reached.is_none() {
                     self.go_around_reached = Some(obs.t);
                 }
                 if let Some(t_reached) = self.go_around_reached
                     && obs.t - t_reached >= cfg.retry_delay_s
-                    && reliable
-                    && command.is_some()
+                    && m.reliable
+                    && has_command
                 {
                     self.phase = Phase::Approach;
                     self.go_around_reached = None;
                     out.event = Some(Event::Retry);
                 }
-                self.climb(dh, cfg.go_around_height)
+                self.climb(m.dh, cfg.go_around_height)
             }
             Phase::MotorsCut => 0.0,
-            // an approach without a vertical plan holds at least the safe height
-            _ => w_cmd.unwrap_or_else(|| self.climb(dh, dh.max(cfg.region.h_safe + 0.5))),
-        };
-        let h = command.unwrap_or_default();
-        out.drone = clamp_drone(
-            DroneSetpoint {
-                roll: h.roll,
-                pitch: h.pitch,
-                yaw_rate: h.yaw_rate,
-                w,
-            },
-            &cfg.limits,
-        );
-        out.boat = command.map(|c| clamp_boat(&c, &cfg.limits));
-        out.phase = self.phase;
-        out
+            _ => w_cmd.unwrap_or_else(|| self.climb(m.dh, m.dh.max(cfg.region.h_safe + 0.5))),
+        }
     }
 
     fn abort(&mut self, t: f64, reason: AbortReason, out: &mut ControlOutput) {
@@ -660,6 +878,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         self.counters.aborts += 1;
         self.last_abort = Some((t, reason));
         self.vertical.reset();
+        self.vertical_age = None;
         out.event = Some(Event::Aborted(reason));
     }
 

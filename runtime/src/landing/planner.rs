@@ -217,6 +217,15 @@ pub trait HorizontalPlanner {
     ) -> Result<(HorizontalCommand, SolveReport), PlannerFailure>;
     /// Forgets the previous solution (after a failure or a long pause).
     fn reset(&mut self);
+    /// Copies the commands of the plan the last `plan` returned, stage by stage (`commands[0]`
+    /// is the command `plan` returned, `commands[i]` the one planned `i` steps later), as many
+    /// as fit; returns how many it wrote. The controller keeps them to fly the plan on, shifted
+    /// a step at a time, when a later solve fails or stops at its cap. The default writes none:
+    /// such a planner has no fallback plan, and a failure aborts at once.
+    fn planned_commands(&self, commands: &mut [HorizontalCommand]) -> usize {
+        let _ = commands;
+        0
+    }
 }
 
 /// The vertical MPC with the safety region and the touchdown constraint.
@@ -236,6 +245,13 @@ pub trait VerticalPlanner {
     ) -> Result<(f64, SolveReport), PlannerFailure>;
     /// Forgets the previous solution.
     fn reset(&mut self);
+    /// Copies the vertical-velocity commands of the plan the last `plan` returned, stage by
+    /// stage, as many as fit; returns how many it wrote (see
+    /// [`HorizontalPlanner::planned_commands`]). The default writes none.
+    fn planned_commands(&self, commands: &mut [f64]) -> usize {
+        let _ = commands;
+        0
+    }
 }
 
 #[cfg(test)]

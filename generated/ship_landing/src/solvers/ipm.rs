@@ -102,7 +102,12 @@ impl<
         let status = self.iterate(qp, settings);
         Self::project_inputs(qp, &mut self.u);
         qp.simulate(&self.u, &mut self.x);
-        let finite = self.u.iter().flatten().chain(self.x.iter().flatten()).all(|v| v.is_finite());
+        let finite = self
+            .u
+            .iter()
+            .flatten()
+            .chain(self.x.iter().flatten())
+            .all(|v| v.is_finite());
         self.remember_duals();
         self.warm_duals = false;
         match status {

@@ -1,0 +1,147 @@
+//! The flagship's solvers on measured states of every plausible kind, each solve cold (as
+//! after a `reset()`): how often the iteration cap ends a solve.
+//!
+//! Vertical: heights 0–30 m, vertical velocities ±5 m/s, every online parameter inside its
+//! declared range (binaries 0/1, a fifth of the instances fractional). Horizontal: the issue's
+//! plausible states (positions ±30 m, drone velocity ±15 m/s, boat ±8 m/s, angles and rates
+//! ±0.5). Asserted: the cap on fewer than 0.1 % of the solves, no `PrimalInfeasible`, and
+//! every command inside the hard input bounds.
+
+use ship_landing::{horizontal, vertical};
+
+/// A small deterministic generator (SplitMix64).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// Counts of a campaign.
+#[derive(Default, Debug)]
+struct Counts {
+    solves: usize,
+    capped: usize,
+    infeasible: usize,
+    failed: usize,
+}
+
+impl Counts {
+    /// Asserts the cap rate below 0.1 % and no primal infeasibility.
+    fn check(&self, what: &str) {
+        eprintln!("{what}: {self:?}");
+        assert_eq!(self.infeasible, 0, "{what}: primal infeasible solves");
+        assert!(
+            self.capped * 1000 < self.solves,
+            "{what}: the cap on {} of {} solves",
+            self.capped,
+            self.solves
+        );
+    }
+}
+
+/// Panics unless every input of `u` lies inside `bounds`.
+fn assert_inside<const NU: usize>(u: &[[f64; NU]], bounds: &[(f64, f64); NU], what: &str) {
+    for (k, uk) in u.iter().enumerate() {
+        for (i, v) in uk.iter().enumerate() {
+            let (lo, hi) = bounds[i];
+            assert!(
+                *v >= lo && *v <= hi,
+                "{what}: u[{k}][{i}] = {v} outside [{lo}, {hi}]"
+            );
+        }
+    }
+}
+
+#[test]
+fn vertical_cold_solves_rarely_hit_the_cap() {
+    use vertical::solver::{Input, Solver, Status};
+    use vertical::{N, NP, ONLINE_LOWER, ONLINE_UPPER, online, state};
+    let mut rng = Rng(0xCA95_0001);
+    let mut solver = Solver::new();
+    let mut counts = Counts::default();
+    for _ in 0..2000 {
+        let mut x0 = [0.0; 2];
+        x0[state::Z] = rng.uniform(0.0, 30.0);
+        x0[state::W] = rng.uniform(-5.0, 5.0);
+        let mut input = Input::new(x0);
+        let fractional = rng.next() < 0.2;
+        for k in 0..=N {
+            for j in 0..NP {
+                input.online[k][j] = rng.uniform(ONLINE_LOWER[j], ONLINE_UPPER[j]);
+            }
+            if !fractional {
+                let inside = rng.next() < 0.5;
+                input.online[k][online::B1] = f64::from(u8::from(inside));
+                input.online[k][online::B2] = f64::from(u8::from(!inside));
+            }
+        }
+        solver.reset();
+        counts.solves += 1;
+        match solver.solve(&input) {
+            Ok(s) => {
+                assert_inside(&s.u, &vertical::input_bounds(&input.online[0]), "vertical");
+                counts.capped += usize::from(s.status == Status::MaxIterations);
+            }
+            Err(f) if f.status == Status::PrimalInfeasible => counts.infeasible += 1,
+            Err(_) => counts.failed += 1,
+        }
+    }
+    counts.check("vertical");
+}
+
+/// Cold horizontal solves from `solves` states with the drone's velocity up to ±`v_drone`.
+fn horizontal_campaign(seed: u64, solves: usize, v_drone: f64) -> Counts {
+    use horizontal::solver::{Input, Solver, Status};
+    use horizontal::{N, NP, ONLINE_LOWER, ONLINE_UPPER, state};
+    let mut rng = Rng(seed);
+    let mut solver = Solver::new();
+    let mut counts = Counts::default();
+    for _ in 0..solves {
+        let mut x0 = [0.0; horizontal::NX];
+        for v in &mut x0 {
+            *v = rng.uniform(-0.5, 0.5);
+        }
+        for i in [state::X, state::Y, state::X_B, state::Y_B] {
+            x0[i] = rng.uniform(-30.0, 30.0);
+        }
+        for i in [state::VX, state::VY] {
+            x0[i] = rng.uniform(-v_drone, v_drone);
+        }
+        for i in [state::VX_B, state::VY_B] {
+            x0[i] = rng.uniform(-8.0, 8.0);
+        }
+        let mut input = Input::new(x0);
+        let mut p = [0.0; NP];
+        for (j, v) in p.iter_mut().enumerate() {
+            *v = rng.uniform(ONLINE_LOWER[j], ONLINE_UPPER[j]);
+        }
+        input.online = [p; N + 1];
+        solver.reset();
+        counts.solves += 1;
+        match solver.solve(&input) {
+            Ok(s) => {
+                assert_inside(&s.u, &horizontal::input_bounds(&p), "horizontal");
+                counts.capped += usize::from(s.status == Status::MaxIterations);
+            }
+            Err(f) if f.status == Status::PrimalInfeasible => counts.infeasible += 1,
+            Err(_) => counts.failed += 1,
+        }
+    }
+    counts
+}
+
+#[test]
+fn horizontal_cold_solves_rarely_hit_the_cap() {
+    horizontal_campaign(0xCA95_0002, 1000, 15.0).check("horizontal, plausible states");
+}
