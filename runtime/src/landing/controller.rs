@@ -17,6 +17,12 @@
 //! holds it for `retry_delay_s` while the estimate is reliable and the horizontal plan
 //! succeeds, and then retries (back to `Approach`, which re-checks the feasible set).
 //!
+//! When a solve fails or stops at its iteration cap, the controller flies the last converged
+//! plan on, a step further each time, for at most `fallback_steps` steps (if the planner hands
+//! its plan over, [`HorizontalPlanner::planned_commands`]); such steps are counted in
+//! [`ControllerCounters`] and marked in [`ControlOutput`] (`horizontal_fallback`,
+//! `vertical_fallback`). Past them a landing aborts to the go-around's climb.
+//!
 //! Every command leaves the controller finite and clamped to [`CommandLimits`]; a planner
 //! output that is not finite counts as a failure of that planner. A step does not allocate.
 
