@@ -24,6 +24,8 @@ pub struct ShipLandingHorizontal {
     solver: Solver,
     input: Box<Input>,
     origin: Option<[f64; 2]>,
+    /// The inputs of the last plan, stage by stage (for the controller's fallback).
+    plan: Box<[HorizontalCommand; N]>,
     /// Run the SQP to convergence on every solve instead of one real-time iteration.
     pub converge_every_step: bool,
     /// Run the SQP to convergence on a cold start (the first solve, or after a failure)
@@ -45,9 +47,21 @@ impl ShipLandingHorizontal {
             solver: Solver::new(),
             input: Box::new(Input::new([0.0; horizontal::NX])),
             origin: None,
+            plan: Box::new([HorizontalCommand::default(); N]),
             converge_every_step: false,
             converge_cold_start: false,
         }
+    }
+}
+
+/// The planner's command for the generated solver's inputs `u` of one stage.
+fn command(u: &[f64; horizontal::NU]) -> HorizontalCommand {
+    HorizontalCommand {
+        roll: u[input::PHI_CMD],
+        pitch: u[input::THETA_CMD],
+        yaw_rate: u[input::PSI_DOT_CMD],
+        boat_thrust: u[input::T_B],
+        boat_yaw_rate: u[input::PSI_DOT_CMD_B],
     }
 }
 
@@ -108,15 +122,11 @@ impl HorizontalPlanner for ShipLandingHorizontal {
                     let s = &sol.x[k.min(N)];
                     *rel = [s[state::X] - s[state::X_B], s[state::Y] - s[state::Y_B]];
                 }
-                let u = sol.u0;
+                for (c, u) in self.plan.iter_mut().zip(&sol.u) {
+                    *c = command(u);
+                }
                 Ok((
-                    HorizontalCommand {
-                        roll: u[input::PHI_CMD],
-                        pitch: u[input::THETA_CMD],
-                        yaw_rate: u[input::PSI_DOT_CMD],
-                        boat_thrust: u[input::T_B],
-                        boat_yaw_rate: u[input::PSI_DOT_CMD_B],
-                    },
+                    command(&sol.u0),
                     SolveReport {
                         iterations: sol.iterations,
                         converged: sol.status == Status::Solved,
@@ -136,5 +146,11 @@ impl HorizontalPlanner for ShipLandingHorizontal {
     fn reset(&mut self) {
         self.solver.reset();
         self.origin = None;
+    }
+
+    fn planned_commands(&self, commands: &mut [HorizontalCommand]) -> usize {
+        let n = commands.len().min(N);
+        commands[..n].copy_from_slice(&self.plan[..n]);
+        n
     }
 }

@@ -130,6 +130,9 @@ pub struct LogRow {
     pub inside_stages: usize,
     /// The vertical plan's back-off from the safety region (m) and the touchdown limit (m/s).
     pub back_off: [f64; 2],
+    /// Steps since the horizontal and the vertical plan flown were made (0: this step's solve;
+    /// more: the controller's fallback on a kept plan).
+    pub fallback: [usize; 2],
     /// Horizontal solve status code (0 skipped, 1 converged, 2 iteration cap, 3 failed).
     pub h_status: u8,
     /// Horizontal solve iterations.
@@ -205,6 +208,10 @@ pub struct Summary {
     pub horizontal_failures: u64,
     /// Vertical solver failures.
     pub vertical_failures: u64,
+    /// Controller steps that flew the kept horizontal plan on after a failed or capped solve.
+    pub horizontal_fallback_steps: u64,
+    /// Controller steps that flew the kept vertical plan on after a failed or capped solve.
+    pub vertical_fallback_steps: u64,
     /// Longest horizontal solve (µs).
     pub max_horizontal_solve_us: f64,
     /// Mean horizontal solve (µs).
@@ -758,6 +765,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             boat_from_plan: self.boat_source == BoatCommandSource::Plan,
             inside_stages: out.inside_stages,
             back_off: out.back_off,
+            fallback: [out.horizontal_fallback, out.vertical_fallback],
             h_status: out.horizontal.code(),
             h_iterations: out.horizontal.iterations(),
             h_us: out.horizontal_us,
@@ -804,6 +812,8 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         s.landings_started = c.landings_started;
         s.horizontal_failures = c.horizontal_failures;
         s.vertical_failures = c.vertical_failures;
+        s.horizontal_fallback_steps = c.horizontal_fallback_steps;
+        s.vertical_fallback_steps = c.vertical_fallback_steps;
         let mean = |(sum, n): (f64, u64)| if n > 0 { sum / n as f64 } else { 0.0 };
         s.mean_horizontal_solve_us = mean(self.solve_sums[0]);
         s.mean_vertical_solve_us = mean(self.solve_sums[1]);
@@ -932,6 +942,8 @@ fn empty_summary(scenario: &Scenario, dt_c: f64) -> Summary {
         landings_started: 0,
         horizontal_failures: 0,
         vertical_failures: 0,
+        horizontal_fallback_steps: 0,
+        vertical_fallback_steps: 0,
         max_horizontal_solve_us: 0.0,
         mean_horizontal_solve_us: 0.0,
         max_vertical_solve_us: 0.0,

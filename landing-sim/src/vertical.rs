@@ -15,6 +15,8 @@ use ship_landing::vertical::{
 pub struct ShipLandingVertical {
     solver: Solver,
     input: Box<Input>,
+    /// The vertical-velocity commands of the last plan (for the controller's fallback).
+    plan: [f64; N],
 }
 
 impl Default for ShipLandingVertical {
@@ -29,6 +31,7 @@ impl ShipLandingVertical {
         Self {
             solver: Solver::new(),
             input: Box::new(Input::new([0.0; vertical::NX])),
+            plan: [0.0; N],
         }
     }
 
@@ -73,7 +76,12 @@ impl VerticalPlanner for ShipLandingVertical {
         }
         match self.solver.solve(inp) {
             Ok(sol) => Ok((
-                sol.u0[input::W_CMD],
+                {
+                    for (c, u) in self.plan.iter_mut().zip(&sol.u) {
+                        *c = u[input::W_CMD];
+                    }
+                    sol.u0[input::W_CMD]
+                },
                 SolveReport {
                     iterations: sol.iterations,
                     converged: sol.status == Status::Solved,
@@ -88,5 +96,11 @@ impl VerticalPlanner for ShipLandingVertical {
 
     fn reset(&mut self) {
         self.solver.reset();
+    }
+
+    fn planned_commands(&self, commands: &mut [f64]) -> usize {
+        let n = commands.len().min(N);
+        commands[..n].copy_from_slice(&self.plan[..n]);
+        n
     }
 }
