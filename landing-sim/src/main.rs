@@ -13,6 +13,15 @@ use clap::{Parser, Subcommand};
 use landing_sim::ScenarioError;
 use landing_sim::campaign::{self, Campaign, Shard};
 
+/// Prints a line on standard output. A closed pipe (`landing-sim … | head`) is no reason to
+/// panic, so write errors are ignored.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 /// Runs a cooperative-landing scenario in closed loop on the generated solvers, or a Monte
 /// Carlo campaign of them.
 #[derive(Parser)]
@@ -157,7 +166,7 @@ fn run_scenario(path: &Path, out_dir: &Path, no_plots: bool) -> Result<(), Failu
     }?;
     let s = &run.summary;
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
-    println!(
+    say!(
         "{}: landed {} at {} s, horizontal error {} m, relative vertical velocity {} m/s \
          (at the motor cut {} m/s, limit {}), safety violations {}, aborts {}, max solve \
          horizontal {:.0} µs / vertical {:.0} µs (budget {:.0} µs); {:.1} s simulated in {:.1} s",
@@ -177,7 +186,7 @@ fn run_scenario(path: &Path, out_dir: &Path, no_plots: bool) -> Result<(), Failu
         s.wall_s,
     );
     for f in files {
-        println!("wrote {}", f.display());
+        say!("wrote {}", f.display());
     }
     Ok(())
 }
@@ -200,7 +209,7 @@ fn run_campaign(
     };
     let campaign = Campaign::load(path).map_err(Failure::Located)?;
     if check {
-        println!(
+        say!(
             "{}: {} runs, {} drawn keys: every run's scenario is valid",
             path.display(),
             campaign.count,
@@ -262,7 +271,7 @@ fn merge(shards: &[PathBuf], out_dir: &Path, plots: bool) -> Result<(), Failure>
 
 fn print_summary(s: &campaign::stats::CampaignSummary, dir: &Path, wall_s: Option<f64>) {
     let cm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.1}", 100.0 * v));
-    println!(
+    say!(
         "{}: {} of {} runs clean ({:.1} %, 95 % Wilson [{:.1} %, {:.1} %]); touchdown error \
          median {} cm, p99 {} cm; {} runs with violations, {} with aborts{}",
         s.campaign,
@@ -277,5 +286,5 @@ fn print_summary(s: &campaign::stats::CampaignSummary, dir: &Path, wall_s: Optio
         s.runs_with_aborts,
         wall_s.map_or(String::new(), |w| format!("; {w:.1} s wall"))
     );
-    println!("wrote {}", dir.display());
+    say!("wrote {}", dir.display());
 }
