@@ -519,31 +519,45 @@ impl Scenario {
 
     /// Range checks, each located at the offending key.
     fn check(&self, name: &str, text: &str) -> Result<(), Box<ScenarioError>> {
-        let err = |path: &[&str], msg: String| {
-            Err(Box::new(ScenarioError::at_key(name, text, path, msg)))
-        };
-        let finite_pos = |v: f64| v.is_finite() && v > 0.0;
-        let finite_nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        self.check_times()
+            .and_then(|()| self.check_boat())
+            .and_then(|()| self.check_drone())
+            .and_then(|()| self.check_wind())
+            .and_then(|()| self.check_link())
+            .and_then(|()| self.check_plant_and_sensing())
+            .and_then(|()| self.check_landing())
+            .and_then(|()| self.check_compute())
+            .and_then(|()| self.check_tolerance())
+            .map_err(|(path, msg)| Box::new(ScenarioError::at_key(name, text, &path, msg)))
+    }
+
+    /// The run's duration and the time kept after the touchdown.
+    fn check_times(&self) -> Result<(), FieldError> {
         if !finite_pos(self.duration_s) || self.duration_s > 3600.0 {
-            return err(
+            return bad(
                 &["duration_s"],
                 format!("must be in (0, 3600] s, got {}", self.duration_s),
             );
         }
         if !finite_nonneg(self.after_touchdown_s) {
-            return err(&["after_touchdown_s"], "must be >= 0".into());
+            return bad(&["after_touchdown_s"], "must be >= 0".into());
         }
+        Ok(())
+    }
+
+    /// The boat's start and mission.
+    fn check_boat(&self) -> Result<(), FieldError> {
         for (k, v) in [
             ("x", self.boat.x),
             ("y", self.boat.y),
             ("heading_deg", self.boat.heading_deg),
         ] {
             if !v.is_finite() {
-                return err(&["boat", k], "must be finite".into());
+                return bad(&["boat", k], "must be finite".into());
             }
         }
         if !finite_nonneg(self.boat.speed) || self.boat.speed > 10.0 {
-            return err(
+            return bad(
                 &["boat", "speed"],
                 format!("must be in [0, 10] m/s, got {}", self.boat.speed),
             );
@@ -551,7 +565,7 @@ impl Scenario {
         if let Some(v) = self.boat.mission_speed
             && (!finite_nonneg(v) || v > 10.0)
         {
-            return err(
+            return bad(
                 &["boat", "mission_speed"],
                 format!("must be in [0, 10] m/s (the spec's bound on v_ref_b), got {v}"),
             );
@@ -559,8 +573,13 @@ impl Scenario {
         if let Some(v) = self.boat.mission_heading_deg
             && !v.is_finite()
         {
-            return err(&["boat", "mission_heading_deg"], "must be finite".into());
+            return bad(&["boat", "mission_heading_deg"], "must be finite".into());
         }
+        Ok(())
+    }
+
+    /// The drone's start.
+    fn check_drone(&self) -> Result<(), FieldError> {
         let d = &self.drone;
         for (k, v) in [
             ("x", d.x),
@@ -570,53 +589,63 @@ impl Scenario {
             ("vy", d.vy),
         ] {
             if !v.is_finite() {
-                return err(&["drone", k], "must be finite".into());
+                return bad(&["drone", k], "must be finite".into());
             }
         }
         if !d.z.is_finite() || d.z <= 0.0 {
-            return err(
+            return bad(
                 &["drone", "z"],
                 format!("must be above the sea (> 0 m), got {}", d.z),
             );
         }
+        Ok(())
+    }
+
+    /// The wind, its gusts, and the sea.
+    fn check_wind(&self) -> Result<(), FieldError> {
         let w = &self.wind;
         if !finite_nonneg(w.speed) || w.speed > 20.0 {
-            return err(
+            return bad(
                 &["wind", "speed"],
                 format!("must be in [0, 20] m/s, got {}", w.speed),
             );
         }
         if !w.towards_deg.is_finite() {
-            return err(&["wind", "towards_deg"], "must be finite".into());
+            return bad(&["wind", "towards_deg"], "must be finite".into());
         }
         if !finite_nonneg(w.gust_sigma) {
-            return err(&["wind", "gust_sigma"], "must be >= 0".into());
+            return bad(&["wind", "gust_sigma"], "must be >= 0".into());
         }
         if !finite_nonneg(w.vertical_gust_sigma) || w.vertical_gust_sigma > 3.0 {
-            return err(
+            return bad(
                 &["wind", "vertical_gust_sigma"],
                 format!("must be in [0, 3] m/s, got {}", w.vertical_gust_sigma),
             );
         }
         if !finite_pos(w.gust_time_constant_s) {
-            return err(&["wind", "gust_time_constant_s"], "must be > 0".into());
+            return bad(&["wind", "gust_time_constant_s"], "must be > 0".into());
         }
         if let Some(Err((path, msg))) = self.waves.as_ref().map(check_waves) {
             let n = path.iter().position(|k| k.is_empty()).unwrap_or(path.len());
-            return err(&path[..n], msg);
+            return bad(&path[..n], msg);
         }
+        Ok(())
+    }
+
+    /// The link's latency, drops and outages.
+    fn check_link(&self) -> Result<(), FieldError> {
         let l = &self.link;
         if !finite_pos(l.mean_latency_ms) || l.mean_latency_ms > 2000.0 {
-            return err(
+            return bad(
                 &["link", "mean_latency_ms"],
                 format!("must be in (0, 2000] ms, got {}", l.mean_latency_ms),
             );
         }
         if !finite_nonneg(l.jitter_ms) {
-            return err(&["link", "jitter_ms"], "must be >= 0".into());
+            return bad(&["link", "jitter_ms"], "must be >= 0".into());
         }
         if !(0.0..=1.0).contains(&l.drop_probability) {
-            return err(
+            return bad(
                 &["link", "drop_probability"],
                 format!(
                     "must be a probability in [0, 1], got {}",
@@ -626,7 +655,7 @@ impl Scenario {
         }
         for o in &l.outages {
             if !(o.start_s.is_finite() && o.end_s.is_finite() && o.end_s > o.start_s) {
-                return err(
+                return bad(
                     &["link", "outages"],
                     format!(
                         "an outage must end after it starts, got [{}, {}]",
@@ -635,13 +664,23 @@ impl Scenario {
                 );
             }
         }
+        Ok(())
+    }
+
+    /// The plant's own parameters and the relative sensors.
+    fn check_plant_and_sensing(&self) -> Result<(), FieldError> {
         if let Err(e) = self.plant.check() {
             let path = ["plant", e.path[0], e.path[1]];
-            return err(&path, e.message);
+            return bad(&path, e.message);
         }
         if let Err((path, message)) = self.sensing.check() {
-            return err(&["sensing", path[0], path[1]], message);
+            return bad(&["sensing", path[0], path[1]], message);
         }
+        Ok(())
+    }
+
+    /// The landing configuration: what the compiled solver cannot honour, then its ranges.
+    fn check_landing(&self) -> Result<(), FieldError> {
         let compiled = compiled_landing_config().region;
         for (key, asked, value) in [
             ("d_land", self.landing.d_land, compiled.d_land),
@@ -651,7 +690,7 @@ impl Scenario {
             if let Some(v) = asked
                 && v != value
             {
-                return err(
+                return bad(
                     &["landing", key],
                     format!(
                         "is {v}, but the generated vertical solver was compiled with {key} = \
@@ -669,30 +708,56 @@ impl Scenario {
                 | mpcgen_runtime::estimation::ConfigError::Inconsistent { field, .. } => field,
             };
             let key = field.rsplit('.').next().unwrap_or(field);
-            return err(&["landing", key], e.to_string());
+            return bad(&["landing", key], e.to_string());
         }
+        Ok(())
+    }
+
+    /// The compute model.
+    fn check_compute(&self) -> Result<(), FieldError> {
         let c = &self.compute;
         if !finite_pos(c.factor) || c.factor > 1000.0 {
-            return err(
+            return bad(
                 &["compute", "factor"],
                 format!("must be in (0, 1000], got {}", c.factor),
             );
         }
         if !finite_nonneg(c.fixed_ms) || c.fixed_ms > 1000.0 {
-            return err(
+            return bad(
                 &["compute", "fixed_ms"],
                 format!("must be in [0, 1000] ms, got {}", c.fixed_ms),
             );
         }
+        Ok(())
+    }
+
+    /// The violation tolerances.
+    fn check_tolerance(&self) -> Result<(), FieldError> {
         let t = &self.tolerance;
         if !finite_nonneg(t.height_m) {
-            return err(&["tolerance", "height_m"], "must be >= 0".into());
+            return bad(&["tolerance", "height_m"], "must be >= 0".into());
         }
         if !finite_nonneg(t.velocity_mps) {
-            return err(&["tolerance", "velocity_mps"], "must be >= 0".into());
+            return bad(&["tolerance", "velocity_mps"], "must be >= 0".into());
         }
         Ok(())
     }
+}
+
+/// A field out of range: its key path and what is wrong.
+type FieldError = (Vec<&'static str>, String);
+
+/// The error of the field at `path`.
+fn bad(path: &[&'static str], message: String) -> Result<(), FieldError> {
+    Err((path.to_vec(), message))
+}
+
+fn finite_pos(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+fn finite_nonneg(v: f64) -> bool {
+    v.is_finite() && v >= 0.0
 }
 
 /// The landing configuration whose safety region, touchdown limit and command limits are those
