@@ -16,15 +16,60 @@
 //! Rows of stage 0 that do not depend on the inputs are left out (they cannot be changed).
 use super::data::StageQp;
 
+/// The condensed QP: variables z (the inputs, stacked), objective ½ zᵀPz + qᵀz + constant,
+/// and the rows that depend on z.
+struct Condensed {
+    p: Vec<Vec<f64>>,
+    q: Vec<f64>,
+    constant: f64,
+    rows: Vec<Row>,
+}
+
+/// One row `l ≤ a·z ≤ u` with its stage, index within the stage and soft weights (L1, L2).
+struct Row {
+    stage: usize,
+    index: usize,
+    a: Vec<f64>,
+    l: f64,
+    u: f64,
+    soft: (f64, f64),
+}
+
+/// Every stage's (x_k, u_k) as `offset[k] + map[k] z`.
+struct StageMaps {
+    offset: Vec<Vec<f64>>,
+    map: Vec<Vec<Vec<f64>>>,
+}
+
 /// Writes `qp`, condensed, as `mpcgen-qp-1` JSON.
 pub fn write<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
     qp: &StageQp<NX, NU, NC, N>,
     problem: &str,
     out: &mut impl std::io::Write,
 ) -> std::io::Result<()> {
+    let maps = stage_maps(qp);
+    let (p, q, constant) = objective(qp, &maps);
+    let rows = rows(qp, &maps);
+    print(
+        &Condensed {
+            p,
+            q,
+            constant,
+            rows,
+        },
+        problem,
+        N * NU,
+        out,
+    )
+}
+
+/// Every stage's (x_k, u_k) as offset + M_k z: x from the free response and the unit
+/// responses.
+fn stage_maps<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+) -> StageMaps {
     let nz = N * NU;
     let nv = NX + NU;
-    // Every stage's (x_k, u_k) as offset + M_k z; x from the free response and the unit responses.
     let mut offset = vec![vec![0.0; nv]; N + 1];
     let mut map = vec![vec![vec![0.0; nz]; nv]; N + 1];
     let mut free = [[0.0; NX]; N];
@@ -57,7 +102,17 @@ pub fn write<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
             }
         }
     }
-    // Objective.
+    StageMaps { offset, map }
+}
+
+/// The objective in z: P, q and the constant.
+fn objective<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+    maps: &StageMaps,
+) -> (Vec<Vec<f64>>, Vec<f64>, f64) {
+    let nz = N * NU;
+    let nv = NX + NU;
+    let (offset, map) = (&maps.offset, &maps.map);
     let mut p = vec![vec![0.0; nz]; nz];
     let mut q = vec![0.0; nz];
     let mut constant = qp.constant;
@@ -121,7 +176,17 @@ pub fn write<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
             }
         }
     }
-    // Rows.
+    (p, q, constant)
+}
+
+/// The rows in z, without the stage-0 rows that do not depend on it.
+fn rows<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+    maps: &StageMaps,
+) -> Vec<Row> {
+    let nz = N * NU;
+    let nv = NX + NU;
+    let (offset, map) = (&maps.offset, &maps.map);
     let mut rows = Vec::new();
     for k in 0..=N {
         for r in 0..NC {
@@ -148,9 +213,27 @@ pub fn write<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
             if k == 0 && a.iter().all(|v| *v == 0.0) {
                 continue;
             }
-            rows.push((k, r, a, lo - v0, hi - v0, soft));
+            rows.push(Row {
+                stage: k,
+                index: r,
+                a,
+                l: lo - v0,
+                u: hi - v0,
+                soft,
+            });
         }
     }
+    rows
+}
+
+/// Prints the condensed QP with `nz` variables as `mpcgen-qp-1` JSON.
+fn print(
+    c: &Condensed,
+    problem: &str,
+    nz: usize,
+    out: &mut impl std::io::Write,
+) -> std::io::Result<()> {
+    let (p, q, constant, rows) = (&c.p, &c.q, c.constant, &c.rows);
     let num = |v: f64| {
         if v.is_finite() {
             format!("{v:e}")
@@ -180,23 +263,23 @@ pub fn write<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
     writeln!(out, " \"problem\": \"{problem}\",")?;
     writeln!(out, " \"n\": {nz},")?;
     writeln!(out, " \"m\": {},", rows.len())?;
-    writeln!(out, " \"P\": {},", mat_json(&p))?;
-    writeln!(out, " \"q\": {},", vec_json(&q))?;
+    writeln!(out, " \"P\": {},", mat_json(p))?;
+    writeln!(out, " \"q\": {},", vec_json(q))?;
     writeln!(out, " \"constant\": {},", num(constant))?;
-    let a: Vec<Vec<f64>> = rows.iter().map(|r| r.2.clone()).collect();
+    let a: Vec<Vec<f64>> = rows.iter().map(|r| r.a.clone()).collect();
     writeln!(out, " \"A\": {},", mat_json(&a))?;
-    let l: Vec<f64> = rows.iter().map(|r| r.3).collect();
-    let u: Vec<f64> = rows.iter().map(|r| r.4).collect();
+    let l: Vec<f64> = rows.iter().map(|r| r.l).collect();
+    let u: Vec<f64> = rows.iter().map(|r| r.u).collect();
     writeln!(out, " \"l\": {},", vec_json(&l))?;
     writeln!(out, " \"u\": {},", vec_json(&u))?;
     let soft: Vec<String> = rows
         .iter()
-        .map(|r| format!("[{},{}]", num(r.5.0), num(r.5.1)))
+        .map(|r| format!("[{},{}]", num(r.soft.0), num(r.soft.1)))
         .collect();
     writeln!(out, " \"soft\": [{}],", soft.join(","))?;
-    let stage: Vec<String> = rows.iter().map(|r| r.0.to_string()).collect();
+    let stage: Vec<String> = rows.iter().map(|r| r.stage.to_string()).collect();
     writeln!(out, " \"stage\": [{}],", stage.join(","))?;
-    let row: Vec<String> = rows.iter().map(|r| r.1.to_string()).collect();
+    let row: Vec<String> = rows.iter().map(|r| r.index.to_string()).collect();
     writeln!(out, " \"row\": [{}]", row.join(","))?;
     writeln!(out, "}}")
 }
