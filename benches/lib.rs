@@ -6,7 +6,123 @@
 //! `benches/specs/derive.sh` derives from the flagship spec.
 #![warn(missing_docs)]
 
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// One solve of a recorded closed loop (`landing-sim --record-inputs`): what the flight loop
+/// gave the solver.
+#[derive(Debug, Clone)]
+pub struct RecordedSolve {
+    /// The solver had started cold (created or reset) just before this solve.
+    pub reset: bool,
+    /// The flight loop asked for the full SQP instead of one real-time iteration.
+    pub converge: bool,
+    /// The initial state, in the recording's state order.
+    pub x0: Vec<f64>,
+    /// The online parameters of stages 0 … N (non-finite numbers, written as `null`, are NaN).
+    pub online: Vec<Vec<f64>>,
+}
+
+/// A recorded closed-loop sequence of one problem: the `mpcgen-inputs-1` files under
+/// `benches/recordings/<scenario>/<problem>.jsonl`, written by
+/// `landing-sim SCENARIO --record-inputs DIR` (format: `landing-sim/src/record.rs`).
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// The scenario it was recorded on (the folder's name).
+    pub scenario: String,
+    /// The problem (`vertical`, `horizontal`).
+    pub problem: String,
+    /// The horizon it was recorded at.
+    pub n: usize,
+    /// The state names, in the order of `x0`.
+    pub states: Vec<String>,
+    /// The online-parameter names, in the order of each stage.
+    pub online: Vec<String>,
+    /// The solves, in the order of the run.
+    pub solves: Vec<RecordedSolve>,
+}
+
+impl Recording {
+    /// Reads one recording file.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = text.lines().enumerate();
+        let bad = |line: usize, what: &str| format!("{}:{}: {what}", path.display(), line + 1);
+        let (_, head) = lines.next().ok_or_else(|| bad(0, "empty recording"))?;
+        let head: serde_json::Value =
+            serde_json::from_str(head).map_err(|e| bad(0, &e.to_string()))?;
+        if head["format"] != "mpcgen-inputs-1" {
+            return Err(bad(0, "not an mpcgen-inputs-1 recording"));
+        }
+        let names = |key: &str| -> Vec<String> {
+            head[key]
+                .as_array()
+                .map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect())
+                .unwrap_or_default()
+        };
+        let mut solves = Vec::new();
+        for (i, line) in lines {
+            let v: serde_json::Value =
+                serde_json::from_str(line).map_err(|e| bad(i, &e.to_string()))?;
+            solves.push(RecordedSolve {
+                reset: v["reset"].as_bool().ok_or_else(|| bad(i, "no reset"))?,
+                converge: v["converge"].as_bool().unwrap_or(false),
+                x0: numbers(&v["x0"]).ok_or_else(|| bad(i, "no x0"))?,
+                online: v["online"]
+                    .as_array()
+                    .ok_or_else(|| bad(i, "no online"))?
+                    .iter()
+                    .map(|s| numbers(s).ok_or_else(|| bad(i, "bad online stage")))
+                    .collect::<Result<_, _>>()?,
+            });
+        }
+        Ok(Self {
+            scenario: path
+                .parent()
+                .and_then(|p| p.file_name())
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            problem: head["problem"].as_str().unwrap_or_default().to_string(),
+            n: head["n"].as_u64().unwrap_or(0) as usize,
+            states: names("states"),
+            online: names("online"),
+            solves,
+        })
+    }
+
+    /// Every shipped recording of `problem`, one per scenario, in the scenarios' order.
+    pub fn shipped(problem: &str) -> Vec<Self> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings");
+        let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .filter_map(|e| e.ok().map(|e| e.path().join(format!("{problem}.jsonl"))))
+            .filter(|p| p.is_file())
+            .collect();
+        paths.sort();
+        paths
+            .iter()
+            .map(|p| Self::read(p).unwrap_or_else(|e| panic!("{e}")))
+            .collect()
+    }
+}
+
+impl RecordedSolve {
+    /// The online parameters of stage `k` of a horizon other than the recorded one: the
+    /// recorded stage `k` where there is one, else the recorded terminal stage (so a recording
+    /// at N = 40 drives the variants at N = 10, 20 and 80).
+    pub fn stage(&self, k: usize) -> &[f64] {
+        &self.online[k.min(self.online.len() - 1)]
+    }
+}
+
+/// The numbers of a JSON array, `null` read as NaN.
+fn numbers(v: &serde_json::Value) -> Option<Vec<f64>> {
+    v.as_array()?
+        .iter()
+        .map(|x| if x.is_null() { Some(f64::NAN) } else { x.as_f64() })
+        .collect()
+}
 
 /// A small deterministic generator (SplitMix64).
 pub struct Rng(pub u64);
@@ -75,6 +191,13 @@ pub fn vertical_cases(count: usize, n: usize, dt: f64, d_safe: f64) -> Vec<Verti
         .collect()
 }
 
+/// Median, 99th percentile and maximum (µs) of a sample of times.
+pub fn quantiles(times: &mut [f64]) -> (f64, f64, f64) {
+    times.sort_by(f64::total_cmp);
+    let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.99), at(1.0))
+}
+
 /// Median and 99th percentile (µs) of `f` run once on each of `count` items.
 pub fn distribution(count: usize, mut f: impl FnMut(usize)) -> (f64, f64) {
     let mut times: Vec<f64> = (0..count)
@@ -124,5 +247,31 @@ pub fn assert_agrees(
             d <= 1e-8 * (1.0 + r.abs()),
             "{what}: objective {f} against Clarabel's {r} (difference {d:e})"
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Recording;
+
+    #[test]
+    fn the_shipped_recordings_fit_the_flagship() {
+        use ship_landing::{horizontal, vertical};
+        for (problem, nx, np) in [
+            ("vertical", vertical::NX, vertical::NP),
+            ("horizontal", horizontal::NX, horizontal::NP),
+        ] {
+            let recordings = Recording::shipped(problem);
+            assert!(recordings.len() >= 3, "{problem}: {} recordings", recordings.len());
+            for r in &recordings {
+                assert!(r.solves[0].reset, "{}: the first solve starts cold", r.scenario);
+                assert!(r.solves.len() > 50, "{}: {} solves", r.scenario, r.solves.len());
+                for s in &r.solves {
+                    assert_eq!(s.x0.len(), nx);
+                    assert_eq!(s.online.len(), r.n + 1);
+                    assert!(s.online.iter().all(|p| p.len() == np));
+                }
+            }
+        }
     }
 }

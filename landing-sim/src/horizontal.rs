@@ -14,10 +14,12 @@ use mpcgen_runtime::landing::{
     StatusText, wrap_angle,
 };
 use ship_landing::horizontal::{
-    self, N, ONLINE_LOWER, ONLINE_UPPER, input, online,
+    self, N, ONLINE_LOWER, ONLINE_NAMES, ONLINE_UPPER, STATE_NAMES, input, online,
     solver::{Input, Solver, Status},
     state,
 };
+
+use crate::record::{InputRecorder, Recording, RecordingHeader};
 
 /// The generated horizontal solver behind [`HorizontalPlanner`].
 pub struct ShipLandingHorizontal {
@@ -32,6 +34,8 @@ pub struct ShipLandingHorizontal {
     /// instead of starting the real-time iterations from the state at rest. Off by default:
     /// the full SQP takes far longer than the 100 ms step.
     pub converge_cold_start: bool,
+    /// Where the solver's inputs are recorded, if anywhere.
+    recorder: Option<Recording>,
 }
 
 impl Default for ShipLandingHorizontal {
@@ -50,7 +54,24 @@ impl ShipLandingHorizontal {
             plan: Box::new([HorizontalCommand::default(); N]),
             converge_every_step: false,
             converge_cold_start: false,
+            recorder: None,
         }
+    }
+
+    /// Records every solve's inputs to `path` (the `mpcgen-inputs-1` format of
+    /// [`crate::record`]); the returned handle finishes the file after the run.
+    pub fn record_to(&mut self, path: &std::path::Path) -> std::io::Result<Recording> {
+        let header = RecordingHeader {
+            crate_name: "ship_landing",
+            problem: "horizontal",
+            n: N,
+            dt: horizontal::DT,
+            states: &STATE_NAMES,
+            online: &ONLINE_NAMES,
+        };
+        let rec = Recording::new(InputRecorder::create(path, &header)?);
+        self.recorder = Some(rec.clone());
+        Ok(rec)
     }
 }
 
@@ -111,7 +132,11 @@ impl HorizontalPlanner for ShipLandingHorizontal {
             p[online::V_REF_B] = clamp_online(online::V_REF_B, r.mission.speed);
             p[online::PSI_REF_B] = clamp_online(online::PSI_REF_B, wrap_angle(r.mission.heading));
         }
-        let result = if (cold && self.converge_cold_start) || self.converge_every_step {
+        let converge = (cold && self.converge_cold_start) || self.converge_every_step;
+        if let Some(r) = &self.recorder {
+            r.solve(converge, &inp.x0, &inp.online);
+        }
+        let result = if converge {
             self.solver.solve_to_convergence(inp)
         } else {
             self.solver.solve(inp)
@@ -146,6 +171,9 @@ impl HorizontalPlanner for ShipLandingHorizontal {
     fn reset(&mut self) {
         self.solver.reset();
         self.origin = None;
+        if let Some(r) = &self.recorder {
+            r.reset();
+        }
     }
 
     fn planned_commands(&self, commands: &mut [HorizontalCommand]) -> usize {

@@ -18,6 +18,7 @@ pub mod horizontal;
 pub mod output;
 pub mod plant;
 pub mod plot;
+pub mod record;
 pub mod relative;
 pub mod scenario;
 pub mod sim;
@@ -25,4 +26,4 @@ pub mod vertical;
 pub mod yaml;
 
 pub use scenario::{Scenario, ScenarioError};
-pub use sim::{LogRow, Run, Summary, run, run_with};
+pub use sim::{LogRow, Run, Summary, run, run_recording, run_with};

@@ -35,6 +35,10 @@ struct Cli {
     /// Do not draw the PNG plots.
     #[arg(long)]
     no_plots: bool,
+    /// Record every solve's inputs in DIR (vertical.jsonl, horizontal.jsonl; the
+    /// mpcgen-inputs-1 format), for benchmarks that replay the closed loop.
+    #[arg(long, value_name = "DIR")]
+    record_inputs: Option<PathBuf>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -107,7 +111,7 @@ fn main() -> ExitCode {
             no_plots,
         }) => merge(&shards, &out_dir, !no_plots),
         None => match cli.scenario {
-            Some(s) => run_scenario(&s, &cli.out_dir, cli.no_plots),
+            Some(s) => run_scenario(&s, &cli.out_dir, cli.no_plots, cli.record_inputs.as_deref()),
             None => Err(Failure::Message(
                 "give a scenario file, or a subcommand (campaign, merge); see --help".into(),
             )),
@@ -148,9 +152,17 @@ impl From<String> for Failure {
     }
 }
 
-fn run_scenario(path: &Path, out_dir: &Path, no_plots: bool) -> Result<(), Failure> {
+fn run_scenario(
+    path: &Path,
+    out_dir: &Path,
+    no_plots: bool,
+    record_inputs: Option<&Path>,
+) -> Result<(), Failure> {
     let scenario = landing_sim::Scenario::load(path).map_err(Failure::Located)?;
-    let run = landing_sim::run(&scenario).map_err(|e| e.to_string())?;
+    let run = match record_inputs {
+        Some(dir) => landing_sim::run_recording(&scenario, dir).map_err(|e| e.to_string())?,
+        None => landing_sim::run(&scenario).map_err(|e| e.to_string())?,
+    };
     let files = if no_plots {
         std::fs::create_dir_all(out_dir)
             .map_err(|e| e.to_string())

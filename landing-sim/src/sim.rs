@@ -268,6 +268,37 @@ pub fn run(scenario: &Scenario) -> Result<Run, RunError> {
     )
 }
 
+/// Runs `scenario` on the generated solvers and records every solve's inputs in `dir`
+/// (`vertical.jsonl`, `horizontal.jsonl`; see [`crate::record`]). `dir` is created if
+/// absent; existing recordings in it are never overwritten.
+pub fn run_recording(scenario: &Scenario, dir: &std::path::Path) -> Result<Run, RecordError> {
+    std::fs::create_dir_all(dir).map_err(|e| RecordError::Io(format!("{}: {e}", dir.display())))?;
+    let mut horizontal = ShipLandingHorizontal::new();
+    let mut vertical = ShipLandingVertical::new();
+    let io = |e: std::io::Error| RecordError::Io(e.to_string());
+    let h = horizontal
+        .record_to(&dir.join("horizontal.jsonl"))
+        .map_err(io)?;
+    let v = vertical
+        .record_to(&dir.join("vertical.jsonl"))
+        .map_err(io)?;
+    let run = run_with(scenario, horizontal, vertical)?;
+    h.finish().map_err(io)?;
+    v.finish().map_err(io)?;
+    Ok(run)
+}
+
+/// Why a recorded run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The run could not start.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// A recording could not be written.
+    #[error("recording: {0}")]
+    Io(String),
+}
+
 /// The drone estimator's model: the numbers the solvers were compiled with.
 fn compiled_drone_model() -> EstimatedDroneParams {
     use ship_landing::params as m;

@@ -6,10 +6,12 @@ use mpcgen_runtime::landing::{
     PlannerFailure, SolveReport, StatusText, VerticalPlanner, VerticalStage,
 };
 use ship_landing::vertical::{
-    self, N, ONLINE_LOWER, ONLINE_UPPER, input, online,
+    self, N, ONLINE_LOWER, ONLINE_NAMES, ONLINE_UPPER, STATE_NAMES, input, online,
     solver::{Input, Solver, Status},
     state,
 };
+
+use crate::record::{InputRecorder, Recording, RecordingHeader};
 
 /// The generated vertical solver behind [`VerticalPlanner`].
 pub struct ShipLandingVertical {
@@ -17,6 +19,8 @@ pub struct ShipLandingVertical {
     input: Box<Input>,
     /// The vertical-velocity commands of the last plan (for the controller's fallback).
     plan: [f64; N],
+    /// Where the solver's inputs are recorded, if anywhere.
+    recorder: Option<Recording>,
 }
 
 impl Default for ShipLandingVertical {
@@ -32,7 +36,24 @@ impl ShipLandingVertical {
             solver: Solver::new(),
             input: Box::new(Input::new([0.0; vertical::NX])),
             plan: [0.0; N],
+            recorder: None,
         }
+    }
+
+    /// Records every solve's inputs to `path` (the `mpcgen-inputs-1` format of
+    /// [`crate::record`]); the returned handle finishes the file after the run.
+    pub fn record_to(&mut self, path: &std::path::Path) -> std::io::Result<Recording> {
+        let header = RecordingHeader {
+            crate_name: "ship_landing",
+            problem: "vertical",
+            n: N,
+            dt: vertical::DT,
+            states: &STATE_NAMES,
+            online: &ONLINE_NAMES,
+        };
+        let rec = Recording::new(InputRecorder::create(path, &header)?);
+        self.recorder = Some(rec.clone());
+        Ok(rec)
     }
 
     /// The last input given to the solver.
@@ -74,6 +95,9 @@ impl VerticalPlanner for ShipLandingVertical {
             p[online::H_MARGIN] = clamp_online(online::H_MARGIN, s.height_margin);
             p[online::W_MARGIN] = clamp_online(online::W_MARGIN, s.velocity_margin);
         }
+        if let Some(r) = &self.recorder {
+            r.solve(false, &inp.x0, &inp.online);
+        }
         match self.solver.solve(inp) {
             Ok(sol) => Ok((
                 {
@@ -96,6 +120,9 @@ impl VerticalPlanner for ShipLandingVertical {
 
     fn reset(&mut self) {
         self.solver.reset();
+        if let Some(r) = &self.recorder {
+            r.reset();
+        }
     }
 
     fn planned_commands(&self, commands: &mut [f64]) -> usize {
