@@ -21,6 +21,7 @@
 pub mod check;
 pub mod diagnostic;
 pub mod emit;
+pub mod explain;
 pub mod expr;
 pub mod ir;
 pub mod source;

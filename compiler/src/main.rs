@@ -1,4 +1,5 @@
-//! The `mpcgen` command line: `check` a spec or `generate` its solver crate.
+//! The `mpcgen` command line: `check` a spec, `generate` its solver crate, or `explain` why a
+//! dumped QP is infeasible.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -27,6 +28,12 @@ enum Command {
         /// Output folder; the crate is written to DIR/<spec name>/.
         #[arg(long, value_name = "DIR", default_value = "generated")]
         out_dir: PathBuf,
+    },
+    /// Explain why a dumped QP (mpcgen-qp-1 JSON, from a solver's write_qp_json) is
+    /// infeasible: the hard constraints, by stage and spec name, that cannot all hold.
+    Explain {
+        /// The QP dump (JSON).
+        qp: PathBuf,
     },
 }
 
@@ -65,5 +72,28 @@ fn main() -> ExitCode {
             }
             Err(d) => report(d),
         },
+        Command::Explain { qp } => explain(&qp),
+    }
+}
+
+/// `mpcgen explain QP.json`: prints the explanation; exit code 0 when the dump could be
+/// explained (feasible or not), 1 when it cannot be read or Clarabel cannot decide.
+fn explain(path: &std::path::Path) -> ExitCode {
+    let dump = std::fs::read_to_string(path)
+        .map_err(|e| e.to_string())
+        .and_then(|t| mpcgen::explain::read_dump(&t));
+    let qp = match dump {
+        Ok(qp) => qp,
+        Err(e) => {
+            eprintln!("error: {}: {e}", path.display());
+            return ExitCode::from(1);
+        }
+    };
+    let e = mpcgen::explain::explain(&qp);
+    print!("{}", mpcgen::explain::render(&qp, &e));
+    if matches!(e, mpcgen::explain::Explanation::Undecided(_)) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
     }
 }

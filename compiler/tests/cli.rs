@@ -330,3 +330,53 @@ fn help_and_version_exit_0() {
         stdout(&o)
     );
 }
+
+/// A hand-written `mpcgen-qp-1` dump in two inputs: z₀ ≤ 1 and z₁ ≤ 1 (hard), a hard row
+/// z₀ + z₁ ≥ 3 that they forbid, and a soft row that takes no part.
+const INFEASIBLE_DUMP: &str = r#"{
+ "format": "mpcgen-qp-1", "problem": "toy", "n": 2, "m": 4,
+ "P": [[1,0],[0,1]], "q": [0,0], "constant": 0,
+ "A": [[1,0],[0,1],[1,1],[1,-1]],
+ "l": [-1e308,-1e308,3,-1e308], "u": [1,1,1e308,-10],
+ "soft": [[0,0],[0,0],[0,0],[100,0]],
+ "stage": [0,1,2,2], "row": [1,1,4,5],
+ "names": ["bound of input u","bound of input u","path constraint reach","path constraint gap"]
+}"#;
+
+#[test]
+fn explain_names_the_hard_rows_that_conflict() {
+    let dir = temp_dir("explain");
+    std::fs::write(dir.join("qp.json"), INFEASIBLE_DUMP).unwrap();
+    let o = run(&dir, &["explain", "qp.json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("toy: primal infeasible: these 3 hard constraints"),
+        "{out}"
+    );
+    for line in [
+        "stage   0: bound of input u, <= 1",
+        "stage   1: bound of input u, <= 1",
+        "stage   2: path constraint reach, >= 3",
+    ] {
+        assert!(out.contains(line), "{line:?} missing from:\n{out}");
+    }
+    assert!(!out.contains("gap"), "a soft row is never blamed:\n{out}");
+
+    let feasible = INFEASIBLE_DUMP.replace("\"l\": [-1e308,-1e308,3,", "\"l\": [-1e308,-1e308,1,");
+    std::fs::write(dir.join("ok.json"), feasible).unwrap();
+    let o = run(&dir, &["explain", "ok.json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(stdout(&o).contains("toy: feasible"), "{}", stdout(&o));
+
+    std::fs::write(dir.join("bad.json"), "{\"format\": \"other\"}").unwrap();
+    for (file, message) in [
+        ("bad.json", "not an mpcgen-qp-1 dump"),
+        ("missing.json", "missing.json"),
+    ] {
+        let o = run(&dir, &["explain", file]);
+        assert_eq!(code(&o), 1, "{file}");
+        assert!(stderr(&o).contains(message), "{file}: {}", stderr(&o));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -141,6 +141,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/lib.rs"),
     ),
     (
+        "src/solvers/certificate.rs",
+        include_str!("../../../solvers/src/certificate.rs"),
+    ),
+    (
         "src/solvers/condensed.rs",
         include_str!("../../../solvers/src/condensed.rs"),
     ),

@@ -635,9 +635,11 @@ fn regions(p: &ir::Problem, out: &mut Parts) {
     );
     let mut a = vec![vec![0.0; coords.len()]; rows];
     let (mut k, mut m, mut b, mut soft) = (vec![], vec![], vec![], vec![]);
+    let mut names = vec![];
     let (mut r0, mut c0) = (0, 0);
     for r in &p.regions {
         for (i, row) in r.a.iter().enumerate() {
+            names.push(format!("{:?}", format!("{}[{i}]", r.name)));
             for (j, v) in row.iter().enumerate() {
                 a[r0 + i][c0 + j] = *v;
             }
@@ -656,6 +658,12 @@ fn regions(p: &ir::Problem, out: &mut Parts) {
         matrix_literal(&a),
     );
     out.push("Region vector k.", "REGION_K", "[f64; NREGION]", list(k));
+    out.push(
+        "Name of each region row: the region's name and the row within it.",
+        "REGION_ROW_NAMES",
+        "[&str; NREGION]",
+        list(names),
+    );
     out.push(
         "Big-M constant of each row.",
         "REGION_M",

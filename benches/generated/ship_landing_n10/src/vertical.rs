@@ -93,6 +93,8 @@ pub const NCOORD: usize = 2;
 pub const REGION_A: [[f64; NCOORD]; NREGION] = [[0.0, 1.0], [-2.5, 1.5]];
 /// Region vector k.
 pub const REGION_K: [f64; NREGION] = [2.5, -1.25];
+/// Name of each region row: the region's name and the row within it.
+pub const REGION_ROW_NAMES: [&str; NREGION] = ["safety[0]", "safety[1]"];
 /// Big-M constant of each row.
 pub const REGION_M: [f64; NREGION] = [100.0, 100.0];
 /// Online parameter index of each row's binary b.

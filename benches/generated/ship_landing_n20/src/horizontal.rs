@@ -156,6 +156,8 @@ pub const NCOORD: usize = 0;
 pub const REGION_A: [[f64; NCOORD]; NREGION] = [];
 /// Region vector k.
 pub const REGION_K: [f64; NREGION] = [];
+/// Name of each region row: the region's name and the row within it.
+pub const REGION_ROW_NAMES: [&str; NREGION] = [];
 /// Big-M constant of each row.
 pub const REGION_M: [f64; NREGION] = [];
 /// Online parameter index of each row's binary b.

@@ -6,8 +6,9 @@
 //! Agreement required: inputs to 1e-6 relative to the problem's scale, objective to 1e-8
 //! relative, and the same status.
 #![allow(clippy::needless_range_loop)]
+use ship_landing_n20::vertical::linearise::{self, RowName, row_name};
 use ship_landing_n20::vertical::reference::{self, ReferenceStatus};
-use ship_landing_n20::vertical::solver::{Input, Solver, Status};
+use ship_landing_n20::vertical::solver::{Failure, Input, Solver, Status};
 use ship_landing_n20::vertical::{self as problem, N, NP, NU, NX};
 
 /// Random feasible instances per run.
@@ -97,13 +98,40 @@ fn compare(solver: &mut Solver, input: &Input) -> Result<(), String> {
             Ok(())
         }
         (ReferenceStatus::PrimalInfeasible, Err(f)) if f.status == Status::PrimalInfeasible => {
-            Ok(())
+            explained(&f)
         }
         (r, o) => Err(format!(
             "Clarabel {r:?}, generated solver {:?}",
             o.map(|s| s.status).map_err(|f| f.status)
         )),
     }
+}
+
+/// An infeasible solve names the hard rows of its certificate: at least one, none of them a
+/// padding row or a soft row (a soft row can always hold).
+fn explained(f: &Failure) -> Result<(), String> {
+    if f.conflicts.total == 0 {
+        return Err(format!("primal infeasible without conflicting rows: {f}"));
+    }
+    for c in f.conflicts.as_slice() {
+        let (stage, row) = (c.stage(), c.row());
+        let name = row_name(stage, row);
+        if name == RowName::Padding {
+            return Err(format!("a padding row in the certificate: {f}"));
+        }
+        let soft = match name {
+            RowName::StateBound(_) => problem::STATE_SOFT[row],
+            RowName::Path(_) => problem::PATH_SOFT[row - linearise::ROW_PATH],
+            RowName::Terminal(_) => problem::TERMINAL_SOFT[row - linearise::ROW_TERMINAL],
+            RowName::Region(_) => problem::REGION_SOFT[row - linearise::ROW_REGION],
+            RowName::Touchdown(i) => problem::TOUCHDOWN_SOFT[i],
+            _ => (0.0, 0.0),
+        };
+        if soft != (0.0, 0.0) {
+            return Err(format!("a soft row ({name}) in the certificate: {f}"));
+        }
+    }
+    Ok(())
 }
 
 #[test]

@@ -26,8 +26,8 @@
 //! One concept per module: the problem data ([`data`]), the settings and the status, the
 //! iterate of the inequality rows ([`iterate`]) and its starting point ([`initialise`]), the
 //! rows ([`rows`]), the residuals ([`residuals`]), the Newton system ([`newton`], solved by
-//! [`riccati`] or [`condensed`]), the step ([`step`]), the method's loop ([`ipm`]) and the dense
-//! kernels ([`kernels`]); besides, the nonlinear method built on it — multiple shooting,
+//! [`riccati`] or [`condensed`]), the step ([`step`]), the method's loop ([`ipm`]), what a certificate of
+//! infeasibility says ([`certificate`]) and the dense kernels ([`kernels`]); besides, the nonlinear method built on it — multiple shooting,
 //! real-time iterations and full SQP — generic over the problem ([`sqp`]), what forms the QP of
 //! a spec's least-squares costs and rows ([`least_squares`]), the QP dump ([`qp_json`]) and the
 //! helpers the spec's expressions call ([`support`]).
@@ -47,6 +47,7 @@
 // The numerical kernels index several fixed-size arrays in lockstep.
 #![allow(clippy::needless_range_loop)]
 
+pub mod certificate;
 pub mod condensed;
 pub mod data;
 pub mod initialise;
@@ -65,6 +66,7 @@ pub mod status;
 pub mod step;
 pub mod support;
 
+pub use certificate::{Conflict, Conflicts};
 pub use data::StageQp;
 pub use ipm::Ipm;
 pub use settings::QpSettings;

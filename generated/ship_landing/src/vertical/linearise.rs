@@ -37,6 +37,62 @@ pub const ROW_TERMINAL: usize = NX;
 /// The stage-wise QP of this problem.
 pub type Qp = StageQp<NX, NU, NC, N>;
 
+/// What a row of the stage-wise QP is, in the spec's names: a bound of a state or input, a
+/// named path or terminal constraint, a row of a big-M region, a touchdown row, or padding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RowName {
+    /// The bounds of the named state.
+    StateBound(&'static str),
+    /// The bounds of the named input.
+    InputBound(&'static str),
+    /// The named path constraint.
+    Path(&'static str),
+    /// The named terminal constraint.
+    Terminal(&'static str),
+    /// A row of a big-M region (`region[row]`).
+    Region(&'static str),
+    /// A touchdown row: 0 is w_rel ≥ w_min, 1 is w_rel − k₁·Δh ≥ −w_min,land.
+    Touchdown(usize),
+    /// A padding row, never active.
+    Padding,
+}
+
+impl core::fmt::Display for RowName {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RowName::StateBound(n) => write!(f, "bound of state {n}"),
+            RowName::InputBound(n) => write!(f, "bound of input {n}"),
+            RowName::Path(n) => write!(f, "path constraint {n}"),
+            RowName::Terminal(n) => write!(f, "terminal constraint {n}"),
+            RowName::Region(n) => write!(f, "region row {n}"),
+            RowName::Touchdown(0) => write!(f, "touchdown row w_rel >= w_min"),
+            RowName::Touchdown(_) => write!(f, "touchdown row w_rel - k1*dh >= -w_min_land"),
+            RowName::Padding => write!(f, "padding row"),
+        }
+    }
+}
+
+/// The name of row `row` of stage `k` (`k == N`: the terminal rows), following the layout
+/// above.
+pub fn row_name(k: usize, row: usize) -> RowName {
+    let terminal = k >= N;
+    if row < NX {
+        RowName::StateBound(STATE_NAMES[row])
+    } else if !terminal && row < ROW_PATH {
+        RowName::InputBound(INPUT_NAMES[row - NX])
+    } else if !terminal && row < ROW_PATH + NC_PATH {
+        RowName::Path(PATH_NAMES[row - ROW_PATH])
+    } else if terminal && row < ROW_TERMINAL + NC_TERMINAL {
+        RowName::Terminal(TERMINAL_NAMES[row - ROW_TERMINAL])
+    } else if (ROW_REGION..ROW_TOUCHDOWN).contains(&row) {
+        RowName::Region(REGION_ROW_NAMES[row - ROW_REGION])
+    } else if (ROW_TOUCHDOWN..NC).contains(&row) {
+        RowName::Touchdown(row - ROW_TOUCHDOWN)
+    } else {
+        RowName::Padding
+    }
+}
+
 /// Fills the cost terms and rows of stage `k < N` of `qp`, linearised at `(x, u)` with online
 /// parameters `p`; `lm` is a Levenberg–Marquardt term added to the Hessian's diagonal.
 /// Returns the stage cost at the point.

@@ -23,7 +23,7 @@ use num_dual::Dual64;
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
 use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
-use crate::solvers::{QpSettings, QpStatus};
+use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
 /// Number of condensed QP variables (the input steps over the horizon).
 pub const NZ: usize = N * NU;
@@ -64,18 +64,55 @@ pub enum Status {
     InvalidInput,
 }
 
-/// A failed solve: its status and the iterations used.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A failed solve: its status, the iterations used and, for `PrimalInfeasible`, the hard rows
+/// that cannot all hold.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Failure {
     /// Why it failed (never `Solved` or `MaxIterations`).
     pub status: Status,
     /// Interior-point iterations of the failing QP.
     pub iterations: usize,
+    /// For `PrimalInfeasible`: the heaviest sides of the certificate (stage and row; name them
+    /// with [`Failure::conflicting_rows`] or `linearise::row_name`). Empty otherwise.
+    pub conflicts: Conflicts,
+}
+
+impl Failure {
+    /// A failure with no certificate.
+    pub fn new(status: Status, iterations: usize) -> Self {
+        Self {
+            status,
+            iterations,
+            conflicts: Conflicts::default(),
+        }
+    }
+
+    /// The conflicting rows, heaviest first: stage (N for the terminal rows), the row's name
+    /// in the spec, the upper side (else the lower), and the side's weight in the certificate.
+    pub fn conflicting_rows(&self) -> impl Iterator<Item = (usize, linearise::RowName, bool, f64)> + '_ {
+        self.conflicts
+            .as_slice()
+            .iter()
+            .map(|c| (c.stage(), linearise::row_name(c.stage(), c.row()), c.upper, f64::from(c.weight)))
+    }
 }
 
 impl core::fmt::Display for Failure {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "horizontal: {:?} after {} iterations", self.status, self.iterations)
+        write!(f, "horizontal: {:?} after {} iterations", self.status, self.iterations)?;
+        if self.conflicts.total > 0 {
+            write!(f, "; these hard rows cannot all hold:")?;
+            for (i, (stage, name, upper, weight)) in self.conflicting_rows().enumerate() {
+                let side = if upper { "upper" } else { "lower" };
+                let sep = if i == 0 { " " } else { ", " };
+                write!(f, "{sep}{name} ({side} side) at stage {stage} (weight {weight:.2})")?;
+            }
+            let more = self.conflicts.total as usize - self.conflicts.as_slice().len();
+            if more > 0 {
+                write!(f, ", and {more} more")?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -170,11 +207,15 @@ impl Default for Solver {
 }
 
 /// A failure of the method as this module reports it.
-fn failure(f: SqpFailure) -> Failure {
-    Failure {
-        status: f.status.map_or(Status::InvalidInput, Status::from),
-        iterations: f.iterations,
+/// A failure of the method as this module reports it, with the certificate's rows (read off
+/// `ipm`) when the QP was infeasible.
+fn failure(f: SqpFailure, ipm: &Ipm<NX, NU, NC, N, NZ, MS>) -> Failure {
+    let status = f.status.map_or(Status::InvalidInput, Status::from);
+    let mut out = Failure::new(status, f.iterations);
+    if status == Status::PrimalInfeasible {
+        out.conflicts = ipm.conflicts();
     }
+    out
 }
 
 impl Solver {
@@ -244,14 +285,14 @@ impl Solver {
     /// x0 − x̄_0, solved and expanded into the new trajectory. The solution is shifted at the
     /// next preparation.
     pub fn feedback(&mut self, x0: &[f64; NX]) -> Result<&Solution, Failure> {
-        let status = self.sqp.feedback(x0).map_err(failure)?;
+        let status = self.sqp.feedback(x0).map_err(|f| failure(f, &self.sqp.ipm))?;
         self.finish(status, 1);
         Ok(&self.solution)
     }
 
     /// One real-time iteration: preparation with `input.online`, then feedback with `input.x0`.
     pub fn solve(&mut self, input: &Input) -> Result<&Solution, Failure> {
-        let status = self.sqp.solve(&input.x0, &input.online).map_err(failure)?;
+        let status = self.sqp.solve(&input.x0, &input.online).map_err(|f| failure(f, &self.sqp.ipm))?;
         self.finish(status, 1);
         Ok(&self.solution)
     }
@@ -263,7 +304,7 @@ impl Solver {
         let (status, iterations) = self
             .sqp
             .solve_to_convergence(&input.x0, &input.online)
-            .map_err(failure)?;
+            .map_err(|f| failure(f, &self.sqp.ipm))?;
         self.finish(status, iterations);
         Ok(&self.solution)
     }
@@ -291,7 +332,7 @@ impl Solver {
     /// Writes the QP formed by the last preparation, condensed, as JSON (format `mpcgen-qp-1`,
     /// see `crate::solvers::qp_json`); its variables are the input steps. Allocates; not for the loop.
     pub fn write_qp_json(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
-        crate::solvers::qp_json::write(&self.sqp.qp, "horizontal", out)
+        crate::solvers::qp_json::write_named(&self.sqp.qp, "horizontal", |k, r| Some(linearise::row_name(k, r).to_string()), out)
     }
 }
 

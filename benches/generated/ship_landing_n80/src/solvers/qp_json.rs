@@ -12,6 +12,7 @@
 //! | `A`, `l`, `u` | rows l ≤ A z ≤ u (A dense, row-major; ±1e308 stands for an infinite bound) |
 //! | `soft` | per row [L1, L2]: a soft row may be violated by s ≥ 0 at cost L1·s + L2·s² per side |
 //! | `stage`, `row` | per row, the stage (N for terminal) and the row index within the stage |
+//! | `names` | per row, what it is in the spec (e.g. `bound of input a`); only from [`write_named`] |
 //!
 //! Rows of stage 0 that do not depend on the inputs are left out (they cannot be changed).
 use super::data::StageQp;
@@ -41,15 +42,27 @@ struct StageMaps {
     map: Vec<Vec<Vec<f64>>>,
 }
 
-/// Writes `qp`, condensed, as `mpcgen-qp-1` JSON.
+/// Writes `qp`, condensed, as `mpcgen-qp-1` JSON, without row names.
 pub fn write<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
     qp: &StageQp<NX, NU, NC, N>,
     problem: &str,
     out: &mut impl std::io::Write,
 ) -> std::io::Result<()> {
+    write_named(qp, problem, |_, _| None, out)
+}
+
+/// Writes `qp`, condensed, as `mpcgen-qp-1` JSON, with the key `names`: per row, what
+/// `row_name(stage, row)` says it is (the generated crates pass their spec's names).
+pub fn write_named<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+    problem: &str,
+    row_name: impl Fn(usize, usize) -> Option<String>,
+    out: &mut impl std::io::Write,
+) -> std::io::Result<()> {
     let maps = stage_maps(qp);
     let (p, q, constant) = objective(qp, &maps);
     let rows = rows(qp, &maps);
+    let names: Vec<Option<String>> = rows.iter().map(|r| row_name(r.stage, r.index)).collect();
     print(
         &Condensed {
             p,
@@ -59,6 +72,7 @@ pub fn write<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
         },
         problem,
         N * NU,
+        &names,
         out,
     )
 }
@@ -231,6 +245,7 @@ fn print(
     c: &Condensed,
     problem: &str,
     nz: usize,
+    names: &[Option<String>],
     out: &mut impl std::io::Write,
 ) -> std::io::Result<()> {
     let (p, q, constant, rows) = (&c.p, &c.q, c.constant, &c.rows);
@@ -280,6 +295,15 @@ fn print(
     let stage: Vec<String> = rows.iter().map(|r| r.stage.to_string()).collect();
     writeln!(out, " \"stage\": [{}],", stage.join(","))?;
     let row: Vec<String> = rows.iter().map(|r| r.index.to_string()).collect();
-    writeln!(out, " \"row\": [{}]", row.join(","))?;
+    if names.iter().any(Option::is_some) {
+        writeln!(out, " \"row\": [{}],", row.join(","))?;
+        let names: Vec<String> = names
+            .iter()
+            .map(|n| format!("{:?}", n.as_deref().unwrap_or("")))
+            .collect();
+        writeln!(out, " \"names\": [{}]", names.join(","))?;
+    } else {
+        writeln!(out, " \"row\": [{}]", row.join(","))?;
+    }
     writeln!(out, "}}")
 }

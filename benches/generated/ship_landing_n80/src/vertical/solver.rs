@@ -14,7 +14,7 @@ use num_dual::Dual64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::solvers::{Ipm, QpSettings, QpStatus};
+use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
 /// Number of condensed QP variables (the inputs over the horizon).
 pub const NZ: usize = N * NU;
@@ -62,18 +62,55 @@ pub enum Status {
     InvalidInput,
 }
 
-/// A failed solve: its status and the iterations used.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A failed solve: its status, the iterations used and, for `PrimalInfeasible`, the hard rows
+/// that cannot all hold.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Failure {
     /// Why it failed (never `Solved` or `MaxIterations`).
     pub status: Status,
     /// Interior-point iterations of the failing QP.
     pub iterations: usize,
+    /// For `PrimalInfeasible`: the heaviest sides of the certificate (stage and row; name them
+    /// with [`Failure::conflicting_rows`] or `linearise::row_name`). Empty otherwise.
+    pub conflicts: Conflicts,
+}
+
+impl Failure {
+    /// A failure with no certificate.
+    pub fn new(status: Status, iterations: usize) -> Self {
+        Self {
+            status,
+            iterations,
+            conflicts: Conflicts::default(),
+        }
+    }
+
+    /// The conflicting rows, heaviest first: stage (N for the terminal rows), the row's name
+    /// in the spec, the upper side (else the lower), and the side's weight in the certificate.
+    pub fn conflicting_rows(&self) -> impl Iterator<Item = (usize, linearise::RowName, bool, f64)> + '_ {
+        self.conflicts
+            .as_slice()
+            .iter()
+            .map(|c| (c.stage(), linearise::row_name(c.stage(), c.row()), c.upper, f64::from(c.weight)))
+    }
 }
 
 impl core::fmt::Display for Failure {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "vertical: {:?} after {} iterations", self.status, self.iterations)
+        write!(f, "vertical: {:?} after {} iterations", self.status, self.iterations)?;
+        if self.conflicts.total > 0 {
+            write!(f, "; these hard rows cannot all hold:")?;
+            for (i, (stage, name, upper, weight)) in self.conflicting_rows().enumerate() {
+                let side = if upper { "upper" } else { "lower" };
+                let sep = if i == 0 { " " } else { ", " };
+                write!(f, "{sep}{name} ({side} side) at stage {stage} (weight {weight:.2})")?;
+            }
+            let more = self.conflicts.total as usize - self.conflicts.as_slice().len();
+            if more > 0 {
+                write!(f, ", and {more} more")?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -189,10 +226,7 @@ impl Solver {
     pub fn solve(&mut self, input: &Input) -> Result<&Solution, Failure> {
         let finite = input.x0.iter().chain(input.online.iter().flatten()).all(|v| v.is_finite());
         if !finite {
-            return Err(Failure {
-                status: Status::InvalidInput,
-                iterations: 0,
-            });
+            return Err(Failure::new(Status::InvalidInput, 0));
         }
         self.form(input);
         if WARM_START && self.has_previous {
@@ -210,7 +244,11 @@ impl Solver {
         let status = Status::from(status);
         if !matches!(status, Status::Solved | Status::MaxIterations) {
             self.has_previous = false;
-            return Err(Failure { status, iterations });
+            let mut failure = Failure::new(status, iterations);
+            if status == Status::PrimalInfeasible {
+                failure.conflicts = self.ipm.conflicts();
+            }
+            return Err(failure);
         }
         let s = &mut self.solution;
         s.status = status;
@@ -233,6 +271,6 @@ impl Solver {
     /// Writes the QP formed by the last solve, condensed, as JSON (format `mpcgen-qp-1`, see
     /// `crate::solvers::qp_json`). Allocates; not for the control loop.
     pub fn write_qp_json(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
-        crate::solvers::qp_json::write(&self.qp, "vertical", out)
+        crate::solvers::qp_json::write_named(&self.qp, "vertical", |k, r| Some(linearise::row_name(k, r).to_string()), out)
     }
 }
