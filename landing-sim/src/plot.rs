@@ -110,167 +110,178 @@ const GREEN: RGBColor = RGBColor(44, 160, 44);
 const ORANGE: RGBColor = RGBColor(255, 127, 14);
 const GREY: RGBColor = RGBColor(100, 100, 100);
 
-/// Writes the plots into `dir`; returns their paths.
-pub fn write_plots(run: &Run, dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let log = &run.log;
-    let name = &run.summary.scenario;
-    let x_max = log.last().map_or(1.0, |r| r.t).max(1.0);
-    let col = |f: &dyn Fn(&crate::sim::LogRow) -> f64| -> Vec<(f64, f64)> {
-        log.iter().map(|r| (r.t, f(r))).collect()
-    };
-    let mut out = vec![];
+/// One chart of a run: its file, title, unit, y range and series.
+struct Plot {
+    file: &'static str,
+    title: String,
+    unit: &'static str,
+    y_range: (f64, f64),
+    series: Vec<Series>,
+}
 
-    let p = dir.join("relative_distance.png");
-    let s = [
+/// The run's log as the charts read it: time series of one quantity each.
+struct Columns<'a> {
+    run: &'a Run,
+}
+
+impl Columns<'_> {
+    /// `f` of every logged row, against time.
+    fn of(&self, f: impl Fn(&crate::sim::LogRow) -> f64) -> Vec<(f64, f64)> {
+        self.run.log.iter().map(|r| (r.t, f(r))).collect()
+    }
+
+    /// A solid line of `f`.
+    fn line(
+        &self,
+        name: &'static str,
+        color: RGBColor,
+        f: impl Fn(&crate::sim::LogRow) -> f64,
+    ) -> Series {
         Series {
-            name: "δx (along the boat)",
-            color: BLUE,
+            name,
+            color,
             dashed: false,
-            points: col(&|r| r.rel_boat_frame[0]),
-        },
+            points: self.of(f),
+        }
+    }
+
+    /// A dashed line of `f` (estimates and constraints).
+    fn dashed(
+        &self,
+        name: &'static str,
+        color: RGBColor,
+        f: impl Fn(&crate::sim::LogRow) -> f64,
+    ) -> Series {
         Series {
-            name: "δy (across)",
-            color: GREEN,
-            dashed: false,
-            points: col(&|r| r.rel_boat_frame[1]),
-        },
-        Series {
-            name: "d (estimated)",
-            color: GREY,
             dashed: true,
-            points: col(&|r| r.est_distance),
-        },
-    ];
-    chart(
-        &p,
-        &format!("{name}: relative position of the drone to the platform"),
-        "m",
-        x_max,
-        range(&s, 0.05),
-        &s,
-    )?;
-    out.push(p);
+            ..self.line(name, color, f)
+        }
+    }
 
-    let p = dir.join("height_over_deck.png");
-    let s = [
-        Series {
-            name: "Δh (true)",
-            color: BLUE,
-            dashed: false,
-            points: col(&|r| r.height_above_deck),
-        },
-        Series {
-            name: "safety constraint at d",
-            color: RED,
-            dashed: true,
-            points: col(&|r| r.safety_min_height),
-        },
-        Series {
-            name: "d (true)",
-            color: GREEN,
-            dashed: false,
-            points: col(&|r| r.distance),
-        },
-    ];
-    let (lo, hi) = range(&s, 0.05);
-    chart(
-        &p,
-        &format!("{name}: height over the deck and the safety constraint"),
-        "m",
-        x_max,
-        (lo.min(-0.2), hi.min(15.0)),
-        &s,
-    )?;
-    out.push(p);
+    /// The end of the run (s), at least 1.
+    fn t_max(&self) -> f64 {
+        self.run.log.last().map_or(1.0, |r| r.t).max(1.0)
+    }
 
-    let p = dir.join("vertical_velocity.png");
-    let s = [
-        Series {
-            name: "w − w_deck (true)",
-            color: BLUE,
-            dashed: false,
-            points: col(&|r| r.relative_vertical_velocity),
-        },
-        Series {
-            name: "touchdown constraint",
-            color: RED,
-            dashed: true,
-            points: col(&|r| r.touchdown_min_velocity),
-        },
-        Series {
-            name: "w_cmd",
-            color: ORANGE,
-            dashed: false,
-            points: col(&|r| r.drone_cmd[3]),
-        },
-    ];
-    let (lo, hi) = range(&s, 0.05);
-    chart(
-        &p,
-        &format!("{name}: vertical velocity relative to the deck"),
-        "m/s",
-        x_max,
-        (lo.max(-6.0), hi),
-        &s,
-    )?;
-    out.push(p);
+    fn scenario(&self) -> &str {
+        &self.run.summary.scenario
+    }
+}
 
-    let p = dir.join("altitude.png");
-    let s = [
-        Series {
-            name: "drone z",
-            color: BLUE,
-            dashed: false,
-            points: col(&|r| r.drone[2]),
-        },
-        Series {
-            name: "deck height",
-            color: GREEN,
-            dashed: false,
-            points: col(&|r| r.deck[0]),
-        },
+/// The drone's position relative to the platform, in the boat's frame, and the estimated d.
+fn relative_distance(c: &Columns) -> Plot {
+    let series = vec![
+        c.line("δx (along the boat)", BLUE, |r| r.rel_boat_frame[0]),
+        c.line("δy (across)", GREEN, |r| r.rel_boat_frame[1]),
+        c.dashed("d (estimated)", GREY, |r| r.est_distance),
     ];
-    chart(
-        &p,
-        &format!("{name}: altitudes of the drone and the deck"),
-        "m",
-        x_max,
-        range(&s, 0.05),
-        &s,
-    )?;
-    out.push(p);
+    Plot {
+        file: "relative_distance.png",
+        title: format!(
+            "{}: relative position of the drone to the platform",
+            c.scenario()
+        ),
+        unit: "m",
+        y_range: range(&series, 0.05),
+        series,
+    }
+}
 
-    let p = dir.join("solve_times.png");
-    let budget = run.summary.step_budget_us * 1e-3;
-    let s = [
-        Series {
-            name: "horizontal NMPC (ms)",
-            color: BLUE,
-            dashed: false,
-            points: col(&|r| r.h_us * 1e-3),
-        },
-        Series {
-            name: "vertical MPC (ms)",
-            color: GREEN,
-            dashed: false,
-            points: col(&|r| r.v_us * 1e-3),
-        },
+/// The height over the deck against the safety constraint at the true distance d.
+fn height_over_deck(c: &Columns) -> Plot {
+    let series = vec![
+        c.line("Δh (true)", BLUE, |r| r.height_above_deck),
+        c.dashed("safety constraint at d", RED, |r| r.safety_min_height),
+        c.line("d (true)", GREEN, |r| r.distance),
+    ];
+    let (lo, hi) = range(&series, 0.05);
+    Plot {
+        file: "height_over_deck.png",
+        title: format!(
+            "{}: height over the deck and the safety constraint",
+            c.scenario()
+        ),
+        unit: "m",
+        y_range: (lo.min(-0.2), hi.min(15.0)),
+        series,
+    }
+}
+
+/// The vertical velocity relative to the deck against the touchdown constraint, and w_cmd.
+fn vertical_velocity(c: &Columns) -> Plot {
+    let series = vec![
+        c.line("w − w_deck (true)", BLUE, |r| {
+            r.relative_vertical_velocity
+        }),
+        c.dashed("touchdown constraint", RED, |r| r.touchdown_min_velocity),
+        c.line("w_cmd", ORANGE, |r| r.drone_cmd[3]),
+    ];
+    let (lo, hi) = range(&series, 0.05);
+    Plot {
+        file: "vertical_velocity.png",
+        title: format!("{}: vertical velocity relative to the deck", c.scenario()),
+        unit: "m/s",
+        y_range: (lo.max(-6.0), hi),
+        series,
+    }
+}
+
+/// The altitudes of the drone and of the deck.
+fn altitude(c: &Columns) -> Plot {
+    let series = vec![
+        c.line("drone z", BLUE, |r| r.drone[2]),
+        c.line("deck height", GREEN, |r| r.deck[0]),
+    ];
+    Plot {
+        file: "altitude.png",
+        title: format!("{}: altitudes of the drone and the deck", c.scenario()),
+        unit: "m",
+        y_range: range(&series, 0.05),
+        series,
+    }
+}
+
+/// Both solvers' times per step against the step budget.
+fn solve_times(c: &Columns) -> Plot {
+    let budget = c.run.summary.step_budget_us * 1e-3;
+    let series = vec![
+        c.line("horizontal NMPC (ms)", BLUE, |r| r.h_us * 1e-3),
+        c.line("vertical MPC (ms)", GREEN, |r| r.v_us * 1e-3),
         Series {
             name: "step budget",
             color: RED,
             dashed: true,
-            points: vec![(0.0, budget), (x_max, budget)],
+            points: vec![(0.0, budget), (c.t_max(), budget)],
         },
     ];
-    let (_, hi) = range(&s, 0.05);
-    chart(
-        &p,
-        &format!("{name}: solve times against the {budget:.0} ms step"),
-        "ms",
-        x_max,
-        (0.0, hi),
-        &s,
-    )?;
-    out.push(p);
+    let (_, hi) = range(&series, 0.05);
+    Plot {
+        file: "solve_times.png",
+        title: format!(
+            "{}: solve times against the {budget:.0} ms step",
+            c.scenario()
+        ),
+        unit: "ms",
+        y_range: (0.0, hi),
+        series,
+    }
+}
+
+/// Writes the plots into `dir`; returns their paths.
+pub fn write_plots(run: &Run, dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let c = Columns { run };
+    let mut out = vec![];
+    for plot in [
+        relative_distance,
+        height_over_deck,
+        vertical_velocity,
+        altitude,
+        solve_times,
+    ] {
+        let p = plot(&c);
+        let path = dir.join(p.file);
+        chart(&path, &p.title, p.unit, c.t_max(), p.y_range, &p.series)?;
+        out.push(path);
+    }
     Ok(out)
 }
