@@ -173,6 +173,10 @@ problems:
       tolerance: 1e-8
       warm_start: true
       condensing: none  # Riccati recursion: faster than the condensed Cholesky at N = 40 (see benches/)
+      # A measured state beyond the tilt, yaw-rate or speed limits (a gust, an estimate) can
+      # leave the QP infeasible: then solve it again with those rows as an exact L1 penalty,
+      # for the least-violation command. Feasible QPs keep the limits hard.
+      relax_state_rows: { l1: 1000 }
 
   vertical:
     description: Linear vertical MPC with the safety region and the touchdown constraint (Section V.B).

@@ -311,6 +311,8 @@ pub struct SolverOptions {
     pub condensing: Condensing,
     /// Levenberg–Marquardt term.
     pub levenberg_marquardt: f64,
+    /// Slack weights the hard rows on states get when a QP is infeasible with them.
+    pub relax_state_rows: Option<Soft>,
 }
 
 /// An optimal control problem over stacked models.

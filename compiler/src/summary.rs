@@ -73,8 +73,19 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
                 .map(|t| t.residual.len())
                 .sum::<usize>()
         );
-        for w in hard_state_bounds(p) {
-            let _ = writeln!(s, "    warning: {w}");
+        match p.solver.relax_state_rows {
+            Some(w) => {
+                let _ = writeln!(
+                    s,
+                    "    hard rows on states are relaxed (l1 {}, l2 {}) when a QP is infeasible with them",
+                    w.l1, w.l2
+                );
+            }
+            None => {
+                for w in hard_state_bounds(p) {
+                    let _ = writeln!(s, "    warning: {w}");
+                }
+            }
         }
     }
     s
@@ -94,7 +105,8 @@ pub fn hard_state_bounds(p: &crate::ir::Problem) -> Vec<String> {
                 "state `{}` has hard bounds: a measured state outside them (a gust, an \
                  estimate) leaves the QP infeasible and the controller without a command unless \
                  the inputs bring it back within one stage; make them soft \
-                 (`soft: {{ l1: … }}`, an exact penalty) unless the state cannot leave them",
+                 (`soft: {{ l1: … }}`, an exact penalty) unless the state cannot leave them, or \
+                 relax them only when infeasible (`solver: {{ relax_state_rows: {{ l1: … }} }}`)",
                 v.name
             )
         })

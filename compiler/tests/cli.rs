@@ -105,11 +105,12 @@ fn check_accepts_every_spec_and_prints_a_summary() {
 
 #[test]
 fn check_warns_about_hard_state_bounds() {
-    // The kinematic car's speed bound is hard; so are the flagship's tilt and yaw-rate limits;
-    // the double integrator's speed bound is soft.
+    // The kinematic car's speed bound is hard; so are the flagship's tilt and yaw-rate limits,
+    // but its horizontal problem relaxes them when they cannot hold (`relax_state_rows`), which
+    // `check` says instead; the double integrator's speed bound is soft.
     for (spec, states) in [
         ("specs/kinematic_car.yaml", &["v"][..]),
-        ("specs/ship_landing.yaml", &["phi", "theta", "psi_dot"][..]),
+        ("specs/ship_landing.yaml", &[][..]),
         ("specs/double_integrator.yaml", &[][..]),
     ] {
         let o = run(&root(), &["check", spec]);
@@ -124,6 +125,11 @@ fn check_warns_about_hard_state_bounds() {
             );
         }
     }
+    let out = stdout(&run(&root(), &["check", "specs/ship_landing.yaml"]));
+    assert!(
+        out.contains("hard rows on states are relaxed (l1 1000, l2 0) when a QP is infeasible"),
+        "{out}"
+    );
 }
 
 #[test]

@@ -28,7 +28,8 @@
 //! [`riccati`] or [`condensed`]), the step ([`step`]), the method's loop ([`ipm`]), what a certificate of
 //! infeasibility says ([`certificate`]) and the dense kernels ([`kernels`]); besides, the nonlinear method built on it — multiple shooting,
 //! real-time iterations and full SQP — generic over the problem ([`sqp`]), what forms the QP of
-//! a spec's least-squares costs and rows ([`least_squares`]), the QP dump ([`qp_json`]) and the
+//! a spec's least-squares costs and rows ([`least_squares`]), the recovery that relaxes hard
+//! rows on states when they cannot all hold ([`relax`]), the QP dump ([`qp_json`]) and the
 //! helpers the spec's expressions call ([`support`]).
 //!
 //! This code is written, linted, tested and benchmarked once, here, and `mpcgen generate` embeds
@@ -56,6 +57,7 @@ pub mod kernels;
 pub mod least_squares;
 pub mod newton;
 pub mod qp_json;
+pub mod relax;
 pub mod residuals;
 pub mod riccati;
 pub mod rows;

@@ -1084,5 +1084,9 @@ fn solver_options(
             _ => Condensing::Full,
         },
         levenberg_marquardt,
+        relax_state_rows: s
+            .relax_state_rows
+            .as_ref()
+            .and_then(|d| soft(c, scope, &d.value, span_of(d))),
     }
 }

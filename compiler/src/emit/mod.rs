@@ -181,6 +181,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/qp_json.rs"),
     ),
     (
+        "src/solvers/relax.rs",
+        include_str!("../../../solvers/src/relax.rs"),
+    ),
+    (
         "src/solvers/residuals.rs",
         include_str!("../../../solvers/src/residuals.rs"),
     ),

@@ -388,6 +388,14 @@ fn solver_options(p: &ir::Problem, out: &mut Parts) {
         "f64",
         f64_literal(s.levenberg_marquardt),
     );
+    out.push(
+        "When a QP is primal infeasible: the slack weights (L1, L2) its hard rows on states get for a second solve (`relax_state_rows`); `None`: the solve fails.",
+        "RELAX_STATE_ROWS",
+        "Option<(f64, f64)>",
+        s.relax_state_rows.map_or("None".to_string(), |w| {
+            format!("Some(({}, {}))", f64_literal(w.l1), f64_literal(w.l2))
+        }),
+    );
 }
 
 /// The integrator's substeps (RK4 only).

@@ -325,4 +325,8 @@ pub struct SolverDecl {
     /// Levenberg–Marquardt regularisation added to the Gauss–Newton Hessian.
     #[serde(default)]
     pub levenberg_marquardt: Option<SValue>,
+    /// When the hard rows on states cannot all hold: solve again with them soft, at these
+    /// slack weights.
+    #[serde(default)]
+    pub relax_state_rows: Option<Spanned<SoftDecl>>,
 }

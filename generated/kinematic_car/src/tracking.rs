@@ -23,6 +23,8 @@ pub const WARM_START: bool = true;
 pub const CONDENSED: bool = true;
 /// Levenberg–Marquardt term added to the Gauss–Newton Hessian.
 pub const LEVENBERG_MARQUARDT: f64 = 1e-6;
+/// When a QP is primal infeasible: the slack weights (L1, L2) its hard rows on states get for a second solve (`relax_state_rows`); `None`: the solve fails.
+pub const RELAX_STATE_ROWS: Option<(f64, f64)> = None;
 /// RK4 substeps per sample interval.
 pub const SUBSTEPS: usize = 1;
 /// State names in order.

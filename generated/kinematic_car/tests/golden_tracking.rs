@@ -172,6 +172,8 @@ fn qp_subproblems_agree_with_clarabel() {
             }
             (ReferenceStatus::PrimalInfeasible, Err(f)) if f.status == Status::PrimalInfeasible => {
             }
+            // Infeasible with the hard rows on states: the spec has them relaxed instead.
+            (ReferenceStatus::PrimalInfeasible, Ok(s)) if s.relaxed => {}
             (r, o) => panic!(
                 "case {case}: Clarabel {r:?}, generated {:?}",
                 o.map(|s| s.status)

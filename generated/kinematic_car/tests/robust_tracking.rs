@@ -125,7 +125,9 @@ fn instance(rng: &mut Rng, kind: Draw) -> Input {
 }
 
 /// Checks one solve's outcome; returns its status.
-fn check(solver: &mut Solver, input: &Input) -> Status {
+/// Solves `input` and checks the command; the status, and whether the solver relaxed the hard
+/// rows on states (it found them infeasible).
+fn check(solver: &mut Solver, input: &Input) -> (Status, bool) {
     let finite = input
         .x0
         .iter()
@@ -153,13 +155,13 @@ fn check(solver: &mut Solver, input: &Input) -> Status {
                     }
                 }
             }
-            s.status
+            (s.status, s.relaxed)
         }
         Err(f) => {
             if !finite {
                 assert_eq!(f.status, Status::InvalidInput);
             }
-            f.status
+            (f.status, false)
         }
     }
 }
@@ -186,6 +188,7 @@ struct Figures {
     solves: usize,
     ok: usize,
     capped: usize,
+    relaxed: usize,
     infeasible: usize,
     invalid: usize,
     other_failures: usize,
@@ -224,8 +227,9 @@ fn campaign(seed: u64, solves: usize, compare_every: usize) -> Figures {
         if cold {
             solver.reset();
         }
-        let status = check(&mut solver, &input);
+        let (status, relaxed) = check(&mut solver, &input);
         f.solves += 1;
+        f.relaxed += usize::from(relaxed);
         match status {
             Status::Solved => f.ok += 1,
             Status::MaxIterations => {
@@ -257,7 +261,8 @@ fn campaign(seed: u64, solves: usize, compare_every: usize) -> Figures {
                 problem::LEVENBERG_MARQUARDT,
             );
             f.compared += 1;
-            let ours = status == Status::PrimalInfeasible;
+            // A relaxed solve is the solver's word that the hard rows cannot all hold.
+            let ours = status == Status::PrimalInfeasible || relaxed;
             let theirs = r.status == ReferenceStatus::PrimalInfeasible;
             f.infeasible_both += usize::from(ours && theirs);
             if ours != theirs && !in_range {
@@ -278,13 +283,14 @@ fn campaign(seed: u64, solves: usize, compare_every: usize) -> Figures {
 fn report(f: &Figures) {
     let rate = f.in_range_cold_capped as f64 / f.in_range_cold.max(1) as f64;
     eprintln!(
-        "tracking: {} solves, {} Ok ({} at the cap), {} primal infeasible, {} invalid inputs, \
+        "tracking: {} solves, {} Ok ({} at the cap, {} relaxed), {} primal infeasible, {} invalid inputs, \
          {} other failures; in range: cold {} of {} at the cap ({:.3} %), warm-started after \
          any solve {} of {}; Clarabel sample: {} compared, {} \
          infeasible for both, {} disagree in range, {} outside (not asserted)",
         f.solves,
         f.ok,
         f.capped,
+        f.relaxed,
         f.infeasible,
         f.invalid,
         f.other_failures,

@@ -141,6 +141,10 @@ pub struct Solution {
     pub u: [[f64; NU]; N],
     /// The input to apply now, u_0.
     pub u0: [f64; NU],
+    /// The QP was infeasible with its hard rows on states, and was solved again with them
+    /// relaxed (`RELAX_STATE_ROWS`): the plan is the least-violation one, the input bounds
+    /// still hold.
+    pub relaxed: bool,
 }
 
 /// The solver: allocated once by `new`, then `solve` runs without heap allocation.
@@ -177,6 +181,7 @@ impl Solver {
                 x: [[0.0; NX]; N + 1],
                 u: [[0.0; NU]; N],
                 u0: [0.0; NU],
+                relaxed: false,
             },
             has_previous: false,
         }
@@ -240,6 +245,7 @@ impl Solver {
             self.ipm.warm_start_duals(None);
         }
         let status = self.ipm.solve(&self.qp, &self.settings);
+        let (status, relaxed) = self.relax_if_infeasible(status);
         let iterations = self.ipm.iterations;
         let status = Status::from(status);
         if !matches!(status, Status::Solved | Status::MaxIterations) {
@@ -258,8 +264,23 @@ impl Solver {
         s.x[1..].copy_from_slice(&self.ipm.x);
         s.u = self.ipm.u;
         s.u0 = s.u[0];
+        s.relaxed = relaxed;
         self.has_previous = true;
         Ok(&self.solution)
+    }
+
+    /// On a primal-infeasible QP, when the spec asks for it (`RELAX_STATE_ROWS`): relaxes the
+    /// hard rows on states and solves again from a cold start. The status, and whether it
+    /// relaxed.
+    fn relax_if_infeasible(&mut self, status: QpStatus) -> (QpStatus, bool) {
+        match RELAX_STATE_ROWS {
+            Some(w) if status == QpStatus::PrimalInfeasible && self.qp.relax_state_rows(w) > 0 => {
+                self.ipm.u = [[0.0; NU]; N];
+                self.ipm.warm_start_duals(None);
+                (self.ipm.solve(&self.qp, &self.settings), true)
+            }
+            _ => (status, false),
+        }
     }
 
     /// The soft-constraint violation s of each side ([lower, upper]) of row `r` at stage `k`

@@ -73,6 +73,9 @@ pub struct SqpOptions {
     pub warm_start: bool,
     /// Levenberg–Marquardt term added to the Gauss–Newton Hessian's diagonal.
     pub levenberg_marquardt: f64,
+    /// When a QP is primal infeasible: the slack weights (L1, L2) its hard rows on states get
+    /// for a second solve ([`StageQp::relax_state_rows`]); `None` to fail instead.
+    pub relax_state_rows: Option<(f64, f64)>,
 }
 
 /// A failed iteration: the QP's status (`None`: the input held a value that is not finite) and
@@ -116,6 +119,8 @@ pub struct Sqp<
     pub us: [[f64; NU]; N],
     /// Online parameters of stages 0 … N.
     pub online: [[f64; NP]; N1],
+    /// Whether the last QP had its hard rows on states relaxed (it was infeasible with them).
+    pub relaxed: bool,
     /// Whether `xs`, `us` hold a trajectory (else the next solve starts from x0 at rest).
     has_guess: bool,
     /// Whether the guess is the last solution, to be shifted by one stage before use.
@@ -150,6 +155,7 @@ impl<
             xs: [[0.0; NX]; N1],
             us: [[0.0; NU]; N],
             online: [online; N1],
+            relaxed: false,
             has_guess: false,
             shift_pending: false,
             prepared: false,
@@ -276,6 +282,21 @@ impl<
         self.feedback(x0)
     }
 
+    /// On a primal-infeasible QP, when the spec asks for it: relaxes the hard rows on states
+    /// and solves again from a cold start (see [`super::relax`]); `relaxed` says whether it did.
+    fn relax_if_infeasible(&mut self, status: QpStatus) -> QpStatus {
+        self.relaxed = false;
+        match self.options.relax_state_rows {
+            Some(w) if status == QpStatus::PrimalInfeasible && self.qp.relax_state_rows(w) > 0 => {
+                self.relaxed = true;
+                self.ipm.u = [[0.0; NU]; N];
+                self.ipm.warm_start_duals(None);
+                self.ipm.solve(&self.qp, &self.settings)
+            }
+            _ => status,
+        }
+    }
+
     /// Solves the QP at the prepared linearisation and takes the full step.
     fn qp_step(&mut self, x0: &[f64; NX]) -> Result<QpStatus, SqpFailure> {
         for i in 0..NX {
@@ -283,6 +304,7 @@ impl<
         }
         self.ipm.u = [[0.0; NU]; N];
         let status = self.ipm.solve(&self.qp, &self.settings);
+        let status = self.relax_if_infeasible(status);
         // The next real-time iteration's QP is this one shifted by a stage.
         self.ipm.warm_start_duals(if self.options.warm_start {
             Some(1)

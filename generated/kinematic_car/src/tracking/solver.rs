@@ -148,6 +148,10 @@ pub struct Solution {
     pub u: [[f64; NU]; N],
     /// The input to apply now, u_0.
     pub u0: [f64; NU],
+    /// The (last) QP was infeasible with its hard rows on states, and was solved again with
+    /// them relaxed (`RELAX_STATE_ROWS`): the plan is the least-violation one, the input bounds
+    /// still hold.
+    pub relaxed: bool,
 }
 
 /// The problem as the shooting method of `crate::solvers::sqp` sees it: this module's
@@ -232,6 +236,7 @@ impl Solver {
             tolerance: TOLERANCE,
             warm_start: WARM_START,
             levenberg_marquardt: LEVENBERG_MARQUARDT,
+            relax_state_rows: RELAX_STATE_ROWS,
         };
         Self {
             sqp: Method::new(settings, options, ONLINE_DEFAULTS),
@@ -244,6 +249,7 @@ impl Solver {
                 x: [[0.0; NX]; N + 1],
                 u: [[0.0; NU]; N],
                 u0: [0.0; NU],
+                relaxed: false,
             },
         }
     }
@@ -321,6 +327,7 @@ impl Solver {
         s.x = sqp.xs;
         s.u = sqp.us;
         s.u0 = sqp.us[0];
+        s.relaxed = sqp.relaxed;
     }
 
     /// The soft-constraint violation s of each side ([lower, upper]) of row `r` at stage `k`
