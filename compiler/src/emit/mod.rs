@@ -85,6 +85,9 @@ const LINEAR_DYNAMICS_MAP: &str = include_str!("../../templates/reference/linear
 const NONLINEAR_DYNAMICS_MAP: &str =
     include_str!("../../templates/reference/nonlinear_dynamics.rs.txt");
 
+const NONLINEAR_RK4_DYNAMICS_MAP: &str =
+    include_str!("../../templates/reference/nonlinear_rk4_dynamics.rs.txt");
+
 const LINEAR_ENTRY: &str = include_str!("../../templates/reference/linear_entry.rs.txt");
 
 const NONLINEAR_ENTRY: &str = include_str!("../../templates/reference/nonlinear_entry.rs.txt");
@@ -101,6 +104,8 @@ struct GoldenRs<'a> {
 struct GoldenNlRs<'a> {
     name: &'a str,
     krate: &'a str,
+    /// The model is integrated by RK4 (else it is discrete): test the integrator's order.
+    rk4: bool,
 }
 
 #[derive(Template)]
@@ -315,7 +320,8 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         let code = text(LineariseRs { name }.render())?;
         files.push(verbatim(&format!("src/{name}/linearise.rs"), code)?);
         // Linear problems: the CVXGEN-style solver and a reference with its own
-        // discretisation; nonlinear ones: the RTI solver and a reference through `step`.
+        // discretisation; nonlinear ones: the RTI solver and a reference with its own RK4 (or
+        // the model's discrete map).
         let (solver, reference, golden) = match &p.discretisation {
             Some(d) => (
                 text(
@@ -341,11 +347,26 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
                 text(NmpcRs { name, krate }.render())?,
                 ReferenceRs {
                     name,
-                    dynamics_doc: "The dynamics are linearised through the spec's integrator, differentiated here.",
-                    dynamics_map: NONLINEAR_DYNAMICS_MAP,
+                    dynamics_doc: if p.rk4 {
+                        "The dynamics are integrated by the reference's own RK4 (with the spec's substeps) and differentiated here."
+                    } else {
+                        "The dynamics are the model's discrete map, differentiated here."
+                    },
+                    dynamics_map: if p.rk4 {
+                        NONLINEAR_RK4_DYNAMICS_MAP
+                    } else {
+                        NONLINEAR_DYNAMICS_MAP
+                    },
                     entry: NONLINEAR_ENTRY,
                 },
-                text(GoldenNlRs { name, krate }.render())?,
+                text(
+                    GoldenNlRs {
+                        name,
+                        krate,
+                        rk4: p.rk4,
+                    }
+                    .render(),
+                )?,
             ),
         };
         files.push(verbatim(&format!("src/{name}/solver.rs"), solver)?);

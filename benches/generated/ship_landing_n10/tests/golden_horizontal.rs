@@ -134,6 +134,62 @@ fn integrator_sensitivities_match_central_differences() {
 }
 
 #[test]
+fn step_is_rk4_of_the_dynamics_at_fourth_order() {
+    // The solver's `step` and the reference's own RK4 are two implementations of the spec's
+    // discretisation: they agree to rounding. The reference converges to a fine integration at
+    // RK4's order: halving the substep divides the error by about 2⁴ = 16 (wherever the error
+    // is above rounding: dynamics that RK4 integrates exactly have none to measure).
+    let mut rng = Rng(0x4_0DE5);
+    let mut ratios = Vec::new();
+    for case in 0..10 {
+        let p = online(&mut rng)[0];
+        let x = state(&mut rng, &p, 1.0);
+        let u = inputs(&mut rng, &p, 1.0);
+        let ours = problem::step(&x, &u, &p);
+        let theirs = reference::integrate(&x, &u, &p, problem::SUBSTEPS);
+        for i in 0..NX {
+            assert!(
+                (ours[i] - theirs[i]).abs() <= 1e-12 * (1.0 + theirs[i].abs()),
+                "case {case}: step gives x⁺[{i}] = {}, the reference's RK4 {}",
+                ours[i],
+                theirs[i]
+            );
+        }
+        let fine = reference::integrate(&x, &u, &p, 512 * problem::SUBSTEPS);
+        let error = |substeps: usize| {
+            let coarse = reference::integrate(&x, &u, &p, substeps);
+            max_abs((0..NX).map(|i| (coarse[i] - fine[i]) / (1.0 + fine[i].abs())))
+        };
+        let e: Vec<f64> = [1, 2, 4, 8]
+            .iter()
+            .map(|m| error(m * problem::SUBSTEPS))
+            .collect();
+        // Far from the asymptote (fast modes, long substeps) the ratio can be above 16; it is
+        // never below (a wrong weight makes RK4 first or second order: ratios 2 or 4), and the
+        // finest one measured is close to 16.
+        let measured: Vec<f64> = e
+            .windows(2)
+            .filter(|w| w[1] > 1e-11)
+            .map(|w| w[0] / w[1])
+            .collect();
+        for ratio in &measured {
+            assert!(
+                *ratio >= 11.0,
+                "case {case}: errors {e:?} as the substeps double: ratio {ratio}, below RK4's 16"
+            );
+        }
+        if let Some(last) = measured.last() {
+            assert!(
+                (11.0..=22.0).contains(last),
+                "case {case}: errors {e:?} as the substeps double: finest ratio {last}, not RK4's 16"
+            );
+        }
+        ratios.extend(measured);
+    }
+    eprintln!("RK4 error ratios as the substeps double: {ratios:?}");
+}
+
+#[test]
 fn qp_subproblems_agree_with_clarabel() {
     let mut rng = Rng(0x0601_DE12);
     let mut solver = Solver::new();

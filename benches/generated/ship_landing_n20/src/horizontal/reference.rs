@@ -2,7 +2,7 @@
 //! A reference solution of problem `horizontal` by Clarabel (feature `reference`), built from the
 //! model alone: the sparse, uncondensed QP with states, inputs and slacks as variables, the
 //! (linearised) dynamics as equality constraints, and every cost and constraint row
-//! differentiated here with num-dual. The dynamics are linearised through the spec's integrator, differentiated here. It shares no code with the condensed
+//! differentiated here with num-dual. The dynamics are integrated by the reference's own RK4 (with the spec's substeps) and differentiated here. It shares no code with the condensed
 //! interior-point solver it checks (`solver`, `linearise`, `crate::solvers`), only the spec's
 //! functions.
 use clarabel::algebra::CscMatrix;
@@ -40,8 +40,45 @@ pub struct Reference {
     pub iterations: u32,
 }
 
+use num_dual::DualNum;
+
+/// The reference's own classical RK4 of the continuous dynamics over one sample interval DT,
+/// in `substeps` substeps with the input held constant. It is written apart from the solver's
+/// `step`, so the golden tests compare two implementations of the spec's discretisation, and
+/// its substeps are free, so a test can show the scheme converging at RK4's order.
+pub fn integrate<D: DualNum<Primitive = f64> + Copy>(
+    x: &[D; NX],
+    u: &[D; NU],
+    p: &[D; NP],
+    substeps: usize,
+) -> [D; NX] {
+    let h = DT / substeps as f64;
+    let mut s = *x;
+    for _ in 0..substeps {
+        let k1 = dynamics(&s, u, p);
+        let mut t = s;
+        for i in 0..NX {
+            t[i] = s[i] + k1[i] * (h / 2.0);
+        }
+        let k2 = dynamics(&t, u, p);
+        for i in 0..NX {
+            t[i] = s[i] + k2[i] * (h / 2.0);
+        }
+        let k3 = dynamics(&t, u, p);
+        for i in 0..NX {
+            t[i] = s[i] + k3[i] * h;
+        }
+        let k4 = dynamics(&t, u, p);
+        for i in 0..NX {
+            s[i] += (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
+        }
+    }
+    s
+}
+
 /// The linearised step at stage k around `(x, u)` reaching `next`: A, B and the gap c, with
-/// Δx⁺ = A Δx + B Δu + c, by num-dual through the spec's integrator `step`.
+/// Δx⁺ = A Δx + B Δu + c, by num-dual through the reference's own RK4 ([`integrate`]) with the
+/// spec's substeps.
 #[allow(clippy::type_complexity)]
 fn dynamics_map(
     x: &[f64; NX],
@@ -49,13 +86,15 @@ fn dynamics_map(
     next: &[f64; NX],
     p: &[f64; NP],
 ) -> ([[f64; NX]; NX], [[f64; NU]; NX], [f64; NX]) {
-    let (value, a, b) = jacobian(|x, u| step(x, u, &p.map(Dual64::from)), x, u);
+    let pd = p.map(Dual64::from);
+    let (value, a, b) = jacobian(|x, u| integrate(x, u, &pd, SUBSTEPS), x, u);
     let mut c = [0.0; NX];
     for i in 0..NX {
         c[i] = value[i] - next[i];
     }
     (a, b, c)
 }
+
 
 /// A linear form over the variables, with a constant.
 #[derive(Clone)]
