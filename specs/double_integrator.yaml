@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/spec.schema.json
 # A discrete-time double integrator: the smallest linear MPC, with a soft speed limit and a
 # terminal constraint. Shows that mpcgen is not shaped around the flagship.
 name: double_integrator

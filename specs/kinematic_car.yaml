@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/spec.schema.json
 # A kinematic bicycle model tracking an online reference: a nonlinear MPC with a lateral
 # acceleration limit as a nonlinear path constraint.
 name: kinematic_car

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../docs/spec.schema.json
 # Cooperative landing of a quadcopter on a moving boat:
 # L. Persson and B. Wahlberg, "Model Predictive Control for Autonomous Ship Landing in a
 # Search and Rescue Scenario" (KTH). Equation and table numbers refer to that paper; values the

@@ -28,6 +28,8 @@ enum Command {
         #[arg(long, value_name = "DIR", default_value = "generated")]
         out_dir: PathBuf,
     },
+    /// Print the JSON Schema of the spec format (the contents of docs/spec.schema.json).
+    Schema,
 }
 
 fn report(d: mpcgen::Diagnostics) -> ExitCode {
@@ -65,5 +67,9 @@ fn main() -> ExitCode {
             }
             Err(d) => report(d),
         },
+        Command::Schema => {
+            print!("{}", mpcgen::schema::spec_schema_text());
+            ExitCode::SUCCESS
+        }
     }
 }

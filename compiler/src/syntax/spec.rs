@@ -2,7 +2,13 @@
 //!
 //! These types only mirror the YAML; meaning is given to them by `check`, which resolves names,
 //! evaluates parameters and checks shapes. See `docs/spec-format.md` for the format.
+//!
+//! They also derive the JSON Schema of the format (`mpcgen schema`, `docs/spec.schema.json`):
+//! doc comments become the descriptions editors show. `Spanned<T>` is serde-saphyr's, so a
+//! spanned field names its schema with `#[schemars(with = "T")]`. After changing these types,
+//! run `cargo run -p mpcgen -- schema > docs/spec.schema.json`.
 
+use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_saphyr::Spanned;
 
@@ -12,10 +18,11 @@ use super::value::{OrderedMap, Value};
 pub type SValue = Spanned<Value>;
 
 /// The whole spec file.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SpecDecl {
     /// Name of the spec; the generated crate is named after it.
+    #[schemars(with = "String")]
     pub name: Spanned<String>,
     /// Free text shown in the generated crate's documentation.
     #[serde(default)]
@@ -30,10 +37,11 @@ pub struct SpecDecl {
 }
 
 /// A named constant: a scalar, a vector or a matrix, possibly defined by expressions of others.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ParameterDecl {
     /// The value: a number, an expression, a list (vector) or a list of lists (matrix).
+    #[schemars(with = "Value")]
     pub value: SValue,
     /// Physical unit, for documentation.
     #[serde(default)]
@@ -44,20 +52,23 @@ pub struct ParameterDecl {
 }
 
 /// A state, input or online parameter of a model or problem.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VariableDecl {
     /// Lower bound (an expression of parameters and online parameters).
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub lower: Option<SValue>,
     /// Upper bound.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub upper: Option<SValue>,
     /// Makes the bounds soft (states only).
     #[serde(default)]
     pub soft: Option<SoftDecl>,
     /// Value used when the caller gives none (online parameters only).
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub default: Option<SValue>,
     /// Physical unit, for documentation.
     #[serde(default)]
@@ -68,7 +79,7 @@ pub struct VariableDecl {
 }
 
 /// A dynamic model.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModelDecl {
     /// What the model is, for documentation.
@@ -83,21 +94,22 @@ pub struct ModelDecl {
     #[serde(default)]
     pub online: OrderedMap<Option<VariableDecl>>,
     /// One equation per state.
+    #[schemars(with = "DynamicsDecl")]
     pub dynamics: Spanned<DynamicsDecl>,
 }
 
 /// The dynamics of a model: continuous (`dot(x) = f`) or discrete (`next(x) = f`).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum DynamicsDecl {
     /// `dot(state) = expression` for every state.
-    Continuous(OrderedMap<SValue>),
+    Continuous(#[schemars(with = "OrderedMap<Value>")] OrderedMap<SValue>),
     /// `next(state) = expression` for every state.
-    Discrete(OrderedMap<SValue>),
+    Discrete(#[schemars(with = "OrderedMap<Value>")] OrderedMap<SValue>),
 }
 
 /// Whether a problem is a linear (QP) or a nonlinear (NLP) problem.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ProblemKindDecl {
     /// Affine dynamics and constraints, quadratic cost: a QP.
@@ -107,12 +119,13 @@ pub enum ProblemKindDecl {
 }
 
 /// How continuous-time dynamics are discretised.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum IntegratorDecl {
     /// Classical Runge–Kutta of order 4 with a number of substeps per sample.
     Rk4 {
         /// Substeps per sample interval (>= 1).
+        #[schemars(with = "i64")]
         substeps: Spanned<i64>,
     },
     /// Exact zero-order-hold discretisation (linear problems only).
@@ -120,7 +133,7 @@ pub enum IntegratorDecl {
 }
 
 /// Condensing choice for the solver.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CondensingDecl {
     /// States eliminated: a dense QP in the inputs.
@@ -130,22 +143,27 @@ pub enum CondensingDecl {
 }
 
 /// An optimal control problem.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemDecl {
     /// What the problem is, for documentation.
     #[serde(default)]
     pub description: Option<String>,
     /// Linear or nonlinear.
+    #[schemars(with = "ProblemKindDecl")]
     pub kind: Spanned<ProblemKindDecl>,
     /// The models the problem couples; their states and inputs are stacked in this order.
+    #[schemars(with = "Vec<String>")]
     pub models: Spanned<Vec<Spanned<String>>>,
     /// Sample time in seconds.
+    #[schemars(with = "Value")]
     pub dt: SValue,
     /// Horizon length N (number of intervals).
+    #[schemars(with = "i64")]
     pub horizon: Spanned<i64>,
     /// Discretisation of continuous models.
     #[serde(default)]
+    #[schemars(with = "Option<IntegratorDecl>")]
     pub integrator: Option<Spanned<IntegratorDecl>>,
     /// Online parameters of the problem itself (references, predicted deck heave, binaries, …).
     #[serde(default)]
@@ -162,7 +180,7 @@ pub struct ProblemDecl {
 }
 
 /// Stage and terminal least-squares cost terms.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CostDecl {
     /// Terms summed over stages 0..N-1.
@@ -174,23 +192,27 @@ pub struct CostDecl {
 }
 
 /// `(r - ref)ᵀ W (r - ref)` for a residual `r` (scalar or vector).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CostTermDecl {
     /// Name, for documentation and diagnostics.
     #[serde(default)]
+    #[schemars(with = "Option<String>")]
     pub name: Option<Spanned<String>>,
     /// The residual: an expression or a list of expressions.
+    #[schemars(with = "Value")]
     pub residual: SValue,
     /// The reference (same size as the residual); zero when absent.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub reference: Option<SValue>,
     /// The weight: scalar (times identity), vector (diagonal) or matrix.
+    #[schemars(with = "Value")]
     pub weight: SValue,
 }
 
 /// Constraints of a problem.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ConstraintsDecl {
     /// Extra bounds on states and inputs, by name.
@@ -207,18 +229,21 @@ pub struct ConstraintsDecl {
     pub regions: Vec<RegionDecl>,
     /// Altitude-dependent touchdown-velocity constraint (Section III.D).
     #[serde(default)]
+    #[schemars(with = "Option<TouchdownDecl>")]
     pub touchdown: Option<Spanned<TouchdownDecl>>,
 }
 
 /// Extra bounds on one state or input.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BoundDecl {
     /// Lower bound.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub lower: Option<SValue>,
     /// Upper bound.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub upper: Option<SValue>,
     /// Makes the bound soft (states only).
     #[serde(default)]
@@ -226,19 +251,23 @@ pub struct BoundDecl {
 }
 
 /// `lower <= expr <= upper`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PathConstraintDecl {
     /// Name, for documentation and diagnostics.
     #[serde(default)]
+    #[schemars(with = "Option<String>")]
     pub name: Option<Spanned<String>>,
     /// The constrained expression.
+    #[schemars(with = "Value")]
     pub expr: SValue,
     /// Lower bound.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub lower: Option<SValue>,
     /// Upper bound.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub upper: Option<SValue>,
     /// Makes the constraint soft.
     #[serde(default)]
@@ -246,38 +275,47 @@ pub struct PathConstraintDecl {
 }
 
 /// Slack penalties of a soft constraint: `l1·s + l2·s²` with `s >= 0`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SoftDecl {
     /// Weight of the slack's L1 penalty.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub l1: Option<SValue>,
     /// Weight of the slack's L2 penalty.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub l2: Option<SValue>,
 }
 
 /// A big-M region: `A·c >= k - M·b`, with `c` the region coordinates and `b` online binaries.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RegionDecl {
     /// Name, for documentation and diagnostics.
     #[serde(default)]
+    #[schemars(with = "Option<String>")]
     pub name: Option<Spanned<String>>,
     /// The coordinates `c` (for the paper: relative distance d and height above deck Δh).
+    #[schemars(with = "Value")]
     pub coordinates: SValue,
     /// The matrix A (rows = number of binaries, columns = number of coordinates).
     #[serde(rename = "A")]
+    #[schemars(with = "Value")]
     pub a: SValue,
     /// The vector k.
+    #[schemars(with = "Value")]
     pub k: SValue,
     /// The big-M constant.
     #[serde(rename = "M")]
+    #[schemars(with = "Value")]
     pub big_m: SValue,
     /// The online parameters that hold the binaries, one per row of A.
+    #[schemars(with = "Vec<String>")]
     pub binaries: Spanned<Vec<Spanned<String>>>,
     /// At most this many binaries may be 1 at one stage (Eq. 11: 1).
     #[serde(default)]
+    #[schemars(with = "Option<i64>")]
     pub max_active: Option<Spanned<i64>>,
     /// Makes the region rows soft.
     #[serde(default)]
@@ -285,18 +323,23 @@ pub struct RegionDecl {
 }
 
 /// `w_rel >= w_min` and `w_rel >= k1·Δh - w_min_land` (Section III.D).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TouchdownDecl {
     /// The height above the deck Δh.
+    #[schemars(with = "Value")]
     pub height: SValue,
     /// The vertical velocity relative to the deck w_rel.
+    #[schemars(with = "Value")]
     pub velocity: SValue,
     /// The lowest vertical velocity anywhere (w_min, negative).
+    #[schemars(with = "Value")]
     pub w_min: SValue,
     /// The slope k₁ of the altitude-dependent limit (1/s, negative).
+    #[schemars(with = "Value")]
     pub k1: SValue,
     /// The sink rate allowed at the deck (w_min,land, positive).
+    #[schemars(with = "Value")]
     pub w_min_land: SValue,
     /// Makes the touchdown rows soft.
     #[serde(default)]
@@ -304,17 +347,20 @@ pub struct TouchdownDecl {
 }
 
 /// Solver options.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Debug, Default, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolverDecl {
     /// Cap on SQP (nonlinear) or interior-point (linear) iterations.
     #[serde(default)]
+    #[schemars(with = "Option<i64>")]
     pub max_iterations: Option<Spanned<i64>>,
     /// Cap on the iterations of the QP subproblem solver (nonlinear problems).
     #[serde(default)]
+    #[schemars(with = "Option<i64>")]
     pub qp_max_iterations: Option<Spanned<i64>>,
     /// Convergence tolerance.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub tolerance: Option<SValue>,
     /// Warm start from the previous, shifted solution.
     #[serde(default)]
@@ -324,5 +370,6 @@ pub struct SolverDecl {
     pub condensing: Option<CondensingDecl>,
     /// Levenberg–Marquardt regularisation added to the Gauss–Newton Hessian.
     #[serde(default)]
+    #[schemars(with = "Option<Value>")]
     pub levenberg_marquardt: Option<SValue>,
 }

@@ -135,3 +135,38 @@ impl<'de> Deserialize<'de> for Value {
         d.deserialize_any(ValueVisitor)
     }
 }
+
+impl<T: schemars::JsonSchema> schemars::JsonSchema for OrderedMap<T> {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        format!("Map_of_{}", T::schema_name()).into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "type": ["object", "null"],
+            "additionalProperties": generator.subschema_for::<T>(),
+        })
+    }
+}
+
+impl schemars::JsonSchema for Value {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Value".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "A number, an expression of the spec's expression language (a string), \
+                            a list of them (a vector) or a list of equal-length lists (a matrix).",
+            "anyOf": [
+                { "type": "number" },
+                { "type": "string" },
+                { "type": "array", "items": generator.subschema_for::<Value>() },
+            ],
+        })
+    }
+}
