@@ -1,9 +1,9 @@
 //! The `mpcgen` command line: `check` a spec or `generate` its solver crate.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 /// Compile YAML MPC specs into specialised, allocation-free Rust solver crates.
 #[derive(Parser)]
@@ -19,6 +19,9 @@ enum Command {
     Check {
         /// The spec file (YAML).
         spec: PathBuf,
+        /// How to print diagnostics: for people, or one JSON object per line.
+        #[arg(long, value_enum, value_name = "FMT", default_value_t = MessageFormat::Human)]
+        message_format: MessageFormat,
     },
     /// Generate the solver crate of a spec into DIR/<spec name>/.
     Generate {
@@ -27,20 +30,36 @@ enum Command {
         /// Output folder; the crate is written to DIR/<spec name>/.
         #[arg(long, value_name = "DIR", default_value = "generated")]
         out_dir: PathBuf,
+        /// How to print diagnostics: for people, or one JSON object per line.
+        #[arg(long, value_enum, value_name = "FMT", default_value_t = MessageFormat::Human)]
+        message_format: MessageFormat,
     },
     /// Print the JSON Schema of the spec format (the contents of docs/spec.schema.json).
     Schema,
 }
 
+/// The form of diagnostics and summaries.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum MessageFormat {
+    /// Located, rendered errors on standard error.
+    Human,
+    /// One JSON object per line on standard output: each diagnostic, then a summary.
+    Json,
+}
+
+/// The human form of one error: the short line, then the rendered source snippet.
+fn render(e: &mpcgen::SpecError, handler: &miette::GraphicalReportHandler) -> String {
+    let mut out = String::new();
+    if handler.render_report(&mut out, e).is_err() {
+        out = e.short();
+    }
+    format!("{}\n{out}", e.short())
+}
+
 fn report(d: mpcgen::Diagnostics) -> ExitCode {
     let handler = miette::GraphicalReportHandler::new();
     for e in &d.errors {
-        let mut out = String::new();
-        if handler.render_report(&mut out, e).is_err() {
-            out = e.short();
-        }
-        eprintln!("{}", e.short());
-        eprintln!("{out}");
+        eprintln!("{}", render(e, &handler));
     }
     let n = d.errors.len();
     eprintln!(
@@ -50,23 +69,65 @@ fn report(d: mpcgen::Diagnostics) -> ExitCode {
     ExitCode::from(1)
 }
 
+fn report_json(command: &str, spec: &Path, d: mpcgen::Diagnostics) -> ExitCode {
+    let handler =
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor());
+    let spec = spec.display().to_string();
+    for line in mpcgen::message::diagnostics_lines(command, &spec, &d, |e| render(e, &handler)) {
+        println!("{line}");
+    }
+    ExitCode::from(1)
+}
+
+fn check(spec: &Path, format: MessageFormat) -> ExitCode {
+    match (mpcgen::compile_file(spec), format) {
+        (Ok(c), MessageFormat::Human) => {
+            print!("{}", mpcgen::summary::summary(&c.ir, &c.source.name));
+            ExitCode::SUCCESS
+        }
+        (Ok(_), MessageFormat::Json) => {
+            let s = spec.display().to_string();
+            let extra = serde_json::json!({});
+            println!("{}", mpcgen::message::summary_json("check", &s, 0, extra));
+            ExitCode::SUCCESS
+        }
+        (Err(d), MessageFormat::Human) => report(d),
+        (Err(d), MessageFormat::Json) => report_json("check", spec, d),
+    }
+}
+
+fn generate(spec: &Path, out_dir: &Path, format: MessageFormat) -> ExitCode {
+    match (mpcgen::generate_file(spec, out_dir), format) {
+        (Ok(dir), MessageFormat::Human) => {
+            println!("generated {}", dir.display());
+            ExitCode::SUCCESS
+        }
+        (Ok(dir), MessageFormat::Json) => {
+            let s = spec.display().to_string();
+            let extra = serde_json::json!({ "generated": dir.display().to_string() });
+            println!(
+                "{}",
+                mpcgen::message::summary_json("generate", &s, 0, extra)
+            );
+            ExitCode::SUCCESS
+        }
+        (Err(d), MessageFormat::Human) => report(d),
+        (Err(d), MessageFormat::Json) => report_json("generate", spec, d),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { spec } => match mpcgen::compile_file(&spec) {
-            Ok(c) => {
-                print!("{}", mpcgen::summary::summary(&c.ir, &c.source.name));
-                ExitCode::SUCCESS
-            }
-            Err(d) => report(d),
-        },
-        Command::Generate { spec, out_dir } => match mpcgen::generate_file(&spec, &out_dir) {
-            Ok(dir) => {
-                println!("generated {}", dir.display());
-                ExitCode::SUCCESS
-            }
-            Err(d) => report(d),
-        },
+        Command::Check {
+            spec,
+            message_format,
+        } => check(&spec, message_format),
+        Command::Generate {
+            spec,
+            out_dir,
+            message_format,
+        } => generate(&spec, &out_dir, message_format),
         Command::Schema => {
             print!("{}", mpcgen::schema::spec_schema_text());
             ExitCode::SUCCESS
