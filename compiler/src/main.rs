@@ -3,11 +3,23 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
+
+/// Examples and pointers printed after `mpcgen --help`.
+const AFTER_HELP: &str = "\
+Examples:
+  mpcgen check specs/ship_landing.yaml
+  mpcgen generate specs/ship_landing.yaml --out-dir generated
+  mpcgen check spec.yaml --message-format json
+  mpcgen schema > docs/spec.schema.json
+  mpcgen completions bash > ~/.local/share/bash-completion/completions/mpcgen
+
+Exit codes: 0 success, 1 the spec has errors, 2 usage error.
+The spec format: docs/spec-format.md; generated crates: docs/generated-crates.md.";
 
 /// Compile YAML MPC specs into specialised, allocation-free Rust solver crates.
 #[derive(Parser)]
-#[command(name = "mpcgen", version, about)]
+#[command(name = "mpcgen", version, about, after_help = AFTER_HELP)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -36,6 +48,11 @@ enum Command {
     },
     /// Print the JSON Schema of the spec format (the contents of docs/spec.schema.json).
     Schema,
+    /// Print a shell completion script for mpcgen.
+    Completions {
+        /// The shell to complete in.
+        shell: clap_complete::Shell,
+    },
 }
 
 /// The form of diagnostics and summaries.
@@ -130,6 +147,10 @@ fn main() -> ExitCode {
         } => generate(&spec, &out_dir, message_format),
         Command::Schema => {
             print!("{}", mpcgen::schema::spec_schema_text());
+            ExitCode::SUCCESS
+        }
+        Command::Completions { shell } => {
+            clap_complete::generate(shell, &mut Cli::command(), "mpcgen", &mut std::io::stdout());
             ExitCode::SUCCESS
         }
     }
