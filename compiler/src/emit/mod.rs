@@ -3,6 +3,7 @@
 //! Output is deterministic: the same spec bytes give the same crate bytes. `write_crate` writes only
 //! inside `out_dir/<spec name>/` and refuses to overwrite a folder mpcgen did not generate.
 
+pub mod capi;
 pub mod discretise;
 pub mod rust_expr;
 pub mod views;
@@ -365,6 +366,13 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             files.push(verbatim(&format!("benches/solve_{name}.rs"), code)?);
         }
     }
+    let [(rs_path, rs), (h_path, h)] =
+        capi::render(&view, &c.ir).map_err(|e| internal(e.to_string()))?;
+    files.push(verbatim(&rs_path, rs)?);
+    files.push(GeneratedFile {
+        path: h_path,
+        contents: format!("{rs_header}\n{}\n", h.trim()),
+    });
     Ok(files)
 }
 

@@ -17,5 +17,8 @@ pub const SPEC_SHA256: &str = "8ae3f8dc0bf68c0cf743425aa69086bd70300d6ab0f978d49
 pub mod params;
 #[rustfmt::skip]
 pub mod solvers;
+/// The C API (`include/<crate>.h`): `extern "C"` solvers for C and C++.
+#[rustfmt::skip]
+pub mod capi;
 #[rustfmt::skip]
 pub mod regulator;

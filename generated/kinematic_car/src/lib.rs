@@ -17,5 +17,8 @@ pub const SPEC_SHA256: &str = "45cabececd9cf878413e50489e49699872677ebc328559920
 pub mod params;
 #[rustfmt::skip]
 pub mod solvers;
+/// The C API (`include/<crate>.h`): `extern "C"` solvers for C and C++.
+#[rustfmt::skip]
+pub mod capi;
 #[rustfmt::skip]
 pub mod tracking;

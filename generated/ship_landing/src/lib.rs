@@ -19,6 +19,9 @@ pub const SPEC_SHA256: &str = "67a066e93ed7999150edec2e661c7b23ecb686244c546ead2
 pub mod params;
 #[rustfmt::skip]
 pub mod solvers;
+/// The C API (`include/<crate>.h`): `extern "C"` solvers for C and C++.
+#[rustfmt::skip]
+pub mod capi;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

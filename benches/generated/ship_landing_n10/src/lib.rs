@@ -19,6 +19,9 @@ pub const SPEC_SHA256: &str = "4f01133848620a5baa2f88c1a3b5e515c1f1f62ae8a07646a
 pub mod params;
 #[rustfmt::skip]
 pub mod solvers;
+/// The C API (`include/<crate>.h`): `extern "C"` solvers for C and C++.
+#[rustfmt::skip]
+pub mod capi;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

@@ -19,6 +19,9 @@ pub const SPEC_SHA256: &str = "a44c2cf227d77d4dfe69092ba41be78545506f5358d1ca5c8
 pub mod params;
 #[rustfmt::skip]
 pub mod solvers;
+/// The C API (`include/<crate>.h`): `extern "C"` solvers for C and C++.
+#[rustfmt::skip]
+pub mod capi;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]

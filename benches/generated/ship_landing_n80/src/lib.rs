@@ -19,6 +19,9 @@ pub const SPEC_SHA256: &str = "8bc12ccfcc17b5cbb88041fb3790a363c424dab55d4977537
 pub mod params;
 #[rustfmt::skip]
 pub mod solvers;
+/// The C API (`include/<crate>.h`): `extern "C"` solvers for C and C++.
+#[rustfmt::skip]
+pub mod capi;
 #[rustfmt::skip]
 pub mod horizontal;
 #[rustfmt::skip]
