@@ -5,7 +5,9 @@
 //! cargo run --release -p landing-sim --example envelope -- RUNS SPREAD DRAG_SPREAD [FIRST_SEED]
 //! ```
 //!
-//! prints one line per run that was not clean and a table of the outcomes.
+//! prints one line per run that was not clean and a table of the outcomes. The drone has its
+//! marker camera and UWB (the scenarios' default) unless `NO_RELATIVE=1`; `STANDARD=1` gives
+//! the boat the real 1 Hz NMEA GNSS; `LOCK=1` requires the relative lock before the descent.
 
 use std::path::PathBuf;
 
@@ -29,15 +31,16 @@ fn main() {
     let base =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../specs/scenarios/moving_boat.yaml");
     let mut base = Scenario::load(&base).unwrap_or_else(|e| panic!("{}", e.short()));
-    // STANDARD=1: the real boat's 1 Hz NMEA GNSS; RELATIVE=1: with the marker camera and UWB
+    // STANDARD=1: the real boat's 1 Hz NMEA GNSS; NO_RELATIVE=1: without the marker camera
+    // and UWB; LOCK=1: the relative lock required before the descent
     if std::env::var_os("STANDARD").is_some() {
         base.boat.gnss = landing_sim::scenario::Gnss::Standard;
     }
-    if std::env::var_os("RELATIVE").is_some() {
-        base.sensing = landing_sim::relative::SensingSpec {
-            camera: Some(Default::default()),
-            uwb: Some(Default::default()),
-        };
+    if std::env::var_os("NO_RELATIVE").is_some() {
+        base.sensing = landing_sim::relative::SensingSpec::off();
+    }
+    if std::env::var_os("LOCK").is_some() {
+        base.landing.require_relative_lock = Some(true);
     }
     // NO_BACK_OFF=1: fly without the vertical plan's back-off (to see what it does)
     if std::env::var_os("NO_BACK_OFF").is_some() {
@@ -46,6 +49,8 @@ fn main() {
         base.landing.uncertainty_factor = Some(0.0);
     }
     let mut counts = [0u32; 4];
+    // the paper's criterion: below 0.5 m horizontally once within 0.2 m of the deck
+    let mut criterion = 0u32;
     let mut errors = Vec::new();
     for seed in first..first + runs {
         let s = envelope.draw(&base, seed);
@@ -55,6 +60,10 @@ fn main() {
             landing_sim::output::write_log(&run, std::path::Path::new("/tmp/dump.csv")).unwrap();
         }
         counts[o as usize] += 1;
+        criterion += run
+            .summary
+            .max_horizontal_error_below_0_2m_m
+            .is_some_and(|e| e < 0.5) as u32;
         if let Some(e) = run.summary.touchdown_horizontal_error_m {
             errors.push(e);
         }
@@ -79,7 +88,7 @@ fn main() {
     };
     println!(
         "{runs} runs: clean {}, landed with violations {}, motors on at touchdown {}, not landed {}; \
-         touchdown error median {:?} m, p99 {:?} m",
+         touchdown error median {:?} m, p99 {:?} m; paper's criterion in {criterion}",
         counts[0],
         counts[1],
         counts[2],

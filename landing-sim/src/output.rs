@@ -10,7 +10,7 @@ pub const HEADER: &str = "t,phase,event,x,y,z,vx,vy,w,phi,theta,psi,x_b,y_b,vx_b
 deck_h,deck_w,rel_fwd,rel_left,d,dh,w_rel,est_d,est_dh,est_w_rel,est_ax,est_ay,true_ax,true_ay,\
 boat_est_d,cmd_phi,cmd_theta,cmd_psi_rate,cmd_w,cmd_thrust_b,cmd_yaw_rate_b,boat_from_plan,\
 b1_stages,h_status,h_iterations,h_us,v_status,v_iterations,v_us,reliable,safety_min_dh,\
-touchdown_min_w_rel,violation,back_off_h,back_off_w,h_fallback,v_fallback";
+touchdown_min_w_rel,violation,back_off_h,back_off_w,h_fallback,v_fallback,relative_lock";
 
 fn row(r: &LogRow, out: &mut String) {
     use std::fmt::Write as _;
@@ -70,7 +70,7 @@ fn row(r: &LogRow, out: &mut String) {
     }
     let _ = writeln!(
         out,
-        ",{},{},{},{},{},{},{},{}",
+        ",{},{},{},{},{},{},{},{},{}",
         r.reliable as u8,
         r.safety_min_height,
         r.touchdown_min_velocity,
@@ -78,7 +78,8 @@ fn row(r: &LogRow, out: &mut String) {
         r.back_off[0],
         r.back_off[1],
         r.fallback[0],
-        r.fallback[1]
+        r.fallback[1],
+        r.relative_lock
     );
 }
 

@@ -1,16 +1,15 @@
 //! The drone's relative sensors for the final approach (`sensing:` in a scenario): the
 //! downward camera on the deck marker and UWB ranging to anchors on the stern deck, both from
 //! `mpcgen_runtime::sim`, fused on the drone by
-//! [`CooperativeEstimator::push_marker`] and [`CooperativeEstimator::push_uwb`]. Both are off
-//! unless the scenario turns them on (`sensing: { camera: {}, uwb: {} }`): the shipped
-//! scenarios and campaigns were measured without them, and with them on a link loss no longer
-//! makes the boat's estimate stale (the camera keeps it fresh), which changes what the
-//! link-loss scenario shows.
+//! [`CooperativeEstimator::push_marker`] and [`CooperativeEstimator::push_uwb`]: their fixes
+//! update the boat's position on the drone and the deck height of the heave fit. Both are on
+//! unless the scenario turns them off (`enabled: false`), each with the defaults of
+//! [`MarkerCameraConfig`] / [`UwbConfig`] for what it does not say:
 //!
 //! ```yaml
 //! sensing:
 //!   camera: { latency_ms: 60, sigma_per_m: 0.02, dropout_probability: 0.05 }
-//!   uwb: {}
+//!   uwb: { enabled: false }
 //! ```
 
 use std::collections::VecDeque;
@@ -21,16 +20,16 @@ use mpcgen_runtime::sim::{
 };
 use serde::{Deserialize, Serialize};
 
-/// The relative sensors of a scenario.
+/// The relative sensors of a scenario: both on by default.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingSpec {
-    /// The marker camera; none when absent.
+    /// The marker camera (on, with its defaults, when absent).
     #[serde(default)]
-    pub camera: Option<CameraSpec>,
-    /// UWB ranging; none when absent.
+    pub camera: CameraSpec,
+    /// UWB ranging (on, with its defaults, when absent).
     #[serde(default)]
-    pub uwb: Option<UwbSpec>,
+    pub uwb: UwbSpec,
 }
 
 /// The marker camera: every field defaults to [`MarkerCameraConfig::default`].
@@ -140,13 +139,32 @@ impl UwbSpec {
 }
 
 impl SensingSpec {
+    /// Both sensors off: the drone has only the boat's relayed GNSS for the relative state.
+    pub fn off() -> Self {
+        Self {
+            camera: CameraSpec {
+                enabled: false,
+                ..CameraSpec::default()
+            },
+            uwb: UwbSpec {
+                enabled: false,
+                ..UwbSpec::default()
+            },
+        }
+    }
+
+    /// Whether either sensor is on.
+    pub fn any_on(&self) -> bool {
+        self.camera.enabled || self.uwb.enabled
+    }
+
     /// The first invalid field, as a key path below `sensing` and a message.
     pub fn check(&self) -> Result<(), ([&'static str; 2], String)> {
-        if let Some(c) = self.camera.as_ref().and_then(CameraSpec::config) {
+        if let Some(c) = self.camera.config() {
             c.validate()
                 .map_err(|e| (["camera", field_of(&e)], e.to_string()))?;
         }
-        if let Some(u) = self.uwb.as_ref().and_then(UwbSpec::config) {
+        if let Some(u) = self.uwb.config() {
             u.validate()
                 .map_err(|e| (["uwb", field_of(&e)], e.to_string()))?;
         }
@@ -184,7 +202,7 @@ impl RelativeSensors {
         spec: &SensingSpec,
         seed: u64,
     ) -> Result<Self, mpcgen_runtime::estimation::ConfigError> {
-        let camera = spec.camera.as_ref().and_then(CameraSpec::config);
+        let camera = spec.camera.config();
         let latency = camera.map_or(0.0, |c| c.latency_s);
         let frames = camera.map_or(0, |c| (c.rate_hz * c.latency_s).ceil() as usize + 2);
         Ok(Self {
@@ -193,8 +211,7 @@ impl RelativeSensors {
                 .transpose()?,
             uwb: spec
                 .uwb
-                .as_ref()
-                .and_then(UwbSpec::config)
+                .config()
                 .map(|u| UwbTag::new(u, derive_seed(seed, streams::UWB)))
                 .transpose()?,
             in_processing: VecDeque::with_capacity(frames),

@@ -385,6 +385,16 @@ pub struct LandingSpec {
     pub go_around_height: Option<f64>,
     /// Hold time at the go-around height before a retry (s).
     pub retry_delay_s: Option<f64>,
+    /// Whether the relative sensor must be locked before the final descent starts.
+    pub require_relative_lock: Option<bool>,
+    /// How long the lock must be held before the descent, when required (s).
+    pub relative_lock_hold_s: Option<f64>,
+    /// Newest relative fix at most this old counts as locked (s).
+    pub relative_lock_timeout_s: Option<f64>,
+    /// Extra height back-off while the lock is lost (m).
+    pub lost_lock_margin_m: Option<f64>,
+    /// Extra touchdown back-off while the lock is lost (m/s).
+    pub lost_lock_margin_mps: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -409,6 +419,11 @@ impl Default for LandingSpec {
             abort_height_margin: None,
             go_around_height: None,
             retry_delay_s: None,
+            require_relative_lock: None,
+            relative_lock_hold_s: None,
+            relative_lock_timeout_s: None,
+            lost_lock_margin_m: None,
+            lost_lock_margin_mps: None,
         }
     }
 }
@@ -468,6 +483,13 @@ impl Scenario {
         set(&mut c.touchdown_margin_mps, l.touchdown_margin_mps);
         set(&mut c.region_margin_m, l.region_margin_m);
         set(&mut c.uncertainty_factor, l.uncertainty_factor);
+        set(&mut c.relative_lock_hold_s, l.relative_lock_hold_s);
+        set(&mut c.relative_lock_timeout_s, l.relative_lock_timeout_s);
+        set(&mut c.lost_lock_margin_m, l.lost_lock_margin_m);
+        set(&mut c.lost_lock_margin_mps, l.lost_lock_margin_mps);
+        if let Some(v) = l.require_relative_lock {
+            c.require_relative_lock = v;
+        }
         c
     }
 
@@ -709,6 +731,12 @@ impl Scenario {
             };
             let key = field.rsplit('.').next().unwrap_or(field);
             return bad(&["landing", key], e.to_string());
+        }
+        if self.landing_config().require_relative_lock && !self.sensing.any_on() {
+            return bad(
+                &["landing", "require_relative_lock"],
+                "needs a relative sensor, but sensing turns both the camera and UWB off".into(),
+            );
         }
         Ok(())
     }

@@ -133,6 +133,8 @@ pub struct LogRow {
     /// Steps since the horizontal and the vertical plan flown were made (0: this step's solve;
     /// more: the controller's fallback on a kept plan).
     pub fallback: [usize; 2],
+    /// The relative sensor's lock: 0 never had, 1 locked, 2 lost.
+    pub relative_lock: u8,
     /// Horizontal solve status code (0 skipped, 1 converged, 2 iteration cap, 3 failed).
     pub h_status: u8,
     /// Horizontal solve iterations.
@@ -766,6 +768,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             inside_stages: out.inside_stages,
             back_off: out.back_off,
             fallback: [out.horizontal_fallback, out.vertical_fallback],
+            relative_lock: out.relative_lock.code(),
             h_status: out.horizontal.code(),
             h_iterations: out.horizontal.iterations(),
             h_us: out.horizontal_us,

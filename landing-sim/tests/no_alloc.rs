@@ -98,6 +98,7 @@ fn controller_step_does_not_allocate() {
             other_reliable: true,
             deck: Some(&deck),
             mission,
+            relative_fix_age: f64::INFINITY,
         };
         let out = controller.step(&obs);
         finite &= format_free_is_finite(&out);

@@ -212,13 +212,13 @@ fn runs_are_deterministic_for_a_seed() {
 
 /// Issue 16's scenario: the real boat's 1 Hz, σ 0.5 m NMEA GNSS. With the drone's marker
 /// camera and UWB the horizontal touchdown error is a few centimetres; without them (the same
-/// file with `sensing` removed) it is the NMEA fix's decimetres.
+/// file with both sensors turned off) it is the NMEA fix's decimetres.
 #[test]
 fn standard_gnss_with_relative_sensing_touches_down_within_centimetres() {
     let with = load("standard_gnss");
-    assert!(with.sensing.camera.is_some() && with.sensing.uwb.is_some());
+    assert!(with.sensing.camera.enabled && with.sensing.uwb.enabled);
     let without = Scenario {
-        sensing: Default::default(),
+        sensing: landing_sim::relative::SensingSpec::off(),
         ..with.clone()
     };
     let (a, b) = (run(&with), run(&without));

@@ -150,6 +150,7 @@ fn obs<'a>(t: f64, x: f64, z: f64, deck: &'a [DeckPoint]) -> Observation<'a> {
         other_reliable: true,
         deck: Some(deck),
         mission: BoatMission::default(),
+        relative_fix_age: f64::INFINITY,
     }
 }
 

@@ -183,6 +183,14 @@ pub enum HeaveError {
     NoPeak,
     /// The least-squares fit was singular.
     SingularFit,
+    /// A deck height fix lies outside the innovation gate of the current estimate (an
+    /// outlier, e.g. a false marker detection).
+    Gated {
+        /// Height minus the predicted deck height (m).
+        innovation: f64,
+        /// Standard deviation of the innovation (m).
+        sigma: f64,
+    },
 }
 
 impl fmt::Display for HeaveError {
@@ -199,6 +207,10 @@ impl fmt::Display for HeaveError {
             }
             Self::NoPeak => write!(f, "no spectral peak in the configured frequency band"),
             Self::SingularFit => write!(f, "heave least-squares fit is singular"),
+            Self::Gated { innovation, sigma } => write!(
+                f,
+                "deck height fix {innovation:+.3} m off the predicted deck (σ {sigma:.3} m): gated"
+            ),
         }
     }
 }

@@ -18,10 +18,21 @@
 //!    within ±0.6 natural bins (`1/T_obs`) of the FFT value; the FFT alone is biased when the
 //!    buffer holds only a few periods, because the window's negative-frequency image overlaps;
 //! 3. at that frequency, fits offset, amplitude and phase to heights and accelerations jointly
-//!    by weighted linear least squares (weights `1/σ²` from the configuration);
+//!    by weighted linear least squares (weights `1/σ²`: the configuration's for the boat's
+//!    samples, each fix's own for the [`DeckHeightFix`]es of other sensors);
 //! 4. takes the amplitude either from that fit or from the signal power, the paper's
 //!    `A = sqrt(2/M Σ p_z²)` on the mean-removed heights, with the noise variance removed;
 //! 5. for `K > 1`, subtracts the fitted component and repeats on the residual (deflation).
+//!
+//! Deck height fixes from the drone's relative sensors ([`HeaveEstimator::push_fix`]: the
+//! marker camera's relative height on the drone's altitude, UWB ranges) carry their own σ, so
+//! near the deck the centimetre-level fixes dominate the boat's 1 Hz, σ 1 m GNSS heights in the
+//! fit's offset. They are kept in a second time-ordered buffer (they do not lie on the
+//! accelerometer's grid, which the FFT needs), used in the fit only over the span of the main
+//! buffer, and gated against the current estimate's prediction (`fix_gate_sigma` standard
+//! deviations of the innovation, the fix's and the prediction's combined; after
+//! `fix_forced_after` gated in a row the next one is taken, so a wrong estimate cannot lock
+//! the fixes out).
 //!
 //! Time is referenced to the newest sample (`t_ref`), so the phase at "now" is what the fit
 //! determines best and the prediction over the MPC horizon extrapolates forward from it.
@@ -78,6 +89,12 @@ pub struct HeaveConfig {
     /// How often the owner re-runs [`HeaveEstimator::update`] (s): the fit costs about a
     /// millisecond, so it is refreshed at this interval rather than at every sample.
     pub refit_interval_s: f64,
+    /// Deck height fixes of other sensors kept (the newest; 0: none are taken).
+    pub fix_capacity: usize,
+    /// Gate of the fixes, in standard deviations of the innovation.
+    pub fix_gate_sigma: f64,
+    /// After this many fixes gated in a row, the next one is taken whatever its innovation.
+    pub fix_forced_after: usize,
 }
 
 impl Default for HeaveConfig {
@@ -96,6 +113,9 @@ impl Default for HeaveConfig {
             refine_iterations: 20,
             max_gap_s: 1.0,
             refit_interval_s: 1.0,
+            fix_capacity: 400,
+            fix_gate_sigma: 3.0,
+            fix_forced_after: 10,
         }
     }
 }
@@ -110,6 +130,7 @@ impl HeaveConfig {
         check_positive("sigma_accel", self.sigma_accel)?;
         check_positive("max_gap_s", self.max_gap_s)?;
         check_positive("refit_interval_s", self.refit_interval_s)?;
+        check_positive("fix_gate_sigma", self.fix_gate_sigma)?;
         if self.capacity < 16 {
             return Err(ConfigError::Inconsistent {
                 field: "capacity",
@@ -179,6 +200,18 @@ impl HeaveSample {
     }
 }
 
+/// A deck height from a sensor other than the boat's own (the drone's marker camera or UWB),
+/// with its own standard deviation: its weight in the fit is `1/σ²`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeckHeightFix {
+    /// Timestamp (s).
+    pub t: f64,
+    /// Deck height (m, up).
+    pub height: f64,
+    /// Standard deviation (m), positive.
+    pub sigma: f64,
+}
+
 /// One fitted sinusoid: `A sin(2π f (t − t_ref) + ξ)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct HeaveComponent {
@@ -218,6 +251,8 @@ pub struct HeaveEstimate {
     pub fft_frequency_hz: f64,
     /// Samples the estimate is based on.
     pub samples_used: usize,
+    /// Deck height fixes of other sensors the estimate is based on.
+    pub fixes_used: usize,
     /// Variance of the mean deck height c (m²).
     pub mean_height_variance: f64,
 }
@@ -321,6 +356,12 @@ pub struct HeaveEstimator {
     work_tau: Vec<f64>,
     work_z: Vec<f64>,
     work_a: Vec<f64>,
+    /// Deck height fixes in time order (at most `fix_capacity`), and their working copies
+    /// (time from `t_ref`, height, weight `1/σ²`) over the main buffer's span.
+    fixes: Vec<DeckHeightFix>,
+    work_fix: Vec<[f64; 3]>,
+    fixes_gated: u64,
+    gated_in_a_row: usize,
     estimate: Option<HeaveEstimate>,
     rejected: u64,
     restarts: u64,
@@ -357,6 +398,10 @@ impl HeaveEstimator {
             work_tau: vec![0.0; m],
             work_z: vec![0.0; m],
             work_a: vec![0.0; m],
+            fixes: Vec::with_capacity(config.fix_capacity),
+            work_fix: Vec::with_capacity(config.fix_capacity),
+            fixes_gated: 0,
+            gated_in_a_row: 0,
             estimate: None,
             rejected: 0,
             restarts: 0,
@@ -381,6 +426,16 @@ impl HeaveEstimator {
     /// Samples rejected by [`push`](Self::push) (non-finite or not increasing in time).
     pub fn rejected(&self) -> u64 {
         self.rejected
+    }
+
+    /// Deck height fixes gated out as outliers.
+    pub fn fixes_gated(&self) -> u64 {
+        self.fixes_gated
+    }
+
+    /// Deck height fixes buffered.
+    pub fn fixes_len(&self) -> usize {
+        self.fixes.len()
     }
 
     /// Times the buffer was restarted after a gap longer than `max_gap_s`.
@@ -462,6 +517,65 @@ impl HeaveEstimator {
         Ok(())
     }
 
+    /// Adds a deck height fix of another sensor in time order (late fixes where their
+    /// timestamps belong, as [`push`](Self::push)), dropping the oldest when `fix_capacity`
+    /// are buffered. With an estimate, a fix whose innovation against the predicted deck
+    /// exceeds `fix_gate_sigma` standard deviations (the fix's σ and the prediction's,
+    /// [`HeaveEstimate::deck_sigma_at`], combined) is gated ([`HeaveError::Gated`], counted),
+    /// unless `fix_forced_after` were gated in a row. Rejects non-finite values, σ ≤ 0 and
+    /// duplicates of a buffered timestamp. Does not allocate.
+    pub fn push_fix(&mut self, f: DeckHeightFix) -> Result<(), HeaveError> {
+        if !(f.t.is_finite() && f.height.is_finite() && f.sigma.is_finite() && f.sigma > 0.0) {
+            self.rejected += 1;
+            return Err(HeaveError::NonFinite);
+        }
+        let at = self.fixes.partition_point(|g| g.t < f.t);
+        let duplicate = self.fixes.get(at).is_some_and(|g| g.t == f.t);
+        let full = self.fixes.len() == self.config.fix_capacity;
+        if duplicate || (full && at == 0) {
+            self.rejected += 1;
+            return Err(HeaveError::NotNew {
+                timestamp: f.t,
+                oldest: self.fixes.first().map_or(f64::NAN, |g| g.t),
+            });
+        }
+        self.gate_fix(&f)?;
+        if full {
+            self.fixes.remove(0);
+            self.fixes.insert(at - 1, f);
+        } else {
+            self.fixes.insert(at, f);
+        }
+        Ok(())
+    }
+
+    /// The innovation gate of a fix against the current estimate (none without one).
+    fn gate_fix(&mut self, f: &DeckHeightFix) -> Result<(), HeaveError> {
+        let Some(e) = self.estimate.as_ref() else {
+            return Ok(());
+        };
+        let innovation = f.height - e.deck_at(f.t).height;
+        let sigma = f.sigma.hypot(e.deck_sigma_at(f.t)[0]);
+        let inside = innovation.abs() <= self.config.fix_gate_sigma * sigma;
+        if inside || self.gated_in_a_row >= self.config.fix_forced_after {
+            self.gated_in_a_row = 0;
+            return Ok(());
+        }
+        self.gated_in_a_row += 1;
+        self.fixes_gated += 1;
+        Err(HeaveError::Gated { innovation, sigma })
+    }
+
+    /// The fixes within the main buffer's span `[t_first, ∞)` as working rows (time from
+    /// `t_ref`, height, weight).
+    fn load_fixes(&mut self, t_first: f64, t_ref: f64) {
+        self.work_fix.clear();
+        for f in self.fixes.iter().filter(|f| f.t >= t_first) {
+            self.work_fix
+                .push([f.t - t_ref, f.height, 1.0 / (f.sigma * f.sigma)]);
+        }
+    }
+
     /// Weighted least-squares fit of offset, cos/sin coefficients and acceleration bias at
     /// angular frequency `w` to the first `n` working samples.
     fn fit_at(&self, w: f64, n: usize) -> Result<Fit, HeaveError> {
@@ -488,6 +602,14 @@ impl HeaveEstimator {
                 b += rz * (wz * z);
                 yy += wz * z * z;
             }
+        }
+        for &[tau, z, wf] in &self.work_fix {
+            let (s, c) = (w * tau).sin_cos();
+            let rz = Vector4::new(1.0, c, s, 0.0);
+            a += rz * rz.transpose() * wf;
+            b += rz * (wf * z);
+            yy += wf * z * z;
+            residuals += 1;
         }
         let chol = a.cholesky().ok_or(HeaveError::SingularFit)?;
         let theta = chol.solve(&b);
@@ -592,6 +714,7 @@ impl HeaveEstimator {
             self.work_z[i] = self.heights[j];
             self.work_a[i] = self.accels[j];
         }
+        self.load_fixes(self.times[start], t_ref);
         let span = -self.work_tau[0];
         let h = span / (n - 1) as f64;
         if h.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
@@ -607,6 +730,7 @@ impl HeaveEstimator {
             n_components: 0,
             fft_frequency_hz: 0.0,
             samples_used: n,
+            fixes_used: self.work_fix.len(),
             mean_height_variance: 0.0,
         };
         let f_lo = self.config.min_frequency_hz;
@@ -676,6 +800,10 @@ impl HeaveEstimator {
                 let zc = ca * co + sb * s;
                 self.work_z[i] -= offset + zc;
                 self.work_a[i] -= bias - w * w * zc;
+            }
+            for r in self.work_fix.iter_mut() {
+                let (s, co) = (w * r[0]).sin_cos();
+                r[1] -= offset + ca * co + sb * s;
             }
         }
         self.estimate = Some(est);

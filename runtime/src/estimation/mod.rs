@@ -28,7 +28,7 @@ pub use ekf::{
 };
 pub use error::{ConfigError, HeaveError, MeasurementError, NumericalError, StepError};
 pub use heave::{
-    AmplitudeMethod, DeckPoint, HeaveComponent, HeaveConfig, HeaveEstimate, HeaveEstimator,
+    AmplitudeMethod, DeckHeightFix, DeckPoint, HeaveComponent, HeaveConfig, HeaveEstimate, HeaveEstimator,
     HeaveSample, MAX_HEAVE_COMPONENTS,
 };
 pub use sensors::{

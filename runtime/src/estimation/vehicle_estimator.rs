@@ -12,7 +12,9 @@ use nalgebra::{Matrix2, SMatrix, SVector, Vector2, Vector3};
 use super::boat_model::{BOAT_NU, BOAT_NX, BoatModel, boat_idx};
 use super::drone_model::{DRONE_NU, DRONE_NX, DroneModel, drone_idx};
 use super::error::{ConfigError, HeaveError, MeasurementError, StepError};
-use super::heave::{DeckPoint, HeaveConfig, HeaveEstimate, HeaveEstimator, HeaveSample};
+use super::heave::{
+    DeckHeightFix, DeckPoint, HeaveConfig, HeaveEstimate, HeaveEstimator, HeaveSample,
+};
 use super::sensors::{
     BoatMeasurement, BoatPositionFix, BoatRange, DroneMeasurement, MarkerObservation, UwbRange,
     all_finite,
@@ -130,6 +132,9 @@ pub struct CooperativeEstimator {
     drone: DroneFilter,
     boat: BoatFilter,
     heave: HeaveEstimator,
+    /// Time of the newest relative deck height fix taken into the heave fit (s; −∞ before
+    /// one).
+    last_relative_fix: f64,
 }
 
 impl CooperativeEstimator {
@@ -162,6 +167,7 @@ impl CooperativeEstimator {
             )?,
             boat: VehicleFilter::new(config.boat_model, config.boat_filter, t0, boat_x0, boat_p0)?,
             heave: HeaveEstimator::new(config.heave)?,
+            last_relative_fix: f64::NEG_INFINITY,
         })
     }
 
@@ -203,6 +209,11 @@ impl CooperativeEstimator {
     /// re-propagates when it is older than data already applied (late-data replay), so the
     /// relative fixes and the link-delayed boat GNSS are fused consistently in time order.
     ///
+    /// The marker's height below the drone, on the drone's estimated altitude at the frame's
+    /// time, is also a fix of the deck height for the heave fit ([`Self::push_deck_fix`]),
+    /// with the marker's σ and the drone altitude's combined: near the deck it is centimetres,
+    /// where the boat's GNSS heights are decimetres to a metre.
+    ///
     /// Refused (`MeasurementError::NonFinite`) for non-finite data, and
     /// ([`MeasurementError::WrongRole`]) on the boat, which has no marker camera.
     pub fn push_marker(&mut self, m: &MarkerObservation) -> Result<(), MeasurementError> {
@@ -228,6 +239,13 @@ impl CooperativeEstimator {
         );
         let drone_var = 0.5 * (p[(drone_idx::X, drone_idx::X)] + p[(drone_idx::Y, drone_idx::Y)]);
         let sigma = (m.sigma * m.sigma + drone_var.max(0.0)).sqrt();
+        let altitude = x[drone_idx::Z] - x[drone_idx::W] * back;
+        let altitude_var = p[(drone_idx::Z, drone_idx::Z)].max(0.0);
+        let _ = self.push_deck_fix(DeckHeightFix {
+            t: m.t,
+            height: altitude + offset.z,
+            sigma: (m.sigma * m.sigma + altitude_var).sqrt(),
+        });
         self.boat.push(BoatMeasurement::Relative(BoatPositionFix {
             t: m.t,
             position,
@@ -235,11 +253,32 @@ impl CooperativeEstimator {
         }))
     }
 
+    /// Hands a deck height fix of a relative sensor to the heave estimator, gated against its
+    /// prediction ([`HeaveEstimator::push_fix`]); a fix taken counts for the relative lock
+    /// ([`Self::relative_fix_age`]).
+    pub fn push_deck_fix(&mut self, f: DeckHeightFix) -> Result<(), HeaveError> {
+        self.heave.push_fix(f)?;
+        self.last_relative_fix = self.last_relative_fix.max(f.t);
+        Ok(())
+    }
+
+    /// Time since the newest relative deck height fix taken into the heave fit (s, at the
+    /// filters' time; ∞ before one): how long ago the relative sensor last saw the deck.
+    pub fn relative_fix_age(&self) -> f64 {
+        self.drone.time() - self.last_relative_fix
+    }
+
     /// Hands a UWB range from the drone's tag to an anchor on the boat to the boat filter, on
     /// the drone, with the drone's estimated position at the range's time and the anchor's
     /// height above the drone from the deck estimate (the nominal deck height
     /// `nominal_deck_height` before one exists); the drone position's σ is added to the range's.
     /// Gated and time-ordered like the other boat measurements.
+    ///
+    /// When the drone is higher above the anchor than it is away from it horizontally (by
+    /// the boat's estimate), the range is also a fix of the deck height
+    /// ([`Self::push_deck_fix`]): `z − √(r² − ρ²) − z_anchor`, with σ from the range's, the
+    /// horizontal distance's (`ρ/√(r² − ρ²)` times the relative position's σ) and the
+    /// drone altitude's.
     pub fn push_uwb(
         &mut self,
         m: &UwbRange,
@@ -266,6 +305,10 @@ impl CooperativeEstimator {
             .map_or(nominal_deck_height, |e| e.deck_at(m.t).height);
         let vertical_offset = deck + m.anchor.z - (x[drone_idx::Z] - x[drone_idx::W] * back);
         let drone_var = 0.5 * (p[(drone_idx::X, drone_idx::X)] + p[(drone_idx::Y, drone_idx::Y)]);
+        if let Some(f) = self.uwb_deck_fix(m, drone_position, x[drone_idx::Z] - x[drone_idx::W] * back)
+        {
+            let _ = self.push_deck_fix(f);
+        }
         self.boat.push(BoatMeasurement::Range(BoatRange {
             t: m.t,
             anchor: m.anchor.xy(),
@@ -274,6 +317,44 @@ impl CooperativeEstimator {
             range: m.range,
             sigma: (m.sigma * m.sigma + drone_var.max(0.0)).sqrt(),
         }))
+    }
+
+    /// The deck height a UWB range implies, when the geometry is steep enough (the vertical
+    /// leg at least the horizontal one): see [`Self::push_uwb`].
+    fn uwb_deck_fix(
+        &self,
+        m: &UwbRange,
+        drone_position: Vector2<f64>,
+        altitude: f64,
+    ) -> Option<DeckHeightFix> {
+        let xb = self.boat.state();
+        let (s, c) = xb[boat_idx::PSI].sin_cos();
+        let anchor = Vector2::new(
+            xb[boat_idx::X] + c * m.anchor.x - s * m.anchor.y,
+            xb[boat_idx::Y] + s * m.anchor.x + c * m.anchor.y,
+        );
+        let rho = (drone_position - anchor).norm();
+        let vertical = (m.range * m.range - rho * rho).max(0.0).sqrt();
+        if vertical < rho.max(1e-3) {
+            return None;
+        }
+        let pd = self.drone.covariance();
+        let pb = self.boat.covariance();
+        let horizontal_var = 0.5
+            * (pd[(drone_idx::X, drone_idx::X)]
+                + pd[(drone_idx::Y, drone_idx::Y)]
+                + pb[(boat_idx::X, boat_idx::X)]
+                + pb[(boat_idx::Y, boat_idx::Y)]);
+        let slope = rho / vertical;
+        let range_gain = m.range / vertical;
+        let var = (range_gain * m.sigma).powi(2)
+            + slope * slope * horizontal_var.max(0.0)
+            + pd[(drone_idx::Z, drone_idx::Z)].max(0.0);
+        Some(DeckHeightFix {
+            t: m.t,
+            height: altitude - vertical - m.anchor.z,
+            sigma: var.sqrt(),
+        })
     }
 
     /// Hands a deck height / vertical acceleration sample to the heave estimator.

@@ -168,6 +168,20 @@ pub struct LandingConfig {
     /// time, when a solve fails or stops at its iteration cap (0: none). Past them, a landing
     /// aborts to the go-around's climb.
     pub fallback_steps: usize,
+    /// The relative sensor (the drone's marker camera or UWB, feeding the heave fit's deck
+    /// heights) must be locked, for `relative_lock_hold_s`, before the landing (the final
+    /// descent) starts.
+    pub require_relative_lock: bool,
+    /// The relative sensor is locked while its newest deck height fix is at most this old (s).
+    pub relative_lock_timeout_s: f64,
+    /// How long the lock must have been held before the landing starts, when it is required
+    /// (s): the fixes need a moment to pull the estimates in.
+    pub relative_lock_hold_s: f64,
+    /// Added to the height back-off (m) while a lock once had is lost: the descent then goes
+    /// on the boat's GNSS alone, with this larger margin.
+    pub lost_lock_margin_m: f64,
+    /// Added to the touchdown back-off (m/s) while the lock is lost.
+    pub lost_lock_margin_mps: f64,
 }
 
 impl Default for LandingConfig {
@@ -193,6 +207,11 @@ impl Default for LandingConfig {
             uncertainty_factor: 2.0,
             limits: CommandLimits::default(),
             fallback_steps: 5,
+            require_relative_lock: false,
+            relative_lock_timeout_s: 0.5,
+            relative_lock_hold_s: 1.0,
+            lost_lock_margin_m: 0.2,
+            lost_lock_margin_mps: 0.1,
         }
     }
 }
@@ -287,6 +306,10 @@ impl LandingConfig {
         positive("go_around_climb_rate", self.go_around_climb_rate)?;
         positive("go_around_gain", self.go_around_gain)?;
         non_negative("retry_delay_s", self.retry_delay_s)?;
+        positive("relative_lock_timeout_s", self.relative_lock_timeout_s)?;
+        non_negative("relative_lock_hold_s", self.relative_lock_hold_s)?;
+        non_negative("lost_lock_margin_m", self.lost_lock_margin_m)?;
+        non_negative("lost_lock_margin_mps", self.lost_lock_margin_mps)?;
         if !self.nominal_deck_height.is_finite() {
             return Err(ConfigError::NonFinite {
                 field: "nominal_deck_height",

@@ -23,6 +23,14 @@
 //! [`ControllerCounters`] and marked in [`ControlOutput`] (`horizontal_fallback`,
 //! `vertical_fallback`). Past them a landing aborts to the go-around's climb.
 //!
+//! With a relative sensor (the drone's marker camera or UWB, whose deck height fixes feed the
+//! heave fit), the controller tracks its lock from [`Observation::relative_fix_age`]: locked
+//! while the newest fix is at most `relative_lock_timeout_s` old. With
+//! `require_relative_lock`, the landing starts only once the lock has been held for
+//! `relative_lock_hold_s`. While a lock once had is lost ([`RelativeLock::Lost`]) the estimate
+//! is the boat's GNSS alone again, and the back-offs grow by `lost_lock_margin_m` and
+//! `lost_lock_margin_mps`; the landing goes on (the margin, not an abort, is the fallback).
+//!
 //! Every command leaves the controller finite and clamped to [`CommandLimits`]; a planner
 //! output that is not finite counts as a failure of that planner. A step does not allocate.
 
@@ -59,6 +67,28 @@ impl Phase {
             Self::Landing => 1,
             Self::GoAround => 2,
             Self::MotorsCut => 3,
+        }
+    }
+}
+
+/// The state of the relative sensor's lock on the deck.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RelativeLock {
+    /// No relative fix yet (no relative sensor, or it has not seen the deck).
+    Never,
+    /// The newest fix is at most `relative_lock_timeout_s` old.
+    Locked,
+    /// There were fixes, but none within `relative_lock_timeout_s`.
+    Lost,
+}
+
+impl RelativeLock {
+    /// A small number for logs: 0 never, 1 locked, 2 lost.
+    pub fn code(self) -> u8 {
+        match self {
+            Self::Never => 0,
+            Self::Locked => 1,
+            Self::Lost => 2,
         }
     }
 }
@@ -124,6 +154,8 @@ pub struct Observation<'a> {
     pub deck: Option<&'a [DeckPoint]>,
     /// The boat's mission.
     pub mission: BoatMission,
+    /// Time since the relative sensor's newest deck height fix (s; ∞ without one).
+    pub relative_fix_age: f64,
 }
 
 impl<'a> Observation<'a> {
@@ -167,6 +199,7 @@ impl<'a> Observation<'a> {
             other_reliable: est.other_reliable(),
             deck,
             mission,
+            relative_fix_age: est.relative_fix_age(),
         }
     }
 }
@@ -269,6 +302,8 @@ pub struct ControlOutput {
     pub planned_final_distance: f64,
     /// The vertical plan's back-off from the safety region (m) and the touchdown limit (m/s).
     pub back_off: [f64; 2],
+    /// The relative sensor's lock.
+    pub relative_lock: RelativeLock,
 }
 
 /// Why a controller could not be built.
@@ -370,6 +405,8 @@ pub struct LandingController<H, V> {
     kept_vertical: Vec<f64>,
     kept_vertical_len: usize,
     vertical_age: Option<usize>,
+    /// Since when the relative sensor has been locked without a break (`None`: not locked).
+    locked_since: Option<f64>,
 }
 
 impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
@@ -401,6 +438,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             kept_vertical: vec![0.0; nv],
             kept_vertical_len: 0,
             vertical_age: None,
+            locked_since: None,
         })
     }
 
@@ -487,6 +525,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
             inside_stages: 0,
             planned_final_distance: f64::NAN,
             back_off: [0.0; 2],
+            relative_lock: self.track_lock(obs),
         };
         if self.phase == Phase::MotorsCut {
             out.cut_motors = true;
@@ -516,6 +555,33 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         out.boat = command.map(|c| clamp_boat(&c, limits));
         out.phase = self.phase;
         out
+    }
+
+    /// The relative sensor's lock at this step, and since when it has been held.
+    fn track_lock(&mut self, obs: &Observation) -> RelativeLock {
+        let age = obs.relative_fix_age;
+        let lock = if age <= self.config.relative_lock_timeout_s {
+            RelativeLock::Locked
+        } else if age.is_finite() {
+            RelativeLock::Lost
+        } else {
+            RelativeLock::Never
+        };
+        self.locked_since = match lock {
+            RelativeLock::Locked => Some(self.locked_since.unwrap_or(obs.t - age.max(0.0))),
+            _ => None,
+        };
+        lock
+    }
+
+    /// Whether the lock allows the landing to start: not required, or held for
+    /// `relative_lock_hold_s`.
+    fn lock_allows_landing(&self, t: f64) -> bool {
+        let c = &self.config;
+        !c.require_relative_lock
+            || self
+                .locked_since
+                .is_some_and(|since| t - since >= c.relative_lock_hold_s)
     }
 
     /// Step 1: the estimate in the landing's terms (relative position and velocity, height
@@ -677,12 +743,13 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         out: &mut ControlOutput,
     ) {
         let cfg = &self.config;
+        let lock_ok = self.lock_allows_landing(obs.t);
         match self.phase {
             Phase::Approach => {
                 let in_set = m.distance <= cfg.start_distance
                     && m.relative_speed <= cfg.start_relative_speed
                     && cfg.region.contains(m.distance, m.dh, 0.0);
-                if m.reliable && m.deck_known && has_command && in_set {
+                if m.reliable && m.deck_known && has_command && in_set && lock_ok {
                     self.phase = Phase::Landing;
                     self.counters.landings_started += 1;
                     out.event = Some(Event::LandingStarted);
@@ -737,7 +804,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         } else {
             m.deck_h
         };
-        let back_off = self.back_off(obs);
+        let back_off = self.back_off(obs, out.relative_lock);
         out.back_off = back_off;
         let disturbance = if cfg.compensate_disturbances {
             finite_or_zero([obs.vertical_disturbance, 0.0])[0]
@@ -891,18 +958,27 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
     /// The vertical plan's back-off from the safety region (m) and from the touchdown limit
     /// (m/s): the configured margins plus `uncertainty_factor` standard deviations of the
     /// height and the vertical velocity relative to the deck (the drone's estimate and the
-    /// deck's prediction, independent). Finite and non-negative; an uncertainty that is not
-    /// finite counts as large (the solver clamps the back-off to its declared bound).
-    fn back_off(&self, obs: &Observation) -> [f64; 2] {
+    /// deck's prediction, independent), plus the lost-lock margins while the relative
+    /// sensor's lock is lost. Finite and non-negative; an uncertainty that is not finite
+    /// counts as large (the solver clamps the back-off to its declared bound).
+    fn back_off(&self, obs: &Observation, lock: RelativeLock) -> [f64; 2] {
         let c = &self.config;
         let sigma = |own: f64, deck: f64| {
             let v = own * own + deck * deck;
             if v.is_finite() { v.sqrt() } else { 1e3 }
         };
+        let lost = lock == RelativeLock::Lost;
+        let (extra_h, extra_w) = if lost {
+            (c.lost_lock_margin_m, c.lost_lock_margin_mps)
+        } else {
+            (0.0, 0.0)
+        };
         [
             c.region_margin_m
+                + extra_h
                 + c.uncertainty_factor * sigma(obs.vertical_sigma[0], obs.deck_sigma[0]),
             c.touchdown_margin_mps
+                + extra_w
                 + c.uncertainty_factor * sigma(obs.vertical_sigma[1], obs.deck_sigma[1]),
         ]
     }

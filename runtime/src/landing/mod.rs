@@ -55,6 +55,7 @@
 //!     other_reliable: true,
 //!     deck: Some(&deck),
 //!     mission: BoatMission::default(),
+//!     relative_fix_age: f64::INFINITY,
 //! };
 //! let out = c.step(&obs);
 //! assert_eq!(out.event, Some(Event::LandingStarted));
@@ -71,7 +72,7 @@ pub use boat::{BoatAgent, BoatAgentConfig, BoatCommandSource, wrap_angle};
 pub use config::{CommandLimits, LandingConfig, SafetyRegion, TouchdownLimit};
 pub use controller::{
     AbortReason, BoatSetpoint, ControlOutput, ControllerCounters, DroneSetpoint, Event,
-    LandingController, Observation, Phase, SetupError, SolveOutcome,
+    LandingController, Observation, Phase, RelativeLock, SetupError, SolveOutcome,
 };
 pub use planner::{
     BoatHorizontalState, BoatMission, DroneHorizontalState, HorizontalCommand, HorizontalPlanner,
