@@ -356,7 +356,12 @@ struct ClosedLoop<'s, H: HorizontalPlanner, V: VerticalPlanner> {
     est_drone: CooperativeEstimator,
     est_boat: CooperativeEstimator,
     refit_every: f64,
+    refit_every_locked: f64,
+    /// The relative lock's timeout: while the newest deck fix is younger, the drone refits
+    /// the heave at `refit_every_locked`.
+    lock_timeout: f64,
     next_refit: f64,
+    last_refit: f64,
     mission: BoatMission,
     boat_agent: BoatAgent,
     deck_buf: Vec<DeckPoint>,
@@ -469,7 +474,10 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             est_drone,
             est_boat,
             refit_every,
+            refit_every_locked: est_cfg.heave.fix_refit_interval_s,
+            lock_timeout: config.relative_lock_timeout_s,
             next_refit: refit_every,
+            last_refit: f64::NEG_INFINITY,
             mission,
             boat_agent,
             deck_buf: vec![deck_point; n_v + 1],
@@ -574,7 +582,8 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
     }
 
     /// Estimate: both estimators predict to `t` with the commands each vehicle knows; the
-    /// drone refits the heave at its configured interval.
+    /// drone refits the heave at its configured interval, or at the shorter one for deck fixes
+    /// while the relative sensor is locked.
     fn estimate(&mut self, t: f64) {
         let c = &self.drone_cmd;
         let u_drone = SVector::<f64, DRONE_NU>::new(c.phi, c.theta, c.psi_rate, c.w);
@@ -585,9 +594,15 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         let u_boat_known = SVector::<f64, DRONE_NU>::new(k.roll, k.pitch, k.yaw_rate, k.w);
         let u_boat = SVector::<f64, BOAT_NU>::new(self.boat_cmd.thrust, self.boat_cmd.yaw_rate);
         let _ = self.est_boat.predict_to(t, &u_boat_known, &u_boat);
-        if t >= self.next_refit {
+        let locked = self.est_drone.relative_fix_age() <= self.lock_timeout;
+        let on_grid = t >= self.next_refit;
+        let for_fixes = locked && t >= self.last_refit + self.refit_every_locked - 1e-9;
+        if on_grid || for_fixes {
             let _ = self.est_drone.update_heave();
-            self.next_refit += self.refit_every;
+            self.last_refit = t;
+            while self.next_refit <= t {
+                self.next_refit += self.refit_every;
+            }
         }
     }
 

@@ -89,6 +89,10 @@ pub struct HeaveConfig {
     /// How often the owner re-runs [`HeaveEstimator::update`] (s): the fit costs about a
     /// millisecond, so it is refreshed at this interval rather than at every sample.
     pub refit_interval_s: f64,
+    /// How often the owner re-runs the fit while deck height fixes of other sensors arrive
+    /// (s): they are the precise heights near the deck, and the fit's extrapolation from a
+    /// second ago is not, so they are taken in promptly.
+    pub fix_refit_interval_s: f64,
     /// Deck height fixes of other sensors kept (the newest; 0: none are taken).
     pub fix_capacity: usize,
     /// Gate of the fixes, in standard deviations of the innovation.
@@ -113,6 +117,7 @@ impl Default for HeaveConfig {
             refine_iterations: 20,
             max_gap_s: 1.0,
             refit_interval_s: 1.0,
+            fix_refit_interval_s: 0.2,
             fix_capacity: 400,
             fix_gate_sigma: 3.0,
             fix_forced_after: 10,
@@ -131,6 +136,7 @@ impl HeaveConfig {
         check_positive("max_gap_s", self.max_gap_s)?;
         check_positive("refit_interval_s", self.refit_interval_s)?;
         check_positive("fix_gate_sigma", self.fix_gate_sigma)?;
+        check_positive("fix_refit_interval_s", self.fix_refit_interval_s)?;
         if self.capacity < 16 {
             return Err(ConfigError::Inconsistent {
                 field: "capacity",
