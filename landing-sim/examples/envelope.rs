@@ -60,10 +60,12 @@ fn main() {
             landing_sim::output::write_log(&run, std::path::Path::new("/tmp/dump.csv")).unwrap();
         }
         counts[o as usize] += 1;
-        criterion += run
-            .summary
-            .max_horizontal_error_below_0_2m_m
-            .is_some_and(|e| e < 0.5) as u32;
+        let below = run.summary.max_horizontal_error_below_0_2m_m;
+        if below.is_some_and(|e| e < 0.5) {
+            criterion += 1;
+        } else {
+            println!("seed {seed}: the paper's criterion fails, error below 0.2 m {below:?}");
+        }
         if let Some(e) = run.summary.touchdown_horizontal_error_m {
             errors.push(e);
         }

@@ -198,6 +198,29 @@ fn link_loss_during_descent_goes_around_within_a_second_and_lands_after() {
     }
 }
 
+/// The same outage with the drone's marker camera and UWB on (the scenarios' default): the
+/// camera's fixes keep the boat's estimate on the drone fresh, so the descent goes on through
+/// the outage without an abort and lands cleanly.
+#[test]
+fn link_loss_with_relative_sensing_lands_through_the_outage() {
+    let off = load("link_loss");
+    assert!(!off.sensing.any_on(), "the file keeps the sensors off");
+    let on = Scenario {
+        sensing: Default::default(),
+        ..off
+    };
+    let r = run(&on);
+    let s = &r.summary;
+    assert_eq!(s.aborts, 0, "no abort: {:?}", s.abort_reasons);
+    assert_clean_landing("link loss, relative sensing on", &r);
+    let descending = r
+        .log
+        .iter()
+        .filter(|x| x.t >= 5.0 && x.t < 9.0)
+        .all(|x| x.phase == 1);
+    assert!(descending, "landing throughout the outage");
+}
+
 #[test]
 fn runs_are_deterministic_for_a_seed() {
     let s = load("moving_boat");

@@ -46,7 +46,7 @@ use nalgebra::{Matrix4, Vector4};
 use rustfft::num_complex::Complex;
 use rustfft::{Fft, FftPlanner};
 
-use super::error::{ConfigError, HeaveError, check_positive};
+use super::error::{ConfigError, HeaveError, check_non_negative, check_positive};
 
 /// Most sinusoids a [`HeaveEstimator`] can fit.
 pub const MAX_HEAVE_COMPONENTS: usize = 3;
@@ -95,6 +95,12 @@ pub struct HeaveConfig {
     pub fix_refit_interval_s: f64,
     /// Deck height fixes of other sensors kept (the newest; 0: none are taken).
     pub fix_capacity: usize,
+    /// How fast a fix's reference drifts (m/√s): a relative sensor's deck height is the
+    /// drone's estimated altitude plus the measured height below it, and the altitude's error
+    /// wanders over seconds, so a fix `a` seconds older than the newest data counts with the
+    /// variance `σ² + fix_drift_rate² · a`. The fit's offset then follows the recent fixes,
+    /// whose altitude error is the drone's now (it cancels in the height above the deck).
+    pub fix_drift_rate: f64,
     /// Gate of the fixes, in standard deviations of the innovation.
     pub fix_gate_sigma: f64,
     /// After this many fixes gated in a row, the next one is taken whatever its innovation.
@@ -119,6 +125,7 @@ impl Default for HeaveConfig {
             refit_interval_s: 1.0,
             fix_refit_interval_s: 0.2,
             fix_capacity: 400,
+            fix_drift_rate: 0.1,
             fix_gate_sigma: 3.0,
             fix_forced_after: 10,
         }
@@ -136,6 +143,7 @@ impl HeaveConfig {
         check_positive("max_gap_s", self.max_gap_s)?;
         check_positive("refit_interval_s", self.refit_interval_s)?;
         check_positive("fix_gate_sigma", self.fix_gate_sigma)?;
+        check_non_negative("fix_drift_rate", self.fix_drift_rate)?;
         check_positive("fix_refit_interval_s", self.fix_refit_interval_s)?;
         if self.capacity < 16 {
             return Err(ConfigError::Inconsistent {
@@ -573,12 +581,14 @@ impl HeaveEstimator {
     }
 
     /// The fixes within the main buffer's span `[t_first, ∞)` as working rows (time from
-    /// `t_ref`, height, weight).
+    /// `t_ref`, height, weight), each weight from its σ and its age (`fix_drift_rate`).
     fn load_fixes(&mut self, t_first: f64, t_ref: f64) {
         self.work_fix.clear();
+        let newest = self.fixes.last().map_or(t_ref, |f| f.t.max(t_ref));
+        let drift = self.config.fix_drift_rate * self.config.fix_drift_rate;
         for f in self.fixes.iter().filter(|f| f.t >= t_first) {
-            self.work_fix
-                .push([f.t - t_ref, f.height, 1.0 / (f.sigma * f.sigma)]);
+            let var = f.sigma * f.sigma + drift * (newest - f.t);
+            self.work_fix.push([f.t - t_ref, f.height, 1.0 / var]);
         }
     }
 

@@ -203,8 +203,8 @@ impl CooperativeEstimator {
 
     /// Hands the drone's observation of the deck marker (the platform centre relative to the
     /// drone, in the drone's body frame) to the boat filter, on the drone: the drone's own
-    /// estimate at the observation's time (attitude now, position moved back along the
-    /// estimated velocity) turns it into a fix of the boat's position, with the marker's σ and
+    /// estimate at the observation's time (attitude and position moved back along the estimated
+    /// rates and velocity) turns it into a fix of the boat's position, with the marker's σ and
     /// the drone position's combined. The boat filter gates it like any measurement and
     /// re-propagates when it is older than data already applied (late-data replay), so the
     /// relative fixes and the link-delayed boat GNSS are fused consistently in time order.
@@ -226,13 +226,14 @@ impl CooperativeEstimator {
         }
         let x = self.drone.state();
         let p = self.drone.covariance();
+        let back = self.drone.time() - m.t;
+        // the attitude at the frame's time, back along the estimated rates
         let attitude = nalgebra::Rotation3::from_euler_angles(
-            x[drone_idx::PHI],
-            x[drone_idx::THETA],
-            x[drone_idx::PSI],
+            x[drone_idx::PHI] - x[drone_idx::PHI_RATE] * back,
+            x[drone_idx::THETA] - x[drone_idx::THETA_RATE] * back,
+            x[drone_idx::PSI] - x[drone_idx::PSI_RATE] * back,
         );
         let offset = attitude * m.offset_body;
-        let back = self.drone.time() - m.t;
         let position = Vector2::new(
             x[drone_idx::X] - x[drone_idx::VX] * back + offset.x,
             x[drone_idx::Y] - x[drone_idx::VY] * back + offset.y,
