@@ -576,3 +576,102 @@ fn no_fallback_steps_abort_at_once() {
     assert_eq!(o.event, Some(Event::Aborted(AbortReason::HorizontalSolver)));
     assert_eq!(c.counters().horizontal_fallback_steps, 0);
 }
+
+fn controller_with(config: LandingConfig) -> LandingController<Scripted, Sink> {
+    LandingController::new(
+        config,
+        Scripted {
+            tau: 1.0,
+            fail: false,
+            nan: false,
+            resets: 0,
+        },
+        Sink {
+            fail: false,
+            last: vec![],
+        },
+    )
+    .unwrap()
+}
+
+/// With `require_relative_lock`, the landing starts only after the relative sensor has been
+/// locked for `relative_lock_hold_s`: not without fixes, not with stale ones, and a break in
+/// the lock starts the hold again.
+#[test]
+fn a_required_lock_is_held_before_the_descent_starts() {
+    let mut c = controller_with(LandingConfig {
+        require_relative_lock: true,
+        relative_lock_hold_s: 1.0,
+        ..LandingConfig::default()
+    });
+    let deck = flat_deck(0.0);
+    let at = |t: f64, age: f64| Observation {
+        relative_fix_age: age,
+        ..obs(t, 1.0, 4.0, &deck)
+    };
+    let o = c.step(&at(0.0, f64::INFINITY));
+    assert_eq!((o.phase, o.relative_lock), (Phase::Approach, RelativeLock::Never));
+    // locked from 0.1 s on (the fix 0.05 s old), then lost at 0.6 s
+    for k in 1..=5 {
+        let o = c.step(&at(0.1 * k as f64, 0.05));
+        assert_eq!((o.phase, o.relative_lock), (Phase::Approach, RelativeLock::Locked));
+    }
+    let o = c.step(&at(0.6, 0.6));
+    assert_eq!((o.phase, o.relative_lock), (Phase::Approach, RelativeLock::Lost));
+    // locked again from 0.7 s: the hold starts again, so no landing before 1.65 s
+    let mut started = None;
+    for k in 7..=20 {
+        let t = 0.1 * k as f64;
+        if c.step(&at(t, 0.05)).event == Some(Event::LandingStarted) {
+            started = Some(t);
+            break;
+        }
+    }
+    let started = started.expect("lands once the lock is held");
+    assert!((started - 1.7).abs() < 1e-9, "started at {started} s");
+}
+
+/// Without the requirement the lock does not gate the landing.
+#[test]
+fn without_the_requirement_the_landing_starts_unlocked() {
+    let mut c = controller();
+    let deck = flat_deck(0.0);
+    let o = c.step(&obs(0.0, 1.0, 4.0, &deck));
+    assert_eq!(o.relative_lock, RelativeLock::Never);
+    assert_eq!(o.event, Some(Event::LandingStarted));
+}
+
+/// A lock once had and lost adds the lost-lock margins to both back-offs; locked or never
+/// locked, the back-offs are the configured ones.
+#[test]
+fn a_lost_lock_widens_the_back_offs() {
+    let cfg = LandingConfig {
+        lost_lock_margin_m: 0.2,
+        lost_lock_margin_mps: 0.1,
+        ..LandingConfig::default()
+    };
+    let base = [cfg.region_margin_m, cfg.touchdown_margin_mps];
+    let deck = flat_deck(0.0);
+    for (age, extra) in [
+        (f64::INFINITY, [0.0, 0.0]),
+        (0.1, [0.0, 0.0]),
+        (2.0, [0.2, 0.1]),
+    ] {
+        let mut c = controller_with(cfg);
+        let o = c.step(&Observation {
+            relative_fix_age: age,
+            ..obs(0.0, 1.0, 4.0, &deck)
+        });
+        for i in 0..2 {
+            assert!(
+                (o.back_off[i] - base[i] - extra[i]).abs() < 1e-12,
+                "age {age}: back-off {:?}",
+                o.back_off
+            );
+        }
+        assert!(c.vertical().last.iter().all(|s| {
+            (s.height_margin - o.back_off[0]).abs() < 1e-12
+                && (s.velocity_margin - o.back_off[1]).abs() < 1e-12
+        }));
+    }
+}
