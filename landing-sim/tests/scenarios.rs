@@ -240,11 +240,16 @@ fn runs_are_deterministic_for_a_seed() {
 fn standard_gnss_with_relative_sensing_touches_down_within_centimetres() {
     let with = load("standard_gnss");
     assert!(with.sensing.camera.enabled && with.sensing.uwb.enabled);
-    let without = Scenario {
+    assert_eq!(with.landing.require_relative_lock, Some(true));
+    let mut without = Scenario {
         sensing: landing_sim::relative::SensingSpec::off(),
         ..with.clone()
     };
+    without.landing.require_relative_lock = None;
     let (a, b) = (run(&with), run(&without));
+    assert_clean_landing("standard GNSS with relative sensing", &a);
+    let start = a.log.iter().find(|x| x.phase == 1).expect("landing started");
+    assert_eq!(start.relative_lock, 1, "locked when the descent starts");
     let (ea, eb) = (
         a.summary.touchdown_horizontal_error_m.unwrap(),
         b.summary.touchdown_horizontal_error_m.unwrap(),

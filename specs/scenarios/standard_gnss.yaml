@@ -1,8 +1,9 @@
 # The real boat's positioning (Persson & Wahlberg): NMEA GNSS at 1 Hz with σ ≈ 0.5 m instead of
 # RTK, with the drone's downward camera on the deck marker and UWB ranging to the stern deck.
 # The drone returns to the boat cruising at 3 m/s as in Fig. 8; near the deck the relative
-# sensors make the horizontal touchdown as precise as with RTK (the deck's height still comes
-# from the 1 Hz fixes: see docs/scenarios.md).
+# sensors make the touchdown as precise as with RTK: their fixes pull in the boat's position,
+# and the camera's relative heights (and steep UWB ranges) dominate the 1 Hz, σ 1 m GNSS
+# heights in the deck's heave fit. The final descent waits for the relative lock.
 name: standard_gnss
 description: boat with 1 Hz / 0.5 m NMEA GNSS, drone with a marker camera and UWB; calm air and sea
 seed: 16
@@ -19,3 +20,5 @@ drone:
 sensing:
   camera: {}
   uwb: {}
+landing:
+  require_relative_lock: true
