@@ -248,7 +248,11 @@ fn standard_gnss_with_relative_sensing_touches_down_within_centimetres() {
     without.landing.require_relative_lock = None;
     let (a, b) = (run(&with), run(&without));
     assert_clean_landing("standard GNSS with relative sensing", &a);
-    let start = a.log.iter().find(|x| x.phase == 1).expect("landing started");
+    let start = a
+        .log
+        .iter()
+        .find(|x| x.phase == 1)
+        .expect("landing started");
     assert_eq!(start.relative_lock, 1, "locked when the descent starts");
     let (ea, eb) = (
         a.summary.touchdown_horizontal_error_m.unwrap(),

@@ -610,14 +610,23 @@ fn a_required_lock_is_held_before_the_descent_starts() {
         ..obs(t, 1.0, 4.0, &deck)
     };
     let o = c.step(&at(0.0, f64::INFINITY));
-    assert_eq!((o.phase, o.relative_lock), (Phase::Approach, RelativeLock::Never));
+    assert_eq!(
+        (o.phase, o.relative_lock),
+        (Phase::Approach, RelativeLock::Never)
+    );
     // locked from 0.1 s on (the fix 0.05 s old), then lost at 0.6 s
     for k in 1..=5 {
         let o = c.step(&at(0.1 * k as f64, 0.05));
-        assert_eq!((o.phase, o.relative_lock), (Phase::Approach, RelativeLock::Locked));
+        assert_eq!(
+            (o.phase, o.relative_lock),
+            (Phase::Approach, RelativeLock::Locked)
+        );
     }
     let o = c.step(&at(0.6, 0.6));
-    assert_eq!((o.phase, o.relative_lock), (Phase::Approach, RelativeLock::Lost));
+    assert_eq!(
+        (o.phase, o.relative_lock),
+        (Phase::Approach, RelativeLock::Lost)
+    );
     // locked again from 0.7 s: the hold starts again, so no landing before 1.65 s
     let mut started = None;
     for k in 7..=20 {

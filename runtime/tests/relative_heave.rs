@@ -223,7 +223,10 @@ fn camera_heights_make_the_height_above_the_deck_centimetre_accurate_and_consist
         100.0 * within_bound(&cam),
         cam.fixes_used
     );
-    assert!(r0 > 0.05, "GNSS only: {r0} m (the comparison must be able to fail)");
+    assert!(
+        r0 > 0.05,
+        "GNSS only: {r0} m (the comparison must be able to fail)"
+    );
     assert!(r1 < 0.03, "with the camera: {r1} m");
     assert!(r1 < 0.25 * r0, "{r1} against {r0}");
     // consistent with the σ the controller backs off by

@@ -28,8 +28,8 @@ pub use ekf::{
 };
 pub use error::{ConfigError, HeaveError, MeasurementError, NumericalError, StepError};
 pub use heave::{
-    AmplitudeMethod, DeckHeightFix, DeckPoint, HeaveComponent, HeaveConfig, HeaveEstimate, HeaveEstimator,
-    HeaveSample, MAX_HEAVE_COMPONENTS,
+    AmplitudeMethod, DeckHeightFix, DeckPoint, HeaveComponent, HeaveConfig, HeaveEstimate,
+    HeaveEstimator, HeaveSample, MAX_HEAVE_COMPONENTS,
 };
 pub use sensors::{
     BoatGnss, BoatImu, BoatMeasurement, BoatPositionFix, BoatRange, BoatSensorConfig, DroneBaro,

@@ -306,7 +306,8 @@ impl CooperativeEstimator {
             .map_or(nominal_deck_height, |e| e.deck_at(m.t).height);
         let vertical_offset = deck + m.anchor.z - (x[drone_idx::Z] - x[drone_idx::W] * back);
         let drone_var = 0.5 * (p[(drone_idx::X, drone_idx::X)] + p[(drone_idx::Y, drone_idx::Y)]);
-        if let Some(f) = self.uwb_deck_fix(m, drone_position, x[drone_idx::Z] - x[drone_idx::W] * back)
+        if let Some(f) =
+            self.uwb_deck_fix(m, drone_position, x[drone_idx::Z] - x[drone_idx::W] * back)
         {
             let _ = self.push_deck_fix(f);
         }
