@@ -60,7 +60,12 @@ fn main() {
             landing_sim::output::write_log(&run, std::path::Path::new("/tmp/dump.csv")).unwrap();
         }
         counts[o as usize] += 1;
-        let below = run.summary.max_horizontal_error_below_0_2m_m;
+        // the largest error once within 0.2 m of the deck (sampled at the control steps; the
+        // touchdown error when none of them was that low, after a cut higher up)
+        let below = run
+            .summary
+            .max_horizontal_error_below_0_2m_m
+            .or(run.summary.touchdown_horizontal_error_m);
         if below.is_some_and(|e| e < 0.5) {
             criterion += 1;
         } else {
