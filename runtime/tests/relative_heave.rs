@@ -303,3 +303,78 @@ fn the_lock_is_lost_with_the_marker_and_the_height_recovers_after_reacquisition(
     );
     assert!(rms(&after) < 0.03, "{}", rms(&after));
 }
+
+/// Late deck fixes (arriving out of order, as over a link or after image processing) are
+/// inserted where their timestamps belong: the fit is bit-identical to in-order delivery, and
+/// different from the fit without them (so the comparison can fail).
+#[test]
+fn late_deck_fixes_give_the_fit_of_in_order_fixes() {
+    use mpcgen_runtime::estimation::{DeckHeightFix, HeaveEstimator};
+    let cfg = HeaveConfig {
+        sigma_height: 1.0,
+        ..HeaveConfig::default()
+    };
+    let deck = |t: f64| 1.0 + 0.5 * (std::f64::consts::TAU * t / 8.0 + 0.3).sin();
+    let accel = |t: f64| {
+        let w = std::f64::consts::TAU / 8.0;
+        -w * w * 0.5 * (w * t + 0.3).sin()
+    };
+    // deterministic noise in [-1, 1]
+    let noise = |k: u64| ((k.wrapping_mul(2_654_435_761) % 1000) as f64 / 500.0) - 1.0;
+    let boat_samples = |e: &mut HeaveEstimator| {
+        for k in 0..800u64 {
+            let t = k as f64 * 0.05;
+            let height = if k % 20 == 0 {
+                deck(t) + 0.8 * noise(k)
+            } else {
+                f64::NAN
+            };
+            e.push(HeaveSample {
+                t,
+                height,
+                vertical_accel: accel(t) + 0.05 * noise(k + 7),
+            })
+            .unwrap();
+        }
+        e.update().unwrap();
+    };
+    let fixes: Vec<DeckHeightFix> = (0..200u64)
+        .map(|k| {
+            let t = 30.0 + k as f64 * 0.05 + 0.013;
+            DeckHeightFix {
+                t,
+                height: deck(t) + 0.02 * noise(k + 99),
+                sigma: 0.02,
+            }
+        })
+        .collect();
+    let mut in_order = HeaveEstimator::new(cfg).unwrap();
+    let mut late = HeaveEstimator::new(cfg).unwrap();
+    let mut without = HeaveEstimator::new(cfg).unwrap();
+    for e in [&mut in_order, &mut late, &mut without] {
+        boat_samples(e);
+    }
+    for f in &fixes {
+        in_order.push_fix(*f).unwrap();
+    }
+    // in blocks of four, newest first: up to 150 ms late
+    for block in fixes.chunks(4) {
+        for f in block.iter().rev() {
+            late.push_fix(*f).unwrap();
+        }
+    }
+    let (a, b, c) = (
+        *in_order.update().unwrap(),
+        *late.update().unwrap(),
+        *without.update().unwrap(),
+    );
+    assert_eq!(a, b);
+    assert_eq!(a.fixes_used, 200);
+    let truth = deck(40.0);
+    let (ea, ec) = (
+        (a.deck_at(40.0).height - truth).abs(),
+        (c.deck_at(40.0).height - truth).abs(),
+    );
+    println!("deck height error now: with the fixes {ea:.4} m, without {ec:.4} m");
+    assert!(ea < 0.02 && ea < 0.5 * ec, "{ea} against {ec}");
+}
