@@ -9,12 +9,14 @@
 //! * [`campaign`]: Monte Carlo campaigns (distributions over scenario fields), in parallel,
 //!   sharded, with statistics, reports and replayable failures;
 //! * [`envelope`]: randomised landings over an operating envelope, judged by [`envelope::Outcome`];
-//! * [`output`], [`plot`]: `log.csv`, `summary.json` and PNG plots.
+//! * [`output`], [`plot`]: `log.csv`, `summary.json` and PNG plots; [`mcap_log`]: the run as
+//!   MCAP for Foxglove.
 #![warn(missing_docs)]
 
 pub mod campaign;
 pub mod envelope;
 pub mod horizontal;
+pub mod mcap_log;
 pub mod output;
 pub mod plant;
 pub mod plot;

@@ -35,6 +35,9 @@ struct Cli {
     /// Do not draw the PNG plots.
     #[arg(long)]
     no_plots: bool,
+    /// Also write the run as MCAP for Foxglove (poses, deck, margins, solve times).
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -107,7 +110,7 @@ fn main() -> ExitCode {
             no_plots,
         }) => merge(&shards, &out_dir, !no_plots),
         None => match cli.scenario {
-            Some(s) => run_scenario(&s, &cli.out_dir, cli.no_plots),
+            Some(s) => run_scenario(&s, &cli.out_dir, cli.no_plots, cli.mcap.as_deref()),
             None => Err(Failure::Message(
                 "give a scenario file, or a subcommand (campaign, merge); see --help".into(),
             )),
@@ -148,10 +151,15 @@ impl From<String> for Failure {
     }
 }
 
-fn run_scenario(path: &Path, out_dir: &Path, no_plots: bool) -> Result<(), Failure> {
+fn run_scenario(
+    path: &Path,
+    out_dir: &Path,
+    no_plots: bool,
+    mcap: Option<&Path>,
+) -> Result<(), Failure> {
     let scenario = landing_sim::Scenario::load(path).map_err(Failure::Located)?;
     let run = landing_sim::run(&scenario).map_err(|e| e.to_string())?;
-    let files = if no_plots {
+    let mut files = if no_plots {
         std::fs::create_dir_all(out_dir)
             .map_err(|e| e.to_string())
             .and_then(|_| {
@@ -164,6 +172,10 @@ fn run_scenario(path: &Path, out_dir: &Path, no_plots: bool) -> Result<(), Failu
     } else {
         landing_sim::output::write_all(&run, out_dir)
     }?;
+    if let Some(m) = mcap {
+        landing_sim::mcap_log::write_mcap(&run, m)?;
+        files.push(m.to_path_buf());
+    }
     let s = &run.summary;
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
     say!(
