@@ -242,6 +242,10 @@ pub struct Summary {
 pub struct Run {
     /// The log at the controller's rate.
     pub log: Vec<LogRow>,
+    /// For each row of the log, the horizontal plan flown: the planned drone position relative
+    /// to the boat (world axes, m) at stages 0 … N, as the controller holds it (zeros before
+    /// the first successful solve; empty if not finite).
+    pub plans: Vec<Vec<[f64; 2]>>,
     /// The summary.
     pub summary: Summary,
     /// The landing configuration used.
@@ -371,6 +375,7 @@ struct ClosedLoop<'s, H: HorizontalPlanner, V: VerticalPlanner> {
     pending: std::collections::VecDeque<Pending>,
     last_apply: f64,
     log: Vec<LogRow>,
+    plans: Vec<Vec<[f64; 2]>>,
     summary: Summary,
     solve_sums: [(f64, u64); 2],
     below_02: bool,
@@ -479,6 +484,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             pending: std::collections::VecDeque::new(),
             last_apply: f64::NEG_INFINITY,
             log: Vec::with_capacity((total_steps / steps_per_control + 2) as usize),
+            plans: Vec::with_capacity((total_steps / steps_per_control + 2) as usize),
             summary: empty_summary(scenario, dt_c),
             solve_sums: [(0.0, 0); 2],
             below_02: false,
@@ -721,6 +727,10 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         let boat_snap = self.est_boat.snapshot();
         let d = truth.horizontal_distance();
         let dh = truth.height_above_deck();
+        let plan = self.controller.planned_relative();
+        let flown = plan.iter().all(|p| p.iter().all(|v| v.is_finite()));
+        self.plans
+            .push(if flown { plan.to_vec() } else { Vec::new() });
         self.log.push(LogRow {
             t: truth.t,
             phase: if self.landed { 4 } else { out.phase.code() },
@@ -824,6 +834,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         s.link_lost = [a.dropped + a.lost_to_outage, b.dropped + b.lost_to_outage];
         Run {
             log: self.log,
+            plans: self.plans,
             summary: self.summary,
             config: self.config,
         }

@@ -72,6 +72,7 @@ fn the_mcap_file_holds_every_channel_with_foxglove_schemas_and_one_message_per_r
         ("/boat/pose", "foxglove.PoseInFrame"),
         ("/drone/pose", "foxglove.PoseInFrame"),
         ("/margins", "landing_sim.Margins"),
+        ("/plan", "foxglove.SceneUpdate"),
         ("/scene", "foxglove.SceneUpdate"),
         ("/solver", "landing_sim.Solver"),
         ("/tf", "foxglove.FrameTransforms"),
@@ -96,15 +97,20 @@ fn the_mcap_file_holds_every_channel_with_foxglove_schemas_and_one_message_per_r
         .iter()
         .filter(|r| r[col("h_status")] != 0.0 || r[col("v_status")] != 0.0)
         .count();
+    let first_plan = rows
+        .iter()
+        .position(|r| r[col("h_status")] == 1.0 || r[col("h_status")] == 2.0)
+        .expect("a horizontal plan");
+    let plans = rows.len() - first_plan;
     assert!(rows.len() > 10 && solves > 0);
 
     let msgs = read_back(&bytes);
     assert_eq!(msgs.len(), TOPICS.len(), "every topic has messages");
     for topic in TOPICS {
-        let want = if topic == "/solver" {
-            solves
-        } else {
-            rows.len()
+        let want = match topic {
+            "/solver" => solves,
+            "/plan" => plans,
+            _ => rows.len(),
         };
         assert_eq!(msgs[topic].len(), want, "messages on {topic}");
         assert!(
@@ -113,7 +119,10 @@ fn the_mcap_file_holds_every_channel_with_foxglove_schemas_and_one_message_per_r
         );
     }
     let stats = summary.stats.expect("statistics");
-    assert_eq!(stats.message_count as usize, 5 * rows.len() + solves);
+    assert_eq!(
+        stats.message_count as usize,
+        5 * rows.len() + solves + plans
+    );
 
     // The values are the logged ones.
     for (i, (ns, pose)) in msgs["/drone/pose"].iter().enumerate() {
@@ -142,6 +151,12 @@ fn the_mcap_file_holds_every_channel_with_foxglove_schemas_and_one_message_per_r
     let m = &msgs["/margins"][0].1;
     let margin = rows[0][col("dh")] - rows[0][col("safety_min_dh")];
     assert!(close(&m["safety_margin_m"], margin));
+    let (ns, plan) = &msgs["/plan"][0];
+    assert_eq!(*ns, (rows[first_plan][col("t")] * 1e9).round() as u64);
+    let points = plan["entities"][0]["lines"][0]["points"]
+        .as_array()
+        .unwrap();
+    assert_eq!(points.len(), ship_landing::horizontal::N + 1);
     let tf = &msgs["/tf"][0].1["transforms"];
     assert_eq!(tf[1]["child_frame_id"], "boat");
 

@@ -116,6 +116,35 @@ pub fn scene(t: f64, drone: &Pose, boat: &Pose) -> Value {
     })
 }
 
+/// A `foxglove.SceneUpdate` with the horizontal plan as a line strip: the boat's position plus
+/// each stage's planned relative position, at the deck surface.
+pub fn plan(t: f64, boat: &Pose, relative: &[[f64; 2]]) -> Value {
+    let [bx, by, bz] = boat.position;
+    let points: Vec<Value> = relative
+        .iter()
+        .map(|r| json!({ "x": bx + r[0], "y": by + r[1], "z": bz }))
+        .collect();
+    let origin = Pose {
+        frame: "world",
+        position: [0.0; 3],
+        orientation: [0.0, 0.0, 0.0, 1.0],
+    };
+    let line = json!({
+        "type": 0,
+        "pose": pose_json(&origin, 0.0),
+        "thickness": 0.05,
+        "scale_invariant": false,
+        "points": points,
+        "color": { "r": 0.1, "g": 0.8, "b": 0.2, "a": 1.0 },
+        "colors": [],
+        "indices": [],
+    });
+    let mut entity = cube(t, "horizontal_plan", &origin, 0.0, [0.0; 3], [0.0; 4]);
+    entity["cubes"] = json!([]);
+    entity["lines"] = json!([line]);
+    json!({ "deletions": [], "entities": [entity] })
+}
+
 fn number() -> Value {
     json!({ "type": "number" })
 }
@@ -194,8 +223,8 @@ pub fn frame_transforms() -> Value {
     )
 }
 
-/// JSON Schema of `foxglove.SceneUpdate` (the cube primitives written; the other primitive
-/// lists are present and empty).
+/// JSON Schema of `foxglove.SceneUpdate` (the cube and line primitives written; the other
+/// primitive lists are present and empty).
 pub fn scene_update() -> Value {
     let color = object(&[
         ("r", number()),
@@ -206,7 +235,17 @@ pub fn scene_update() -> Value {
     let cube = object(&[
         ("pose", pose_schema()),
         ("size", vector3()),
+        ("color", color.clone()),
+    ]);
+    let line = object(&[
+        ("type", json!({ "type": "integer" })),
+        ("pose", pose_schema()),
+        ("thickness", number()),
+        ("scale_invariant", json!({ "type": "boolean" })),
+        ("points", array(vector3())),
         ("color", color),
+        ("colors", array(json!({ "type": "object" }))),
+        ("indices", array(json!({ "type": "integer" }))),
     ]);
     let empty = || array(json!({ "type": "object" }));
     let entity = object(&[
@@ -220,7 +259,7 @@ pub fn scene_update() -> Value {
         ("cubes", array(cube)),
         ("spheres", empty()),
         ("cylinders", empty()),
-        ("lines", empty()),
+        ("lines", array(line)),
         ("triangles", empty()),
         ("texts", empty()),
         ("models", empty()),

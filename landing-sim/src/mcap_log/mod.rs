@@ -10,9 +10,11 @@
 //! | `/scene` | `foxglove.SceneUpdate` | the stern deck, the landing platform, the drone |
 //! | `/margins` | `landing_sim.Margins` | constraint margins (safety region, touchdown), d, Δh |
 //! | `/solver` | `landing_sim.Solver` | statuses, iterations and times of the steps that solved |
+//! | `/plan` | `foxglove.SceneUpdate` | the horizontal plan flown: the planned drone positions relative to the boat, drawn from the boat's position |
 //!
 //! Message times are simulated time (ns since the start). Every row of the log gives one
-//! message on each channel but `/solver`, which has one per row with a solve.
+//! message on each channel but `/solver`, which has one per row with a solve, and `/plan`, one
+//! per row from the first converged (or capped) horizontal solve on.
 
 mod foxglove;
 
@@ -24,13 +26,14 @@ use serde_json::{Value, json};
 use crate::sim::{LogRow, Run};
 
 /// The topics written, in channel order.
-pub const TOPICS: [&str; 6] = [
+pub const TOPICS: [&str; 7] = [
     "/tf",
     "/drone/pose",
     "/boat/pose",
     "/scene",
     "/margins",
     "/solver",
+    "/plan",
 ];
 
 /// The MCAP library string that marks files this module wrote (they may be overwritten).
@@ -42,8 +45,15 @@ pub fn write_mcap(run: &Run, path: &Path) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let file = std::fs::File::create(path).map_err(|e| err(&e))?;
     let mut w = Log::new(BufWriter::new(file)).map_err(|e| err(&e))?;
-    for r in &run.log {
+    let mut planned = false;
+    for (i, r) in run.log.iter().enumerate() {
         w.row(r).map_err(|e| err(&e))?;
+        planned |= matches!(r.h_status, 1 | 2);
+        let plan = run.plans.get(i).filter(|p| planned && !p.is_empty());
+        if let Some(plan) = plan {
+            let v = foxglove::plan(r.t, &foxglove::boat_pose(r), plan);
+            w.put(6, r.t, &v).map_err(|e| err(&e))?;
+        }
     }
     w.finish().map_err(|e| err(&e))
 }
@@ -71,7 +81,7 @@ fn refuse_foreign(path: &Path) -> Result<(), String> {
 /// The channels of an open MCAP file, in the order of [`TOPICS`].
 struct Log<W: Write + Seek> {
     writer: mcap::Writer<W>,
-    channels: [u16; 6],
+    channels: [u16; 7],
     sequence: u32,
 }
 
@@ -90,8 +100,9 @@ impl<W: Write + Seek> Log<W> {
             ("foxglove.SceneUpdate", foxglove::scene_update()),
             ("landing_sim.Margins", foxglove::margins()),
             ("landing_sim.Solver", foxglove::solver()),
+            ("foxglove.SceneUpdate", foxglove::scene_update()),
         ];
-        let mut channels = [0u16; 6];
+        let mut channels = [0u16; 7];
         for (i, (name, schema)) in schemas.iter().enumerate() {
             let data = serde_json::to_vec(schema).unwrap_or_default();
             let id = writer.add_schema(name, "jsonschema", &data)?;
