@@ -39,6 +39,9 @@ struct Cli {
     /// mpcgen-inputs-1 format), for benchmarks that replay the closed loop.
     #[arg(long, value_name = "DIR")]
     record_inputs: Option<PathBuf>,
+    /// Also write the run as MCAP for Foxglove (poses, deck, margins, solve times).
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -111,7 +114,13 @@ fn main() -> ExitCode {
             no_plots,
         }) => merge(&shards, &out_dir, !no_plots),
         None => match cli.scenario {
-            Some(s) => run_scenario(&s, &cli.out_dir, cli.no_plots, cli.record_inputs.as_deref()),
+            Some(s) => run_scenario(
+                &s,
+                &cli.out_dir,
+                cli.no_plots,
+                cli.record_inputs.as_deref(),
+                cli.mcap.as_deref(),
+            ),
             None => Err(Failure::Message(
                 "give a scenario file, or a subcommand (campaign, merge); see --help".into(),
             )),
@@ -157,13 +166,14 @@ fn run_scenario(
     out_dir: &Path,
     no_plots: bool,
     record_inputs: Option<&Path>,
+    mcap: Option<&Path>,
 ) -> Result<(), Failure> {
     let scenario = landing_sim::Scenario::load(path).map_err(Failure::Located)?;
     let run = match record_inputs {
         Some(dir) => landing_sim::run_recording(&scenario, dir).map_err(|e| e.to_string())?,
         None => landing_sim::run(&scenario).map_err(|e| e.to_string())?,
     };
-    let files = if no_plots {
+    let mut files = if no_plots {
         std::fs::create_dir_all(out_dir)
             .map_err(|e| e.to_string())
             .and_then(|_| {
@@ -176,6 +186,10 @@ fn run_scenario(
     } else {
         landing_sim::output::write_all(&run, out_dir)
     }?;
+    if let Some(m) = mcap {
+        landing_sim::mcap_log::write_mcap(&run, m)?;
+        files.push(m.to_path_buf());
+    }
     let s = &run.summary;
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
     say!(
