@@ -45,8 +45,7 @@ pub struct Recording {
 impl Recording {
     /// Reads one recording file.
     pub fn read(path: &Path) -> Result<Self, String> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let mut lines = text.lines().enumerate();
         let bad = |line: usize, what: &str| format!("{}:{}: {what}", path.display(), line + 1);
         let (_, head) = lines.next().ok_or_else(|| bad(0, "empty recording"))?;
@@ -58,7 +57,11 @@ impl Recording {
         let names = |key: &str| -> Vec<String> {
             head[key]
                 .as_array()
-                .map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect())
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|v| v.as_str().map(String::from))
+                        .collect()
+                })
                 .unwrap_or_default()
         };
         let mut solves = Vec::new();
@@ -120,7 +123,13 @@ impl RecordedSolve {
 fn numbers(v: &serde_json::Value) -> Option<Vec<f64>> {
     v.as_array()?
         .iter()
-        .map(|x| if x.is_null() { Some(f64::NAN) } else { x.as_f64() })
+        .map(|x| {
+            if x.is_null() {
+                Some(f64::NAN)
+            } else {
+                x.as_f64()
+            }
+        })
         .collect()
 }
 
@@ -262,10 +271,23 @@ mod tests {
             ("horizontal", horizontal::NX, horizontal::NP),
         ] {
             let recordings = Recording::shipped(problem);
-            assert!(recordings.len() >= 3, "{problem}: {} recordings", recordings.len());
+            assert!(
+                recordings.len() >= 3,
+                "{problem}: {} recordings",
+                recordings.len()
+            );
             for r in &recordings {
-                assert!(r.solves[0].reset, "{}: the first solve starts cold", r.scenario);
-                assert!(r.solves.len() > 50, "{}: {} solves", r.scenario, r.solves.len());
+                assert!(
+                    r.solves[0].reset,
+                    "{}: the first solve starts cold",
+                    r.scenario
+                );
+                assert!(
+                    r.solves.len() > 50,
+                    "{}: {} solves",
+                    r.scenario,
+                    r.solves.len()
+                );
                 for s in &r.solves {
                     assert_eq!(s.x0.len(), nx);
                     assert_eq!(s.online.len(), r.n + 1);
