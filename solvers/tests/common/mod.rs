@@ -2,6 +2,8 @@
 //! bench.
 #![allow(dead_code, clippy::needless_range_loop)]
 
+pub mod reference;
+
 use mpcgen_solvers::StageQp;
 
 /// A small deterministic generator (SplitMix64).

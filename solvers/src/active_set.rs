@@ -1,0 +1,262 @@
+//! The dual active-set method on the condensed QP of a linear problem (in the manner of DAQP and
+//! Goldfarb–Idnani): its workspace and its iteration.
+//!
+//! The QP in the inputs z (states condensed out) is ½zᵀHz + fᵀz subject to one constraint
+//! nⱼᵀz ≤ eⱼ per finite side of every row. Its dual, in the multipliers λ ≥ 0, is a QP with the
+//! matrix M = N H⁻¹ Nᵀ; the method is a primal active-set method on that dual: a working set W
+//! of constraints held at equality (their multipliers free), the others at a bound of λ. Each
+//! iteration either moves λ to the minimiser of the dual on W (or as far towards it as the
+//! bounds allow, dropping the constraint that blocks), or, when λ is already that minimiser,
+//! adds the most violated constraint to W. Every iterate is dual feasible, and the primal
+//! z(λ) = −H⁻¹(f + Nᵀλ) is the solution once it violates nothing. H is factorised once per solve
+//! (and not even that when the data that shape it are unchanged); the working set's
+//! M_W = V_WᵀV_W (vⱼ = L⁻¹nⱼ, H = LLᵀ) is held as an LDLᵀ factor updated by appending a row and
+//! by a rank-one update when one is removed ([`super::active_set_factor`]).
+//!
+//! Soft rows are solved exactly: the penalty l1·s + l2·s² of a side's violation s = max(0, g) is
+//! l1·max(0, g) (a constraint whose multiplier is bounded, 0 ≤ λ ≤ l1: at λ = l1 it is
+//! *saturated*, its price fixed and its row allowed to be violated) plus l2·max(0, g)² (a
+//! constraint g ≤ s with a free slack of Hessian 2·l2, which adds 1/(2·l2) to its diagonal of
+//! M); see [`super::active_set_rows`].
+//!
+//! Primal infeasibility shows as a constraint that is linearly dependent on the working set
+//! along which the dual is unbounded: its rows (the constraint and the working rows it depends
+//! on) are kept ([`ActiveSet::infeasible_rows`]). Ties between blocking constraints go to the
+//! first (Bland's rule on ties), and the iteration count is capped: at the cap the inputs are
+//! those of the current dual-feasible iterate, projected onto the hard input bounds.
+
+use super::active_set_rows::{Constraint, RowSide, State};
+use super::data::StageQp;
+use super::ipm::Ipm;
+use super::settings::QpSettings;
+use super::status::QpStatus;
+
+/// Workspace of the dual active-set method, allocated once. `NZ` must equal `N · NU`, `MC`
+/// (the capacity for constraints: two sides per row, and two parts per soft side)
+/// `4 · NC · (N + 1)`, and `NW` (the working set's capacity) at least `NZ` plus the number of
+/// soft sides with an L2 price (their constraints are never linearly dependent, so all of them
+/// may be held with NZ others).
+#[derive(Clone)]
+pub struct ActiveSet<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MC: usize,
+    const NW: usize,
+> {
+    /// Inputs of the last solve.
+    pub u: [[f64; NU]; N],
+    /// States x_1 … x_N of the last solve.
+    pub x: [[f64; NX]; N],
+    /// Iterations of the last solve (working-set changes and face steps).
+    pub iterations: usize,
+    /// The constraints with a finite bound, contiguously.
+    pub(crate) rows: [Constraint; MC],
+    pub(crate) count: usize,
+    /// Cholesky factor L of the condensed Hessian (lower triangle; the strict upper triangle
+    /// keeps H), and H's diagonal.
+    pub(crate) l: [[f64; NZ]; NZ],
+    pub(crate) ldiag: [f64; NZ],
+    /// P_k of the backward recursion that forms H.
+    pub(crate) p: [[[f64; NX]; NX]; N],
+    /// The data H was formed from, to reuse its factor when they are unchanged.
+    pub(crate) shape: HessianData<NX, NU, N>,
+    pub(crate) factored: bool,
+    /// Whether the last solve reused the Hessian's factor.
+    pub reused_factor: bool,
+    /// The unconstrained minimiser −H⁻¹f.
+    pub(crate) z0: [f64; NZ],
+    /// The minimiser with the saturated constraints at their fixed price: −H⁻¹(f + Σ_S lⱼnⱼ).
+    pub(crate) zs: [f64; NZ],
+    /// The primal z(λ) of the current multipliers.
+    pub(crate) z: [f64; NZ],
+    /// The working set: indices into `rows`, by position.
+    pub(crate) work: [usize; NW],
+    pub(crate) nw: usize,
+    /// vⱼ = L⁻¹nⱼ of each working constraint, by position.
+    pub(crate) v: [[f64; NZ]; NW],
+    /// Unit lower factor and diagonal of M_W = V_WᵀV_W + diag(reg) (LDLᵀ).
+    pub(crate) fl: [[f64; NW]; NW],
+    pub(crate) fd: [f64; NW],
+    /// Multipliers of the working constraints, and the minimiser of the dual on W.
+    pub(crate) lambda: [f64; NW],
+    pub(crate) target: [f64; NW],
+    /// The state of each constraint slot at the end of the last solve, for a hot start.
+    pub(crate) previous: [State; MC],
+    pub(crate) hot: bool,
+    pub(crate) shift: usize,
+}
+
+/// The data that shape the condensed Hessian: dynamics and cost Hessians.
+#[derive(Clone, Copy, PartialEq)]
+pub(crate) struct HessianData<const NX: usize, const NU: usize, const N: usize> {
+    pub(crate) a: [[[f64; NX]; NX]; N],
+    pub(crate) b: [[[f64; NU]; NX]; N],
+    pub(crate) qxx: [[[f64; NX]; NX]; N],
+    pub(crate) qux: [[[f64; NX]; NU]; N],
+    pub(crate) quu: [[[f64; NU]; NU]; N],
+    pub(crate) qnn: [[f64; NX]; NX],
+}
+
+/// What one step of the iteration did.
+pub(crate) enum Step {
+    /// λ moved (a face step, or a constraint joined or left W): iterate again.
+    Moved,
+    /// λ is the dual minimiser on W and z(λ) violates nothing.
+    Optimal,
+    /// The dual is unbounded: the hard rows cannot all hold.
+    Infeasible,
+    /// The working set is full (more than `NW` constraints would be held at equality).
+    Full,
+}
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MC: usize,
+    const NW: usize,
+> ActiveSet<NX, NU, NC, N, NZ, MC, NW>
+{
+    const SIZES_AGREE: () = assert!(
+        NZ == N * NU && MC == 4 * NC * (N + 1) && NW >= NZ,
+        "NZ must equal N * NU, MC 4 * NC * (N + 1), and NW be at least NZ"
+    );
+
+    /// A zero workspace built directly on the heap.
+    pub fn boxed() -> Box<Self> {
+        let () = Self::SIZES_AGREE;
+        // SAFETY: every field is an array of `f64`, `usize`, `Constraint` (a struct of `f64`,
+        // `usize` and `State`) or `State` (an enum whose discriminant 0 is `Inactive`), a `bool`
+        // or a `usize`; the all-zero bit pattern is valid for each.
+        unsafe { Box::<Self>::new_zeroed().assume_init() }
+    }
+
+    /// Starts the next solve from the last solve's working set and saturated constraints,
+    /// shifted by `shift` stages (1 along a closed loop); `None` for a cold start (from the
+    /// unconstrained minimiser).
+    pub fn warm_start(&mut self, shift: Option<usize>) {
+        self.hot = shift.is_some();
+        self.shift = shift.unwrap_or(0);
+    }
+
+    /// Solves `qp` (up to `settings.max_iterations` iterations; the violation tolerance is
+    /// `settings.tolerance` relative to each bound). Whatever the status, the inputs left in
+    /// `self.u` satisfy the hard simple input bounds exactly, and when the status is `Solved`
+    /// or `MaxIterations` they and the states in `self.x` are finite.
+    pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
+        self.iterations = 0;
+        let status = if self.factor_hessian(qp) {
+            self.unconstrained(qp);
+            self.collect(qp);
+            self.start(qp);
+            self.iterate(qp, settings)
+        } else {
+            self.z = [0.0; NZ];
+            QpStatus::NumericalFailure
+        };
+        self.finish(qp, status)
+    }
+
+    /// The iteration from the started working set, until optimality, a certificate of
+    /// infeasibility or the cap.
+    fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
+        for it in 0..settings.max_iterations {
+            self.iterations = it + 1;
+            match self.step(qp, settings.tolerance) {
+                Step::Moved => {}
+                Step::Optimal => return QpStatus::Solved,
+                Step::Infeasible => return QpStatus::PrimalInfeasible,
+                Step::Full => return QpStatus::NumericalFailure,
+            }
+        }
+        // λ is dual feasible but may not be the minimiser on W: its primal, not the face's.
+        self.primal(qp);
+        QpStatus::MaxIterations
+    }
+
+    /// One iteration: the dual minimiser on W; a step towards it if it leaves the bounds (the
+    /// blocking constraint leaves W), else the primal there and the most violated constraint
+    /// added to W.
+    fn step(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64) -> Step {
+        self.face_minimiser();
+        if let Some(p) = self.blocking() {
+            self.step_to_bound(qp, p);
+            return Step::Moved;
+        }
+        self.lambda = self.target;
+        self.primal(qp);
+        match self.most_violated(tolerance) {
+            None => Step::Optimal,
+            Some(j) => self.add(qp, j),
+        }
+    }
+
+    /// The inputs and states of the solve's end: z projected onto the hard input bounds, the
+    /// states they give, and the state of every constraint kept for a hot start (none after a
+    /// failure).
+    fn finish(&mut self, qp: &StageQp<NX, NU, NC, N>, status: QpStatus) -> QpStatus {
+        for k in 0..N {
+            self.u[k].copy_from_slice(&self.z[k * NU..(k + 1) * NU]);
+        }
+        // The same projection as the interior-point method's (it depends on the data only).
+        Ipm::<NX, NU, NC, N, NZ, MC>::project_inputs(qp, &mut self.u);
+        qp.simulate(&self.u, &mut self.x);
+        let finite = self
+            .u
+            .iter()
+            .flatten()
+            .chain(self.x.iter().flatten())
+            .all(|v| v.is_finite());
+        let status = match status {
+            QpStatus::Solved | QpStatus::MaxIterations if !finite => QpStatus::NumericalFailure,
+            s => s,
+        };
+        self.remember(matches!(status, QpStatus::Solved | QpStatus::MaxIterations));
+        status
+    }
+
+    /// The objective at the last solution: the quadratic part plus l1·s + l2·s² of every soft
+    /// side's violation s.
+    pub fn objective(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
+        let mut f = qp.cost(&self.u, &self.x);
+        for c in self.active_rows() {
+            let g = c.value_at(qp, &self.x, &self.u).max(0.0);
+            f += c.penalty(g);
+        }
+        f
+    }
+
+    /// The violation s of each side ([lower, upper]) of soft row `r` at stage `k` (`k == N` for
+    /// the terminal rows) at the last solution; zero for hard or absent sides.
+    pub fn violation(&self, qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> [f64; 2] {
+        let mut out = [0.0; 2];
+        for c in self
+            .active_rows()
+            .iter()
+            .filter(|c| c.k == k && c.r == r && c.is_soft())
+        {
+            out[usize::from(c.sign > 0.0)] = c.value_at(qp, &self.x, &self.u).max(0.0);
+        }
+        out
+    }
+
+    /// After `PrimalInfeasible`: the sides of the hard rows that cannot hold together (the
+    /// constraint found dependent and the working rows it depends on).
+    pub fn infeasible_rows(&self) -> impl Iterator<Item = RowSide> + '_ {
+        self.active_rows()
+            .iter()
+            .filter(|c| c.certificate)
+            .map(Constraint::side)
+    }
+
+    /// The constraints of the last solve.
+    #[inline]
+    pub(crate) fn active_rows(&self) -> &[Constraint] {
+        &self.rows[..self.count]
+    }
+}

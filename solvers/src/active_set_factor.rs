@@ -1,0 +1,157 @@
+//! The working set's factor in the dual active-set method: M_W = V_WᵀV_W + diag(reg) as a unit
+//! lower-triangular L and a diagonal D (LDLᵀ), grown by one row when a constraint joins (with
+//! the test of its linear independence), shrunk by a rank-one update when one leaves, and the
+//! solve with it.
+
+use super::active_set::ActiveSet;
+
+/// Relative pivot below which a joining constraint counts as linearly dependent on the working
+/// set: its new pivot of D, against its own diagonal entry vⱼᵀvⱼ + regⱼ.
+const DEPENDENT_PIVOT: f64 = 1e-10;
+
+/// The row a joining constraint would add to the factor.
+pub(crate) struct Border<const NW: usize> {
+    /// L_W⁻¹m with m = V_Wᵀvⱼ (its couplings with the working constraints).
+    pub(crate) w: [f64; NW],
+    /// The new pivot of D.
+    pub(crate) pivot: f64,
+    /// Whether the constraint is linearly dependent on the working set.
+    pub(crate) dependent: bool,
+}
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MC: usize,
+    const NW: usize,
+> ActiveSet<NX, NU, NC, N, NZ, MC, NW>
+{
+    /// The border of the factor for a constraint with vⱼ = `vj` and regularisation `reg`.
+    pub(crate) fn border(&self, vj: &[f64; NZ], reg: f64) -> Border<NW> {
+        let nw = self.nw;
+        let mut w = [0.0; NW];
+        for i in 0..nw {
+            w[i] = dot_all(&self.v[i], vj);
+        }
+        let own = dot_all(vj, vj) + reg;
+        // Forward substitution with the unit lower factor: w ← L⁻¹m.
+        for i in 0..nw {
+            let mut s = w[i];
+            for k in 0..i {
+                s -= self.fl[i][k] * w[k];
+            }
+            w[i] = s;
+        }
+        let mut pivot = own;
+        for i in 0..nw {
+            pivot -= w[i] * w[i] / self.fd[i];
+        }
+        Border {
+            w,
+            pivot,
+            dependent: pivot <= DEPENDENT_PIVOT * own,
+        }
+    }
+
+    /// Appends constraint `j` (its vⱼ, its border, its multiplier) to the working set.
+    pub(crate) fn append(&mut self, j: usize, vj: &[f64; NZ], border: &Border<NW>, lambda: f64) {
+        let p = self.nw;
+        for k in 0..p {
+            self.fl[p][k] = border.w[k] / self.fd[k];
+        }
+        self.fd[p] = border.pivot;
+        self.v[p] = *vj;
+        self.work[p] = j;
+        self.lambda[p] = lambda;
+        self.nw += 1;
+    }
+
+    /// The coefficients c of a dependent constraint on the working set (vⱼ = V_W c), from its
+    /// border: c = L⁻ᵀD⁻¹w.
+    pub(crate) fn dependence(&self, border: &Border<NW>) -> [f64; NW] {
+        let mut c = [0.0; NW];
+        for i in 0..self.nw {
+            c[i] = border.w[i] / self.fd[i];
+        }
+        self.back_unit(&mut c);
+        c
+    }
+
+    /// Removes the working constraint at position `p`: the rows below it move up, and the
+    /// trailing block absorbs the removed pivot by a rank-one update
+    /// (L₃₃D₃L₃₃ᵀ + d_p·l₃₂l₃₂ᵀ, Gill, Golub, Murray and Saunders' method C1).
+    pub(crate) fn remove(&mut self, p: usize) {
+        let nw = self.nw;
+        let mut alpha = self.fd[p];
+        let mut y = [0.0; NW];
+        for i in p + 1..nw {
+            y[i - p - 1] = self.fl[i][p];
+        }
+        for i in p + 1..nw {
+            for k in 0..p {
+                self.fl[i - 1][k] = self.fl[i][k];
+            }
+            for k in p + 1..i {
+                self.fl[i - 1][k - 1] = self.fl[i][k];
+            }
+            self.fd[i - 1] = self.fd[i];
+            self.v[i - 1] = self.v[i];
+            self.work[i - 1] = self.work[i];
+            self.lambda[i - 1] = self.lambda[i];
+            self.target[i - 1] = self.target[i];
+        }
+        self.nw -= 1;
+        let m = self.nw - p;
+        // The update proper, on the trailing block (rows and columns p … nw − 1).
+        for jj in 0..m {
+            let j = p + jj;
+            let pj = y[jj];
+            let dj = self.fd[j] + alpha * pj * pj;
+            let beta = pj * alpha / dj;
+            alpha *= self.fd[j] / dj;
+            self.fd[j] = dj;
+            for ii in jj + 1..m {
+                let i = p + ii;
+                y[ii] -= pj * self.fl[i][j];
+                self.fl[i][j] += beta * y[ii];
+            }
+        }
+    }
+
+    /// Solves M_W λ = b (b in `self.target`'s first nw entries, overwritten by λ).
+    pub(crate) fn solve_working(&mut self) {
+        let nw = self.nw;
+        let mut t = self.target;
+        for i in 0..nw {
+            let mut s = t[i];
+            for k in 0..i {
+                s -= self.fl[i][k] * t[k];
+            }
+            t[i] = s;
+        }
+        for i in 0..nw {
+            t[i] /= self.fd[i];
+        }
+        self.back_unit(&mut t);
+        self.target = t;
+    }
+
+    /// y ← L⁻ᵀy for the unit lower factor (first nw entries).
+    fn back_unit(&self, y: &mut [f64; NW]) {
+        for i in (0..self.nw).rev() {
+            let yi = y[i];
+            for k in 0..i {
+                y[k] -= self.fl[i][k] * yi;
+            }
+        }
+    }
+}
+
+/// The dot product of two full-length vectors.
+#[inline]
+fn dot_all<const NZ: usize>(a: &[f64; NZ], b: &[f64; NZ]) -> f64 {
+    super::kernels::dot(a, b)
+}

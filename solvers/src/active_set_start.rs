@@ -1,0 +1,145 @@
+//! The start of a dual active-set solve: cold from the unconstrained minimiser, or hot from the
+//! last solve's working set and saturated constraints shifted by a stage; and what a solve
+//! leaves for the next one.
+
+use super::active_set::ActiveSet;
+use super::active_set_rows::{State, slot};
+use super::data::{StageQp, adjoint};
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MC: usize,
+    const NW: usize,
+> ActiveSet<NX, NU, NC, N, NZ, MC, NW>
+{
+    /// The starting working set and multipliers. Cold: none, z = z0. Hot: each constraint takes
+    /// the state its slot had `shift` stages later in the last solve; the saturated ones price
+    /// zs, the working ones join in stage order (unless linearly dependent on those before),
+    /// and those whose multiplier on the face leaves its bounds are dropped one at a time
+    /// until the face minimiser is dual feasible.
+    pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.nw = 0;
+        for c in &mut self.rows[..self.count] {
+            c.certificate = false;
+            c.state = State::Inactive;
+            if self.hot && c.k + self.shift <= N {
+                let from = slot::<NC>(c.k + self.shift, c.r, c.sign, c.slot % 2);
+                c.state = self.previous[from];
+                // Only the L1 part of a soft side can be saturated (the data may have changed).
+                if c.state == State::Saturated && !c.ub.is_finite() {
+                    c.state = State::Inactive;
+                }
+            }
+        }
+        self.saturated_minimiser(qp);
+        for j in 0..self.count {
+            if self.rows[j].state == State::Working {
+                self.rows[j].state = State::Inactive;
+                self.join_if_independent(qp, j);
+            }
+        }
+        self.drop_infeasible_multipliers(qp);
+        self.lambda = self.target;
+    }
+
+    /// zs = −H⁻¹(f + Σ_S l1ⱼnⱼ) and every constraint's value there: the saturated constraints'
+    /// prices added stage by stage and carried by one adjoint recursion.
+    fn saturated_minimiser(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.zs = self.z0;
+        let mut gx = [[0.0; NX]; N];
+        let mut gu = [[0.0; NU]; N];
+        let mut gn = [0.0; NX];
+        let mut any = false;
+        for c in self.rows[..self.count]
+            .iter()
+            .filter(|c| c.state == State::Saturated)
+        {
+            any = true;
+            let w = c.ub * c.sign;
+            if c.k == N {
+                for i in 0..NX {
+                    gn[i] += w * qp.cxn[c.r][i];
+                }
+            } else {
+                for i in 0..NX {
+                    gx[c.k][i] += w * qp.cx[c.k][c.r][i];
+                }
+                for i in 0..NU {
+                    gu[c.k][i] += w * qp.cu[c.k][c.r][i];
+                }
+            }
+        }
+        if any {
+            let mut price = [[0.0; NU]; N];
+            adjoint(qp, &gx, &gu, &gn, &mut price);
+            let mut y = [0.0; NZ];
+            y.copy_from_slice(price.as_flattened());
+            self.forward(&mut y);
+            self.backward(&mut y);
+            for i in 0..NZ {
+                self.zs[i] -= y[i];
+            }
+        }
+        let zs = self.zs;
+        self.values(qp, &zs, true);
+    }
+
+    /// Constraint `j` joins the working set if it is independent of it (and there is room).
+    fn join_if_independent(&mut self, qp: &StageQp<NX, NU, NC, N>, j: usize) {
+        if self.nw == NW {
+            return;
+        }
+        let mut vj = [0.0; NZ];
+        self.row_vector(qp, j, &mut vj);
+        self.forward(&mut vj);
+        let border = self.border(&vj, self.rows[j].reg);
+        if !border.dependent {
+            self.append(j, &vj, &border, 0.0);
+            self.rows[j].state = State::Working;
+        }
+    }
+
+    /// Drops, one at a time, the working constraint whose face multiplier is furthest outside
+    /// its bounds (to λ = 0, or saturated above l1), until the face minimiser is inside them.
+    fn drop_infeasible_multipliers(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        loop {
+            self.face_minimiser();
+            let mut worst = None;
+            let mut by = 0.0;
+            for i in 0..self.nw {
+                let (t, ub) = (self.target[i], self.rows[self.work[i]].ub);
+                let out = if t < 0.0 { -t } else { t - ub };
+                if out > by {
+                    by = out;
+                    worst = Some(i);
+                }
+            }
+            let Some(p) = worst else { return };
+            let j = self.work[p];
+            if self.target[p] < 0.0 {
+                self.rows[j].state = State::Inactive;
+            } else {
+                let (vp, ub) = (self.v[p], self.rows[j].ub);
+                self.rows[j].state = State::Saturated;
+                self.shift_zs(qp, &vp, -ub);
+            }
+            self.remove(p);
+        }
+    }
+
+    /// Keeps each constraint's state by slot for the next solve's hot start (all inactive
+    /// after a failed solve).
+    pub(crate) fn remember(&mut self, ok: bool) {
+        self.previous = [State::Inactive; MC];
+        if !ok {
+            return;
+        }
+        for c in &self.rows[..self.count] {
+            self.previous[c.slot] = c.state;
+        }
+    }
+}

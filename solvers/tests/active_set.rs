@@ -1,0 +1,253 @@
+//! The dual active-set method against Clarabel on random stage-wise QPs (seeded; soft rows with
+//! L1 and L2 prices among them): cold, and hot-started from the previous QP's working set
+//! shifted by a stage; inputs and states must agree to 1e-6 of their scale and the objective to
+//! 1e-8 relative. Also: contradictory hard rows are primal infeasible for both, with the rows
+//! named; the iteration cap returns inputs inside the hard input bounds.
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use clarabel::solver::SolverStatus;
+use common::reference::{Reference, clarabel, max_abs, max_difference};
+use common::{Rng, random_qp, rows};
+use mpcgen_solvers::{ActiveSet, QpSettings, QpStatus, StageQp};
+
+/// Random QPs per size.
+const INSTANCES: usize = 16;
+
+/// Settings of the tests: the generated crates' tolerance, a generous cap.
+fn settings(max_iterations: usize) -> QpSettings {
+    QpSettings {
+        max_iterations,
+        tolerance: 1e-9,
+        regularisation: 0.0,
+        riccati: false,
+    }
+}
+
+/// The differences of the active-set solution from Clarabel's, described if too large.
+fn disagreement<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MC: usize,
+    const NW: usize,
+>(
+    qp: &StageQp<NX, NU, NC, N>,
+    solver: &ActiveSet<NX, NU, NC, N, NZ, MC, NW>,
+    reference: &Reference,
+) -> Option<String> {
+    let uscale = 1.0 + max_abs(reference.u.iter());
+    let du = max_difference(solver.u.as_flattened(), &reference.u);
+    let xscale = 1.0 + max_abs(reference.x.iter());
+    let dx = max_difference(solver.x.as_flattened(), &reference.x);
+    let objective = solver.objective(qp);
+    let dobj = (objective - reference.objective).abs();
+    (du > 1e-6 * uscale || dx > 1e-6 * xscale || dobj > 1e-8 * (1.0 + objective.abs())).then(|| {
+        format!(
+            "inputs differ by {du:e}, states by {dx:e}, objective {objective} vs {}",
+            reference.objective
+        )
+    })
+}
+
+/// Solves a seeded sequence of random QPs cold and hot (from the previous QP's working set,
+/// shifted by a stage) and compares both with Clarabel.
+fn agree_with_clarabel<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MC: usize,
+    const NW: usize,
+>(
+    seed: u64,
+    split: Option<usize>,
+) {
+    let mut solver = ActiveSet::<NX, NU, NC, N, NZ, MC, NW>::boxed();
+    let mut rng = Rng(seed);
+    let mut failures = Vec::new();
+    let mut working = 0;
+    for case in 0..INSTANCES {
+        let qp = random_qp::<NX, NU, NC, N>(&mut rng, split);
+        let reference = clarabel(&*qp);
+        assert_eq!(
+            reference.status,
+            SolverStatus::Solved,
+            "case {case}: Clarabel"
+        );
+        for hot in [true, false] {
+            solver.warm_start(hot.then_some(1));
+            let status = solver.solve(&qp, &settings(1000));
+            let what = format!("case {case} (hot: {hot}, {} iterations)", solver.iterations);
+            if status != QpStatus::Solved {
+                failures.push(format!("{what}: {status:?}"));
+            } else if let Some(d) = disagreement(&qp, &solver, &reference) {
+                failures.push(format!("{what}: {d}"));
+            }
+            working += solver.iterations;
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // The instances exercise the working set (many constraints join over the solves).
+    assert!(working >= INSTANCES * 4, "only {working} iterations in all");
+}
+
+#[test]
+fn small_coupled_qps_agree_with_clarabel() {
+    const NX: usize = 3;
+    const NU: usize = 2;
+    const NC: usize = rows(NX, NU);
+    const N: usize = 8;
+    agree_with_clarabel::<
+        NX,
+        NU,
+        NC,
+        N,
+        { N * NU },
+        { 4 * NC * (N + 1) },
+        { N * NU + 2 * NC * (N + 1) },
+    >(0x5EED_0001, None);
+}
+
+#[test]
+fn decoupled_qps_agree_with_clarabel() {
+    const NX: usize = 8;
+    const NU: usize = 2;
+    const NC: usize = rows(NX, NU);
+    const N: usize = 6;
+    agree_with_clarabel::<
+        NX,
+        NU,
+        NC,
+        N,
+        { N * NU },
+        { 4 * NC * (N + 1) },
+        { N * NU + 2 * NC * (N + 1) },
+    >(0x5EED_0002, Some(5));
+}
+
+#[test]
+fn long_degenerate_qps_agree_with_clarabel() {
+    const NX: usize = 8;
+    const NU: usize = 2;
+    const NC: usize = rows(NX, NU);
+    const N: usize = 40;
+    agree_with_clarabel::<
+        NX,
+        NU,
+        NC,
+        N,
+        { N * NU },
+        { 4 * NC * (N + 1) },
+        { N * NU + 2 * NC * (N + 1) },
+    >(0xBE4C_0002, Some(5));
+}
+
+/// Hard rows that cannot all hold (2·u_0[0] ≥ 5 against u_0[0] ≤ 1): Clarabel and the method
+/// report primal infeasibility, and the rows the method names are infeasible by themselves.
+#[test]
+fn contradictory_rows_are_primal_infeasible() {
+    const NX: usize = 3;
+    const NU: usize = 2;
+    const NC: usize = rows(NX, NU);
+    const N: usize = 4;
+    let mut solver = ActiveSet::<
+        NX,
+        NU,
+        NC,
+        N,
+        { N * NU },
+        { 4 * NC * (N + 1) },
+        { N * NU + 2 * NC * (N + 1) },
+    >::boxed();
+    let mut rng = Rng(0x5EED_0003);
+    let mut qp = random_qp::<NX, NU, NC, N>(&mut rng, None);
+    let general = NX + NU;
+    qp.bounds[0][NX] = (-1.0, 1.0);
+    qp.cx[0][general] = [0.0; NX];
+    qp.cu[0][general] = [2.0, 0.0];
+    qp.bounds[0][general] = (5.0, f64::INFINITY);
+    let reference = clarabel(&*qp);
+    assert!(
+        matches!(
+            reference.status,
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+        ),
+        "Clarabel: {:?}",
+        reference.status
+    );
+    for hot in [false, true] {
+        solver.warm_start(hot.then_some(0));
+        let status = solver.solve(&qp, &settings(1000));
+        assert_eq!(status, QpStatus::PrimalInfeasible, "hot: {hot}");
+        // The named rows alone (every other row dropped) are infeasible for Clarabel too.
+        let mut named = qp.clone();
+        named.bounds = [[(f64::NEG_INFINITY, f64::INFINITY); NC]; N];
+        named.bounds_n = [(f64::NEG_INFINITY, f64::INFINITY); NC];
+        let mut count = 0;
+        for s in solver.infeasible_rows() {
+            count += 1;
+            let (from, to) = if s.stage == N {
+                (qp.bounds_n[s.row], &mut named.bounds_n[s.row])
+            } else {
+                (qp.bounds[s.stage][s.row], &mut named.bounds[s.stage][s.row])
+            };
+            if s.upper {
+                to.1 = from.1;
+            } else {
+                to.0 = from.0;
+            }
+        }
+        assert!(count >= 2, "hot: {hot}: {count} rows named");
+        let reduced = clarabel(&*named);
+        assert!(
+            matches!(
+                reduced.status,
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+            ),
+            "hot: {hot}: the named rows alone: Clarabel {:?}",
+            reduced.status
+        );
+    }
+}
+
+/// At the iteration cap the status says so and every input is inside its hard bounds.
+#[test]
+fn capped_solves_keep_inputs_inside_hard_bounds() {
+    const NX: usize = 8;
+    const NU: usize = 2;
+    const NC: usize = rows(NX, NU);
+    const N: usize = 40;
+    let mut solver = ActiveSet::<
+        NX,
+        NU,
+        NC,
+        N,
+        { N * NU },
+        { 4 * NC * (N + 1) },
+        { N * NU + 2 * NC * (N + 1) },
+    >::boxed();
+    let mut rng = Rng(0xCA9_0001);
+    let mut capped = 0;
+    for _ in 0..4 {
+        let qp = random_qp::<NX, NU, NC, N>(&mut rng, Some(5));
+        for cap in [1, 2, 5] {
+            solver.warm_start(None);
+            let status = solver.solve(&qp, &settings(cap));
+            capped += usize::from(status == QpStatus::MaxIterations);
+            assert!(matches!(status, QpStatus::Solved | QpStatus::MaxIterations));
+            for k in 0..N {
+                for i in 0..NU {
+                    let (lo, hi) = qp.bounds[k][NX + i];
+                    let v = solver.u[k][i];
+                    assert!(v.is_finite() && lo <= v && v <= hi, "u[{k}][{i}] = {v}");
+                }
+            }
+        }
+    }
+    assert!(capped >= 8, "only {capped} solves reached the cap");
+}
