@@ -219,3 +219,4 @@ problems:
       tolerance: 1e-8
       warm_start: true
       condensing: none  # Riccati recursion: faster than the condensed Cholesky at N = 40 (see benches/)
+      method: auto  # the cost model picks the dual active set (benches/: hot and cold faster than the interior point)

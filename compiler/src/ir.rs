@@ -296,6 +296,17 @@ pub enum Condensing {
     None,
 }
 
+/// The QP method the spec asks for (linear problems).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodRequest {
+    /// The primal-dual interior-point method.
+    Ipm,
+    /// The dual active-set method.
+    ActiveSet,
+    /// Whichever the cost model ([`crate::method`]) estimates cheaper.
+    Auto,
+}
+
 /// Solver options with defaults filled in.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverOptions {
@@ -311,6 +322,8 @@ pub struct SolverOptions {
     pub condensing: Condensing,
     /// Levenberg–Marquardt term.
     pub levenberg_marquardt: f64,
+    /// The QP method asked for.
+    pub method: MethodRequest,
 }
 
 /// An optimal control problem over stacked models.

@@ -23,6 +23,7 @@ pub mod diagnostic;
 pub mod emit;
 pub mod expr;
 pub mod ir;
+pub mod method;
 pub mod source;
 pub mod summary;
 pub mod syntax;

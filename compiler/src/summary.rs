@@ -62,6 +62,14 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
             s,
             "    {what}: {n_var} variables (the inputs), {n_rows} inequality rows ({n_soft} soft)"
         );
+        if p.kind == ProblemKind::Linear {
+            let choice = crate::method::choose(p);
+            let method = match choice.method {
+                crate::method::Method::Ipm => "interior point",
+                crate::method::Method::ActiveSet => "dual active set",
+            };
+            let _ = writeln!(s, "    QP method: {method} ({})", choice.reason);
+        }
         let _ = writeln!(
             s,
             "    cost: {} stage terms ({} residuals), {} terminal terms ({} residuals)",

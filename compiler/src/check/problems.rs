@@ -17,7 +17,7 @@ use crate::ir::{
 };
 use crate::source::Span;
 use crate::syntax::{
-    CondensingDecl, CostTermDecl, IntegratorDecl, OrderedMap, PathConstraintDecl, ProblemDecl,
+    CondensingDecl, CostTermDecl, MethodDecl, IntegratorDecl, OrderedMap, PathConstraintDecl, ProblemDecl,
     ProblemKindDecl, SValue, Value, span_of,
 };
 
@@ -1074,7 +1074,9 @@ fn solver_options(
         },
         None => 0.0,
     };
+    let method = method_request(c, s.method.as_ref(), kind);
     SolverOptions {
+        method,
         max_iterations,
         qp_max_iterations,
         tolerance,
@@ -1084,5 +1086,35 @@ fn solver_options(
             _ => Condensing::Full,
         },
         levenberg_marquardt,
+    }
+}
+
+/// The QP method asked for: `ipm` (the default), `active_set` or `auto`; the last two are for
+/// linear problems only (a nonlinear problem's QPs change every iteration and are solved by the
+/// interior-point method).
+fn method_request(
+    c: &mut Checker<'_>,
+    decl: Option<&serde_saphyr::Spanned<MethodDecl>>,
+    kind: ProblemKind,
+) -> ir::MethodRequest {
+    let Some(m) = decl else {
+        return ir::MethodRequest::Ipm;
+    };
+    match (m.value, kind) {
+        (MethodDecl::Ipm, _) => ir::MethodRequest::Ipm,
+        (_, ProblemKind::Nonlinear) => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    span_of(m),
+                    "`method` of a nonlinear problem must be `ipm`".to_string(),
+                )
+                .label("a nonlinear problem")
+                .help("the dual active-set method is for `kind: linear` problems; remove the key"),
+            );
+            ir::MethodRequest::Ipm
+        }
+        (MethodDecl::ActiveSet, _) => ir::MethodRequest::ActiveSet,
+        (MethodDecl::Auto, _) => ir::MethodRequest::Auto,
     }
 }

@@ -141,6 +141,30 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/lib.rs"),
     ),
     (
+        "src/solvers/active_set.rs",
+        include_str!("../../../solvers/src/active_set.rs"),
+    ),
+    (
+        "src/solvers/active_set_factor.rs",
+        include_str!("../../../solvers/src/active_set_factor.rs"),
+    ),
+    (
+        "src/solvers/active_set_hessian.rs",
+        include_str!("../../../solvers/src/active_set_hessian.rs"),
+    ),
+    (
+        "src/solvers/active_set_rows.rs",
+        include_str!("../../../solvers/src/active_set_rows.rs"),
+    ),
+    (
+        "src/solvers/active_set_start.rs",
+        include_str!("../../../solvers/src/active_set_start.rs"),
+    ),
+    (
+        "src/solvers/active_set_steps.rs",
+        include_str!("../../../solvers/src/active_set_steps.rs"),
+    ),
+    (
         "src/solvers/condensed.rs",
         include_str!("../../../solvers/src/condensed.rs"),
     ),

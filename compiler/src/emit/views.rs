@@ -388,6 +388,24 @@ fn solver_options(p: &ir::Problem, out: &mut Parts) {
         "f64",
         f64_literal(s.levenberg_marquardt),
     );
+    if p.kind == ir::ProblemKind::Linear {
+        let choice = crate::method::choose(p);
+        out.push(
+            &format!(
+                "The QP method `solve` uses: the dual active-set method (true) or the interior-point method (false); {}.",
+                choice.reason
+            ),
+            "ACTIVE_SET",
+            "bool",
+            (choice.method == crate::method::Method::ActiveSet).to_string(),
+        );
+        out.push(
+            "One-sided soft rows with an L2 price over the horizon (the active set's working set holds up to N·NU + L2_SIDES constraints).",
+            "L2_SIDES",
+            "usize",
+            crate::method::l2_sides(p).to_string(),
+        );
+    }
 }
 
 /// The integrator's substeps (RK4 only).

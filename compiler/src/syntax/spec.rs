@@ -129,6 +129,18 @@ pub enum CondensingDecl {
     None,
 }
 
+/// The QP method of a linear problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodDecl {
+    /// The primal-dual interior-point method.
+    Ipm,
+    /// The dual active-set method.
+    ActiveSet,
+    /// Chosen at generation time by the cost model.
+    Auto,
+}
+
 /// An optimal control problem.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -325,4 +337,7 @@ pub struct SolverDecl {
     /// Levenberg–Marquardt regularisation added to the Gauss–Newton Hessian.
     #[serde(default)]
     pub levenberg_marquardt: Option<SValue>,
+    /// The QP method (linear problems).
+    #[serde(default)]
+    pub method: Option<serde_saphyr::Spanned<MethodDecl>>,
 }

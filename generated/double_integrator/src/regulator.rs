@@ -23,6 +23,10 @@ pub const WARM_START: bool = true;
 pub const CONDENSED: bool = true;
 /// Levenberg–Marquardt term added to the Gauss–Newton Hessian.
 pub const LEVENBERG_MARQUARDT: f64 = 0.0;
+/// The QP method `solve` uses: the dual active-set method (true) or the interior-point method (false); asked for (`method: ipm`, the default).
+pub const ACTIVE_SET: bool = false;
+/// One-sided soft rows with an L2 price over the horizon (the active set's working set holds up to N·NU + L2_SIDES constraints).
+pub const L2_SIDES: usize = 60;
 /// State names in order.
 pub const STATE_NAMES: [&str; NX] = ["p", "v"];
 /// Input names in order.

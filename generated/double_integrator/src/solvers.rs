@@ -47,6 +47,12 @@
 // The numerical kernels index several fixed-size arrays in lockstep.
 #![allow(clippy::needless_range_loop)]
 
+pub mod active_set;
+pub mod active_set_factor;
+pub mod active_set_hessian;
+pub mod active_set_rows;
+pub mod active_set_start;
+pub mod active_set_steps;
 pub mod condensed;
 pub mod data;
 pub mod initialise;
@@ -65,6 +71,8 @@ pub mod status;
 pub mod step;
 pub mod support;
 
+pub use active_set::ActiveSet;
+pub use active_set_rows::RowSide;
 pub use data::StageQp;
 pub use ipm::Ipm;
 pub use settings::QpSettings;

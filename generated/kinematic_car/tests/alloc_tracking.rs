@@ -7,7 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use kinematic_car::tracking::solver::{Input, Solver};
+use kinematic_car::tracking::solver::{Input, Method, Solver};
 use kinematic_car::tracking::{self as problem, N, NP, NX};
 
 struct Counting;
@@ -68,15 +68,19 @@ fn solve_does_not_allocate() {
         "the counting allocator does not count"
     );
     let before = ALLOCATIONS.load(Ordering::SeqCst);
-    let mut iterations = 0;
+    // Both QP methods, hot-started along the inputs.
+    let mut iterations = [0; 2];
     COUNTING.with(|c| c.set(true));
-    for input in &inputs {
-        if let Ok(s) = solver.solve(input) {
-            iterations += s.iterations;
+    for (m, method) in Method::ALL.into_iter().enumerate() {
+        solver.set_method(method);
+        for input in &inputs {
+            if let Ok(s) = solver.solve(input) {
+                iterations[m] += s.iterations;
+            }
         }
     }
     COUNTING.with(|c| c.set(false));
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert!(iterations > 0);
+    assert!(iterations.iter().all(|i| *i > 0), "iterations {iterations:?}");
     assert_eq!(after - before, 0, "the solve path allocated");
 }
