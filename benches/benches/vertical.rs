@@ -1,120 +1,166 @@
-//! The flagship vertical MPC: the generated interior-point solver (cold and warm-started; its
-//! Newton systems by the Riccati recursion, as the spec chooses, and by the condensed normal
-//! matrix with a dense Cholesky) against Clarabel on the sparse formulation, on the same
-//! landing-like instances, at N = 10, 20, 40, 80. Besides criterion's figures it prints the
-//! median and p99 over 200 instances of each. Before timing, a sample of the instances is solved
-//! by both Newton paths and checked against Clarabel.
+//! The flagship vertical MPC at N = 10, 20, 40, 80: both QP methods of the generated solver —
+//! the dual active set and the interior point (its Newton systems by the Riccati recursion, as
+//! the spec chooses) — replaying the recorded closed loops of `benches/recordings/` (the
+//! recordings are at N = 40; the other horizons take their first stages, or repeat the
+//! terminal one): hot (along the sequence, reset where the flight loop reset) and cold (reset
+//! before every solve), beside Clarabel on the sparse formulation.
+//!
+//! What is timed is checked first: every fifth solve of the replay, hot and cold, by both
+//! methods, against Clarabel (inputs and states to 1e-6 of their scale, objective to 1e-8).
+//! Besides criterion's figures it prints median, p99 and maximum over every replayed solve
+//! (five passes), with the active set's iterations. With `MPCGEN_QP_DUMPS=DIR` set it also
+//! writes each replayed QP as `DIR/n<N>/<index>.json` (format `mpcgen-qp-1`) for
+//! `benches/peers/active_set_peers.py`.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::time::Instant;
 
-use mpcgen_benches::{assert_agrees, distribution, vertical_cases};
+use mpcgen_benches::{Recording, assert_agrees, quantiles};
+
+/// Timing passes over the replayed sequence.
+const PASSES: usize = 5;
 
 macro_rules! vertical {
     ($c:expr, $krate:ident) => {{
-        use $krate::vertical::solver::{Input, Solver};
-        use $krate::vertical::{DT, N, reference};
-        let cases = vertical_cases(200, N, DT, $krate::params::D_SAFE);
-        let inputs: Vec<Input> = cases
-            .iter()
-            .map(|c| {
-                let mut input = Input::new(c.x0);
-                for (k, p) in c.online.iter().enumerate() {
-                    input.online[k] = *p;
+        use $krate::vertical::solver::{Input, Method, Solver};
+        use $krate::vertical::{N, reference};
+        // The replay: every recorded solve with a finite initial state, and where to reset.
+        let mut replay: Vec<(bool, Input)> = Vec::new();
+        for recording in Recording::shipped("vertical") {
+            for (i, solve) in recording.solves.iter().enumerate() {
+                if solve.x0.iter().any(|v| !v.is_finite()) {
+                    continue;
                 }
-                input
+                let mut input = Input::new([solve.x0[0], solve.x0[1]]);
+                for k in 0..=N {
+                    input.online[k].copy_from_slice(solve.stage(k));
+                }
+                replay.push((i == 0 || solve.reset, input));
+            }
+        }
+        let count = replay.len();
+        check(N, &replay, |method| {
+            let mut s = Solver::new();
+            s.set_method(method);
+            s
+        });
+        dump_qps(N, &replay);
+        let mut line = format!("vertical N={N}, {count} replayed solves:");
+        for method in Method::ALL {
+            let mut solver = Solver::new();
+            solver.set_method(method);
+            for hot in [true, false] {
+                let mut times = Vec::with_capacity(PASSES * count);
+                let mut iterations = 0;
+                for _ in 0..PASSES {
+                    for (reset, input) in &replay {
+                        if *reset || !hot {
+                            solver.reset();
+                        }
+                        let t = Instant::now();
+                        let s = black_box(solver.solve(input).map(|s| (s.u0, s.iterations)));
+                        times.push(t.elapsed().as_secs_f64() * 1e6);
+                        iterations += s.map_or(0, |s| s.1);
+                    }
+                }
+                let (median, p99, max) = quantiles(&mut times);
+                line += &format!(
+                    " {method:?} {} median {median:.1} µs p99 {p99:.1} max {max:.1} ({:.1} iterations);",
+                    if hot { "hot" } else { "cold" },
+                    iterations as f64 / times.len() as f64
+                );
+            }
+        }
+        let mut times: Vec<f64> = replay
+            .iter()
+            .step_by(10)
+            .map(|(_, input)| {
+                let t = Instant::now();
+                black_box(reference::solve(input).objective);
+                t.elapsed().as_secs_f64() * 1e6
             })
             .collect();
-        // What is timed is checked: every tenth instance, both Newton paths, against Clarabel.
-        for riccati in [true, false] {
-            let mut check = Solver::new();
-            check.settings_mut().riccati = riccati;
-            for (i, input) in inputs.iter().enumerate().step_by(10) {
-                let what = format!("vertical N={N}, instance {i}, riccati {riccati}");
-                let reference = reference::solve(input);
-                match (reference.status, check.solve(input)) {
-                    (reference::ReferenceStatus::Solved, Ok(s)) => assert_agrees(
-                        &what,
-                        (s.u.as_flattened(), s.x.as_flattened(), Some(s.objective)),
-                        (
-                            reference.u.as_flattened(),
-                            reference.x.as_flattened(),
-                            Some(reference.objective),
-                        ),
-                    ),
-                    (r, s) => panic!("{what}: Clarabel {r:?}, generated {:?}", s.map(|s| s.status)),
-                }
-            }
-        }
-        let mut solver = Solver::new();
-        let mut iterations = 0;
-        let (cold_median, cold_p99) = distribution(inputs.len(), |i| {
-            solver.reset();
-            iterations += solver.solve(&inputs[i]).map(|s| s.iterations).unwrap_or(0);
-        });
-        // Warm starts only mean something along a closed loop: sequences of 10 steps, each from
-        // the previous plan's x_1 with the online data shifted by a stage; cold on the same.
-        let mut sequence = Vec::new();
-        for start in inputs.iter().take(20) {
-            let mut input = *start;
-            let mut plant = Solver::new();
-            for _ in 0..10 {
-                sequence.push(input);
-                let x1 = plant.solve(&input).map(|s| s.x[1]).unwrap_or(input.x0);
-                input.x0 = x1;
-                input.online.copy_within(1.., 0);
-            }
-        }
-        let mut warm = Solver::new();
-        let (warm_median, warm_p99) = distribution(sequence.len(), |i| {
-            if i % 10 == 0 {
-                warm.reset();
-            }
-            black_box(warm.solve(&sequence[i]).map(|s| s.u0).ok());
-        });
-        let (seq_cold_median, _) = distribution(sequence.len(), |i| {
-            warm.reset();
-            black_box(warm.solve(&sequence[i]).map(|s| s.u0).ok());
-        });
-        let mut condensed = Solver::new();
-        condensed.settings_mut().riccati = false;
-        let (cond_median, cond_p99) = distribution(inputs.len(), |i| {
-            condensed.reset();
-            black_box(condensed.solve(&inputs[i]).map(|s| s.u0).ok());
-        });
-        let (ref_median, ref_p99) = distribution(40, |i| {
-            black_box(reference::solve(&inputs[i]).objective);
-        });
-        eprintln!(
-            "vertical N={N}: generated (Riccati) cold median {cold_median:.1} µs p99 {cold_p99:.1} µs ({:.1} iterations); along closed-loop sequences warm median {warm_median:.1} p99 {warm_p99:.1} (cold {seq_cold_median:.1}); condensed cold median {cond_median:.1} p99 {cond_p99:.1}; Clarabel sparse median {ref_median:.1} p99 {ref_p99:.1}; ratio Clarabel/generated (median, cold) {:.1}",
-            iterations as f64 / inputs.len() as f64,
-            ref_median / cold_median
-        );
+        let (median, p99, max) = quantiles(&mut times);
+        eprintln!("{line} Clarabel sparse median {median:.1} µs p99 {p99:.1} max {max:.1}");
+
         let mut group = $c.benchmark_group("vertical");
-        group.bench_with_input(BenchmarkId::new("generated_cold", N), &inputs, |b, inputs| {
-            let mut i = 0;
-            b.iter(|| {
-                i = (i + 1) % inputs.len();
-                solver.reset();
-                black_box(solver.solve(&inputs[i]).map(|s| s.u0).ok())
-            })
-        });
-        group.bench_with_input(BenchmarkId::new("condensed_cold", N), &inputs, |b, inputs| {
-            let mut i = 0;
-            b.iter(|| {
-                i = (i + 1) % inputs.len();
-                condensed.reset();
-                black_box(condensed.solve(&inputs[i]).map(|s| s.u0).ok())
-            })
-        });
+        for method in Method::ALL {
+            for hot in [true, false] {
+                let mut solver = Solver::new();
+                solver.set_method(method);
+                let name = format!("{method:?}_{}", if hot { "hot" } else { "cold" });
+                group.bench_with_input(BenchmarkId::new(name, N), &replay, |b, replay| {
+                    let mut i = 0;
+                    b.iter(|| {
+                        i = (i + 1) % replay.len();
+                        let (reset, input) = &replay[i];
+                        if *reset || i == 0 || !hot {
+                            solver.reset();
+                        }
+                        black_box(solver.solve(input).map(|s| s.u0).ok())
+                    })
+                });
+            }
+        }
         group.sample_size(10);
-        group.bench_with_input(BenchmarkId::new("clarabel_sparse", N), &inputs, |b, inputs| {
+        group.bench_with_input(BenchmarkId::new("clarabel_sparse", N), &replay, |b, replay| {
             let mut i = 0;
             b.iter(|| {
-                i = (i + 1) % inputs.len();
-                black_box(reference::solve(&inputs[i]).objective)
+                i = (i + 10) % replay.len();
+                black_box(reference::solve(&replay[i].1).objective)
             })
         });
         group.finish();
+
+        /// Every fifth solve of the replay, hot and cold, by both methods, against Clarabel.
+        fn check(n: usize, replay: &[(bool, Input)], make: impl Fn(Method) -> Solver) {
+            for method in Method::ALL {
+                for hot in [true, false] {
+                    let mut solver = make(method);
+                    for (i, (reset, input)) in replay.iter().enumerate() {
+                        if *reset || !hot {
+                            solver.reset();
+                        }
+                        let ours = solver.solve(input).map(|s| *s);
+                        if i % 5 != 0 {
+                            continue;
+                        }
+                        let what = format!("vertical N={n}, solve {i}, {method:?}, hot {hot}");
+                        let reference = reference::solve(input);
+                        match (reference.status, ours) {
+                            (reference::ReferenceStatus::Solved, Ok(s)) => assert_agrees(
+                                &what,
+                                (s.u.as_flattened(), s.x.as_flattened(), Some(s.objective)),
+                                (
+                                    reference.u.as_flattened(),
+                                    reference.x.as_flattened(),
+                                    Some(reference.objective),
+                                ),
+                            ),
+                            (r, s) => {
+                                panic!("{what}: Clarabel {r:?}, generated {:?}", s.map(|s| s.status))
+                            }
+                        }
+                    }
+                }
+            }
+        }
+
+        /// The replayed QPs as `mpcgen-qp-1` files, if `MPCGEN_QP_DUMPS` names a folder.
+        fn dump_qps(n: usize, replay: &[(bool, Input)]) {
+            let Some(dir) = std::env::var_os("MPCGEN_QP_DUMPS") else {
+                return;
+            };
+            let dir = std::path::Path::new(&dir).join(format!("n{n}"));
+            std::fs::create_dir_all(&dir).expect("the dump folder");
+            let mut solver = Solver::new();
+            for (i, (_, input)) in replay.iter().enumerate() {
+                solver.form(input);
+                let mut out = Vec::new();
+                solver.write_qp_json(&mut out).expect("a QP dump");
+                std::fs::write(dir.join(format!("{i:04}.json")), out).expect("a dump file");
+            }
+        }
     }};
 }
 

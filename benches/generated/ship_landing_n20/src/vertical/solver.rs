@@ -27,6 +27,10 @@ pub const MC: usize = 2 * MS;
 /// Capacity of the active set's working set: every variable, and every L2-priced soft side.
 pub const NW: usize = NZ + L2_SIDES;
 
+/// Iteration cap of the active set (working-set changes and face steps): `MAX_ITERATIONS`
+/// plus four per variable (a cold solve takes about two per row active at the solution).
+pub const ACTIVE_SET_MAX_ITERATIONS: usize = MAX_ITERATIONS + 4 * NZ;
+
 /// Discrete-time A_d of `x_{k+1} = A_d x_k + B_d u_k + E_d f₀(p_k)`.
 pub const AD: [[f64; NX]; NX] = [[1.0, 0.08847968677143805], [0.0, 0.7788007830714049]];
 /// Discrete-time B_d.
@@ -143,6 +147,7 @@ pub struct Solver {
     active_set: Box<ActiveSet<NX, NU, NC, N, NZ, MC, NW>>,
     method: Method,
     settings: QpSettings,
+    active_settings: QpSettings,
     solution: Solution,
     has_previous: bool,
 }
@@ -167,6 +172,12 @@ impl Solver {
                 regularisation: 1e-11,
                 riccati: !CONDENSED,
             },
+            active_settings: QpSettings {
+                max_iterations: ACTIVE_SET_MAX_ITERATIONS,
+                tolerance: TOLERANCE,
+                regularisation: 0.0,
+                riccati: false,
+            },
             solution: Solution {
                 status: Status::Solved,
                 iterations: 0,
@@ -179,10 +190,14 @@ impl Solver {
         }
     }
 
-    /// The settings (iteration cap, tolerance; regularisation and Newton path of the interior
-    /// point).
+    /// The interior-point settings (iteration cap, tolerance, regularisation, Newton path).
     pub fn settings_mut(&mut self) -> &mut QpSettings {
         &mut self.settings
+    }
+
+    /// The active set's settings (iteration cap, violation tolerance).
+    pub fn active_set_settings_mut(&mut self) -> &mut QpSettings {
+        &mut self.active_settings
     }
 
     /// Switches the QP method (the next solve starts cold).
@@ -291,7 +306,7 @@ impl Solver {
     fn solve_active_set(&mut self) -> (QpStatus, usize) {
         let hot = WARM_START && self.has_previous;
         self.active_set.warm_start(hot.then_some(1));
-        let status = self.active_set.solve(&self.qp, &self.settings);
+        let status = self.active_set.solve(&self.qp, &self.active_settings);
         (status, self.active_set.iterations)
     }
 
