@@ -4,12 +4,13 @@
 //! them (b₁ = 1 inside the landing set d < 0.8·d_safe, else b₂ = 1), a vertical disturbance
 //! estimate a_z and the back-offs from the limits. Clarabel solves the sparse,
 //! uncondensed formulation built from the model (`ship_landing::vertical::reference`); the
-//! generated solver the condensed one. Agreement: inputs and states to 1e-6 of the problem's
-//! scale, objective to 1e-8 relative, same status.
+//! generated solver the condensed one, by both its QP methods (the interior point, and the dual
+//! active set cold and hot-started from the previous instance's working set). Agreement: inputs
+//! and states to 1e-6 of the problem's scale, objective to 1e-8 relative, same status.
 
 use ship_landing::params::D_SAFE;
 use ship_landing::vertical::reference::{self, ReferenceStatus};
-use ship_landing::vertical::solver::{Input, Solver, Status};
+use ship_landing::vertical::solver::{Input, Method, Solver, Status};
 use ship_landing::vertical::{DT, N, online, state};
 
 /// A small deterministic generator (SplitMix64).
@@ -68,65 +69,96 @@ fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
 #[test]
 fn five_hundred_landing_instances_agree_with_clarabel() {
     let mut rng = Rng(0xF1A6_5819);
-    let mut solver = Solver::new();
+    let mut ipm = Solver::new();
+    ipm.set_method(Method::InteriorPoint);
+    let mut active_cold = Solver::new();
+    active_cold.set_method(Method::ActiveSet);
+    let mut active_hot = Solver::new();
+    active_hot.set_method(Method::ActiveSet);
     let mut failures = Vec::new();
-    let mut iterations = 0;
+    let mut iterations = [0; 3];
     let count = 500;
     for i in 0..count {
         let input = instance(&mut rng);
-        solver.reset();
         let reference = reference::solve(&input);
-        let ours = solver.solve(&input).copied();
-        let verdict = match (reference.status, ours) {
-            (ReferenceStatus::Solved, Ok(s)) if s.status == Status::Solved => {
-                iterations += s.iterations;
-                let su = 1.0 + max_abs(reference.u.iter().flatten().copied());
-                let du = max_abs(
-                    s.u.iter()
-                        .flatten()
-                        .zip(reference.u.iter().flatten())
-                        .map(|(a, b)| a - b),
-                );
-                let sx = 1.0 + max_abs(reference.x.iter().flatten().copied());
-                let dx = max_abs(
-                    s.x.iter()
-                        .flatten()
-                        .zip(reference.x.iter().flatten())
-                        .map(|(a, b)| a - b),
-                );
-                let dobj = (s.objective - reference.objective).abs();
-                if du > 1e-6 * su || dx > 1e-6 * sx {
-                    Err(format!(
-                        "inputs differ by {du:e}, states by {dx:e} (objective {} vs Clarabel {}, {} iterations)",
-                        s.objective, reference.objective, s.iterations
-                    ))
-                } else if dobj > 1e-8 * (1.0 + reference.objective.abs()) {
-                    Err(format!(
-                        "objective {} vs {}",
-                        s.objective, reference.objective
-                    ))
-                } else {
-                    Ok(())
-                }
+        for (m, (what, solver)) in [
+            ("interior point", &mut ipm),
+            ("active set, cold", &mut active_cold),
+            ("active set, hot", &mut active_hot),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if m < 2 {
+                solver.reset();
             }
-            (r, o) => Err(format!(
-                "Clarabel {r:?}, generated {:?}",
-                o.map(|s| s.status).map_err(|f| f.status)
-            )),
-        };
-        if let Err(e) = verdict {
-            failures.push(format!("instance {i}: {e}"));
+            if let Err(e) = compare(
+                &reference,
+                solver.solve(&input).copied(),
+                &mut iterations[m],
+            ) {
+                failures.push(format!("instance {i} ({what}): {e}"));
+            }
         }
     }
     assert!(
         failures.is_empty(),
-        "{} of {count} disagree:\n{}",
+        "{} of {} disagree:\n{}",
         failures.len(),
+        3 * count,
         failures.join("\n")
     );
-    let mean = iterations as f64 / count as f64;
-    assert!(mean < 30.0, "mean iterations {mean}");
-    eprintln!("mean interior-point iterations: {mean:.1}");
+    let mean = iterations.map(|i| i as f64 / count as f64);
+    assert!(mean[0] < 30.0, "mean interior-point iterations {}", mean[0]);
+    eprintln!(
+        "mean iterations: interior point {:.1}, active set cold {:.1}, hot {:.1}",
+        mean[0], mean[1], mean[2]
+    );
+}
+
+/// The generated solution against Clarabel's: a description of the disagreement, if any.
+fn compare(
+    reference: &reference::Reference,
+    ours: Result<ship_landing::vertical::solver::Solution, ship_landing::vertical::solver::Failure>,
+    iterations: &mut usize,
+) -> Result<(), String> {
+    match (reference.status, ours) {
+        (ReferenceStatus::Solved, Ok(s)) if s.status == Status::Solved => {
+            *iterations += s.iterations;
+            let su = 1.0 + max_abs(reference.u.iter().flatten().copied());
+            let du = max_abs(
+                s.u.iter()
+                    .flatten()
+                    .zip(reference.u.iter().flatten())
+                    .map(|(a, b)| a - b),
+            );
+            let sx = 1.0 + max_abs(reference.x.iter().flatten().copied());
+            let dx = max_abs(
+                s.x.iter()
+                    .flatten()
+                    .zip(reference.x.iter().flatten())
+                    .map(|(a, b)| a - b),
+            );
+            let dobj = (s.objective - reference.objective).abs();
+            if du > 1e-6 * su || dx > 1e-6 * sx {
+                Err(format!(
+                    "inputs differ by {du:e}, states by {dx:e} (objective {} vs Clarabel {}, {} iterations)",
+                    s.objective, reference.objective, s.iterations
+                ))
+            } else if dobj > 1e-8 * (1.0 + reference.objective.abs()) {
+                Err(format!(
+                    "objective {} vs {}",
+                    s.objective, reference.objective
+                ))
+            } else {
+                Ok(())
+            }
+        }
+        (r, o) => Err(format!(
+            "Clarabel {r:?}, generated {:?}",
+            o.map(|s| s.status).map_err(|f| f.status)
+        )),
+    }
 }
 
 #[test]

@@ -22,6 +22,14 @@
 //! but `f64::sqrt` and `f64::powi`, which `core` lacks on stable Rust; that, the boxed
 //! constructors and the dump (`std::io`) are why the crate is not `#![no_std]`.
 //!
+//! Linear problems may instead be solved by the dual active-set method ([`active_set`], in the
+//! manner of DAQP) on the same QP: the condensed Hessian factorised once per solve (or reused
+//! while unchanged), the working set's LDLᵀ factor updated row by row, soft rows exact (L1 as a
+//! bounded multiplier, L2 as a regularised row), hot-started along the closed loop from the
+//! previous working set shifted by a stage; its constraints ([`active_set_rows`]), Hessian
+//! ([`active_set_hessian`]), working-set factor ([`active_set_factor`]), iteration steps
+//! ([`active_set_steps`]) and start ([`active_set_start`]) are one module each.
+//!
 //! One concept per module: the problem data ([`data`]), the settings and the status, the
 //! iterate of the inequality rows ([`iterate`]) and its starting point ([`initialise`]), the
 //! rows ([`rows`]), the residuals ([`residuals`]), the Newton system ([`newton`], solved by

@@ -17,8 +17,8 @@ use crate::ir::{
 };
 use crate::source::Span;
 use crate::syntax::{
-    CondensingDecl, CostTermDecl, MethodDecl, IntegratorDecl, OrderedMap, PathConstraintDecl, ProblemDecl,
-    ProblemKindDecl, SValue, Value, span_of,
+    CondensingDecl, CostTermDecl, IntegratorDecl, MethodDecl, OrderedMap, PathConstraintDecl,
+    ProblemDecl, ProblemKindDecl, SValue, Value, span_of,
 };
 
 /// The longest horizon accepted.
