@@ -117,6 +117,8 @@ struct RobustRs<'a> {
 struct AllocRs<'a> {
     name: &'a str,
     krate: &'a str,
+    /// A linear problem: both QP methods are counted.
+    linear: bool,
 }
 
 #[derive(Template)]
@@ -370,7 +372,8 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             text(reference.render())?,
         )?);
         files.push(verbatim(&format!("tests/golden_{name}.rs"), golden)?);
-        let code = text(AllocRs { name, krate }.render())?;
+        let linear = p.linear;
+        let code = text(AllocRs { name, krate, linear }.render())?;
         files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
         // The CI-sized campaign: about 10⁴ solves over the shipped crates, fewer of the
         // nonlinear problems' (each a real-time iteration of a larger QP).

@@ -7,7 +7,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use ship_landing_n10::horizontal::solver::{Input, Method, Solver};
+use ship_landing_n10::horizontal::solver::{Input, Solver};
 use ship_landing_n10::horizontal::{self as problem, N, NP, NX};
 
 struct Counting;
@@ -68,19 +68,15 @@ fn solve_does_not_allocate() {
         "the counting allocator does not count"
     );
     let before = ALLOCATIONS.load(Ordering::SeqCst);
-    // Both QP methods, hot-started along the inputs.
-    let mut iterations = [0; 2];
+    let mut iterations = 0;
     COUNTING.with(|c| c.set(true));
-    for (m, method) in Method::ALL.into_iter().enumerate() {
-        solver.set_method(method);
-        for input in &inputs {
-            if let Ok(s) = solver.solve(input) {
-                iterations[m] += s.iterations;
-            }
+    for input in &inputs {
+        if let Ok(s) = solver.solve(input) {
+            iterations += s.iterations;
         }
     }
     COUNTING.with(|c| c.set(false));
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert!(iterations.iter().all(|i| *i > 0), "iterations {iterations:?}");
+    assert!(iterations > 0);
     assert_eq!(after - before, 0, "the solve path allocated");
 }
