@@ -373,7 +373,14 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         )?);
         files.push(verbatim(&format!("tests/golden_{name}.rs"), golden)?);
         let linear = p.linear;
-        let code = text(AllocRs { name, krate, linear }.render())?;
+        let code = text(
+            AllocRs {
+                name,
+                krate,
+                linear,
+            }
+            .render(),
+        )?;
         files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
         // The CI-sized campaign: about 10⁴ solves over the shipped crates, fewer of the
         // nonlinear problems' (each a real-time iteration of a larger QP).

@@ -60,7 +60,11 @@ fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
 
 /// Compares one instance with Clarabel's solution; returns a description of the disagreement,
 /// if any.
-fn compare(solver: &mut Solver, input: &Input, reference: &reference::Reference) -> Result<(), String> {
+fn compare(
+    solver: &mut Solver,
+    input: &Input,
+    reference: &reference::Reference,
+) -> Result<(), String> {
     let ours = solver.solve(input);
     match (reference.status, ours) {
         (ReferenceStatus::Solved, Ok(s)) => {

@@ -81,6 +81,9 @@ fn solve_does_not_allocate() {
     }
     COUNTING.with(|c| c.set(false));
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert!(iterations.iter().all(|i| *i > 0), "iterations {iterations:?}");
+    assert!(
+        iterations.iter().all(|i| *i > 0),
+        "iterations {iterations:?}"
+    );
     assert_eq!(after - before, 0, "the solve path allocated");
 }
