@@ -12,6 +12,8 @@ by its own timers (setup + solve: the setup factorises the Hessian, as our solve
 hot (from the previous QP's multipliers shifted by one stage, DAQP's `dual_start`). quadprog has
 no timer of its own: it is timed around the call (Python's call overhead, a few µs, included),
 and it needs a strictly positive definite Hessian, so L1-only slacks get 1e-9 on their diagonal.
+With L1-only slacks the Hessian is singular, and DAQP solves it by proximal-point outer
+iterations (its automatic `eps_prox`), which costs it far more than a strictly convex QP would.
 Prints median, p99 and maximum per horizon, and how far the two peers' objectives differ.
 """
 
@@ -74,6 +76,11 @@ def load(path):
     return h, f, rows, keys, d["constant"]
 
 
+def objective(h, f, constant, x):
+    """½xᵀHx + fᵀx + constant at a peer's solution (computed here, the same way for both)."""
+    return 0.5 * x @ h @ x + f @ x + constant
+
+
 def quantiles(times):
     t = sorted(times)
     at = lambda q: t[round((len(t) - 1) * q)]
@@ -94,7 +101,7 @@ def run_daqp(qps, hot):
         if flag < 1:
             raise SystemExit(f"DAQP exit flag {flag}")
         times.append((info["setup_time"] + info["solve_time"]) * 1e6)
-        objectives.append(fval + constant)
+        objectives.append(objective(h, f, constant, x))
         # The multiplier of (stage k, row r) is the next QP's start for (k − 1, r).
         lam = info["lam"]
         previous = {}
@@ -121,7 +128,7 @@ def run_quadprog(qps):
         t = time.perf_counter()
         sol = quadprog.solve_qp(g, -f, c, np.array(b))
         times.append((time.perf_counter() - t) * 1e6)
-        objectives.append(sol[1] + constant)
+        objectives.append(objective(h, f, constant, sol[0]))
     return times, objectives
 
 
