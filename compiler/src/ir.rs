@@ -296,6 +296,17 @@ pub enum Condensing {
     None,
 }
 
+/// The QP method the spec asks for (linear problems).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MethodRequest {
+    /// The primal-dual interior-point method.
+    Ipm,
+    /// The dual active-set method.
+    ActiveSet,
+    /// Whichever the cost model ([`crate::method`]) estimates cheaper.
+    Auto,
+}
+
 /// Solver options with defaults filled in.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SolverOptions {
@@ -313,6 +324,8 @@ pub struct SolverOptions {
     pub levenberg_marquardt: f64,
     /// Slack weights the hard rows on states get when a QP is infeasible with them.
     pub relax_state_rows: Option<Soft>,
+    /// The QP method asked for.
+    pub method: MethodRequest,
 }
 
 /// An optimal control problem over stacked models.

@@ -25,6 +25,7 @@ pub mod explain;
 pub mod expr;
 pub mod ir;
 pub mod message;
+pub mod method;
 pub mod schema;
 pub mod source;
 pub mod summary;

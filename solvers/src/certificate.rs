@@ -58,6 +58,21 @@ impl Conflicts {
         &self.kept[..self.len as usize]
     }
 
+    /// The sides of a certificate without weights (the active set's: every side counts the
+    /// same), by stage, row and side: the first `MAX_CONFLICTS` kept, all counted.
+    pub fn from_sides(sides: impl Iterator<Item = (usize, usize, bool)>) -> Self {
+        let mut out = Self::default();
+        for (stage, row, upper) in sides {
+            out.offer(Conflict {
+                stage: stage as u16,
+                row: row as u16,
+                upper,
+                weight: 1.0,
+            });
+        }
+        out
+    }
+
     /// Keeps `c` if it is among the heaviest so far (insertion into the sorted list).
     fn offer(&mut self, c: Conflict) {
         self.total = self.total.saturating_add(1);

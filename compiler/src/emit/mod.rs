@@ -123,6 +123,8 @@ struct RobustRs<'a> {
 struct AllocRs<'a> {
     name: &'a str,
     krate: &'a str,
+    /// A linear problem: both QP methods are counted.
+    linear: bool,
 }
 
 #[derive(Template)]
@@ -145,6 +147,30 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
     (
         "src/solvers.rs",
         include_str!("../../../solvers/src/lib.rs"),
+    ),
+    (
+        "src/solvers/active_set.rs",
+        include_str!("../../../solvers/src/active_set.rs"),
+    ),
+    (
+        "src/solvers/active_set_factor.rs",
+        include_str!("../../../solvers/src/active_set_factor.rs"),
+    ),
+    (
+        "src/solvers/active_set_hessian.rs",
+        include_str!("../../../solvers/src/active_set_hessian.rs"),
+    ),
+    (
+        "src/solvers/active_set_rows.rs",
+        include_str!("../../../solvers/src/active_set_rows.rs"),
+    ),
+    (
+        "src/solvers/active_set_start.rs",
+        include_str!("../../../solvers/src/active_set_start.rs"),
+    ),
+    (
+        "src/solvers/active_set_steps.rs",
+        include_str!("../../../solvers/src/active_set_steps.rs"),
     ),
     (
         "src/solvers/certificate.rs",
@@ -376,7 +402,15 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             text(reference.render())?,
         )?);
         files.push(verbatim(&format!("tests/golden_{name}.rs"), golden)?);
-        let code = text(AllocRs { name, krate }.render())?;
+        let linear = p.linear;
+        let code = text(
+            AllocRs {
+                name,
+                krate,
+                linear,
+            }
+            .render(),
+        )?;
         files.push(verbatim(&format!("tests/alloc_{name}.rs"), code)?);
         // The CI-sized campaign: about 10⁴ solves over the shipped crates, fewer of the
         // nonlinear problems' (each a real-time iteration of a larger QP).

@@ -142,6 +142,18 @@ pub enum CondensingDecl {
     None,
 }
 
+/// The QP method of a linear problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodDecl {
+    /// The primal-dual interior-point method.
+    Ipm,
+    /// The dual active-set method.
+    ActiveSet,
+    /// Chosen at generation time by the cost model.
+    Auto,
+}
+
 /// An optimal control problem.
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -377,4 +389,8 @@ pub struct SolverDecl {
     #[serde(default)]
     #[schemars(with = "Option<SoftDecl>")]
     pub relax_state_rows: Option<Spanned<SoftDecl>>,
+    /// The QP method (linear problems).
+    #[serde(default)]
+    #[schemars(with = "Option<MethodDecl>")]
+    pub method: Option<serde_saphyr::Spanned<MethodDecl>>,
 }

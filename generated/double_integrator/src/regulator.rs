@@ -25,6 +25,10 @@ pub const CONDENSED: bool = true;
 pub const LEVENBERG_MARQUARDT: f64 = 0.0;
 /// When a QP is primal infeasible: the slack weights (L1, L2) its hard rows on states get for a second solve (`relax_state_rows`); `None`: the solve fails.
 pub const RELAX_STATE_ROWS: Option<(f64, f64)> = None;
+/// The QP method `solve` uses: the dual active-set method (true) or the interior-point method (false); asked for (`method: ipm`, the default).
+pub const ACTIVE_SET: bool = false;
+/// One-sided soft rows with an L2 price over the horizon (the active set's working set holds up to N·NU + L2_SIDES constraints).
+pub const L2_SIDES: usize = 60;
 /// State names in order.
 pub const STATE_NAMES: [&str; NX] = ["p", "v"];
 /// Input names in order.
