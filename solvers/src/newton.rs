@@ -25,10 +25,17 @@ impl<
     const MS: usize,
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
-    /// Aᵀ and Bᵀ of every stage, and the index ranges of their rows' nonzeros, for the
-    /// contiguous dot products of both Newton solvers.
-    pub(crate) fn transpose_dynamics(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    /// The index ranges of the nonzeros of the rows of every A_k (for the Riccati recursion),
+    /// and, if `transpose`, Aᵀ and Bᵀ of every stage for the contiguous dot products of the
+    /// condensed normal matrix.
+    pub(crate) fn dynamics_structure(&mut self, qp: &StageQp<NX, NU, NC, N>, transpose: bool) {
         for k in 0..N {
+            for i in 0..NX {
+                self.a_range[k][i] = nonzero_range(&qp.a[k][i]);
+            }
+            if !transpose {
+                continue;
+            }
             for i in 0..NX {
                 for j in 0..NX {
                     self.at[k][j][i] = qp.a[k][i][j];
@@ -36,12 +43,6 @@ impl<
                 for j in 0..NU {
                     self.bt[k][j][i] = qp.b[k][i][j];
                 }
-            }
-            for j in 0..NX {
-                self.at_range[k][j] = nonzero_range(&self.at[k][j]);
-            }
-            for j in 0..NU {
-                self.bt_range[k][j] = nonzero_range(&self.bt[k][j]);
             }
         }
     }
@@ -55,7 +56,7 @@ impl<
         self.riccati = settings.riccati;
         self.reg = settings.regularisation;
         let factored = if settings.riccati {
-            self.riccati_factor(settings.regularisation)
+            self.riccati_factor(qp, settings.regularisation)
                 .then_some(false)
         } else {
             self.normal_matrix(settings.regularisation);

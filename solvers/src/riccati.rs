@@ -1,9 +1,19 @@
 //! The Newton system by a Riccati recursion over the stages: factorisation of the stage-wise
 //! system and the solve for given linear terms.
+//!
+//! The factorisation is the classical (non-square-root) recursion of HPIPM's `d_ric_trf`
+//! written as row operations: every product runs along contiguous rows of length NX (or NU) as
+//! an update `y ← y + α·x`, which the compiler unrolls and vectorises, instead of as dot
+//! products, which end in a horizontal sum each. The rows of A_k are read only over the range
+//! holding their nonzeros (a decoupled model's A is block diagonal: its zero blocks are never
+//! touched), zero coefficients of B_k are skipped (an input moves few states), and the
+//! symmetric products (AᵀPA, the Schur complement) are formed on the lower triangle only and
+//! mirrored. Per stage: Y = P·A, R̃ = R + BᵀPB, S̃ = S + BᵀY, the Cholesky factor L of R̃,
+//! X = L⁻¹S̃, K = −L⁻ᵀX and P ← Q + AᵀY − XᵀX.
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::{cholesky, cholesky_solve, dot, dot_in};
+use super::kernels::{axpy, axpy_in, cholesky, cholesky_solve, dot, dot_in};
 
 impl<
     const NX: usize,
@@ -14,80 +24,34 @@ impl<
     const MS: usize,
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
-    /// Factorises the Newton system by the Riccati recursion over the stage weights W_k:
-    /// R̃ = R + BᵀPB (Cholesky), S̃ = S + BᵀPA, K = −R̃⁻¹S̃, P ← Q + AᵀPA + S̃ᵀK, from
-    /// P_N = W_N. False if some R̃_k is not positive definite.
-    pub(crate) fn riccati_factor(&mut self, reg: f64) -> bool {
+    /// Factorises the Newton system by the Riccati recursion over the stage weights W_k, from
+    /// P_N = W_N: the Cholesky factor of R̃_k and the feedback K_k of every stage into
+    /// `ric_l`, `ric_k`. False if some R̃_k is not positive definite.
+    pub(crate) fn riccati_factor(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) -> bool {
         let mut p = self.wnn;
         for k in (0..N).rev() {
-            let (at, bt) = (&self.at[k], &self.bt[k]);
-            // BᵀP (P symmetric, so its columns are its rows).
-            let mut btp = [[0.0; NX]; NU];
-            for c in 0..NU {
-                for l in 0..NX {
-                    btp[c][l] = dot_in(&bt[c], &p[l], self.bt_range[k][c]);
-                }
-            }
+            let (a, b, rows) = (&qp.a[k], &qp.b[k], &self.a_range[k]);
+            let y = times_dynamics(&p, a, rows);
             let mut re = self.wuu[k];
+            add_input_curvature(&mut re, &p, b, reg);
             let mut se = self.wux[k];
-            for r in 0..NU {
-                for c in 0..NU {
-                    re[r][c] += dot_in(&btp[r], &bt[c], self.bt_range[k][c]);
-                }
-                re[r][r] += reg;
-                for j in 0..NX {
-                    se[r][j] += dot_in(&btp[r], &at[j], self.at_range[k][j]);
-                }
-            }
+            add_input_coupling(&mut se, b, &y);
             // Cholesky of R̃ (NU × NU); a pivot at the floor means R̃ is not positive definite.
             let mut l = re;
             let mut diag = [0.0; NU];
             if cholesky(&mut l, &mut diag) != Some(false) {
                 return false;
             }
-            // K = −R̃⁻¹ S̃, column by column.
-            let mut kk = [[0.0; NX]; NU];
-            for j in 0..NX {
-                let mut col = [0.0; NU];
-                for i in 0..NU {
-                    col[i] = -se[i][j];
-                }
-                cholesky_solve(&l, &mut col);
-                for i in 0..NU {
-                    kk[i][j] = col[i];
-                }
-            }
+            let x = forward_rows(&l, &se);
+            self.ric_k[k] = feedback_gain(&l, &x);
             self.ric_l[k] = l;
-            self.ric_k[k] = kk;
             if k == 0 {
                 break;
             }
-            // P ← Q + AᵀPA + S̃ᵀK.
-            let mut y = [[0.0; NX]; NX];
-            for i in 0..NX {
-                for l2 in 0..NX {
-                    y[i][l2] = dot_in(&at[i], &p[l2], self.at_range[k][i]);
-                }
-            }
-            let mut next = self.wxx[k];
-            for i in 0..NX {
-                for j in 0..NX {
-                    let mut v = dot_in(&y[i], &at[j], self.at_range[k][j]);
-                    for c in 0..NU {
-                        v += se[c][i] * kk[c][j];
-                    }
-                    next[i][j] += v;
-                }
-            }
-            // Keep P exactly symmetric.
-            for i in 0..NX {
-                for j in 0..i {
-                    let v = 0.5 * (next[i][j] + next[j][i]);
-                    next[i][j] = v;
-                    next[j][i] = v;
-                }
-            }
-            p = next;
+            p = lower_symmetric_part(&self.wxx[k]);
+            add_state_curvature_lower(&mut p, a, &y, rows);
+            subtract_gram_lower(&mut p, &x);
+            mirror_lower(&mut p);
         }
         true
     }
@@ -105,10 +69,11 @@ impl<
         let mut pv = *gn;
         let mut kff = [[0.0; NU]; N];
         for k in (0..N).rev() {
-            let (at, bt) = (&self.at[k], &self.bt[k]);
-            let mut se = [0.0; NU];
-            for c in 0..NU {
-                se[c] = gu[k][c] + dot_in(&bt[c], &pv, self.bt_range[k][c]);
+            let (a, b, rows) = (&qp.a[k], &qp.b[k], &self.a_range[k]);
+            // s̃ = g_u + Bᵀp.
+            let mut se = gu[k];
+            for l in 0..NX {
+                axpy(&mut se, pv[l], &b[l]);
             }
             let mut f = se;
             for c in 0..NU {
@@ -117,12 +82,13 @@ impl<
             cholesky_solve(&self.ric_l[k], &mut f);
             kff[k] = f;
             if k > 0 {
+                // p ← g_x + Aᵀp + Kᵀs̃.
                 let mut next = gx[k];
-                for i in 0..NX {
-                    next[i] += dot_in(&at[i], &pv, self.at_range[k][i]);
-                    for c in 0..NU {
-                        next[i] += self.ric_k[k][c][i] * se[c];
-                    }
+                for l in 0..NX {
+                    axpy_in(&mut next, pv[l], &a[l], rows[l]);
+                }
+                for c in 0..NU {
+                    axpy(&mut next, se[c], &self.ric_k[k][c]);
                 }
                 pv = next;
             }
@@ -136,9 +102,161 @@ impl<
             self.du[k] = u;
             let mut next = [0.0; NX];
             for i in 0..NX {
-                next[i] = dot(&qp.a[k][i], &x) + dot(&qp.b[k][i], &u);
+                next[i] = dot_in(&qp.a[k][i], &x, self.a_range[k][i]) + dot(&qp.b[k][i], &u);
             }
             x = next;
+        }
+    }
+}
+
+/// Y = P·A for a symmetric P, row by row: Y_i = Σ_l P_il·A_l, each row A_l of A over the range
+/// `rows[l]` of its nonzeros.
+#[inline(always)]
+fn times_dynamics<const NX: usize>(
+    p: &[[f64; NX]; NX],
+    a: &[[f64; NX]; NX],
+    rows: &[(usize, usize); NX],
+) -> [[f64; NX]; NX] {
+    let mut y = [[0.0; NX]; NX];
+    for i in 0..NX {
+        for l in 0..NX {
+            axpy_in(&mut y[i], p[i][l], &a[l], rows[l]);
+        }
+    }
+    y
+}
+
+/// R̃ ← R̃ + BᵀPB + reg·I: first the rows of BᵀP (as Σ_l B_lc·P_l over the nonzero B_lc), then
+/// their products with B.
+#[inline(always)]
+fn add_input_curvature<const NX: usize, const NU: usize>(
+    re: &mut [[f64; NU]; NU],
+    p: &[[f64; NX]; NX],
+    b: &[[f64; NU]; NX],
+    reg: f64,
+) {
+    let mut btp = [[0.0; NX]; NU];
+    for l in 0..NX {
+        for c in 0..NU {
+            if b[l][c] != 0.0 {
+                axpy(&mut btp[c], b[l][c], &p[l]);
+            }
+        }
+    }
+    for c in 0..NU {
+        for l in 0..NX {
+            axpy(&mut re[c], btp[c][l], &b[l]);
+        }
+        re[c][c] += reg;
+    }
+}
+
+/// S̃ ← S̃ + BᵀY (Y = P·A), over the nonzero coefficients of B.
+#[inline(always)]
+fn add_input_coupling<const NX: usize, const NU: usize>(
+    se: &mut [[f64; NX]; NU],
+    b: &[[f64; NU]; NX],
+    y: &[[f64; NX]; NX],
+) {
+    for l in 0..NX {
+        for c in 0..NU {
+            if b[l][c] != 0.0 {
+                axpy(&mut se[c], b[l][c], &y[l]);
+            }
+        }
+    }
+}
+
+/// X = L⁻¹S̃ by forward substitution on whole rows (L lower triangular, NU × NU).
+#[inline(always)]
+fn forward_rows<const NX: usize, const NU: usize>(
+    l: &[[f64; NU]; NU],
+    se: &[[f64; NX]; NU],
+) -> [[f64; NX]; NU] {
+    let mut x = *se;
+    for c in 0..NU {
+        for d in 0..c {
+            let (done, rest) = x.split_at_mut(c);
+            axpy(&mut rest[0], -l[c][d], &done[d]);
+        }
+        let inv = 1.0 / l[c][c];
+        for v in x[c].iter_mut() {
+            *v *= inv;
+        }
+    }
+    x
+}
+
+/// K = −R̃⁻¹S̃ = −L⁻ᵀX by backward substitution on whole rows.
+#[inline(always)]
+fn feedback_gain<const NX: usize, const NU: usize>(
+    l: &[[f64; NU]; NU],
+    x: &[[f64; NX]; NU],
+) -> [[f64; NX]; NU] {
+    let mut kk = [[0.0; NX]; NU];
+    for c in (0..NU).rev() {
+        let mut row = x[c];
+        for d in c + 1..NU {
+            // (Lᵀ)_cd = L_dc; the rows d > c of K hold −(L⁻ᵀX)_d.
+            axpy(&mut row, l[d][c], &kk[d]);
+        }
+        let inv = -1.0 / l[c][c];
+        for v in row.iter_mut() {
+            *v *= inv;
+        }
+        kk[c] = row;
+    }
+    kk
+}
+
+/// The lower triangle of ½(W + Wᵀ) (the upper triangle left zero).
+#[inline(always)]
+fn lower_symmetric_part<const NX: usize>(w: &[[f64; NX]; NX]) -> [[f64; NX]; NX] {
+    let mut p = [[0.0; NX]; NX];
+    for i in 0..NX {
+        for j in 0..i {
+            p[i][j] = 0.5 * (w[i][j] + w[j][i]);
+        }
+        p[i][i] = w[i][i];
+    }
+    p
+}
+
+/// The lower triangle of P ← P + AᵀY, as Σ_l A_liᵀ·Y_l over the nonzeros of each row A_l.
+#[inline(always)]
+fn add_state_curvature_lower<const NX: usize>(
+    p: &mut [[f64; NX]; NX],
+    a: &[[f64; NX]; NX],
+    y: &[[f64; NX]; NX],
+    rows: &[(usize, usize); NX],
+) {
+    for l in 0..NX {
+        let (lo, hi) = rows[l];
+        for i in lo..hi.min(NX) {
+            axpy_in(&mut p[i], a[l][i], &y[l], (0, i + 1));
+        }
+    }
+}
+
+/// The lower triangle of P ← P − XᵀX.
+#[inline(always)]
+fn subtract_gram_lower<const NX: usize, const NU: usize>(
+    p: &mut [[f64; NX]; NX],
+    x: &[[f64; NX]; NU],
+) {
+    for c in 0..NU {
+        for i in 0..NX {
+            axpy_in(&mut p[i], -x[c][i], &x[c], (0, i + 1));
+        }
+    }
+}
+
+/// Copies the lower triangle of P onto the upper one.
+#[inline(always)]
+fn mirror_lower<const NX: usize>(p: &mut [[f64; NX]; NX]) {
+    for i in 0..NX {
+        for j in 0..i {
+            p[j][i] = p[i][j];
         }
     }
 }

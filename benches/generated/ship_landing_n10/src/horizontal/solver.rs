@@ -18,7 +18,7 @@
 //! let solution = solver.solve(&input).unwrap();
 //! assert_eq!(solution.u.len(), horizontal::N);
 //! ```
-use num_dual::Dual64;
+use num_dual::DualSVec64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
@@ -295,35 +295,58 @@ impl Solver {
     }
 }
 
+/// The directions of the sensitivities: every state, then every input.
+const DIRECTIONS: usize = NX + NU;
+
+/// Directions carried by one pass through the integrator: the directions split evenly into
+/// passes of at most 8. A wider pass evaluates the dynamics' functions fewer times but moves
+/// longer vectors through every operation (num-dual keeps them as optional arrays, copied
+/// between operations); on the flagship's horizontal problem (21 directions, N = 40) a
+/// preparation took 400 µs with 21 scalar passes, 490 µs with one pass of 21, 307 µs with 2
+/// of 11, 260 µs with 3 of 7 and 362 µs with 6 of 4.
+const PASS_WIDTH: usize = DIRECTIONS.div_ceil(DIRECTIONS.div_ceil(8));
+
+/// A number carrying its derivatives along [`PASS_WIDTH`] directions at once.
+type Sensitivity = DualSVec64<PASS_WIDTH>;
+
 /// The state after one interval and its exact Jacobians ∂x⁺/∂x, ∂x⁺/∂u, by num-dual through
-/// the integrator.
+/// the integrator: passes with vector duals, each seeded with the unit directions of
+/// [`PASS_WIDTH`] of the states and inputs, so every sine, cosine and division of the dynamics
+/// is evaluated once per pass (not once per direction), and whatever does not depend on the
+/// states and inputs (the parameters, constants) carries no derivative part at all.
 #[allow(clippy::type_complexity)]
 pub fn step_jacobian(
     x: &[f64; NX],
     u: &[f64; NU],
     p: &[f64; NP],
 ) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
-    let pd = p.map(Dual64::from);
-    let xd = x.map(Dual64::from);
-    let ud = u.map(Dual64::from);
+    let pd = p.map(Sensitivity::from);
     let mut next = [0.0; NX];
     let mut a = [[0.0; NX]; NX];
     let mut b = [[0.0; NU]; NX];
-    for j in 0..NX {
-        let mut xs = xd;
-        xs[j].eps = 1.0;
-        let r = step(&xs, &ud, &pd);
+    for first in (0..DIRECTIONS).step_by(PASS_WIDTH) {
+        let seed = |j: usize, v: f64| {
+            let d = Sensitivity::from(v);
+            if (first..first + PASS_WIDTH).contains(&j) {
+                d.derivative(j - first)
+            } else {
+                d
+            }
+        };
+        let xd: [Sensitivity; NX] = core::array::from_fn(|j| seed(j, x[j]));
+        let ud: [Sensitivity; NU] = core::array::from_fn(|j| seed(NX + j, u[j]));
+        let r = step(&xd, &ud, &pd);
         for i in 0..NX {
             next[i] = r[i].re;
-            a[i][j] = r[i].eps;
-        }
-    }
-    for j in 0..NU {
-        let mut us = ud;
-        us[j].eps = 1.0;
-        let r = step(&xd, &us, &pd);
-        for i in 0..NX {
-            b[i][j] = r[i].eps;
+            // No derivative part: the state does not depend on this pass's directions.
+            let Some(d) = &r[i].eps.0 else { continue };
+            for (l, j) in (first..DIRECTIONS.min(first + PASS_WIDTH)).enumerate() {
+                if j < NX {
+                    a[i][j] = d[l];
+                } else {
+                    b[i][j - NX] = d[l];
+                }
+            }
         }
     }
     (next, a, b)

@@ -44,11 +44,10 @@ pub struct Ipm<
     pub(crate) p: [[[f64; NX]; NX]; N],
     pub(crate) at: [[[f64; NX]; NX]; N],
     pub(crate) bt: [[[f64; NX]; NU]; N],
-    /// The index range holding the nonzeros of each row of Aᵀ and Bᵀ (the columns of A and B):
-    /// the dot products of the Riccati recursion run over it only, which skips the zero blocks
-    /// of decoupled models (a drone's inputs never move the boat).
-    pub(crate) at_range: [[(usize, usize); NX]; N],
-    pub(crate) bt_range: [[(usize, usize); NU]; N],
+    /// The index range holding the nonzeros of each row of A_k: the row updates of the Riccati
+    /// recursion run over it only, which skips the zero blocks of decoupled models (the drone's
+    /// states never move the boat's).
+    pub(crate) a_range: [[(usize, usize); NX]; N],
     pub(crate) gx: [[f64; NX]; N],
     pub(crate) gu: [[f64; NU]; N],
     pub(crate) gn: [f64; NX],
@@ -120,7 +119,7 @@ impl<
     /// certificate, a numerical failure or the iteration cap.
     fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
         self.initialise(qp);
-        self.transpose_dynamics(qp);
+        self.dynamics_structure(qp, !settings.riccati);
         let tol = settings.tolerance;
         let gradient_scale = 1.0 + max_abs_gradient(qp);
         let coefficient_scale = self.coefficient_scale(qp);
