@@ -1,54 +1,101 @@
-//! The flagship horizontal cooperative MPC: one real-time iteration (preparation and feedback
-//! separately and together) of the generated solver along a closed-loop approach from 30 m
-//! behind a boat cruising at 5 m/s, against Clarabel solving the same QP subproblem in its
-//! sparse form, at N = 10, 20, 40. The feedback is timed with the Riccati recursion (the spec's
-//! choice) and with the condensed normal matrix. Prints median and p99 over the closed-loop
-//! steps. Before timing, every tenth step's feedback (both Newton paths) is checked against
-//! Clarabel's solution of the same subproblem.
+//! The flagship horizontal cooperative MPC as it flies: the closed-loop sequences of solver
+//! inputs that `landing-sim --record-inputs` recorded (`benches/recordings/`, read by
+//! [`Recording::shipped`]) replayed through the generated solver's real-time iterations, at
+//! N = 10, 20, 40 and 80 (the recordings are at N = 40; another horizon takes the recorded
+//! stages and repeats the last one). A replay keeps the solver's warm starts from solve to
+//! solve and resets it where the flight loop did, so it times the sequence a landing makes,
+//! not a held trajectory. Printed per horizon and recording: the real-time iteration's
+//! median, p99 and maximum (µs), the preparation's median, and the QP iterations per step
+//! (median, p99, maximum). Criterion then times one whole replay (per solve: divide by the
+//! printed number of steps), the preparation at a held trajectory, and Clarabel on the same
+//! QP subproblem.
+//!
+//! Before anything is timed, every fifth step of every replay is checked: the feedback of the
+//! generated solver (Riccati path) against Clarabel's solution of the same QP subproblem, at
+//! the trajectory the solver held.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use std::time::Instant;
 
-use mpcgen_benches::{assert_agrees, distribution};
+use mpcgen_benches::{Recording, assert_agrees, quantiles};
 
 macro_rules! horizontal {
-    ($c:expr, $krate:ident) => {{
+    ($c:expr, $krate:ident, $recordings:expr) => {{
         use $krate::horizontal::solver::{Input, Solver};
-        use $krate::horizontal::{self as h, N, NX, online, reference, state};
-        // A closed-loop approach on the prediction model: the states and guesses of each step.
-        let mut x = [0.0; NX];
-        x[state::X] = -30.0;
-        x[state::VX_B] = 5.0;
-        let mut input = Input::new(x);
-        for p in input.online.iter_mut() {
-            p[online::V_REF_B] = 5.0;
+        use $krate::horizontal::{self as h, N, NP, reference};
+        /// The recorded solves as this crate's inputs: (reset, converge, input).
+        fn inputs(r: &Recording) -> Vec<(bool, bool, Input)> {
+            let xi: Vec<usize> = h::STATE_NAMES
+                .iter()
+                .map(|n| r.states.iter().position(|s| s == n).expect("recorded state"))
+                .collect();
+            let pi: Vec<usize> = h::ONLINE_NAMES
+                .iter()
+                .map(|n| r.online.iter().position(|s| s == n).expect("recorded parameter"))
+                .collect();
+            r.solves
+                .iter()
+                .map(|s| {
+                    let mut input = Input::new(core::array::from_fn(|i| s.x0[xi[i]]));
+                    for (k, p) in input.online.iter_mut().enumerate() {
+                        let stage = s.stage(k);
+                        *p = core::array::from_fn::<f64, NP, _>(|i| stage[pi[i]]);
+                    }
+                    (s.reset, s.converge, input)
+                })
+                .collect()
         }
-        let mut solver = Solver::new();
-        let steps = 100;
-        let mut states = Vec::new();
-        for _ in 0..steps {
-            input.x0 = x;
-            states.push(x);
-            let s = *solver.solve(&input).expect("the approach solves");
-            x = h::step(&x, &s.u0, &input.online[0]);
+        /// One replay: every solve as the flight loop made it; per step the RTI's time and
+        /// preparation's time (µs) and the QP iterations.
+        fn replay(solver: &mut Solver, steps: &[(bool, bool, Input)]) -> Vec<(f64, f64, usize)> {
+            steps
+                .iter()
+                .map(|(reset, converge, input)| {
+                    if *reset {
+                        solver.reset();
+                    }
+                    let t = Instant::now();
+                    if *converge {
+                        let s = solver.solve_to_convergence(input).map(|s| s.iterations);
+                        let total = t.elapsed().as_secs_f64() * 1e6;
+                        return (total, 0.0, black_box(s).unwrap_or(0));
+                    }
+                    solver.preparation(&input.online);
+                    let prep = t.elapsed().as_secs_f64() * 1e6;
+                    let s = solver.feedback(&input.x0).map(|s| (s.iterations, s.u0));
+                    let total = t.elapsed().as_secs_f64() * 1e6;
+                    (total, prep, black_box(s).map_or(0, |s| s.0))
+                })
+                .collect()
         }
-        // What is timed is checked: every tenth step of the same approach, both Newton paths,
-        // the feedback against Clarabel on the subproblem at the held trajectory.
-        for riccati in [true, false] {
+        let replays: Vec<(String, Vec<(bool, bool, Input)>)> =
+            $recordings.iter().map(|r| (r.scenario.clone(), inputs(r))).collect();
+        // What is timed is checked: every fifth step of each replay, the feedback against
+        // Clarabel on the subproblem at the trajectory the solver held.
+        for (scenario, steps) in &replays {
             let mut check = Solver::new();
-            check.settings_mut().riccati = riccati;
-            check.solve(&Input { x0: states[0], ..input }).ok();
-            for (i, x0) in states.iter().enumerate().skip(1) {
+            for (i, (reset, converge, input)) in steps.iter().enumerate() {
+                if *reset {
+                    check.reset();
+                }
+                if *converge {
+                    check.solve_to_convergence(input).ok();
+                    continue;
+                }
                 check.preparation(&input.online);
                 let (xs, us) = {
                     let (x, u) = check.trajectory();
                     (*x, *u)
                 };
-                let s = *check.feedback(x0).expect("the approach solves");
-                if i % 10 != 0 {
+                let Ok(s) = check.feedback(&input.x0).copied() else {
+                    continue;
+                };
+                // A cold step linearises at a guess made inside the feedback: not checked.
+                if i % 5 != 0 || *reset {
                     continue;
                 }
-                let r = reference::subproblem(&xs, &us, &input.online, x0, h::LEVENBERG_MARQUARDT);
-                let what = format!("horizontal N={N}, step {i}, riccati {riccati}");
+                let r = reference::subproblem(&xs, &us, &input.online, &input.x0, h::LEVENBERG_MARQUARDT);
+                let what = format!("horizontal N={N}, {scenario}, step {i}");
                 assert!(matches!(r.status, reference::ReferenceStatus::Solved), "{what}: Clarabel {:?}", r.status);
                 assert_agrees(
                     &what,
@@ -57,79 +104,66 @@ macro_rules! horizontal {
                 );
             }
         }
-        // Timings along the same approach, from a fresh solver.
+        // The distributions over every replayed step.
         let mut solver = Solver::new();
-        solver.solve(&Input { x0: states[0], ..input }).ok();
-        let (mut prep, mut feed) = (Vec::new(), Vec::new());
-        for x0 in states.iter().skip(1) {
-            let t = std::time::Instant::now();
-            solver.preparation(&input.online);
-            let t1 = t.elapsed().as_secs_f64() * 1e6;
-            let t = std::time::Instant::now();
-            black_box(solver.feedback(x0).map(|s| s.u0).ok());
-            prep.push(t1);
-            feed.push(t.elapsed().as_secs_f64() * 1e6);
+        replay(&mut solver, &replays[0].1);
+        let (mut all_t, mut all_p, mut all_i) = (Vec::new(), Vec::new(), Vec::new());
+        for (scenario, steps) in &replays {
+            let r = replay(&mut solver, steps);
+            let mut t: Vec<f64> = r.iter().map(|s| s.0).collect();
+            let mut p: Vec<f64> = r.iter().map(|s| s.1).collect();
+            let mut it: Vec<f64> = r.iter().map(|s| s.2 as f64).collect();
+            print_line(&format!("N={N} {scenario}"), &mut t, &mut p, &mut it);
+            all_t.extend(t);
+            all_p.extend(p);
+            all_i.extend(it);
         }
-        let stats = |v: &mut Vec<f64>| {
-            v.sort_by(f64::total_cmp);
-            (v[v.len() / 2], v[((v.len() - 1) as f64 * 0.99).round() as usize])
-        };
-        let mut condensed = Solver::new();
-        condensed.settings_mut().riccati = false;
-        condensed.solve(&Input { x0: states[0], ..input }).ok();
-        let mut feed_condensed = Vec::new();
-        for x0 in states.iter().skip(1) {
-            condensed.preparation(&input.online);
-            let t = std::time::Instant::now();
-            black_box(condensed.feedback(x0).map(|s| s.u0).ok());
-            feed_condensed.push(t.elapsed().as_secs_f64() * 1e6);
-        }
-        let (cfm, cfp) = stats(&mut feed_condensed);
-        let mut total: Vec<f64> = prep.iter().zip(&feed).map(|(a, b)| a + b).collect();
-        let ((pm, pp), (fm, fp), (tm, tp)) = (stats(&mut prep), stats(&mut feed), stats(&mut total));
-        let (xs, us) = {
-            let (xs, us) = solver.trajectory();
-            (xs.to_vec(), us.to_vec())
-        };
-        let (cm, cp) = distribution(10, |_| {
-            black_box(reference::subproblem(&xs, &us, &input.online, &states[1], h::LEVENBERG_MARQUARDT).objective);
-        });
-        eprintln!(
-            "horizontal N={N}: preparation median {pm:.0} µs p99 {pp:.0}; feedback (Riccati) median {fm:.0} p99 {fp:.0}; RTI median {tm:.0} p99 {tp:.0}; feedback (condensed) median {cfm:.0} p99 {cfp:.0}; Clarabel sparse subproblem median {cm:.0} p99 {cp:.0}"
-        );
+        print_line(&format!("N={N} all"), &mut all_t, &mut all_p, &mut all_i);
         let mut group = $c.benchmark_group("horizontal");
-        group.sample_size(20);
-        let x1 = states[1];
-        // Each timed call starts from the same held trajectory (no drifting shifts).
+        group.sample_size(10);
+        let (scenario, steps) = &replays[0];
+        group.bench_function(BenchmarkId::new(format!("replay_{scenario}_{}_steps", steps.len()), N), |b| {
+            b.iter(|| black_box(replay(&mut solver, steps)))
+        });
+        // A held trajectory: the last replayed step's.
+        let (_, _, last) = &steps[steps.len() - 1];
         let (gx, gu) = {
             let (x, u) = solver.trajectory();
             (*x, *u)
         };
+        group.sample_size(20);
         group.bench_function(BenchmarkId::new("preparation", N), |b| {
             b.iter(|| {
                 solver.initialise(&gx, &gu);
-                solver.preparation(black_box(&input.online))
-            })
-        });
-        group.bench_function(BenchmarkId::new("rti", N), |b| {
-            b.iter(|| {
-                solver.initialise(&gx, &gu);
-                solver.preparation(&input.online);
-                black_box(solver.feedback(&x1).map(|s| s.u0).ok())
+                solver.preparation(black_box(&last.online))
             })
         });
         group.sample_size(10);
         group.bench_function(BenchmarkId::new("clarabel_subproblem", N), |b| {
-            b.iter(|| black_box(reference::subproblem(&xs, &us, &input.online, &x1, h::LEVENBERG_MARQUARDT).objective))
+            b.iter(|| black_box(reference::subproblem(&gx, &gu, &last.online, &last.x0, h::LEVENBERG_MARQUARDT).objective))
         });
         group.finish();
     }};
 }
 
+/// Prints one line of the replay table: RTI and preparation times (µs), QP iterations.
+fn print_line(what: &str, t: &mut [f64], p: &mut [f64], it: &mut [f64]) {
+    let steps = t.len();
+    let (tm, tp, tx) = quantiles(t);
+    let (pm, _, _) = quantiles(p);
+    let (im, ip, ix) = quantiles(it);
+    eprintln!(
+        "horizontal replay {what}: {steps} steps; RTI median {tm:.0} µs p99 {tp:.0} max {tx:.0}; preparation median {pm:.0}; QP iterations median {im:.0} p99 {ip:.0} max {ix:.0}"
+    );
+}
+
 fn bench(c: &mut Criterion) {
-    horizontal!(c, ship_landing_n10);
-    horizontal!(c, ship_landing_n20);
-    horizontal!(c, ship_landing);
+    let recordings = Recording::shipped("horizontal");
+    assert!(!recordings.is_empty(), "no horizontal recordings in benches/recordings");
+    horizontal!(c, ship_landing_n10, recordings);
+    horizontal!(c, ship_landing_n20, recordings);
+    horizontal!(c, ship_landing, recordings);
+    horizontal!(c, ship_landing_n80, recordings);
 }
 
 criterion_group!(benches, bench);

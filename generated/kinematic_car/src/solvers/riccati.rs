@@ -5,11 +5,12 @@
 //! The factorisation is the classical (non-square-root) recursion of HPIPM's `d_ric_trf`
 //! written as row operations: every product runs along contiguous rows of length NX (or NU) as
 //! an update `y ← y + α·x`, which the compiler unrolls and vectorises, instead of as dot
-//! products, which end in a horizontal sum each. The rows of A_k are read only over the range
-//! holding their nonzeros (a decoupled model's A is block diagonal: its zero blocks are never
-//! touched), zero coefficients of B_k are skipped (an input moves few states), and the
-//! symmetric products (AᵀPA, the Schur complement) are formed on the lower triangle only and
-//! mirrored. Per stage: Y = P·A, R̃ = R + BᵀPB, S̃ = S + BᵀY, the Cholesky factor L of R̃,
+//! products, which end in a horizontal sum each. Each row of a product is accumulated in a
+//! local row that the compiler keeps in registers (updating a row in memory term by term would
+//! wait on its own stores). Zero rows and entries of A_k are skipped (a decoupled model's A is
+//! block diagonal, so AᵀY skips about half of its terms), as are the zero coefficients of B_k
+//! (an input moves few states); the solve reads the rows of A_k over the range of their
+//! nonzeros. Per stage: Y = P·A, R̃ = R + BᵀPB, S̃ = S + BᵀY, the Cholesky factor L of R̃,
 //! X = L⁻¹S̃, K = −L⁻ᵀX and P ← Q + AᵀY − XᵀX.
 
 use super::data::StageQp;
@@ -49,10 +50,7 @@ impl<
             if k == 0 {
                 break;
             }
-            p = lower_symmetric_part(&self.wxx[k]);
-            add_state_curvature_lower(&mut p, a, &y, rows);
-            subtract_gram_lower(&mut p, &x);
-            mirror_lower(&mut p);
+            p = next_cost_to_go(&self.wxx[k], a, &y, &x);
         }
         true
     }
@@ -110,8 +108,8 @@ impl<
     }
 }
 
-/// Y = P·A for a symmetric P, row by row: Y_i = Σ_l P_il·A_l, each row A_l of A over the range
-/// `rows[l]` of its nonzeros.
+/// Y = P·A for a symmetric P, row by row: Y_i = Σ_l P_il·A_l, accumulated in a local row (held
+/// in registers) over the rows of A that are not all zero.
 #[inline(always)]
 fn times_dynamics<const NX: usize>(
     p: &[[f64; NX]; NX],
@@ -120,9 +118,13 @@ fn times_dynamics<const NX: usize>(
 ) -> [[f64; NX]; NX] {
     let mut y = [[0.0; NX]; NX];
     for i in 0..NX {
+        let mut acc = [0.0; NX];
         for l in 0..NX {
-            axpy_in(&mut y[i], p[i][l], &a[l], rows[l]);
+            if rows[l].0 < rows[l].1 {
+                axpy(&mut acc, p[i][l], &a[l]);
+            }
         }
+        y[i] = acc;
     }
     y
 }
@@ -210,54 +212,35 @@ fn feedback_gain<const NX: usize, const NU: usize>(
     kk
 }
 
-/// The lower triangle of ½(W + Wᵀ) (the upper triangle left zero).
+/// P ← W + AᵀY − XᵀX (Y = P·A, X = L⁻¹S̃), row by row: row i accumulates, in a local row,
+/// Σ_l A_li·Y_l over the nonzero A_li (a decoupled model's A is block diagonal, so about half
+/// of them are skipped) and −Σ_c X_ci·X_c; then P is made exactly symmetric.
 #[inline(always)]
-fn lower_symmetric_part<const NX: usize>(w: &[[f64; NX]; NX]) -> [[f64; NX]; NX] {
-    let mut p = [[0.0; NX]; NX];
-    for i in 0..NX {
-        for j in 0..i {
-            p[i][j] = 0.5 * (w[i][j] + w[j][i]);
-        }
-        p[i][i] = w[i][i];
-    }
-    p
-}
-
-/// The lower triangle of P ← P + AᵀY, as Σ_l A_liᵀ·Y_l over the nonzeros of each row A_l.
-#[inline(always)]
-fn add_state_curvature_lower<const NX: usize>(
-    p: &mut [[f64; NX]; NX],
+fn next_cost_to_go<const NX: usize, const NU: usize>(
+    w: &[[f64; NX]; NX],
     a: &[[f64; NX]; NX],
     y: &[[f64; NX]; NX],
-    rows: &[(usize, usize); NX],
-) {
-    for l in 0..NX {
-        let (lo, hi) = rows[l];
-        for i in lo..hi.min(NX) {
-            axpy_in(&mut p[i], a[l][i], &y[l], (0, i + 1));
-        }
-    }
-}
-
-/// The lower triangle of P ← P − XᵀX.
-#[inline(always)]
-fn subtract_gram_lower<const NX: usize, const NU: usize>(
-    p: &mut [[f64; NX]; NX],
     x: &[[f64; NX]; NU],
-) {
-    for c in 0..NU {
-        for i in 0..NX {
-            axpy_in(&mut p[i], -x[c][i], &x[c], (0, i + 1));
+) -> [[f64; NX]; NX] {
+    let mut p = [[0.0; NX]; NX];
+    for i in 0..NX {
+        let mut acc = w[i];
+        for l in 0..NX {
+            if a[l][i] != 0.0 {
+                axpy(&mut acc, a[l][i], &y[l]);
+            }
         }
+        for c in 0..NU {
+            axpy(&mut acc, -x[c][i], &x[c]);
+        }
+        p[i] = acc;
     }
-}
-
-/// Copies the lower triangle of P onto the upper one.
-#[inline(always)]
-fn mirror_lower<const NX: usize>(p: &mut [[f64; NX]; NX]) {
     for i in 0..NX {
         for j in 0..i {
-            p[j][i] = p[i][j];
+            let v = 0.5 * (p[i][j] + p[j][i]);
+            p[i][j] = v;
+            p[j][i] = v;
         }
     }
+    p
 }
