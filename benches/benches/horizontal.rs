@@ -10,9 +10,10 @@
 //! printed number of steps), the preparation at a held trajectory, and Clarabel on the same
 //! QP subproblem.
 //!
-//! Before anything is timed, every fifth step of every replay is checked: the feedback of the
-//! generated solver (Riccati path) against Clarabel's solution of the same QP subproblem, at
-//! the trajectory the solver held.
+//! The same replays are printed with the condensed normal matrix in place of the Riccati
+//! recursion. Before anything is timed, every fifth step of every replay is checked: the
+//! feedback of the generated solver (both Newton paths) against Clarabel's solution of the same
+//! QP subproblem, at the trajectory the solver held.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::time::Instant;
@@ -72,8 +73,9 @@ macro_rules! horizontal {
             $recordings.iter().map(|r| (r.scenario.clone(), inputs(r))).collect();
         // What is timed is checked: every fifth step of each replay, the feedback against
         // Clarabel on the subproblem at the trajectory the solver held.
-        for (scenario, steps) in &replays {
+        for ((scenario, steps), riccati) in replays.iter().flat_map(|r| [(r, true), (r, false)]) {
             let mut check = Solver::new();
+            check.settings_mut().riccati = riccati;
             for (i, (reset, converge, input)) in steps.iter().enumerate() {
                 if *reset {
                     check.reset();
@@ -95,7 +97,7 @@ macro_rules! horizontal {
                     continue;
                 }
                 let r = reference::subproblem(&xs, &us, &input.online, &input.x0, h::LEVENBERG_MARQUARDT);
-                let what = format!("horizontal N={N}, {scenario}, step {i}");
+                let what = format!("horizontal N={N}, {scenario}, step {i}, riccati {riccati}");
                 assert!(matches!(r.status, reference::ReferenceStatus::Solved), "{what}: Clarabel {:?}", r.status);
                 assert_agrees(
                     &what,
@@ -119,6 +121,18 @@ macro_rules! horizontal {
             all_i.extend(it);
         }
         print_line(&format!("N={N} all"), &mut all_t, &mut all_p, &mut all_i);
+        // The same replays with the condensed normal matrix instead of the Riccati recursion.
+        let mut condensed = Solver::new();
+        condensed.settings_mut().riccati = false;
+        let (mut all_t, mut all_p, mut all_i) = (Vec::new(), Vec::new(), Vec::new());
+        for (_, steps) in &replays {
+            for s in replay(&mut condensed, steps) {
+                all_t.push(s.0);
+                all_p.push(s.1);
+                all_i.push(s.2 as f64);
+            }
+        }
+        print_line(&format!("N={N} all, condensed"), &mut all_t, &mut all_p, &mut all_i);
         let mut group = $c.benchmark_group("horizontal");
         group.sample_size(10);
         let (scenario, steps) = &replays[0];

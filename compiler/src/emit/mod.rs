@@ -127,6 +127,13 @@ struct BenchRs<'a> {
 }
 
 #[derive(Template)]
+#[template(path = "bench_nl.rs.txt", escape = "none")]
+struct BenchNlRs<'a> {
+    name: &'a str,
+    krate: &'a str,
+}
+
+#[derive(Template)]
 #[template(path = "problem.rs.txt", escape = "none")]
 struct ProblemRs<'a> {
     p: &'a ProblemView,
@@ -277,7 +284,6 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         benches: view
             .problems
             .iter()
-            .filter(|p| p.linear)
             .map(|p| format!("solve_{}", p.module))
             .collect(),
     };
@@ -364,10 +370,12 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
             &format!("tests/robust_{name}.rs"),
             text(robust.render())?,
         )?);
-        if p.linear {
-            let code = text(BenchRs { name, krate }.render())?;
-            files.push(verbatim(&format!("benches/solve_{name}.rs"), code)?);
-        }
+        let code = if p.linear {
+            text(BenchRs { name, krate }.render())?
+        } else {
+            text(BenchNlRs { name, krate }.render())?
+        };
+        files.push(verbatim(&format!("benches/solve_{name}.rs"), code)?);
     }
     Ok(files)
 }
