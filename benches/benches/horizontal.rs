@@ -5,8 +5,8 @@
 //! stages and repeats the last one). A replay keeps the solver's warm starts from solve to
 //! solve and resets it where the flight loop did, so it times the sequence a landing makes,
 //! not a held trajectory. Printed per horizon and recording: the real-time iteration's
-//! median, p99 and maximum (µs), the preparation's median, and the QP iterations per step
-//! (median, p99, maximum). Criterion then times one whole replay (per solve: divide by the
+//! median, p99 and maximum (µs, wall clock and the thread's CPU time), the preparation's
+//! median, and the QP iterations per step (median, p99, maximum). Criterion then times one whole replay (per solve: divide by the
 //! printed number of steps), the preparation at a held trajectory, and Clarabel on the same
 //! QP subproblem.
 //!
@@ -28,11 +28,21 @@ macro_rules! horizontal {
         fn inputs(r: &Recording) -> Vec<(bool, bool, Input)> {
             let xi: Vec<usize> = h::STATE_NAMES
                 .iter()
-                .map(|n| r.states.iter().position(|s| s == n).expect("recorded state"))
+                .map(|n| {
+                    r.states
+                        .iter()
+                        .position(|s| s == n)
+                        .expect("recorded state")
+                })
                 .collect();
             let pi: Vec<usize> = h::ONLINE_NAMES
                 .iter()
-                .map(|n| r.online.iter().position(|s| s == n).expect("recorded parameter"))
+                .map(|n| {
+                    r.online
+                        .iter()
+                        .position(|s| s == n)
+                        .expect("recorded parameter")
+                })
                 .collect();
             r.solves
                 .iter()
@@ -46,31 +56,41 @@ macro_rules! horizontal {
                 })
                 .collect()
         }
-        /// One replay: every solve as the flight loop made it; per step the RTI's time and
-        /// preparation's time (µs) and the QP iterations.
-        fn replay(solver: &mut Solver, steps: &[(bool, bool, Input)]) -> Vec<(f64, f64, usize)> {
+        /// One replay: every solve as the flight loop made it; per step the RTI's time,
+        /// the preparation's time, the RTI's CPU time (µs) and the QP iterations.
+        fn replay(
+            solver: &mut Solver,
+            steps: &[(bool, bool, Input)],
+        ) -> Vec<(f64, f64, f64, usize)> {
             steps
                 .iter()
                 .map(|(reset, converge, input)| {
                     if *reset {
                         solver.reset();
                     }
-                    let t = Instant::now();
+                    let (t, c) = (Instant::now(), thread_cpu_us());
                     if *converge {
                         let s = solver.solve_to_convergence(input).map(|s| s.iterations);
                         let total = t.elapsed().as_secs_f64() * 1e6;
-                        return (total, 0.0, black_box(s).unwrap_or(0));
+                        return (total, 0.0, thread_cpu_us() - c, black_box(s).unwrap_or(0));
                     }
                     solver.preparation(&input.online);
                     let prep = t.elapsed().as_secs_f64() * 1e6;
                     let s = solver.feedback(&input.x0).map(|s| (s.iterations, s.u0));
                     let total = t.elapsed().as_secs_f64() * 1e6;
-                    (total, prep, black_box(s).map_or(0, |s| s.0))
+                    (
+                        total,
+                        prep,
+                        thread_cpu_us() - c,
+                        black_box(s).map_or(0, |s| s.0),
+                    )
                 })
                 .collect()
         }
-        let replays: Vec<(String, Vec<(bool, bool, Input)>)> =
-            $recordings.iter().map(|r| (r.scenario.clone(), inputs(r))).collect();
+        let replays: Vec<(String, Vec<(bool, bool, Input)>)> = $recordings
+            .iter()
+            .map(|r| (r.scenario.clone(), inputs(r)))
+            .collect();
         // What is timed is checked: every fifth step of each replay, the feedback against
         // Clarabel on the subproblem at the trajectory the solver held.
         for ((scenario, steps), riccati) in replays.iter().flat_map(|r| [(r, true), (r, false)]) {
@@ -96,9 +116,19 @@ macro_rules! horizontal {
                 if i % 5 != 0 || *reset {
                     continue;
                 }
-                let r = reference::subproblem(&xs, &us, &input.online, &input.x0, h::LEVENBERG_MARQUARDT);
+                let r = reference::subproblem(
+                    &xs,
+                    &us,
+                    &input.online,
+                    &input.x0,
+                    h::LEVENBERG_MARQUARDT,
+                );
                 let what = format!("horizontal N={N}, {scenario}, step {i}, riccati {riccati}");
-                assert!(matches!(r.status, reference::ReferenceStatus::Solved), "{what}: Clarabel {:?}", r.status);
+                assert!(
+                    matches!(r.status, reference::ReferenceStatus::Solved),
+                    "{what}: Clarabel {:?}",
+                    r.status
+                );
                 assert_agrees(
                     &what,
                     (s.u.as_flattened(), s.x.as_flattened(), None),
@@ -109,36 +139,28 @@ macro_rules! horizontal {
         // The distributions over every replayed step.
         let mut solver = Solver::new();
         replay(&mut solver, &replays[0].1);
-        let (mut all_t, mut all_p, mut all_i) = (Vec::new(), Vec::new(), Vec::new());
+        let mut all = Vec::new();
         for (scenario, steps) in &replays {
             let r = replay(&mut solver, steps);
-            let mut t: Vec<f64> = r.iter().map(|s| s.0).collect();
-            let mut p: Vec<f64> = r.iter().map(|s| s.1).collect();
-            let mut it: Vec<f64> = r.iter().map(|s| s.2 as f64).collect();
-            print_line(&format!("N={N} {scenario}"), &mut t, &mut p, &mut it);
-            all_t.extend(t);
-            all_p.extend(p);
-            all_i.extend(it);
+            print_line(&format!("N={N} {scenario}"), &r);
+            all.extend(r);
         }
-        print_line(&format!("N={N} all"), &mut all_t, &mut all_p, &mut all_i);
+        print_line(&format!("N={N} all"), &all);
         // The same replays with the condensed normal matrix instead of the Riccati recursion.
         let mut condensed = Solver::new();
         condensed.settings_mut().riccati = false;
-        let (mut all_t, mut all_p, mut all_i) = (Vec::new(), Vec::new(), Vec::new());
-        for (_, steps) in &replays {
-            for s in replay(&mut condensed, steps) {
-                all_t.push(s.0);
-                all_p.push(s.1);
-                all_i.push(s.2 as f64);
-            }
-        }
-        print_line(&format!("N={N} all, condensed"), &mut all_t, &mut all_p, &mut all_i);
+        let all: Vec<_> = replays
+            .iter()
+            .flat_map(|(_, steps)| replay(&mut condensed, steps))
+            .collect();
+        print_line(&format!("N={N} all, condensed"), &all);
         let mut group = $c.benchmark_group("horizontal");
         group.sample_size(10);
         let (scenario, steps) = &replays[0];
-        group.bench_function(BenchmarkId::new(format!("replay_{scenario}_{}_steps", steps.len()), N), |b| {
-            b.iter(|| black_box(replay(&mut solver, steps)))
-        });
+        group.bench_function(
+            BenchmarkId::new(format!("replay_{scenario}_{}_steps", steps.len()), N),
+            |b| b.iter(|| black_box(replay(&mut solver, steps))),
+        );
         // A held trajectory: the last replayed step's.
         let (_, _, last) = &steps[steps.len() - 1];
         let (gx, gu) = {
@@ -154,26 +176,64 @@ macro_rules! horizontal {
         });
         group.sample_size(10);
         group.bench_function(BenchmarkId::new("clarabel_subproblem", N), |b| {
-            b.iter(|| black_box(reference::subproblem(&gx, &gu, &last.online, &last.x0, h::LEVENBERG_MARQUARDT).objective))
+            b.iter(|| {
+                black_box(
+                    reference::subproblem(&gx, &gu, &last.online, &last.x0, h::LEVENBERG_MARQUARDT)
+                        .objective,
+                )
+            })
         });
         group.finish();
     }};
 }
 
-/// Prints one line of the replay table: RTI and preparation times (µs), QP iterations.
-fn print_line(what: &str, t: &mut [f64], p: &mut [f64], it: &mut [f64]) {
-    let steps = t.len();
-    let (tm, tp, tx) = quantiles(t);
-    let (pm, _, _) = quantiles(p);
-    let (im, ip, ix) = quantiles(it);
+/// Prints one line of the replay table from its steps (RTI wall time, preparation, RTI CPU
+/// time, QP iterations): the RTI's median, p99 and maximum in wall-clock time and in the
+/// thread's CPU time (on a shared machine the wall-clock tail holds other processes' time
+/// slices), the preparation's median and the QP iterations.
+fn print_line(what: &str, steps: &[(f64, f64, f64, usize)]) {
+    let column = |f: fn(&(f64, f64, f64, usize)) -> f64| {
+        quantiles(&mut steps.iter().map(f).collect::<Vec<_>>())
+    };
+    let (tm, tp, tx) = column(|s| s.0);
+    let (pm, _, _) = column(|s| s.1);
+    let (cm, cp, cx) = column(|s| s.2);
+    let (im, ip, ix) = column(|s| s.3 as f64);
     eprintln!(
-        "horizontal replay {what}: {steps} steps; RTI median {tm:.0} µs p99 {tp:.0} max {tx:.0}; preparation median {pm:.0}; QP iterations median {im:.0} p99 {ip:.0} max {ix:.0}"
+        "horizontal replay {what}: {} steps; RTI median {tm:.0} µs p99 {tp:.0} max {tx:.0} (CPU time median {cm:.0} p99 {cp:.0} max {cx:.0}); preparation median {pm:.0}; QP iterations median {im:.0} p99 {ip:.0} max {ix:.0}",
+        steps.len()
     );
+}
+
+/// The calling thread's CPU time (µs), by `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`; NaN where
+/// that clock is not available.
+fn thread_cpu_us() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        #[repr(C)]
+        struct Timespec {
+            sec: i64,
+            nsec: i64,
+        }
+        unsafe extern "C" {
+            fn clock_gettime(clock: i32, time: *mut Timespec) -> i32;
+        }
+        const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+        let mut t = Timespec { sec: 0, nsec: 0 };
+        // SAFETY: `t` is a valid, writable timespec for the duration of the call.
+        if unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) } == 0 {
+            return t.sec as f64 * 1e6 + t.nsec as f64 * 1e-3;
+        }
+    }
+    f64::NAN
 }
 
 fn bench(c: &mut Criterion) {
     let recordings = Recording::shipped("horizontal");
-    assert!(!recordings.is_empty(), "no horizontal recordings in benches/recordings");
+    assert!(
+        !recordings.is_empty(),
+        "no horizontal recordings in benches/recordings"
+    );
     horizontal!(c, ship_landing_n10, recordings);
     horizontal!(c, ship_landing_n20, recordings);
     horizontal!(c, ship_landing, recordings);

@@ -152,8 +152,18 @@ fn check_against_clarabel(starts: &[Input]) {
                 continue;
             };
             if step % 10 == 0 {
-                let r = reference::subproblem(&xs, &us, &input.online, &input.x0, problem::LEVENBERG_MARQUARDT);
-                assert_eq!(r.status, ReferenceStatus::Solved, "episode {e}, step {step}");
+                let r = reference::subproblem(
+                    &xs,
+                    &us,
+                    &input.online,
+                    &input.x0,
+                    problem::LEVENBERG_MARQUARDT,
+                );
+                assert_eq!(
+                    r.status,
+                    ReferenceStatus::Solved,
+                    "episode {e}, step {step}"
+                );
                 let (ex, eu) = trajectory_error(&s.x, &s.u, &r.x, &r.u);
                 assert!(
                     ex <= 1e-6 && eu <= 1e-6,
@@ -213,7 +223,18 @@ fn bench(c: &mut Criterion) {
     });
     group.sample_size(10);
     group.bench_function("clarabel_subproblem", |b| {
-        b.iter(|| black_box(reference::subproblem(&gx, &gu, &input.online, &input.x0, problem::LEVENBERG_MARQUARDT).objective))
+        b.iter(|| {
+            black_box(
+                reference::subproblem(
+                    &gx,
+                    &gu,
+                    &input.online,
+                    &input.x0,
+                    problem::LEVENBERG_MARQUARDT,
+                )
+                .objective,
+            )
+        })
     });
     group.finish();
 }
