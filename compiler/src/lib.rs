@@ -24,6 +24,8 @@ pub mod emit;
 pub mod explain;
 pub mod expr;
 pub mod ir;
+pub mod message;
+pub mod schema;
 pub mod source;
 pub mod summary;
 pub mod syntax;

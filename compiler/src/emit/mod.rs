@@ -3,6 +3,7 @@
 //! Output is deterministic: the same spec bytes give the same crate bytes. `write_crate` writes only
 //! inside `out_dir/<spec name>/` and refuses to overwrite a folder mpcgen did not generate.
 
+pub mod capi;
 pub mod discretise;
 pub mod rust_expr;
 pub mod views;
@@ -85,6 +86,9 @@ const LINEAR_DYNAMICS_MAP: &str = include_str!("../../templates/reference/linear
 const NONLINEAR_DYNAMICS_MAP: &str =
     include_str!("../../templates/reference/nonlinear_dynamics.rs.txt");
 
+const NONLINEAR_RK4_DYNAMICS_MAP: &str =
+    include_str!("../../templates/reference/nonlinear_rk4_dynamics.rs.txt");
+
 const LINEAR_ENTRY: &str = include_str!("../../templates/reference/linear_entry.rs.txt");
 
 const NONLINEAR_ENTRY: &str = include_str!("../../templates/reference/nonlinear_entry.rs.txt");
@@ -101,6 +105,8 @@ struct GoldenRs<'a> {
 struct GoldenNlRs<'a> {
     name: &'a str,
     krate: &'a str,
+    /// The model is integrated by RK4 (else it is discrete): test the integrator's order.
+    rk4: bool,
 }
 
 #[derive(Template)]
@@ -186,6 +192,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
     (
         "src/solvers/qp_json.rs",
         include_str!("../../../solvers/src/qp_json.rs"),
+    ),
+    (
+        "src/solvers/relax.rs",
+        include_str!("../../../solvers/src/relax.rs"),
     ),
     (
         "src/solvers/residuals.rs",
@@ -317,7 +327,8 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         let code = text(LineariseRs { name }.render())?;
         files.push(verbatim(&format!("src/{name}/linearise.rs"), code)?);
         // Linear problems: the CVXGEN-style solver and a reference with its own
-        // discretisation; nonlinear ones: the RTI solver and a reference through `step`.
+        // discretisation; nonlinear ones: the RTI solver and a reference with its own RK4 (or
+        // the model's discrete map).
         let (solver, reference, golden) = match &p.discretisation {
             Some(d) => (
                 text(
@@ -343,11 +354,26 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
                 text(NmpcRs { name, krate }.render())?,
                 ReferenceRs {
                     name,
-                    dynamics_doc: "The dynamics are linearised through the spec's integrator, differentiated here.",
-                    dynamics_map: NONLINEAR_DYNAMICS_MAP,
+                    dynamics_doc: if p.rk4 {
+                        "The dynamics are integrated by the reference's own RK4 (with the spec's substeps) and differentiated here."
+                    } else {
+                        "The dynamics are the model's discrete map, differentiated here."
+                    },
+                    dynamics_map: if p.rk4 {
+                        NONLINEAR_RK4_DYNAMICS_MAP
+                    } else {
+                        NONLINEAR_DYNAMICS_MAP
+                    },
                     entry: NONLINEAR_ENTRY,
                 },
-                text(GoldenNlRs { name, krate }.render())?,
+                text(
+                    GoldenNlRs {
+                        name,
+                        krate,
+                        rk4: p.rk4,
+                    }
+                    .render(),
+                )?,
             ),
         };
         files.push(verbatim(&format!("src/{name}/solver.rs"), solver)?);
@@ -377,6 +403,13 @@ pub fn render(c: &Compiled) -> Result<Vec<GeneratedFile>, SpecError> {
         };
         files.push(verbatim(&format!("benches/solve_{name}.rs"), code)?);
     }
+    let [(rs_path, rs), (h_path, h)] =
+        capi::render(&view, &c.ir).map_err(|e| internal(e.to_string()))?;
+    files.push(verbatim(&rs_path, rs)?);
+    files.push(GeneratedFile {
+        path: h_path,
+        contents: format!("{rs_header}\n{}\n", h.trim()),
+    });
     Ok(files)
 }
 
