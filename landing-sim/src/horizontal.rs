@@ -155,6 +155,7 @@ impl HorizontalPlanner for ShipLandingHorizontal {
                     SolveReport {
                         iterations: sol.iterations,
                         converged: sol.status == Status::Solved,
+                        relaxed: sol.relaxed,
                     },
                 ))
             }

@@ -214,14 +214,27 @@ pub struct Summary {
     pub horizontal_fallback_steps: u64,
     /// Controller steps that flew the kept vertical plan on after a failed or capped solve.
     pub vertical_fallback_steps: u64,
-    /// Longest horizontal solve (µs).
+    /// Horizontal solves whose QP was infeasible with its hard rows on states and was solved
+    /// with them relaxed (`relax_state_rows`).
+    pub horizontal_relaxed_solves: u64,
+    /// Vertical solves solved with the hard rows on states relaxed.
+    pub vertical_relaxed_solves: u64,
+    /// Longest horizontal solve (µs, wall clock of this machine).
     pub max_horizontal_solve_us: f64,
     /// Mean horizontal solve (µs).
     pub mean_horizontal_solve_us: f64,
+    /// Median horizontal solve (µs).
+    pub median_horizontal_solve_us: f64,
+    /// 99th percentile of the horizontal solves (µs).
+    pub p99_horizontal_solve_us: f64,
     /// Longest vertical solve (µs).
     pub max_vertical_solve_us: f64,
     /// Mean vertical solve (µs).
     pub mean_vertical_solve_us: f64,
+    /// Median vertical solve (µs).
+    pub median_vertical_solve_us: f64,
+    /// 99th percentile of the vertical solves (µs).
+    pub p99_vertical_solve_us: f64,
     /// Controller period, the solve budget (µs).
     pub step_budget_us: f64,
     /// Longest delay between a controller step and its commands taking effect (ms): the
@@ -415,7 +428,8 @@ struct ClosedLoop<'s, H: HorizontalPlanner, V: VerticalPlanner> {
     log: Vec<LogRow>,
     plans: Vec<Vec<[f64; 2]>>,
     summary: Summary,
-    solve_sums: [(f64, u64); 2],
+    /// Every solve's time (µs): horizontal, vertical.
+    solve_times: [Vec<f64>; 2],
     below_02: bool,
     touchdown_seen_at: Option<f64>,
     /// Whether the drone was on the deck / in the water before this step.
@@ -527,7 +541,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             log: Vec::with_capacity((total_steps / steps_per_control + 2) as usize),
             plans: Vec::with_capacity((total_steps / steps_per_control + 2) as usize),
             summary: empty_summary(scenario, dt_c),
-            solve_sums: [(0.0, 0); 2],
+            solve_times: [Vec::new(), Vec::new()],
             below_02: false,
             touchdown_seen_at: None,
             landed: false,
@@ -727,13 +741,11 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         }
         use mpcgen_runtime::landing::SolveOutcome;
         if !matches!(out.horizontal, SolveOutcome::Skipped) {
-            self.solve_sums[0].0 += out.horizontal_us;
-            self.solve_sums[0].1 += 1;
+            self.solve_times[0].push(out.horizontal_us);
             s.max_horizontal_solve_us = s.max_horizontal_solve_us.max(out.horizontal_us);
         }
         if !matches!(out.vertical, SolveOutcome::Skipped) {
-            self.solve_sums[1].0 += out.vertical_us;
-            self.solve_sums[1].1 += 1;
+            self.solve_times[1].push(out.vertical_us);
             s.max_vertical_solve_us = s.max_vertical_solve_us.max(out.vertical_us);
         }
         new_cmd
@@ -873,9 +885,19 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         s.vertical_failures = c.vertical_failures;
         s.horizontal_fallback_steps = c.horizontal_fallback_steps;
         s.vertical_fallback_steps = c.vertical_fallback_steps;
-        let mean = |(sum, n): (f64, u64)| if n > 0 { sum / n as f64 } else { 0.0 };
-        s.mean_horizontal_solve_us = mean(self.solve_sums[0]);
-        s.mean_vertical_solve_us = mean(self.solve_sums[1]);
+        s.horizontal_relaxed_solves = c.horizontal_relaxed_solves;
+        s.vertical_relaxed_solves = c.vertical_relaxed_solves;
+        let [h, v] = &self.solve_times;
+        (
+            s.mean_horizontal_solve_us,
+            s.median_horizontal_solve_us,
+            s.p99_horizontal_solve_us,
+        ) = solve_time_figures(h);
+        (
+            s.mean_vertical_solve_us,
+            s.median_vertical_solve_us,
+            s.p99_vertical_solve_us,
+        ) = solve_time_figures(v);
         s.simulated_s = self.world.time();
         s.wall_s = self.wall.elapsed().as_secs_f64();
         let (a, b) = (self.to_drone.stats(), self.to_boat.stats());
@@ -1005,9 +1027,15 @@ fn empty_summary(scenario: &Scenario, dt_c: f64) -> Summary {
         horizontal_fallback_steps: 0,
         vertical_fallback_steps: 0,
         max_horizontal_solve_us: 0.0,
+        horizontal_relaxed_solves: 0,
+        vertical_relaxed_solves: 0,
         mean_horizontal_solve_us: 0.0,
+        median_horizontal_solve_us: 0.0,
+        p99_horizontal_solve_us: 0.0,
         max_vertical_solve_us: 0.0,
         mean_vertical_solve_us: 0.0,
+        median_vertical_solve_us: 0.0,
+        p99_vertical_solve_us: 0.0,
         step_budget_us: dt_c * 1e6,
         max_command_delay_ms: 0.0,
         simulated_s: 0.0,
@@ -1016,4 +1044,19 @@ fn empty_summary(scenario: &Scenario, dt_c: f64) -> Summary {
         link_sent: [0; 2],
         link_lost: [0; 2],
     }
+}
+
+/// Mean, median and 99th percentile of solve times (µs); zeros without any.
+fn solve_time_figures(times: &[f64]) -> (f64, f64, f64) {
+    if times.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    let mut sorted = times.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
+    (
+        times.iter().sum::<f64>() / times.len() as f64,
+        at(0.5),
+        at(0.99),
+    )
 }

@@ -109,6 +109,7 @@ impl VerticalPlanner for ShipLandingVertical {
                 SolveReport {
                     iterations: sol.iterations,
                     converged: sol.status == Status::Solved,
+                    relaxed: sol.relaxed,
                 },
             )),
             Err(f) => Err(PlannerFailure {

@@ -54,6 +54,7 @@ impl HorizontalPlanner for Scripted {
             SolveReport {
                 iterations: 1,
                 converged: true,
+                relaxed: false,
             },
         ))
     }
@@ -100,6 +101,7 @@ impl VerticalPlanner for Sink {
             SolveReport {
                 iterations: 1,
                 converged: true,
+                relaxed: false,
             },
         ))
     }
@@ -474,6 +476,7 @@ impl VerticalPlanner for KeepingSink {
             SolveReport {
                 iterations: 1,
                 converged: true,
+                relaxed: false,
             },
         ))
     }

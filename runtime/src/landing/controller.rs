@@ -363,6 +363,10 @@ pub struct ControllerCounters {
     pub horizontal_fallback_steps: u64,
     /// Steps that flew the last converged vertical plan on.
     pub vertical_fallback_steps: u64,
+    /// Horizontal solves that relaxed their hard rows on states ([`SolveReport::relaxed`]).
+    pub horizontal_relaxed_solves: u64,
+    /// Vertical solves that relaxed their hard rows on states.
+    pub vertical_relaxed_solves: u64,
 }
 
 /// The estimate in the landing's terms, at one step.
@@ -660,6 +664,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         let command = match r {
             Ok((c, rep)) if c.is_finite() && plan_finite => {
                 out.horizontal = SolveOutcome::Ok(rep);
+                self.counters.horizontal_relaxed_solves += u64::from(rep.relaxed);
                 if rep.converged {
                     self.keep_horizontal_plan();
                     self.set_final_distance(out);
@@ -859,6 +864,7 @@ impl<H: HorizontalPlanner, V: VerticalPlanner> LandingController<H, V> {
         let capped = match r {
             Ok((w, rep)) if w.is_finite() => {
                 out.vertical = SolveOutcome::Ok(rep);
+                self.counters.vertical_relaxed_solves += u64::from(rep.relaxed);
                 if rep.converged {
                     let n = self.vertical.planned_commands(&mut self.kept_vertical);
                     self.kept_vertical_len = n;

@@ -23,7 +23,7 @@
 //!         -> Result<(HorizontalCommand, SolveReport), PlannerFailure> {
 //!         let p = [r.drone.position[0] - r.boat.position[0], r.drone.position[1] - r.boat.position[1]];
 //!         rel.fill(p);
-//!         Ok((HorizontalCommand::default(), SolveReport { iterations: 1, converged: true }))
+//!         Ok((HorizontalCommand::default(), SolveReport { iterations: 1, converged: true, relaxed: false }))
 //!     }
 //!     fn reset(&mut self) {}
 //! }
@@ -34,7 +34,7 @@
 //!     fn dt(&self) -> f64 { 0.1 }
 //!     fn plan(&mut self, _h: f64, _w: f64, _s: &[VerticalStage])
 //!         -> Result<(f64, SolveReport), PlannerFailure> {
-//!         Ok((-0.3, SolveReport { iterations: 1, converged: true }))
+//!         Ok((-0.3, SolveReport { iterations: 1, converged: true, relaxed: false }))
 //!     }
 //!     fn reset(&mut self) {}
 //! }

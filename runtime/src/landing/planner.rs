@@ -115,6 +115,9 @@ pub struct SolveReport {
     pub iterations: usize,
     /// Whether it converged (else it stopped at its iteration cap, which is still usable).
     pub converged: bool,
+    /// Whether the planner relaxed its hard rows on states because they could not all hold
+    /// (a measured state beyond a limit): the command is the least-violation one.
+    pub relaxed: bool,
 }
 
 /// A short status text without heap allocation (the `Debug` of a generated `Status`, cut to
