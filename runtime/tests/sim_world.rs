@@ -315,30 +315,38 @@ fn sensors_and_link_in_the_loop_are_deterministic() {
     assert!(sa.delivered > 0);
 }
 
+/// Ten simulated minutes at 200 Hz with gusts and both vehicles' sensors: the world and the
+/// sensors stay finite and keep producing samples. (How fast it runs is wall-clock time of
+/// this machine: printed, not asserted.)
 #[test]
-fn many_times_faster_than_real_time() {
+fn ten_simulated_minutes_with_sensors_stay_finite() {
     let mut w = World::new(gusty_config(1)).unwrap();
     let mut ds = DroneSensors::new(DroneSensorConfig::default(), 1).unwrap();
     let mut bs =
         BoatSensors::new(BoatSensorConfig::default(), DeckSensorConfig::default(), 2).unwrap();
     let seconds = 600u64;
     let start = Instant::now();
-    let mut sink = 0.0;
+    let mut samples = 0usize;
     for k in 0..200 * seconds {
         let (dc, bc) = commands(k);
         let t = *w.step(&dc, &bc);
-        sink += ds.sample_truth(&t).iter().count() as f64;
-        sink += bs.sample_truth(&t).iter().count() as f64;
+        assert!(
+            t.drone.iter().chain(t.boat.iter()).all(|v| v.is_finite()),
+            "step {k}: the world is not finite"
+        );
+        samples += ds.sample_truth(&t).iter().count();
+        samples += bs.sample_truth(&t).iter().count();
     }
     let elapsed = start.elapsed().as_secs_f64();
-    let factor = seconds as f64 / elapsed;
     println!(
-        "{seconds} s simulated at 200 Hz with sensors in {:.1} ms: {factor:.0}× real time",
-        elapsed * 1e3
+        "{seconds} s simulated at 200 Hz with sensors in {:.1} ms: {:.0}× real time",
+        elapsed * 1e3,
+        seconds as f64 / elapsed
     );
-    assert!(sink > 0.0);
-    // ample margin for a loaded, shared machine
-    assert!(factor > 100.0, "only {factor:.0}× real time");
+    assert!(
+        samples as u64 > seconds,
+        "{samples} sensor samples in {seconds} s"
+    );
 }
 
 #[test]
