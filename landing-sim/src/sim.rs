@@ -1046,17 +1046,16 @@ fn empty_summary(scenario: &Scenario, dt_c: f64) -> Summary {
     }
 }
 
-/// Mean, median and 99th percentile of solve times (µs); zeros without any.
+/// Mean, median and 99th percentile of solve times (µs; the campaigns' percentiles); zeros
+/// without any.
 fn solve_time_figures(times: &[f64]) -> (f64, f64, f64) {
     if times.is_empty() {
         return (0.0, 0.0, 0.0);
     }
-    let mut sorted = times.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
+    let p = crate::campaign::stats::Percentiles::of(times.to_vec());
     (
         times.iter().sum::<f64>() / times.len() as f64,
-        at(0.5),
-        at(0.99),
+        p.p50.unwrap_or(0.0),
+        p.p99.unwrap_or(0.0),
     )
 }
