@@ -103,6 +103,11 @@ impl InputRecorder {
 
     /// Flushes the file; the first error of any write.
     pub fn finish(mut self) -> io::Result<()> {
+        self.flush()
+    }
+
+    /// Flushes what is written so far; the first error of any write.
+    fn flush(&mut self) -> io::Result<()> {
         match self.error.take() {
             Some(e) => Err(e),
             None => self.out.flush(),
@@ -134,11 +139,7 @@ impl Recording {
     /// Flushes the file; the first error of any write. The adapters' clones may still be
     /// alive: they only write when the solver is called.
     pub fn finish(&self) -> io::Result<()> {
-        let mut r = self.0.borrow_mut();
-        match r.error.take() {
-            Some(e) => Err(e),
-            None => r.out.flush(),
-        }
+        self.0.borrow_mut().flush()
     }
 }
 
