@@ -1,11 +1,11 @@
-//! Exact Jacobians over a structural sparsity pattern the compiler computed, with num-dual as
-//! the differentiation engine: columns (states, then inputs) that share no row share a
-//! direction of a vector dual number (a Curtis–Powell–Reid colouring), so one pass of a few
-//! directions gives every structural non-zero, and the structural zeros are never computed.
+//! Exact Jacobians over a structural sparsity pattern the compiler computed.
 //!
-//! [`coloured_jacobian`] differentiates any function of the states and inputs this way (the
-//! stage rows, a discrete model's map). [`rk4_jacobian`] gives the classical RK4 step and its
-//! exact sensitivities: the dynamics' Jacobian at every RK4 stage (one coloured pass of the
+//! [`coloured_jacobian`] differentiates any function of the states and inputs (the stage
+//! rows) with num-dual: columns (states, then inputs) that share no row share a direction of
+//! a vector dual number (a Curtis–Powell–Reid colouring), so one pass of a few directions
+//! gives every structural non-zero, and the structural zeros are never computed.
+//! [`rk4_jacobian`] gives the classical RK4 step and its exact sensitivities: the dynamics'
+//! Jacobian at every RK4 stage (flat code the compiler derived at generation time, over the
 //! dynamics' pattern) propagated in plain `f64` through the stages, the sensitivity of the
 //! state held compressed by the step pattern's colouring. It is the derivative of the same RK4
 //! map, so it equals differentiating the integrator with duals up to rounding.
@@ -105,22 +105,21 @@ pub fn add_scaled<const C: usize>(d: &mut [f64; C], a: f64, s: &[f64; C]) {
     }
 }
 
-/// The dynamics' value at one point, its Jacobian into `jf`, and `dk = F_x·σ + F_u·E` (`E`:
-/// the inputs' seeds) by the generated flat code `propagate`.
-#[allow(clippy::too_many_arguments)]
+/// The dynamics' value at one point and its Jacobian into `jf` (by the generated flat code
+/// `jacobian`), and `dk = F_x·σ + F_u·E` (`E`: the inputs' seeds) by the generated flat code
+/// `propagate`.
 #[inline]
-fn stage_derivative<const NX: usize, const NU: usize, const C: usize, const WF: usize>(
-    dynamics: &impl Fn(&[Dual<WF>; NX], &[Dual<WF>; NU]) -> [Dual<WF>; NX],
+fn stage_derivative<const NX: usize, const NU: usize, const C: usize>(
+    jacobian: &impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
     propagate: &impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
     s: &[f64; NX],
     u: &[f64; NU],
     sigma: &Compressed<NX, C>,
-    fc: &Colouring<'_, NX, NU>,
     jf: &mut DynamicsJacobian<NX, NU>,
     dk: &mut Compressed<NX, C>,
 ) -> [f64; NX] {
     let mut k = [0.0; NX];
-    coloured_jacobian(dynamics, s, u, fc, &mut k, &mut jf.0, &mut jf.1);
+    jacobian(s, u, &mut k, jf);
     propagate(jf, sigma, dk);
     k
 }
@@ -145,22 +144,22 @@ fn advance<const NX: usize, const C: usize>(
     (t, ts)
 }
 
-/// One sample interval `dt` of `dynamics` by classical RK4 in `substeps` substeps, the input
-/// held constant, with the exact Jacobians ∂x⁺/∂x and ∂x⁺/∂u at the non-zeros of `step`.
-/// `fc` is the colouring of the dynamics' own pattern, `step` that of the step's (the fill of
-/// the dynamics' pattern through the stages), with `C` its colours; `WF` directions per
-/// pass of the dynamics. `propagate` writes `dk = F_x·σ + F_u·E` for the Jacobian of the
-/// dynamics `F` and a compressed sensitivity `σ`: the generated crate's flat code over the
-/// non-zeros of `fc`.
-#[allow(clippy::type_complexity, clippy::too_many_arguments)]
-pub fn rk4_jacobian<const NX: usize, const NU: usize, const C: usize, const WF: usize>(
-    dynamics: impl Fn(&[Dual<WF>; NX], &[Dual<WF>; NU]) -> [Dual<WF>; NX],
+/// One sample interval `dt` of the dynamics by classical RK4 in `substeps` substeps, the
+/// input held constant, with the exact Jacobians ∂x⁺/∂x and ∂x⁺/∂u at the non-zeros of
+/// `step`. `jacobian` writes the dynamics' value and its Jacobian `F` at one point (the
+/// generated crate's flat code; only the structural non-zeros of `F` are written, the rest of
+/// `jf` stays zero); `step` is the colouring of the step's pattern (the fill of the dynamics'
+/// pattern through the stages), with `C` its colours. `propagate` writes `dk = F_x·σ + F_u·E`
+/// for a compressed sensitivity `σ`: the generated crate's flat code over the non-zeros of
+/// `F`.
+#[allow(clippy::type_complexity)]
+pub fn rk4_jacobian<const NX: usize, const NU: usize, const C: usize>(
+    jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
     propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
     x: &[f64; NX],
     u: &[f64; NU],
     dt: f64,
     substeps: usize,
-    fc: &Colouring<'_, NX, NU>,
     step: &Colouring<'_, NX, NU>,
 ) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
     let h = dt / substeps as f64;
@@ -180,13 +179,13 @@ pub fn rk4_jacobian<const NX: usize, const NU: usize, const C: usize, const WF: 
         [[0.0; C]; NX],
     );
     for _ in 0..substeps {
-        let k1 = stage_derivative(&dynamics, &propagate, &s, u, &sigma, fc, &mut jf, &mut k1s);
+        let k1 = stage_derivative(&jacobian, &propagate, &s, u, &sigma, &mut jf, &mut k1s);
         let (t, ts) = advance(&s, &sigma, h * 0.5, &k1, &k1s);
-        let k2 = stage_derivative(&dynamics, &propagate, &t, u, &ts, fc, &mut jf, &mut k2s);
+        let k2 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut k2s);
         let (t, ts) = advance(&s, &sigma, h * 0.5, &k2, &k2s);
-        let k3 = stage_derivative(&dynamics, &propagate, &t, u, &ts, fc, &mut jf, &mut k3s);
+        let k3 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut k3s);
         let (t, ts) = advance(&s, &sigma, h, &k3, &k3s);
-        let k4 = stage_derivative(&dynamics, &propagate, &t, u, &ts, fc, &mut jf, &mut k4s);
+        let k4 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut k4s);
         for i in 0..NX {
             s[i] += (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
         }

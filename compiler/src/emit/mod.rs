@@ -4,6 +4,7 @@
 //! inside `out_dir/<spec name>/` and refuses to overwrite a folder mpcgen did not generate.
 
 pub mod capi;
+pub mod derivative;
 pub mod discretise;
 pub mod rust_expr;
 pub mod sparsity;

@@ -15,6 +15,8 @@
 //! greedy in column order, so the same spec always gives the same colours; decoupled models
 //! (the flagship's drone and boat) share directions.
 
+use super::derivative::jacobian_code;
+use crate::expr::ast::BinOp;
 use crate::ir::{Expr, Integrator, Problem};
 
 /// A boolean sparsity pattern: `rows[i][j]` says whether row `i` may depend on column `j`.
@@ -245,6 +247,59 @@ pub fn propagation(f: &Pattern, step: &Colouring, nx: usize) -> String {
     )
 }
 
+/// The parameter name `n`, or `_n` when the code does not read it.
+fn parameter(read: bool, n: &str) -> String {
+    if read { n.to_string() } else { format!("_{n}") }
+}
+
+/// The generated function `dynamics_jacobian(x, u, p, f, jf)`: the dynamics into `f` and
+/// their Jacobian at the structural non-zeros of `f_pattern` into `jf` (the other entries
+/// untouched), by flat code the compiler derived ([`super::derivative`]).
+fn dynamics_jacobian(p: &Problem, f_pattern: &Pattern) -> String {
+    let rows: Vec<&Expr> = p.dynamics.iter().map(|l| &l.expr).collect();
+    let code = jacobian_code(&rows, &f_pattern.nonzeros(), p.nx(), ["f", "jf.0", "jf.1"]);
+    format!(
+        "/// The dynamics at `(x, u)` into `f` and their Jacobian at the structural non-zeros of\n\
+         /// the dynamics' pattern into `jf` (the other entries untouched): flat code the compiler\n\
+         /// derived at generation time, every shared subexpression computed once (one `sin_cos`\n\
+         /// per angle) and the structural zeros never touched.\n\
+         #[inline]\n\
+         fn dynamics_jacobian({x}: &[f64; NX], {u}: &[f64; NU], {o}: &[f64; NP], f: &mut [f64; NX], jf: &mut DynamicsJacobian<NX, NU>) {{\n{body}}}\n",
+        x = parameter(code.reads.0, "x"),
+        u = parameter(code.reads.1, "u"),
+        o = parameter(code.reads.2, "p"),
+        body = code.body,
+    )
+}
+
+/// The generated function `{name}(x, u, p, value, jx, ju)`: the stacked `rows` (`rows_len`,
+/// the name of their count) into `value` and their Jacobian at the structural non-zeros of
+/// `pattern` into `jx` and `ju` (the other entries untouched), by flat code the compiler
+/// derived ([`super::derivative`]).
+fn rows_jacobian(
+    name: &str,
+    what: &str,
+    rows: &[&Expr],
+    pattern: &Pattern,
+    nx: usize,
+    rows_len: &str,
+) -> String {
+    let code = jacobian_code(rows, &pattern.nonzeros(), nx, ["value", "jx", "ju"]);
+    format!(
+        "/// {what} at `(x, u)` into `value` and their Jacobian at the structural non-zeros into\n\
+         /// `jx` and `ju` (the other entries untouched): flat code the compiler derived at\n\
+         /// generation time, every shared subexpression computed once.\n\
+         #[inline]\n\
+         fn {name}({x}: &[f64; NX], {u}: &[f64; NU], {o}: &[f64; NP], value: &mut [f64; {rows_len}], {jx}: &mut [[f64; NX]; {rows_len}], {ju}: &mut [[f64; NU]; {rows_len}]) {{\n{body}}}\n",
+        x = parameter(code.reads.0, "x"),
+        u = parameter(code.reads.1, "u"),
+        o = parameter(code.reads.2, "p"),
+        jx = parameter(pattern.nonzeros().iter().any(|&(_, j)| j < nx), "jx"),
+        ju = parameter(pattern.nonzeros().iter().any(|&(_, j)| j >= nx), "ju"),
+        body = code.body,
+    )
+}
+
 /// The structure declarations a problem's generated code needs, as Rust source.
 pub struct SparsityView {
     /// The dynamics' Jacobian (`DYNAMICS`).
@@ -254,80 +309,103 @@ pub struct SparsityView {
     /// The flat propagation of a sensitivity through one evaluation of the dynamics
     /// (`propagate`, `STEP_COLOURS`).
     pub propagation: String,
+    /// The dynamics' value and Jacobian at its structural non-zeros as flat `f64` code
+    /// derived at generation time (`dynamics_jacobian`, see [`super::derivative`]).
+    pub dynamics_jacobian: String,
     /// The stacked rows of a stage's linearisation (`STAGE_ROWS`): cost residuals, path
     /// constraints, region coordinates, touchdown rows.
     pub stage: String,
     /// The stacked rows of the terminal linearisation (`TERMINAL_ROWS`), in the states only.
     pub terminal: String,
+    /// A stage's stacked rows and their Jacobian as flat code (`stage_rows_jacobian`).
+    pub stage_jacobian: String,
+    /// The terminal stage's stacked rows and their Jacobian in the states as flat code
+    /// (`terminal_rows_jacobian`).
+    pub terminal_jacobian: String,
 }
 
-/// The touchdown rows' patterns: `w_rel` and `w_rel − k₁·Δh`.
-fn touchdown_pattern(p: &Problem, nx: usize, nu: usize) -> Pattern {
-    match &p.touchdown {
-        Some(t) => {
-            let v = Pattern::of_expressions([&t.velocity.expr], nx, nu);
-            let h = Pattern::of_expressions([&t.height.expr], nx, nu);
-            let both: Vec<bool> = v.rows[0]
+/// The touchdown rows `w_rel` and `w_rel − k₁·Δh` (none without a touchdown).
+fn touchdown_rows(p: &Problem) -> Vec<Expr> {
+    let Some(t) = &p.touchdown else {
+        return vec![];
+    };
+    let height = Expr::Binary(
+        BinOp::Mul,
+        Box::new(Expr::Const(t.k1)),
+        Box::new(t.height.expr.clone()),
+    );
+    vec![
+        t.velocity.expr.clone(),
+        Expr::Binary(
+            BinOp::Sub,
+            Box::new(t.velocity.expr.clone()),
+            Box::new(height),
+        ),
+    ]
+}
+
+/// The stacked rows of a stage's linearisation (`terminal`: of the terminal stage's): cost
+/// residuals, path (terminal) constraints, region coordinates, touchdown rows.
+fn stacked_rows(p: &Problem, terminal: bool) -> Vec<Expr> {
+    let (cost, constraints) = if terminal {
+        (&p.terminal_cost, &p.terminal)
+    } else {
+        (&p.stage_cost, &p.path)
+    };
+    cost.iter()
+        .flat_map(|t| &t.residual)
+        .map(|l| l.expr.clone())
+        .chain(constraints.iter().map(|k| k.expr.expr.clone()))
+        .chain(
+            p.regions
                 .iter()
-                .zip(&h.rows[0])
-                .map(|(a, b)| *a || *b)
-                .collect();
-            Pattern {
-                rows: vec![v.rows[0].clone(), both],
-                cols: nx + nu,
-            }
-        }
-        None => Pattern {
-            rows: vec![],
-            cols: nx + nu,
-        },
-    }
+                .flat_map(|r| &r.coordinates)
+                .map(|l| l.expr.clone()),
+        )
+        .chain(touchdown_rows(p))
+        .collect()
 }
 
-/// The sparsity of every Jacobian of problem `p`'s preparation.
+/// The sparsity of every Jacobian of problem `p`'s preparation, and the flat code of the
+/// dynamics' and the stage rows' Jacobians over it.
 pub fn sparsity_view(p: &Problem) -> SparsityView {
     let (nx, nu) = (p.nx(), p.nu());
-    let of = |e: Vec<&Expr>| Pattern::of_expressions(e, nx, nu);
-    let f = of(p.dynamics.iter().map(|l| &l.expr).collect());
+    let f = Pattern::of_expressions(p.dynamics.iter().map(|l| &l.expr), nx, nu);
     let evaluations = match p.integrator {
         Integrator::Rk4 { substeps } => Some(4 * substeps),
         Integrator::Zoh | Integrator::Discrete => None,
     };
     let step = step_pattern(&f, nx, evaluations);
-    let residuals = |terms: &[crate::ir::CostTerm]| {
-        of(terms
-            .iter()
-            .flat_map(|t| &t.residual)
-            .map(|l| &l.expr)
-            .collect())
-    };
-    let rows = |c: &[crate::ir::Constraint]| of(c.iter().map(|k| &k.expr.expr).collect());
-    let coords = of(p
-        .regions
-        .iter()
-        .flat_map(|r| &r.coordinates)
-        .map(|l| &l.expr)
-        .collect());
-    let touchdown = touchdown_pattern(p, nx, nu);
-    let stage = residuals(&p.stage_cost)
-        .stacked(rows(&p.path))
-        .stacked(coords.clone())
-        .stacked(touchdown.clone());
-    let terminal = residuals(&p.terminal_cost)
-        .stacked(rows(&p.terminal))
-        .stacked(coords)
-        .stacked(touchdown)
-        .states_only(nx);
+    let (stage_rows, terminal_rows) = (stacked_rows(p, false), stacked_rows(p, true));
+    let stage = Pattern::of_expressions(&stage_rows, nx, nu);
+    let terminal = Pattern::of_expressions(&terminal_rows, nx, nu).states_only(nx);
     SparsityView {
         dynamics: declarations("DYNAMICS", "the dynamics' Jacobian", &f, nx),
         step: declarations("STEP", "the step's Jacobian", &step, nx),
         propagation: propagation(&f, &colour_columns(&step), nx),
+        dynamics_jacobian: dynamics_jacobian(p, &f),
         stage: declarations("STAGE_ROWS", "a stage's stacked rows", &stage, nx),
         terminal: declarations(
             "TERMINAL_ROWS",
             "the terminal stage's stacked rows",
             &terminal,
             nx,
+        ),
+        stage_jacobian: rows_jacobian(
+            "stage_rows_jacobian",
+            "A stage's stacked rows",
+            &stage_rows.iter().collect::<Vec<_>>(),
+            &stage,
+            nx,
+            "NSTAGE_ROWS",
+        ),
+        terminal_jacobian: rows_jacobian(
+            "terminal_rows_jacobian",
+            "The terminal stage's stacked rows (inputs zero)",
+            &terminal_rows.iter().collect::<Vec<_>>(),
+            &terminal,
+            nx,
+            "NTERMINAL_ROWS",
         ),
     }
 }

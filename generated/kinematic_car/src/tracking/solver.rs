@@ -18,11 +18,10 @@
 //! let solution = solver.solve(&input).unwrap();
 //! assert_eq!(solution.u.len(), tracking::N);
 //! ```
-use num_dual::DualSVec64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::solvers::sensitivity::{Colouring, Compressed, DynamicsJacobian, rk4_jacobian};
+use crate::solvers::sensitivity::{Colouring, DynamicsJacobian, Compressed, rk4_jacobian};
 use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
 use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
@@ -381,21 +380,51 @@ fn propagate(jf: &DynamicsJacobian<NX, NU>, sigma: &Compressed<NX, STEP_COLOURS>
     dk[3][3] += jf.1[3][0];
 }
 
+/// The dynamics at `(x, u)` into `f` and their Jacobian at the structural non-zeros of
+/// the dynamics' pattern into `jf` (the other entries untouched): flat code the compiler
+/// derived at generation time, every shared subexpression computed once (one `sin_cos`
+/// per angle) and the structural zeros never touched.
+#[inline]
+fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], _p: &[f64; NP], f: &mut [f64; NX], jf: &mut DynamicsJacobian<NX, NU>) {
+    let (v4, v2) = x[2].sin_cos();
+    let v3 = x[3] * v2;
+    let v5 = x[3] * v4;
+    let v7 = u[1].tan();
+    let v8 = x[3] * v7;
+    let v10 = v8 / (crate::params::L);
+    let v14 = -v4;
+    let v15 = x[3] * v14;
+    let v16 = v7 * v7;
+    let v17 = 1.0 + v16;
+    let v18 = v7 / (crate::params::L);
+    let v19 = x[3] * v17;
+    let v20 = v19 / (crate::params::L);
+    f[0] = v3;
+    f[1] = v5;
+    f[2] = v10;
+    f[3] = u[0];
+    jf.0[0][2] = v15;
+    jf.0[0][3] = v2;
+    jf.0[1][2] = v3;
+    jf.0[1][3] = v4;
+    jf.0[2][3] = v18;
+    jf.1[2][1] = v20;
+    jf.1[3][0] = 1.0;
+}
+
 /// The state after one interval and its exact Jacobians ∂x⁺/∂x, ∂x⁺/∂u, over the structure
-/// the compiler found: only the structural non-zeros are computed, with num-dual as the
-/// engine. RK4's stages are differentiated through: the dynamics' Jacobian at each stage,
-/// by one vector-dual pass over the colours of [`DYNAMICS`] (structurally orthogonal columns
-/// share a direction; every sine, cosine and division is evaluated once per pass), propagates
-/// the state's sensitivity in plain numbers, held compressed by the colours of [`STEP`] (the
-/// drone's and the boat's directions, say, share slots).
+/// the compiler found: only the structural non-zeros are computed.
+/// RK4's stages are differentiated through: the dynamics' Jacobian at each stage, by the flat
+/// code of [`dynamics_jacobian`], propagates the state's sensitivity in plain numbers, held
+/// compressed by the colours of [`STEP`] (the drone's and the boat's directions, say, share
+/// slots).
 #[allow(clippy::type_complexity)]
 pub fn step_jacobian(
     x: &[f64; NX],
     u: &[f64; NU],
     p: &[f64; NP],
 ) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
-    let pd = p.map(DualSVec64::<DYNAMICS_WIDTH>::from);
-    rk4_jacobian::<NX, NU, STEP_COLOURS, DYNAMICS_WIDTH>(|x, u| dynamics(x, u, &pd), propagate, x, u, DT, SUBSTEPS, &DYNAMICS, &STEP)
+    rk4_jacobian::<NX, NU, STEP_COLOURS>(|x, u, f, jf| dynamics_jacobian(x, u, p, f, jf), propagate, x, u, DT, SUBSTEPS, &STEP)
 }
 
 /// The objective of a trajectory (see [`Solution::objective`]).

@@ -18,11 +18,10 @@
 //! let solution = solver.solve(&input).unwrap();
 //! assert_eq!(solution.u.len(), horizontal::N);
 //! ```
-use num_dual::DualSVec64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::solvers::sensitivity::{Colouring, Compressed, DynamicsJacobian, rk4_jacobian};
+use crate::solvers::sensitivity::{Colouring, DynamicsJacobian, Compressed, rk4_jacobian};
 use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
 use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
@@ -405,21 +404,166 @@ fn propagate(jf: &DynamicsJacobian<NX, NU>, sigma: &Compressed<NX, STEP_COLOURS>
     dk[15][5] += jf.1[15][4];
 }
 
+/// The dynamics at `(x, u)` into `f` and their Jacobian at the structural non-zeros of
+/// the dynamics' pattern into `jf` (the other entries untouched): flat code the compiler
+/// derived at generation time, every shared subexpression computed once (one `sin_cos`
+/// per angle) and the structural zeros never touched.
+#[inline]
+fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP], f: &mut [f64; NX], jf: &mut DynamicsJacobian<NX, NU>) {
+    let (v8, v4) = x[8].sin_cos();
+    let v6 = x[6].tan();
+    let v7 = v4 * v6;
+    let v10 = x[4].tan();
+    let v11 = v8 * v10;
+    let (v90, v12) = x[6].sin_cos();
+    let v13 = v11 / v12;
+    let v14 = v7 + v13;
+    let v15 = (crate::params::G) * v14;
+    let v17 = (crate::params::D[0][0]) * x[2];
+    let v18 = v15 - v17;
+    let v20 = v18 + p[0];
+    let v21 = v8 * v6;
+    let v22 = v4 * v10;
+    let v23 = v22 / v12;
+    let v24 = v21 - v23;
+    let v25 = (crate::params::G) * v24;
+    let v27 = (crate::params::D[1][1]) * x[3];
+    let v28 = v25 - v27;
+    let v30 = v28 + p[1];
+    let v34 = (crate::params::K_PHI * crate::params::OMEGA_PHI.powi(2)) * u[0];
+    let v36 = (2.0_f64 * crate::params::XI_PHI * crate::params::OMEGA_PHI) * x[5];
+    let v37 = v34 - v36;
+    let v39 = (crate::params::OMEGA_PHI.powi(2)) * x[4];
+    let v40 = v37 - v39;
+    let v44 = (crate::params::K_THETA * crate::params::OMEGA_THETA.powi(2)) * u[1];
+    let v46 = (2.0_f64 * crate::params::XI_THETA * crate::params::OMEGA_THETA) * x[7];
+    let v47 = v44 - v46;
+    let v49 = (crate::params::OMEGA_THETA.powi(2)) * x[6];
+    let v50 = v47 - v49;
+    let v54 = (crate::params::K_PSI) * u[2];
+    let v55 = v54 - x[9];
+    let v57 = v55 / (crate::params::TAU_PSI);
+    let (v69, v61) = x[14].sin_cos();
+    let v63 = v61 * u[3];
+    let v65 = (crate::params::D_B[0][0]) * x[12];
+    let v66 = v63 - v65;
+    let v68 = v66 + p[2];
+    let v70 = v69 * u[3];
+    let v72 = (crate::params::D_B[1][1]) * x[13];
+    let v73 = v70 - v72;
+    let v75 = v73 + p[3];
+    let v79 = (crate::params::K_B) * u[4];
+    let v80 = v79 - x[15];
+    let v82 = v80 / (crate::params::TAU_B);
+    let v85 = -v8;
+    let v86 = v6 * v6;
+    let v87 = 1.0 + v86;
+    let v88 = v10 * v10;
+    let v89 = 1.0 + v88;
+    let v91 = -v90;
+    let v92 = -(crate::params::D[0][0]);
+    let v93 = v8 * v89;
+    let v94 = v93 / v12;
+    let v95 = (crate::params::G) * v94;
+    let v96 = v4 * v87;
+    let v97 = v13 * v91;
+    let v98 = -v97;
+    let v99 = v98 / v12;
+    let v100 = v96 + v99;
+    let v101 = (crate::params::G) * v100;
+    let v102 = v85 * v6;
+    let v103 = v102 + v23;
+    let v104 = (crate::params::G) * v103;
+    let v105 = -(crate::params::D[1][1]);
+    let v106 = v4 * v89;
+    let v107 = v106 / v12;
+    let v108 = -v107;
+    let v109 = (crate::params::G) * v108;
+    let v110 = v8 * v87;
+    let v111 = v23 * v91;
+    let v112 = -v111;
+    let v113 = v112 / v12;
+    let v114 = v110 - v113;
+    let v115 = (crate::params::G) * v114;
+    let v116 = v85 * v10;
+    let v117 = v116 / v12;
+    let v118 = v7 - v117;
+    let v119 = (crate::params::G) * v118;
+    let v120 = -(crate::params::OMEGA_PHI.powi(2));
+    let v121 = -(2.0_f64 * crate::params::XI_PHI * crate::params::OMEGA_PHI);
+    let v122 = -(crate::params::OMEGA_THETA.powi(2));
+    let v123 = -(2.0_f64 * crate::params::XI_THETA * crate::params::OMEGA_THETA);
+    let v125 = (-1.0) / (crate::params::TAU_PSI);
+    let v126 = (crate::params::K_PSI) / (crate::params::TAU_PSI);
+    let v127 = -v69;
+    let v128 = -(crate::params::D_B[0][0]);
+    let v129 = v127 * u[3];
+    let v130 = -(crate::params::D_B[1][1]);
+    let v131 = (-1.0) / (crate::params::TAU_B);
+    let v132 = (crate::params::K_B) / (crate::params::TAU_B);
+    f[0] = x[2];
+    f[1] = x[3];
+    f[2] = v20;
+    f[3] = v30;
+    f[4] = x[5];
+    f[5] = v40;
+    f[6] = x[7];
+    f[7] = v50;
+    f[8] = x[9];
+    f[9] = v57;
+    f[10] = x[12];
+    f[11] = x[13];
+    f[12] = v68;
+    f[13] = v75;
+    f[14] = x[15];
+    f[15] = v82;
+    jf.0[0][2] = 1.0;
+    jf.0[1][3] = 1.0;
+    jf.0[2][2] = v92;
+    jf.0[2][4] = v95;
+    jf.0[2][6] = v101;
+    jf.0[2][8] = v104;
+    jf.0[3][3] = v105;
+    jf.0[3][4] = v109;
+    jf.0[3][6] = v115;
+    jf.0[3][8] = v119;
+    jf.0[4][5] = 1.0;
+    jf.0[5][4] = v120;
+    jf.0[5][5] = v121;
+    jf.1[5][0] = crate::params::K_PHI * crate::params::OMEGA_PHI.powi(2);
+    jf.0[6][7] = 1.0;
+    jf.0[7][6] = v122;
+    jf.0[7][7] = v123;
+    jf.1[7][1] = crate::params::K_THETA * crate::params::OMEGA_THETA.powi(2);
+    jf.0[8][9] = 1.0;
+    jf.0[9][9] = v125;
+    jf.1[9][2] = v126;
+    jf.0[10][12] = 1.0;
+    jf.0[11][13] = 1.0;
+    jf.0[12][12] = v128;
+    jf.0[12][14] = v129;
+    jf.1[12][3] = v61;
+    jf.0[13][13] = v130;
+    jf.0[13][14] = v63;
+    jf.1[13][3] = v69;
+    jf.0[14][15] = 1.0;
+    jf.0[15][15] = v131;
+    jf.1[15][4] = v132;
+}
+
 /// The state after one interval and its exact Jacobians ∂x⁺/∂x, ∂x⁺/∂u, over the structure
-/// the compiler found: only the structural non-zeros are computed, with num-dual as the
-/// engine. RK4's stages are differentiated through: the dynamics' Jacobian at each stage,
-/// by one vector-dual pass over the colours of [`DYNAMICS`] (structurally orthogonal columns
-/// share a direction; every sine, cosine and division is evaluated once per pass), propagates
-/// the state's sensitivity in plain numbers, held compressed by the colours of [`STEP`] (the
-/// drone's and the boat's directions, say, share slots).
+/// the compiler found: only the structural non-zeros are computed.
+/// RK4's stages are differentiated through: the dynamics' Jacobian at each stage, by the flat
+/// code of [`dynamics_jacobian`], propagates the state's sensitivity in plain numbers, held
+/// compressed by the colours of [`STEP`] (the drone's and the boat's directions, say, share
+/// slots).
 #[allow(clippy::type_complexity)]
 pub fn step_jacobian(
     x: &[f64; NX],
     u: &[f64; NU],
     p: &[f64; NP],
 ) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
-    let pd = p.map(DualSVec64::<DYNAMICS_WIDTH>::from);
-    rk4_jacobian::<NX, NU, STEP_COLOURS, DYNAMICS_WIDTH>(|x, u| dynamics(x, u, &pd), propagate, x, u, DT, SUBSTEPS, &DYNAMICS, &STEP)
+    rk4_jacobian::<NX, NU, STEP_COLOURS>(|x, u, f, jf| dynamics_jacobian(x, u, p, f, jf), propagate, x, u, DT, SUBSTEPS, &STEP)
 }
 
 /// The objective of a trajectory (see [`Solution::objective`]).
