@@ -43,10 +43,30 @@ impl<
             }
         }
         self.saturated_minimiser(qp);
+        self.mark_violated();
         self.join_working(qp);
         self.drop_infeasible_multipliers(qp);
         self.lambda = self.target;
         self.face_ready = true;
+    }
+
+    /// With nothing carried over (a cold start, or a hot one after a solve that held nothing),
+    /// the constraints the saturated minimiser violates are marked working: they join at once
+    /// and the start's drops leave the dual-feasible part of them, where the iteration would
+    /// otherwise add them one per iteration (after a change of regime, some thirty). Only a
+    /// start: what it leaves out joins later, what it keeps wrongly the iteration drops.
+    fn mark_violated(&mut self) {
+        if self.rows[..self.count]
+            .iter()
+            .any(|c| c.state != State::Inactive)
+        {
+            return;
+        }
+        for c in &mut self.rows[..self.count] {
+            if c.g(&self.rvs) > c.tol {
+                c.state = State::Working;
+            }
+        }
     }
 
     /// The constraints marked working join the working set in stage order (the order of
