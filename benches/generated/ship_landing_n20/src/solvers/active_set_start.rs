@@ -42,12 +42,34 @@ impl<
                 }
             }
         }
+        if hot {
+            self.mark_violated_by_plan(qp);
+        }
         self.saturated_minimiser(qp);
         self.mark_violated();
         self.join_working(qp);
         self.drop_infeasible_multipliers(qp);
         self.lambda = self.target;
         self.face_ready = true;
+    }
+
+    /// At a hot start, the constraints that the last solve's inputs, shifted by the same stages
+    /// (the last repeated), violate in this QP are marked working too: the rows that come into
+    /// play as the horizon moves join with the shifted working set instead of one per iteration.
+    /// The row values are scratch in `rv` (the iteration overwrites them).
+    fn mark_violated_by_plan(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        let mut u = [[0.0; NU]; N];
+        for (k, u) in u.iter_mut().enumerate() {
+            *u = self.u[(k + self.shift).min(N - 1)];
+        }
+        let mut x = [[0.0; NX]; N];
+        qp.simulate(&u, &mut x);
+        Self::row_values(qp, &qp.x0, &u, &x, &mut self.rv);
+        for c in &mut self.rows[..self.count] {
+            if c.state == State::Inactive && c.g(&self.rv) > c.tol {
+                c.state = State::Working;
+            }
+        }
     }
 
     /// With nothing carried over (a cold start, or a hot one after a solve that held nothing),
