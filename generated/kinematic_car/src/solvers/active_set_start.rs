@@ -4,6 +4,7 @@
 //! leaves for the next one.
 
 use super::active_set::ActiveSet;
+use super::active_set_factor::dot_prefix;
 use super::active_set_hessian::Gradient;
 use super::active_set_rows::{State, slot};
 use super::data::StageQp;
@@ -124,32 +125,50 @@ impl<
                 self.advance_fronts(qp, t);
                 t += 1;
             }
-            let mut w = [0.0; NW];
-            for (p, w) in w.iter_mut().enumerate().take(self.nw) {
-                *w = c.linear_at(qp, &self.front_x[p], &self.front_u[p]);
-            }
             let (gx, gu) = c.stage_gradient(qp);
+            let w = self.couplings(&gx, &gu);
             let (mut x, mut u) = self.own_response(c.k, &gx, &gu);
             let border = self.border_of(w, c.linear_at(qp, &x, &u) + c.reg);
             if border.dependent {
                 continue;
             }
-            // Its carried response: the new row of L⁻¹ applied to the responses.
-            for p in 0..self.nw {
-                let l = border.w[p] / self.fd[p];
-                for (x, f) in x.iter_mut().zip(&self.front_x[p]) {
-                    *x -= l * f;
-                }
-                for (u, f) in u.iter_mut().zip(&self.front_u[p]) {
-                    *u -= l * f;
-                }
-            }
             let p = self.nw;
             self.append(j, &border, 0.0);
             self.rows[j].state = State::Working;
-            self.front_x[p] = x;
-            self.front_u[p] = u;
+            // Its carried response: the new row of L⁻¹ (just appended) applied to the responses.
+            let l = &self.fl[p][..p];
+            for (x, f) in x.iter_mut().zip(&self.front_x) {
+                *x -= dot_prefix(l, &f[..p]);
+            }
+            for (u, f) in u.iter_mut().zip(&self.front_u) {
+                *u -= dot_prefix(l, &f[..p]);
+            }
+            for (f, x) in self.front_x.iter_mut().zip(x) {
+                f[p] = x;
+            }
+            for (f, u) in self.front_u.iter_mut().zip(u) {
+                f[p] = u;
+            }
         }
+    }
+
+    /// The joining constraint's couplings with the working set, n_jᵀ(L⁻¹F)_p for every carried
+    /// response p, from its stage gradient (`gx`, `gu`, signed): by components, each a run
+    /// over the working set.
+    fn couplings(&self, gx: &[f64; NX], gu: &[f64; NU]) -> [f64; NW] {
+        let nw = self.nw.min(NW);
+        let mut w = [0.0; NW];
+        for (g, f) in gx.iter().zip(&self.front_x) {
+            for (w, f) in w[..nw].iter_mut().zip(&f[..nw]) {
+                *w += g * f;
+            }
+        }
+        for (g, f) in gu.iter().zip(&self.front_u) {
+            for (w, f) in w[..nw].iter_mut().zip(&f[..nw]) {
+                *w += g * f;
+            }
+        }
+        w
     }
 
     /// Moves the carried responses from stage `t` to t + 1: x ← A_t x + B_t u, then
@@ -157,20 +176,18 @@ impl<
     /// terminal stage).
     fn advance_fronts(&mut self, qp: &StageQp<NX, NU, NC, N>, t: usize) {
         let (a, b) = (&qp.a[t], &qp.b[t]);
-        for p in 0..self.nw {
-            let (x, u) = (self.front_x[p], self.front_u[p]);
-            let mut next = [0.0; NX];
-            for i in 0..NX {
-                next[i] = dot(&a[i], &x) + dot(&b[i], &u);
+        let closed = t + 1 < N;
+        let gain = &self.gain[(t + 1).min(N - 1)];
+        for p in 0..self.nw.min(NW) {
+            let x: [f64; NX] = core::array::from_fn(|j| self.front_x[j][p]);
+            let u: [f64; NU] = core::array::from_fn(|j| self.front_u[j][p]);
+            let next: [f64; NX] = core::array::from_fn(|i| dot(&a[i], &x) + dot(&b[i], &u));
+            for (f, v) in self.front_x.iter_mut().zip(next) {
+                f[p] = v;
             }
-            let mut un = [0.0; NU];
-            if t + 1 < N {
-                for i in 0..NU {
-                    un[i] = dot(&self.gain[t + 1][i], &next);
-                }
+            for (f, g) in self.front_u.iter_mut().zip(gain) {
+                f[p] = if closed { dot(g, &next) } else { 0.0 };
             }
-            self.front_x[p] = next;
-            self.front_u[p] = un;
         }
     }
 

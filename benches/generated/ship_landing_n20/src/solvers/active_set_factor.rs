@@ -158,7 +158,7 @@ impl<
 
 /// aᵀb over two slices of one length, by four partial sums (the rows of the unit factor).
 #[inline]
-fn dot_prefix(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot_prefix(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let ((ca, ra), (cb, rb)) = (a.as_chunks::<4>(), b.as_chunks::<4>());
     for (x, y) in ca.iter().zip(cb) {

@@ -78,8 +78,9 @@ pub struct ActiveSet<
     pub(crate) gram_ready: bool,
     /// At a hot start, each working constraint's response at the stage the joins have reached
     /// (the state there, and the input: its own at its stage, the closed loop's after).
-    pub(crate) front_x: [[f64; NX]; NW],
-    pub(crate) front_u: [[f64; NU]; NW],
+    /// By component: `front_x[i][p]` is component i of working constraint p's state.
+    pub(crate) front_x: [[f64; NW]; NX],
+    pub(crate) front_u: [[f64; NW]; NU],
     /// Whether `target` holds the dual minimiser on the working set the start left (the first
     /// step need not solve for it again).
     pub(crate) face_ready: bool,
