@@ -113,6 +113,8 @@ impl<
             self.target[i - 1] = self.target[i];
         }
         self.nw -= 1;
+        // The kept forward substitution holds only before p (the rows after it changed).
+        self.fwd_valid = self.fwd_valid.min(p);
         let m = self.nw - p;
         // The update proper, on the trailing block (rows and columns p … nw − 1).
         for jj in 0..m {
@@ -130,15 +132,21 @@ impl<
         }
     }
 
-    /// Solves M_W λ = b (b in `self.target`'s first nw entries, overwritten by λ).
+    /// Solves M_W λ = b for b = g_W(zs) (the working constraints at the saturated minimiser),
+    /// into `self.target`. The forward substitution L⁻¹b is kept (`fwd`, valid on its first
+    /// `fwd_valid` entries) and only its invalid tail is formed: a join adds one entry (O(nw)
+    /// instead of O(nw²)), a removal at position p keeps the entries before p, and a new zs
+    /// (new row values) invalidates it all.
     pub(crate) fn solve_working(&mut self) {
-        let nw = self.nw;
-        let mut t = self.target;
-        for i in 0..nw {
-            t[i] -= dot_prefix(&self.fl[i][..i], &t[..i]);
+        let nw = self.nw.min(NW);
+        for i in self.fwd_valid.min(nw)..nw {
+            let b = self.rows[self.work[i]].g(&self.rvs);
+            self.fwd[i] = b - dot_prefix(&self.fl[i][..i], &self.fwd[..i]);
         }
+        self.fwd_valid = nw;
+        let mut t = [0.0; NW];
         for i in 0..nw {
-            t[i] /= self.fd[i];
+            t[i] = self.fwd[i] / self.fd[i];
         }
         self.back_unit(&mut t);
         self.target = t;

@@ -29,6 +29,7 @@ impl<
     #[inline(never)]
     pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.nw = 0;
+        self.fwd_valid = 0;
         let hot = self.hot && self.remembered;
         for c in &mut self.rows[..self.count] {
             c.certificate = false;

@@ -25,9 +25,6 @@ impl<
     /// The minimiser of the dual on the working set, into `self.target`: the working
     /// constraints held at equality, (N_W H⁻¹N_Wᵀ + diag(reg))λ = g_W(zs).
     pub(crate) fn face_minimiser(&mut self) {
-        for i in 0..self.nw {
-            self.target[i] = self.rows[self.work[i]].g(&self.rvs);
-        }
         self.solve_working();
     }
 

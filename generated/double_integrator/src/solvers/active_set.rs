@@ -102,6 +102,10 @@ pub struct ActiveSet<
     /// Unit lower factor and diagonal of M_W = N_W H⁻¹N_Wᵀ + diag(reg) (LDLᵀ).
     pub(crate) fl: [[f64; NW]; NW],
     pub(crate) fd: [f64; NW],
+    /// L⁻¹g_W(zs), the forward substitution of the face's system, valid on its first
+    /// `fwd_valid` entries ([`Self::solve_working`]).
+    pub(crate) fwd: [f64; NW],
+    pub(crate) fwd_valid: usize,
     /// Multipliers of the working constraints, and the minimiser of the dual on W.
     pub(crate) lambda: [f64; NW],
     pub(crate) target: [f64; NW],

@@ -289,6 +289,8 @@ impl<
         let mut x = [[0.0; NX]; N];
         qp.simulate(&u, &mut x);
         let out = if saturated {
+            // New right-hand sides of the face's system: its kept substitution is stale.
+            self.fwd_valid = 0;
             &mut self.rvs
         } else {
             &mut self.rv
