@@ -59,7 +59,7 @@ impl<
         let nw = self.nw;
         let mut pivot = own;
         for i in 0..nw {
-            pivot -= w[i] * w[i] / self.fd[i];
+            pivot -= w[i] * w[i] * self.fdi[i];
         }
         Border {
             w,
@@ -72,9 +72,10 @@ impl<
     pub(crate) fn append(&mut self, j: usize, border: &Border<NW>, lambda: f64) {
         let p = self.nw;
         for k in 0..p {
-            self.fl[p][k] = border.w[k] / self.fd[k];
+            self.fl[p][k] = border.w[k] * self.fdi[k];
         }
         self.fd[p] = border.pivot;
+        self.fdi[p] = 1.0 / border.pivot;
         self.work[p] = j;
         self.lambda[p] = lambda;
         self.nw += 1;
@@ -85,7 +86,7 @@ impl<
     pub(crate) fn dependence(&self, border: &Border<NW>) -> [f64; NW] {
         let mut c = [0.0; NW];
         for i in 0..self.nw {
-            c[i] = border.w[i] / self.fd[i];
+            c[i] = border.w[i] * self.fdi[i];
         }
         self.back_unit(&mut c);
         c
@@ -109,6 +110,7 @@ impl<
                 self.fl[i - 1][k - 1] = self.fl[i][k];
             }
             self.fd[i - 1] = self.fd[i];
+            self.fdi[i - 1] = self.fdi[i];
             self.work[i - 1] = self.work[i];
             self.lambda[i - 1] = self.lambda[i];
             self.target[i - 1] = self.target[i];
@@ -125,6 +127,7 @@ impl<
             let beta = pj * alpha / dj;
             alpha *= self.fd[j] / dj;
             self.fd[j] = dj;
+            self.fdi[j] = 1.0 / dj;
             for ii in jj + 1..m {
                 let i = p + ii;
                 y[ii] -= pj * self.fl[i][j];
@@ -147,7 +150,7 @@ impl<
         self.fwd_valid = nw;
         let mut t = [0.0; NW];
         for i in 0..nw {
-            t[i] = self.fwd[i] / self.fd[i];
+            t[i] = self.fwd[i] * self.fdi[i];
         }
         self.back_unit(&mut t);
         self.target = t;

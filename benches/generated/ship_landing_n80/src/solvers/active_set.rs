@@ -102,6 +102,9 @@ pub struct ActiveSet<
     /// Unit lower factor and diagonal of M_W = N_W H⁻¹N_Wᵀ + diag(reg) (LDLᵀ).
     pub(crate) fl: [[f64; NW]; NW],
     pub(crate) fd: [f64; NW],
+    /// 1/D entry by entry (the factor's updates and solves multiply by it: one division per
+    /// pivot instead of one per entry).
+    pub(crate) fdi: [f64; NW],
     /// L⁻¹g_W(zs), the forward substitution of the face's system, valid on its first
     /// `fwd_valid` entries ([`Self::solve_working`]).
     pub(crate) fwd: [f64; NW],
