@@ -45,7 +45,7 @@ impl<
             }
         }
         if hot {
-            self.mark_violated_by_plan(qp);
+            self.mark_violated_by_plan();
         }
         self.saturated_minimiser(qp);
         self.mark_violated();
@@ -55,20 +55,20 @@ impl<
         self.face_ready = true;
     }
 
-    /// At a hot start, the constraints that the last solve's inputs, shifted by the same stages
-    /// (the last repeated), violate in this QP are marked working too: the rows that come into
-    /// play as the horizon moves join with the shifted working set instead of one per iteration.
-    /// The row values are scratch in `rv` (the iteration overwrites them).
-    fn mark_violated_by_plan(&mut self, qp: &StageQp<NX, NU, NC, N>) {
-        let mut u = [[0.0; NU]; N];
-        for (k, u) in u.iter_mut().enumerate() {
-            *u = self.u[(k + self.shift).min(N - 1)];
-        }
-        let mut x = [[0.0; NX]; N];
-        qp.simulate(&u, &mut x);
-        Self::row_values(qp, &qp.x0, &u, &x, &mut self.rv);
+    /// At a hot start, the constraints that the last plan, shifted by the same stages,
+    /// violates in this QP are marked working too: the rows that come into play as the horizon
+    /// moves join with the shifted working set instead of one per iteration. The plan's row
+    /// values are taken from the last solve's (`rv`, at its returned inputs and states) a stage
+    /// on, against this QP's bounds: a guess (the rows' data shifted with the horizon), which
+    /// the start's drops and the iteration correct.
+    fn mark_violated_by_plan(&mut self) {
+        let shift = self.shift;
         for c in &mut self.rows[..self.count] {
-            if c.state == State::Inactive && c.g(&self.rv) > c.tol {
+            if c.state != State::Inactive || c.k + shift > N {
+                continue;
+            }
+            let v = self.rv[(c.k + shift) * NC + c.r];
+            if c.sign * (v - c.bound) > c.tol {
                 c.state = State::Working;
             }
         }
