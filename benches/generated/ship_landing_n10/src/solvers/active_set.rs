@@ -78,8 +78,9 @@ pub struct ActiveSet<
     pub(crate) gram_ready: bool,
     /// At a hot start, each working constraint's response at the stage the joins have reached
     /// (the state there, and the input: its own at its stage, the closed loop's after).
-    pub(crate) front_x: [[f64; NX]; NW],
-    pub(crate) front_u: [[f64; NU]; NW],
+    /// By component: `front_x[i][p]` is component i of working constraint p's state.
+    pub(crate) front_x: [[f64; NW]; NX],
+    pub(crate) front_u: [[f64; NW]; NU],
     /// Whether `target` holds the dual minimiser on the working set the start left (the first
     /// step need not solve for it again).
     pub(crate) face_ready: bool,
@@ -101,6 +102,13 @@ pub struct ActiveSet<
     /// Unit lower factor and diagonal of M_W = N_W H⁻¹N_Wᵀ + diag(reg) (LDLᵀ).
     pub(crate) fl: [[f64; NW]; NW],
     pub(crate) fd: [f64; NW],
+    /// 1/D entry by entry (the factor's updates and solves multiply by it: one division per
+    /// pivot instead of one per entry).
+    pub(crate) fdi: [f64; NW],
+    /// L⁻¹g_W(zs), the forward substitution of the face's system, valid on its first
+    /// `fwd_valid` entries ([`Self::solve_working`]).
+    pub(crate) fwd: [f64; NW],
+    pub(crate) fwd_valid: usize,
     /// Multipliers of the working constraints, and the minimiser of the dual on W.
     pub(crate) lambda: [f64; NW],
     pub(crate) target: [f64; NW],

@@ -59,7 +59,7 @@ impl<
         let nw = self.nw;
         let mut pivot = own;
         for i in 0..nw {
-            pivot -= w[i] * w[i] / self.fd[i];
+            pivot -= w[i] * w[i] * self.fdi[i];
         }
         Border {
             w,
@@ -72,9 +72,10 @@ impl<
     pub(crate) fn append(&mut self, j: usize, border: &Border<NW>, lambda: f64) {
         let p = self.nw;
         for k in 0..p {
-            self.fl[p][k] = border.w[k] / self.fd[k];
+            self.fl[p][k] = border.w[k] * self.fdi[k];
         }
         self.fd[p] = border.pivot;
+        self.fdi[p] = 1.0 / border.pivot;
         self.work[p] = j;
         self.lambda[p] = lambda;
         self.nw += 1;
@@ -85,7 +86,7 @@ impl<
     pub(crate) fn dependence(&self, border: &Border<NW>) -> [f64; NW] {
         let mut c = [0.0; NW];
         for i in 0..self.nw {
-            c[i] = border.w[i] / self.fd[i];
+            c[i] = border.w[i] * self.fdi[i];
         }
         self.back_unit(&mut c);
         c
@@ -109,11 +110,14 @@ impl<
                 self.fl[i - 1][k - 1] = self.fl[i][k];
             }
             self.fd[i - 1] = self.fd[i];
+            self.fdi[i - 1] = self.fdi[i];
             self.work[i - 1] = self.work[i];
             self.lambda[i - 1] = self.lambda[i];
             self.target[i - 1] = self.target[i];
         }
         self.nw -= 1;
+        // The kept forward substitution holds only before p (the rows after it changed).
+        self.fwd_valid = self.fwd_valid.min(p);
         let m = self.nw - p;
         // The update proper, on the trailing block (rows and columns p … nw − 1).
         for jj in 0..m {
@@ -123,6 +127,7 @@ impl<
             let beta = pj * alpha / dj;
             alpha *= self.fd[j] / dj;
             self.fd[j] = dj;
+            self.fdi[j] = 1.0 / dj;
             for ii in jj + 1..m {
                 let i = p + ii;
                 y[ii] -= pj * self.fl[i][j];
@@ -131,15 +136,21 @@ impl<
         }
     }
 
-    /// Solves M_W λ = b (b in `self.target`'s first nw entries, overwritten by λ).
+    /// Solves M_W λ = b for b = g_W(zs) (the working constraints at the saturated minimiser),
+    /// into `self.target`. The forward substitution L⁻¹b is kept (`fwd`, valid on its first
+    /// `fwd_valid` entries) and only its invalid tail is formed: a join adds one entry (O(nw)
+    /// instead of O(nw²)), a removal at position p keeps the entries before p, and a new zs
+    /// (new row values) invalidates it all.
     pub(crate) fn solve_working(&mut self) {
-        let nw = self.nw;
-        let mut t = self.target;
-        for i in 0..nw {
-            t[i] -= dot_prefix(&self.fl[i][..i], &t[..i]);
+        let nw = self.nw.min(NW);
+        for i in self.fwd_valid.min(nw)..nw {
+            let b = self.rows[self.work[i]].g(&self.rvs);
+            self.fwd[i] = b - dot_prefix(&self.fl[i][..i], &self.fwd[..i]);
         }
+        self.fwd_valid = nw;
+        let mut t = [0.0; NW];
         for i in 0..nw {
-            t[i] /= self.fd[i];
+            t[i] = self.fwd[i] * self.fdi[i];
         }
         self.back_unit(&mut t);
         self.target = t;
@@ -158,7 +169,7 @@ impl<
 
 /// aᵀb over two slices of one length, by four partial sums (the rows of the unit factor).
 #[inline]
-fn dot_prefix(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot_prefix(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let ((ca, ra), (cb, rb)) = (a.as_chunks::<4>(), b.as_chunks::<4>());
     for (x, y) in ca.iter().zip(cb) {

@@ -4,6 +4,7 @@
 //! leaves for the next one.
 
 use super::active_set::ActiveSet;
+use super::active_set_factor::dot_prefix;
 use super::active_set_hessian::Gradient;
 use super::active_set_rows::{State, slot};
 use super::data::StageQp;
@@ -29,6 +30,7 @@ impl<
     #[inline(never)]
     pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.nw = 0;
+        self.fwd_valid = 0;
         let hot = self.hot && self.remembered;
         for c in &mut self.rows[..self.count] {
             c.certificate = false;
@@ -42,11 +44,53 @@ impl<
                 }
             }
         }
+        if hot {
+            self.mark_violated_by_plan();
+        }
         self.saturated_minimiser(qp);
+        self.mark_violated();
         self.join_working(qp);
         self.drop_infeasible_multipliers(qp);
         self.lambda = self.target;
         self.face_ready = true;
+    }
+
+    /// At a hot start, the constraints that the last plan, shifted by the same stages,
+    /// violates in this QP are marked working too: the rows that come into play as the horizon
+    /// moves join with the shifted working set instead of one per iteration. The plan's row
+    /// values are taken from the last solve's (`rv`, at its returned inputs and states) a stage
+    /// on, against this QP's bounds: a guess (the rows' data shifted with the horizon), which
+    /// the start's drops and the iteration correct.
+    fn mark_violated_by_plan(&mut self) {
+        let shift = self.shift;
+        for c in &mut self.rows[..self.count] {
+            if c.state != State::Inactive || c.k + shift > N {
+                continue;
+            }
+            let v = self.rv[(c.k + shift) * NC + c.r];
+            if c.sign * (v - c.bound) > c.tol {
+                c.state = State::Working;
+            }
+        }
+    }
+
+    /// With nothing carried over (a cold start, or a hot one after a solve that held nothing),
+    /// the constraints the saturated minimiser violates are marked working: they join at once
+    /// and the start's drops leave the dual-feasible part of them, where the iteration would
+    /// otherwise add them one per iteration (after a change of regime, some thirty). Only a
+    /// start: what it leaves out joins later, what it keeps wrongly the iteration drops.
+    fn mark_violated(&mut self) {
+        if self.rows[..self.count]
+            .iter()
+            .any(|c| c.state != State::Inactive)
+        {
+            return;
+        }
+        for c in &mut self.rows[..self.count] {
+            if c.g(&self.rvs) > c.tol {
+                c.state = State::Working;
+            }
+        }
     }
 
     /// The constraints marked working join the working set in stage order (the order of
@@ -82,32 +126,50 @@ impl<
                 self.advance_fronts(qp, t);
                 t += 1;
             }
-            let mut w = [0.0; NW];
-            for (p, w) in w.iter_mut().enumerate().take(self.nw) {
-                *w = c.linear_at(qp, &self.front_x[p], &self.front_u[p]);
-            }
             let (gx, gu) = c.stage_gradient(qp);
+            let w = self.couplings(&gx, &gu);
             let (mut x, mut u) = self.own_response(c.k, &gx, &gu);
             let border = self.border_of(w, c.linear_at(qp, &x, &u) + c.reg);
             if border.dependent {
                 continue;
             }
-            // Its carried response: the new row of L⁻¹ applied to the responses.
-            for p in 0..self.nw {
-                let l = border.w[p] / self.fd[p];
-                for (x, f) in x.iter_mut().zip(&self.front_x[p]) {
-                    *x -= l * f;
-                }
-                for (u, f) in u.iter_mut().zip(&self.front_u[p]) {
-                    *u -= l * f;
-                }
-            }
             let p = self.nw;
             self.append(j, &border, 0.0);
             self.rows[j].state = State::Working;
-            self.front_x[p] = x;
-            self.front_u[p] = u;
+            // Its carried response: the new row of L⁻¹ (just appended) applied to the responses.
+            let l = &self.fl[p][..p];
+            for (x, f) in x.iter_mut().zip(&self.front_x) {
+                *x -= dot_prefix(l, &f[..p]);
+            }
+            for (u, f) in u.iter_mut().zip(&self.front_u) {
+                *u -= dot_prefix(l, &f[..p]);
+            }
+            for (f, x) in self.front_x.iter_mut().zip(x) {
+                f[p] = x;
+            }
+            for (f, u) in self.front_u.iter_mut().zip(u) {
+                f[p] = u;
+            }
         }
+    }
+
+    /// The joining constraint's couplings with the working set, n_jᵀ(L⁻¹F)_p for every carried
+    /// response p, from its stage gradient (`gx`, `gu`, signed): by components, each a run
+    /// over the working set.
+    fn couplings(&self, gx: &[f64; NX], gu: &[f64; NU]) -> [f64; NW] {
+        let nw = self.nw.min(NW);
+        let mut w = [0.0; NW];
+        for (g, f) in gx.iter().zip(&self.front_x) {
+            for (w, f) in w[..nw].iter_mut().zip(&f[..nw]) {
+                *w += g * f;
+            }
+        }
+        for (g, f) in gu.iter().zip(&self.front_u) {
+            for (w, f) in w[..nw].iter_mut().zip(&f[..nw]) {
+                *w += g * f;
+            }
+        }
+        w
     }
 
     /// Moves the carried responses from stage `t` to t + 1: x ← A_t x + B_t u, then
@@ -115,20 +177,18 @@ impl<
     /// terminal stage).
     fn advance_fronts(&mut self, qp: &StageQp<NX, NU, NC, N>, t: usize) {
         let (a, b) = (&qp.a[t], &qp.b[t]);
-        for p in 0..self.nw {
-            let (x, u) = (self.front_x[p], self.front_u[p]);
-            let mut next = [0.0; NX];
-            for i in 0..NX {
-                next[i] = dot(&a[i], &x) + dot(&b[i], &u);
+        let closed = t + 1 < N;
+        let gain = &self.gain[(t + 1).min(N - 1)];
+        for p in 0..self.nw.min(NW) {
+            let x: [f64; NX] = core::array::from_fn(|j| self.front_x[j][p]);
+            let u: [f64; NU] = core::array::from_fn(|j| self.front_u[j][p]);
+            let next: [f64; NX] = core::array::from_fn(|i| dot(&a[i], &x) + dot(&b[i], &u));
+            for (f, v) in self.front_x.iter_mut().zip(next) {
+                f[p] = v;
             }
-            let mut un = [0.0; NU];
-            if t + 1 < N {
-                for i in 0..NU {
-                    un[i] = dot(&self.gain[t + 1][i], &next);
-                }
+            for (f, g) in self.front_u.iter_mut().zip(gain) {
+                f[p] = if closed { dot(g, &next) } else { 0.0 };
             }
-            self.front_x[p] = next;
-            self.front_u[p] = un;
         }
     }
 
