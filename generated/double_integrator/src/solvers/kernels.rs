@@ -9,6 +9,12 @@ pub(crate) fn larger(a: f64, b: f64) -> f64 {
     if b > a { b } else { a }
 }
 
+/// The smaller of two numbers (see [`larger`]).
+#[inline(always)]
+pub(crate) fn smaller(a: f64, b: f64) -> f64 {
+    if b < a { b } else { a }
+}
+
 /// In-place Cholesky factorisation into the lower triangle; the strict upper triangle keeps the
 /// matrix and `diag` receives its diagonal, for iterative refinement. A pivot that rounding has
 /// pushed below a small floor (relative to its own diagonal entry: all its digits cancelled) is

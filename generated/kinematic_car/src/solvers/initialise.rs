@@ -13,8 +13,25 @@ fn slot<const NC: usize>(k: usize, r: usize, sign: f64) -> usize {
     (k * NC + r) * 2 + usize::from(sign > 0.0)
 }
 
-/// Floor of the warm-started multipliers and slacks of hard sides.
-const WARM_FLOOR: f64 = 1e-1;
+/// Floor of the warm-started multipliers of hard sides: small, so that a side the last solve
+/// found inactive starts nearly so (its multiplier is what a warm start knows better than a
+/// cold one), yet positive, so that it can still grow into an active side.
+///
+/// Measured on the replayed closed loops of the flagship horizontal problem, QP iterations per
+/// real-time step at N = 40 (mean / p99 / max): multiplier and slack floors both 1e-1 (the
+/// former start) 8.3 / 30 / 43; multiplier floor 1e-3 with slack floor 1e-1: 7.1 / 31 / 33,
+/// with slack floor 1: 6.6 / 20 / 34; multiplier floor 1e-2, slack floor 1: 6.7 / 21 / 30.
+/// Multiplier floors of 1e-4 and 1e-5 bring no more.
+const WARM_MULTIPLIER_FLOOR: f64 = 1e-3;
+
+/// Floor of the slacks of hard sides, cold or warm: 1, so that the first steps are not blocked
+/// by slacks near zero. A warm start knows the slacks of the new QP no better than its rows'
+/// values say (the QP is in the step from the shifted plan, whose rows give the previous
+/// slacks), and sides started near their bound made the first iterations crawl wherever the
+/// new QP's active set differs: both floors at 1e-3 gave 8.8 / 44 / 64 at N = 40 (see
+/// [`WARM_MULTIPLIER_FLOOR`]), a slack floor of 1e-3 with a multiplier floor of 1e-1 8.8 / 42 /
+/// 55.
+const SLACK_FLOOR: f64 = 1.0;
 
 impl<
     const NX: usize,
@@ -90,18 +107,18 @@ impl<
                         s.lambda = price * s.t2 / (s.t + s.t2);
                         s.lambda2 = price * s.t / (s.t + s.t2);
                     } else if self.warm_duals {
-                        // The previous QP's multiplier (shifted by `warm_shift` stages), with
-                        // both it and the slack kept away from zero.
+                        // The previous QP's multiplier (shifted by `warm_shift` stages), kept
+                        // away from zero; the slack as cold.
                         let from = k + self.warm_shift;
                         let prev = if from <= N {
                             self.prev_lambda[slot::<NC>(from, r, sign)]
                         } else {
                             0.0
                         };
-                        s.lambda = larger(prev, WARM_FLOOR);
-                        s.t = larger(-g, WARM_FLOOR);
+                        s.lambda = larger(prev, WARM_MULTIPLIER_FLOOR);
+                        s.t = larger(-g, SLACK_FLOOR);
                     } else {
-                        s.t = (-g).max(1.0);
+                        s.t = (-g).max(SLACK_FLOOR);
                     }
                     self.sides[self.count] = s;
                     self.count += 1;

@@ -4,7 +4,22 @@
 
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
-use super::kernels::{axpy, dot, larger};
+use super::kernels::{axpy, dot, larger, smaller};
+
+/// What the residuals of the sides say at an iterate.
+pub(crate) struct SideResiduals {
+    /// The largest primal residual |r_p| (of a soft side also |r_p2| and |r_s|).
+    pub(crate) rp_max: f64,
+    /// The average complementarity μ = Σ t·λ / pairs.
+    pub(crate) mu: f64,
+    /// The number of complementarity pairs (t, λ).
+    pub(crate) pairs: usize,
+    /// The largest multiplier λ.
+    pub(crate) lambda_max: f64,
+    /// The largest min(t, λ) over the pairs: how far the least resolved pair is from having
+    /// one member zero.
+    pub(crate) unresolved: f64,
+}
 
 impl<
     const NX: usize,
@@ -33,11 +48,11 @@ impl<
         coefficient_scale
     }
 
-    /// Residuals of every side; returns (max |r_p|, μ, number of complementarity pairs, the
-    /// largest multiplier λ).
-    pub(crate) fn side_residuals(&mut self, qp: &StageQp<NX, NU, NC, N>) -> (f64, f64, usize, f64) {
+    /// Residuals of every side, and what they say ([`SideResiduals`]).
+    pub(crate) fn side_residuals(&mut self, qp: &StageQp<NX, NU, NC, N>) -> SideResiduals {
         let mut rp_max = 0.0f64;
         let mut lambda_max = 0.0f64;
+        let mut unresolved = 0.0f64;
         let mut gap = 0.0;
         let mut m = 0;
         for i in 0..self.count {
@@ -51,16 +66,24 @@ impl<
                 s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
                 rp_max = larger(larger(rp_max, s.rp.abs()), larger(s.rp2.abs(), s.rs.abs()));
                 gap += s.t * s.lambda + s.t2 * s.lambda2;
+                let pairs = larger(smaller(s.t, s.lambda), smaller(s.t2, s.lambda2));
+                unresolved = larger(unresolved, pairs);
                 m += 2;
             } else {
                 s.rp = g + s.t;
                 rp_max = larger(rp_max, s.rp.abs());
                 gap += s.t * s.lambda;
+                unresolved = larger(unresolved, smaller(s.t, s.lambda));
                 m += 1;
             }
         }
-        let mu = if m > 0 { gap / m as f64 } else { 0.0 };
-        (rp_max, mu, m, lambda_max)
+        SideResiduals {
+            rp_max,
+            mu: if m > 0 { gap / m as f64 } else { 0.0 },
+            pairs: m,
+            lambda_max,
+            unresolved,
+        }
     }
 
     /// The dual residual ∇f + Gᵀλ in the inputs, by the adjoint recursion.

@@ -64,9 +64,18 @@ pub struct Ipm<
     pub iterations: usize,
 }
 
-/// The average complementarity t·λ must fall below this fraction of the tolerance: a row that
-/// is only weakly active (both t and λ small) makes the solution's error grow like √μ, so μ is
-/// driven further than the residuals for the solution to be accurate to about the tolerance.
+/// The average complementarity t·λ must fall below this fraction of the tolerance, unless
+/// every pair is resolved (below): a row that is only weakly active (both t and λ small) makes
+/// the solution's error grow like √μ, so μ is driven further than the residuals for the
+/// solution to be accurate to about the tolerance.
+///
+/// The alternative test, every pair's min(t, λ) at most the tolerance, says the same directly:
+/// the iterate is then a solution of the QP with each active side's bound moved by its slack t
+/// (at most the tolerance) and each inactive side's multiplier λ (at most the tolerance) set
+/// to zero, perturbations within those the residual tests accept. It ends the solve one
+/// iteration earlier where the last step leaves every pair resolved but μ just above the
+/// threshold (on the flagship's replayed closed loops: a mean of 7.0 QP iterations per
+/// real-time step at N = 40 without it, 6.6 with it).
 const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 
 impl<
@@ -127,10 +136,11 @@ impl<
         self.iterations = 0;
         for it in 0..settings.max_iterations {
             // Residuals at the iterate (whose states `initialise` and `take_step` keep).
-            let (rp_max, mu, m_total, lambda_max) = self.side_residuals(qp);
+            let sides = self.side_residuals(qp);
+            let (rp_max, mu, m_total) = (sides.rp_max, sides.mu, sides.pairs);
             self.dual_residual(qp);
             // The dual residual ∇f + Gᵀλ is measured against the size of its terms.
-            let scale_d = gradient_scale + lambda_max * coefficient_scale;
+            let scale_d = gradient_scale + sides.lambda_max * coefficient_scale;
             let rd_max = self
                 .rd
                 .iter()
@@ -146,7 +156,7 @@ impl<
             let gap = mu * m_total as f64;
             if rp_max <= tol
                 && rd_max <= tol * scale_d
-                && mu <= COMPLEMENTARITY_FACTOR * tol
+                && (mu <= COMPLEMENTARITY_FACTOR * tol || sides.unresolved <= tol)
                 && gap <= tol * (1.0 + self.objective(qp).abs())
             {
                 status = QpStatus::Solved;
