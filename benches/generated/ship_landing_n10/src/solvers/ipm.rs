@@ -106,9 +106,9 @@ impl<
     /// hard simple input bounds exactly ([`Self::project_inputs`]), and when the status is
     /// `Solved` or `MaxIterations` they and the states in `self.x` are finite.
     pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
-        Self::project_inputs(qp, &mut self.u);
+        // `iterate` projects the start onto the hard input bounds as it collects the sides.
         let status = self.iterate(qp, settings);
-        Self::project_inputs(qp, &mut self.u);
+        self.project_onto_sides();
         qp.simulate(&self.u, &mut self.x);
         let finite = self
             .u
@@ -231,7 +231,7 @@ impl<
         m_total: usize,
     ) -> (f64, f64) {
         // Predictor (affine scaling).
-        let (primal, dual) = self.direction(qp, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
+        let (primal, dual) = self.direction(qp, false, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
         let mu_aff = if m_total > 0 {
             self.mu_after(primal.min(1.0), dual.min(1.0)) / m_total as f64
         } else {
@@ -246,6 +246,7 @@ impl<
         // Corrector, with the second-order term of the affine step.
         let (primal, dual) = self.direction(
             qp,
+            true,
             |s| s.lambda * s.t + s.dl * s.dt - target,
             |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
         );

@@ -102,10 +102,14 @@ impl<
 
     /// Computes the Newton direction for the complementarity residuals `rc` (rows) and `rc2`
     /// (soft slacks): t·λ for the affine predictor, t·λ + Δt·Δλ − σμ for the corrector.
-    /// Returns the largest steps along it, primal and dual ([`StepLimits`]).
+    /// Returns the largest steps along it, primal and dual ([`StepLimits`]). `accurate` asks
+    /// for the Riccati solve's refinement once the barrier weights are large (the step taken);
+    /// the predictor, which only sets the centring and the corrector's second-order term, goes
+    /// without it.
     pub(crate) fn direction(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
+        accurate: bool,
         rc: impl Fn(&Side) -> f64,
         rc2: impl Fn(&Side) -> f64,
     ) -> (f64, f64) {
@@ -125,7 +129,7 @@ impl<
         }
         if self.riccati {
             self.riccati_solve(qp, &gx, &gu, &gn);
-            if self.dmax <= REFINE_ABOVE_WEIGHT {
+            if !accurate || self.dmax <= REFINE_ABOVE_WEIGHT {
                 return self.recover_sides(qp);
             }
             // One step of iterative refinement against the condensed system H·Δu = rhs (H

@@ -6,6 +6,7 @@ use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::larger;
+use super::rows::GENERAL;
 
 /// Slot of side (stage k, row r, lower/upper) in per-slot arrays of length 2·NC·(N + 1).
 #[inline(always)]
@@ -60,9 +61,19 @@ impl<
     }
 
     /// Collects the sides with a finite bound (leaving out rows of stage 0 that do not involve
-    /// u_0) and initialises slacks and multipliers from `u` (the warm start, or zero).
+    /// u_0), projects the inputs in `u` (the warm start, or zero) onto the hard simple input
+    /// bounds among them ([`Self::project_onto_sides`]), and initialises slacks and
+    /// multipliers there.
     pub(crate) fn initialise(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.collect_sides(qp);
+        self.project_onto_sides();
         qp.simulate(&self.u, &mut self.x);
+        self.start_sides(qp);
+    }
+
+    /// The sides with a finite bound, their data only (stage, row, variable of a simple
+    /// bound, sign, bound, slack weights).
+    fn collect_sides(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.count = 0;
         for k in 0..=N {
             for r in 0..NC {
@@ -77,15 +88,12 @@ impl<
                 if !lo.is_finite() && !hi.is_finite() {
                     continue;
                 }
-                let v = Self::row_at(qp, k, r, &qp.x0, &self.x, &self.u);
                 let unit = Self::unit_of(qp, k, r);
                 for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
                     if !bound.is_finite() || self.count == MS {
                         continue;
                     }
-                    let g = sign * (v - bound);
-                    let soft = l1 > 0.0 || l2 > 0.0;
-                    let mut s = Side {
+                    self.sides[self.count] = Side {
                         k,
                         r,
                         unit,
@@ -93,37 +101,85 @@ impl<
                         bound,
                         l1,
                         l2,
-                        soft,
-                        lambda: 1.0,
+                        soft: l1 > 0.0 || l2 > 0.0,
                         ..Side::default()
                     };
-                    if soft {
-                        // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so
-                        // r_s = 0), split so that both complementarity products are equal.
-                        s.s = g.max(0.0) + 1.0;
-                        s.t = s.s - g;
-                        s.t2 = s.s;
-                        let price = (l1 + 2.0 * l2 * s.s).max(2.0);
-                        s.lambda = price * s.t2 / (s.t + s.t2);
-                        s.lambda2 = price * s.t / (s.t + s.t2);
-                    } else if self.warm_duals {
-                        // The previous QP's multiplier (shifted by `warm_shift` stages), kept
-                        // away from zero; the slack as cold.
-                        let from = k + self.warm_shift;
-                        let prev = if from <= N {
-                            self.prev_lambda[slot::<NC>(from, r, sign)]
-                        } else {
-                            0.0
-                        };
-                        s.lambda = larger(prev, WARM_MULTIPLIER_FLOOR);
-                        s.t = larger(-g, SLACK_FLOOR);
-                    } else {
-                        s.t = (-g).max(SLACK_FLOOR);
-                    }
-                    self.sides[self.count] = s;
                     self.count += 1;
                 }
             }
+        }
+    }
+
+    /// Slacks and multipliers of every side at the inputs in `self.u` and their states: cold
+    /// (slack from the row's value, at least [`SLACK_FLOOR`], multiplier 1; a soft side's
+    /// violation and multipliers balanced), or for hard sides from the last solve's
+    /// multipliers (warm start).
+    fn start_sides(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        for i in 0..self.count {
+            let v = Self::side_value(qp, &self.sides[i], &qp.x0, &self.x, &self.u);
+            let s = &mut self.sides[i];
+            let g = s.sign * (v - s.bound);
+            s.lambda = 1.0;
+            if s.soft {
+                // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so r_s =
+                // 0), split so that both complementarity products are equal.
+                s.s = g.max(0.0) + 1.0;
+                s.t = s.s - g;
+                s.t2 = s.s;
+                let price = (s.l1 + 2.0 * s.l2 * s.s).max(2.0);
+                s.lambda = price * s.t2 / (s.t + s.t2);
+                s.lambda2 = price * s.t / (s.t + s.t2);
+            } else if self.warm_duals {
+                // The previous QP's multiplier (shifted by `warm_shift` stages), kept away
+                // from zero; the slack as cold.
+                let from = s.k + self.warm_shift;
+                let prev = if from <= N {
+                    self.prev_lambda[slot::<NC>(from, s.r, s.sign)]
+                } else {
+                    0.0
+                };
+                s.lambda = larger(prev, WARM_MULTIPLIER_FLOOR);
+                s.t = larger(-g, SLACK_FLOOR);
+            } else {
+                s.t = (-g).max(SLACK_FLOOR);
+            }
+        }
+    }
+
+    /// Projects `self.u` onto the hard simple input bounds among the collected sides: what
+    /// [`Self::project_inputs`] does, from the sides instead of every row's coefficients
+    /// (each row's upper bound first, then its lower one, as there).
+    pub(crate) fn project_onto_sides(&mut self) {
+        let mut i = 0;
+        while i < self.count {
+            let s = &self.sides[i];
+            if s.soft || s.unit == GENERAL || s.unit < NX {
+                i += 1;
+                continue;
+            }
+            let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+            if s.sign > 0.0 {
+                hi = s.bound;
+            } else {
+                lo = s.bound;
+                // The row's upper side, if it has one, follows its lower side.
+                if let Some(next) = self.sides[..self.count].get(i + 1)
+                    && next.k == s.k
+                    && next.r == s.r
+                {
+                    hi = next.bound;
+                    i += 1;
+                }
+            }
+            let v = &mut self.u[s.k][s.unit - NX];
+            // Not `clamp`: it panics on lo > hi (infeasible bounds), and a NaN stays NaN.
+            if *v > hi {
+                *v = hi;
+            }
+            if *v < lo {
+                *v = lo;
+            }
+            i += 1;
         }
     }
 }
