@@ -167,11 +167,12 @@ impl<
         }
     }
 
-    /// Forgets the trajectory, so the next solve starts from x0 at rest.
+    /// Forgets the trajectory and its QP's multipliers, so the next solve starts cold from x0
+    /// at rest. (The multipliers of the last plan's QP would be no start for the QP at the cold
+    /// guess: the randomised suite's solves after `reset()` from unrelated instances found 1
+    /// of 35 000 capped with them, none without.)
     pub fn reset(&mut self) {
-        self.has_guess = false;
-        self.shift_pending = false;
-        self.prepared = false;
+        self.forget_plan();
     }
 
     /// Sets the trajectory the next preparation linearises around (no shift).
@@ -345,8 +346,8 @@ impl<
     }
 
     /// Forgets the plan and its QP's multipliers as a start, so that the next solve starts
-    /// cold from its x0: after a QP that failed or stopped at its cap, and for a plan far from
-    /// the measured state ([`far_from_plan`]). (`reset()` forgets the plan only.)
+    /// cold from its x0: after a QP that failed or stopped at its cap, for a plan far from the
+    /// measured state ([`far_from_plan`]), and on `reset()`.
     fn forget_plan(&mut self) {
         self.has_guess = false;
         self.shift_pending = false;
