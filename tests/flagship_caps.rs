@@ -204,6 +204,27 @@ fn a_capped_horizontal_solve_is_not_warm_started_from() {
     assert_ne!(warm, cold);
 }
 
+/// After `reset()` the next solve starts cold, its QP's multipliers included: it gives exactly
+/// what a fresh solver gives (the multipliers of the plan before the reset are no start for
+/// the QP at the cold guess).
+#[test]
+fn a_reset_horizontal_solver_starts_cold() {
+    use horizontal::solver::{Solver, Status};
+    let mut solver = Solver::new();
+    let first = solver.solve(&horizontal_instance(0.0)).expect("a command");
+    assert_eq!(first.status, Status::Solved);
+    solver.reset();
+    let next = solver
+        .solve(&horizontal_instance(0.3))
+        .expect("a command")
+        .u;
+    let cold = Solver::new()
+        .solve(&horizontal_instance(0.3))
+        .expect("a command")
+        .u;
+    assert_eq!(next, cold);
+}
+
 /// The same for the vertical problem, by each of its methods.
 #[test]
 fn a_capped_vertical_solve_is_not_warm_started_from() {
