@@ -64,9 +64,18 @@ pub struct Ipm<
     pub iterations: usize,
 }
 
-/// The average complementarity t·λ must fall below this fraction of the tolerance: a row that
-/// is only weakly active (both t and λ small) makes the solution's error grow like √μ, so μ is
-/// driven further than the residuals for the solution to be accurate to about the tolerance.
+/// The average complementarity t·λ must fall below this fraction of the tolerance, unless
+/// every pair is resolved (below): a row that is only weakly active (both t and λ small) makes
+/// the solution's error grow like √μ, so μ is driven further than the residuals for the
+/// solution to be accurate to about the tolerance.
+///
+/// The alternative test, every pair's min(t, λ) at most the tolerance, says the same directly:
+/// the iterate is then a solution of the QP with each active side's bound moved by its slack t
+/// (at most the tolerance) and each inactive side's multiplier λ (at most the tolerance) set
+/// to zero, perturbations within those the residual tests accept. It ends the solve one
+/// iteration earlier where the last step leaves every pair resolved but μ just above the
+/// threshold (on the flagship's replayed closed loops: a mean of 7.0 QP iterations per
+/// real-time step at N = 40 without it, 6.6 with it).
 const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 
 impl<
@@ -97,9 +106,9 @@ impl<
     /// hard simple input bounds exactly ([`Self::project_inputs`]), and when the status is
     /// `Solved` or `MaxIterations` they and the states in `self.x` are finite.
     pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
-        Self::project_inputs(qp, &mut self.u);
+        // `iterate` projects the start onto the hard input bounds as it collects the sides.
         let status = self.iterate(qp, settings);
-        Self::project_inputs(qp, &mut self.u);
+        self.project_onto_sides();
         qp.simulate(&self.u, &mut self.x);
         let finite = self
             .u
@@ -127,10 +136,11 @@ impl<
         self.iterations = 0;
         for it in 0..settings.max_iterations {
             // Residuals at the iterate (whose states `initialise` and `take_step` keep).
-            let (rp_max, mu, m_total, lambda_max) = self.side_residuals(qp);
+            let sides = self.side_residuals(qp);
+            let (rp_max, mu, m_total) = (sides.rp_max, sides.mu, sides.pairs);
             self.dual_residual(qp);
             // The dual residual ∇f + Gᵀλ is measured against the size of its terms.
-            let scale_d = gradient_scale + lambda_max * coefficient_scale;
+            let scale_d = gradient_scale + sides.lambda_max * coefficient_scale;
             let rd_max = self
                 .rd
                 .iter()
@@ -146,7 +156,7 @@ impl<
             let gap = mu * m_total as f64;
             if rp_max <= tol
                 && rd_max <= tol * scale_d
-                && mu <= COMPLEMENTARITY_FACTOR * tol
+                && (mu <= COMPLEMENTARITY_FACTOR * tol || sides.unresolved <= tol)
                 && gap <= tol * (1.0 + self.objective(qp).abs())
             {
                 status = QpStatus::Solved;
@@ -221,7 +231,7 @@ impl<
         m_total: usize,
     ) -> (f64, f64) {
         // Predictor (affine scaling).
-        let (primal, dual) = self.direction(qp, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
+        let (primal, dual) = self.direction(qp, false, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
         let mu_aff = if m_total > 0 {
             self.mu_after(primal.min(1.0), dual.min(1.0)) / m_total as f64
         } else {
@@ -236,6 +246,7 @@ impl<
         // Corrector, with the second-order term of the affine step.
         let (primal, dual) = self.direction(
             qp,
+            true,
             |s| s.lambda * s.t + s.dl * s.dt - target,
             |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
         );
