@@ -405,9 +405,7 @@ impl Tape {
                 Node::PowI(a, n) => v[*a].powi(*n),
                 Node::PowF(a, f) => v[*a].powf(f64::from_bits(*f)),
                 Node::PowD(a, b) => v[*a].powf(v[*b]),
-                Node::Call(f, args) => {
-                    call_f64(*f, &args.iter().map(|a| v[*a]).collect::<Vec<_>>())
-                }
+                Node::Call(f, args) => f.apply(v[args[0]], args.get(1).map_or(0.0, |b| v[*b])),
                 Node::Signum(a) => v[*a].signum(),
                 Node::Select {
                     a,
@@ -423,38 +421,6 @@ impl Tape {
             v.push(value);
         }
         v
-    }
-}
-
-/// `f(args)` in `f64`, as the emitted code computes it.
-fn call_f64(f: Func, args: &[f64]) -> f64 {
-    let a = args[0];
-    match f {
-        Func::Sin => a.sin(),
-        Func::Cos => a.cos(),
-        Func::Tan => a.tan(),
-        Func::Asin => a.asin(),
-        Func::Acos => a.acos(),
-        Func::Atan => a.atan(),
-        Func::Atan2 => a.atan2(args[1]),
-        Func::Sqrt => a.sqrt(),
-        Func::Exp => a.exp(),
-        Func::Ln => a.ln(),
-        Func::Abs => a.abs(),
-        Func::Min => {
-            if args[1] < a {
-                args[1]
-            } else {
-                a
-            }
-        }
-        Func::Max => {
-            if args[1] > a {
-                args[1]
-            } else {
-                a
-            }
-        }
     }
 }
 
@@ -635,29 +601,12 @@ impl Tape {
                 o(then),
                 o(other)
             ),
-            Node::Call(f, args) => call_code(*f, &args.iter().map(o).collect::<Vec<_>>()),
+            Node::Call(f, args) => {
+                let second = args.get(1).map(o).unwrap_or_default();
+                f.rust_call(&o(&args[0]), &o(&args[0]), &second)
+            }
             _ => unreachable!("leaves are printed in place"),
         }
-    }
-}
-
-/// The Rust code of `f(args)` on `f64` operands.
-fn call_code(f: Func, args: &[String]) -> String {
-    let a = &args[0];
-    match f {
-        Func::Sin => format!("{a}.sin()"),
-        Func::Cos => format!("{a}.cos()"),
-        Func::Tan => format!("{a}.tan()"),
-        Func::Asin => format!("{a}.asin()"),
-        Func::Acos => format!("{a}.acos()"),
-        Func::Atan => format!("{a}.atan()"),
-        Func::Atan2 => format!("{a}.atan2({})", args[1]),
-        Func::Sqrt => format!("{a}.sqrt()"),
-        Func::Exp => format!("{a}.exp()"),
-        Func::Ln => format!("{a}.ln()"),
-        Func::Abs => format!("{a}.abs()"),
-        Func::Min => format!("crate::solvers::support::min({a}, {})", args[1]),
-        Func::Max => format!("crate::solvers::support::max({a}, {})", args[1]),
     }
 }
 

@@ -5,7 +5,6 @@
 
 use crate::expr::ast::BinOp;
 use crate::expr::eval::{Power, power_of};
-use crate::expr::functions::Func;
 use crate::ir::Expr;
 
 /// Names used for the variable arrays in emitted functions.
@@ -154,30 +153,9 @@ fn print(e: &Expr, a: ArgNames) -> (String, u8) {
         }
         Expr::Call(f, args) => {
             let x = paren(print(&args[0], a), ATOM);
-            let s = match f {
-                Func::Atan2 => format!("{x}.atan2({})", print(&args[1], a).0),
-                Func::Min => format!(
-                    "crate::solvers::support::min({}, {})",
-                    print(&args[0], a).0,
-                    print(&args[1], a).0
-                ),
-                Func::Max => format!(
-                    "crate::solvers::support::max({}, {})",
-                    print(&args[0], a).0,
-                    print(&args[1], a).0
-                ),
-                Func::Sin => format!("{x}.sin()"),
-                Func::Cos => format!("{x}.cos()"),
-                Func::Tan => format!("{x}.tan()"),
-                Func::Asin => format!("{x}.asin()"),
-                Func::Acos => format!("{x}.acos()"),
-                Func::Atan => format!("{x}.atan()"),
-                Func::Sqrt => format!("{x}.sqrt()"),
-                Func::Exp => format!("{x}.exp()"),
-                Func::Ln => format!("{x}.ln()"),
-                Func::Abs => format!("{x}.abs()"),
-            };
-            (s, ATOM)
+            let first = print(&args[0], a).0;
+            let second = args.get(1).map(|b| print(b, a).0).unwrap_or_default();
+            (f.rust_call(&x, &first, &second), ATOM)
         }
     }
 }

@@ -7,7 +7,6 @@
 use num_dual::{Dual64, DualNum};
 
 use super::ast::BinOp;
-use super::functions::Func;
 use crate::ir::Expr;
 
 /// Values of a problem's variables at one point.
@@ -47,27 +46,12 @@ pub fn eval<D: DualNum<Primitive = f64> + Copy>(e: &Expr, at: Point<'_, D>) -> D
         }
         Expr::Call(f, args) => {
             let a = eval(&args[0], at);
-            match f {
-                Func::Sin => a.sin(),
-                Func::Cos => a.cos(),
-                Func::Tan => a.tan(),
-                Func::Asin => a.asin(),
-                Func::Acos => a.acos(),
-                Func::Atan => a.atan(),
-                Func::Atan2 => a.atan2(eval(&args[1], at)),
-                Func::Sqrt => a.sqrt(),
-                Func::Exp => a.exp(),
-                Func::Ln => a.ln(),
-                Func::Abs => a.abs(),
-                Func::Min => {
-                    let b = eval(&args[1], at);
-                    if b < a { b } else { a }
-                }
-                Func::Max => {
-                    let b = eval(&args[1], at);
-                    if b > a { b } else { a }
-                }
-            }
+            let b = if f.arity() == 2 {
+                eval(&args[1], at)
+            } else {
+                zero
+            };
+            f.apply(a, b)
         }
     }
 }
