@@ -1,19 +1,14 @@
-//! Exact Jacobians over a structural sparsity pattern the compiler computed.
-//!
-//! [`coloured_jacobian`] differentiates any function of the states and inputs (the stage
-//! rows) with num-dual: columns (states, then inputs) that share no row share a direction of
-//! a vector dual number (a Curtis–Powell–Reid colouring), so one pass of a few directions
-//! gives every structural non-zero, and the structural zeros are never computed.
-//! [`rk4_jacobian`] gives the classical RK4 step and its exact sensitivities: the dynamics'
-//! Jacobian at every RK4 stage (flat code the compiler derived at generation time, over the
-//! dynamics' pattern) propagated in plain `f64` through the stages, the sensitivity of the
-//! state held compressed by the step pattern's colouring. It is the derivative of the same RK4
-//! map, so it equals differentiating the integrator with duals up to rounding.
-
-use num_dual::DualSVec64;
+//! The classical RK4 step and its exact sensitivities over a structural sparsity pattern the
+//! compiler computed ([`rk4_jacobian`]): the dynamics' Jacobian at every RK4 stage (flat code
+//! the compiler derived at generation time, over the dynamics' pattern) propagated in plain
+//! `f64` through the stages, the sensitivity of the state held compressed by a colouring of the
+//! step's pattern: columns (states, then inputs) that share no row share a slot (a
+//! Curtis–Powell–Reid colouring), so the structural zeros are never carried. It is the
+//! derivative of the same RK4 map, so it equals differentiating the integrator with dual
+//! numbers up to rounding.
 
 /// The generation-time structure of one Jacobian with `NX` state and `NU` input columns: the
-/// direction (colour) of every column and where the structural non-zeros are.
+/// slot (colour) of every column and where the structural non-zeros are.
 #[derive(Clone, Copy, Debug)]
 pub struct Colouring<'a, const NX: usize, const NU: usize> {
     /// Colour of every state column ([`UNCOLOURED`]: no row depends on it).
@@ -34,52 +29,6 @@ impl<const NX: usize, const NU: usize> Colouring<'_, NX, NU> {
     #[inline]
     fn of(&self, j: usize) -> usize {
         if j < NX { self.x[j] } else { self.u[j - NX] }
-    }
-}
-
-/// A number carrying the derivatives along `W` directions.
-type Dual<const W: usize> = DualSVec64<W>;
-
-/// The value of `f` at `(x, u)` and its Jacobian at the structural non-zeros of `c`, by
-/// passes of `W` colours (one pass when `W` covers them all). Writes only the non-zeros of
-/// `jx` and `ju`; the caller keeps the other entries at zero.
-#[inline]
-pub fn coloured_jacobian<const NX: usize, const NU: usize, const M: usize, const W: usize>(
-    f: impl Fn(&[Dual<W>; NX], &[Dual<W>; NU]) -> [Dual<W>; M],
-    x: &[f64; NX],
-    u: &[f64; NU],
-    c: &Colouring<'_, NX, NU>,
-    value: &mut [f64; M],
-    jx: &mut [[f64; NX]; M],
-    ju: &mut [[f64; NU]; M],
-) {
-    let passes = c.colours.div_ceil(W).max(1);
-    for pass in 0..passes {
-        let first = pass * W;
-        let seed = |j: usize, v: f64| {
-            let d = Dual::<W>::from(v);
-            match c.of(j).checked_sub(first) {
-                Some(l) if l < W => d.derivative(l),
-                _ => d,
-            }
-        };
-        let xd: [Dual<W>; NX] = core::array::from_fn(|j| seed(j, x[j]));
-        let ud: [Dual<W>; NU] = core::array::from_fn(|j| seed(NX + j, u[j]));
-        let r = f(&xd, &ud);
-        for i in 0..M {
-            value[i] = r[i].re;
-        }
-        for &(i, j) in c.nonzeros {
-            let Some(l) = c.of(j).checked_sub(first).filter(|&l| l < W) else {
-                continue;
-            };
-            let d = r[i].eps.0.as_ref().map_or(0.0, |d| d[l]);
-            if j < NX {
-                jx[i][j] = d;
-            } else {
-                ju[i][j - NX] = d;
-            }
-        }
     }
 }
 

@@ -244,13 +244,13 @@ impl Tape {
                 let da = self.derivative(a, v);
                 self.neg(da)
             }
-            Node::Add(a, b) | Node::Sub(a, b) => {
+            Node::Add(a, b) => {
                 let (da, db) = (self.derivative(a, v), self.derivative(b, v));
-                if matches!(self.nodes[id], Node::Add(..)) {
-                    self.add(da, db)
-                } else {
-                    self.sub(da, db)
-                }
+                self.add(da, db)
+            }
+            Node::Sub(a, b) => {
+                let (da, db) = (self.derivative(a, v), self.derivative(b, v));
+                self.sub(da, db)
             }
             Node::Mul(a, b) => {
                 let (da, db) = (self.derivative(a, v), self.derivative(b, v));

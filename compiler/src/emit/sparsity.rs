@@ -1,5 +1,6 @@
-//! Structural sparsity of the Jacobians a nonlinear problem's preparation needs, and the
-//! colouring that lets one vector-dual pass compute them.
+//! Structural sparsity of the Jacobians a nonlinear problem's preparation needs, the flat
+//! derivative code over it ([`super::derivative`]), and the colouring that compresses the
+//! sensitivities RK4 propagates.
 //!
 //! A column of a Jacobian is a state or an input (states first, then inputs); row `i` has a
 //! structural non-zero in column `j` when the expression of row `i` names that variable. The
@@ -10,10 +11,10 @@
 //! true non-zeros (a term that cancels numerically still counts), so derivatives taken over it
 //! are exact.
 //!
-//! Columns that share no row are structurally orthogonal: seeding them into the same direction
-//! of a dual number (Curtis, Powell and Reid) gives every non-zero unmixed. The colouring is
-//! greedy in column order, so the same spec always gives the same colours; decoupled models
-//! (the flagship's drone and boat) share directions.
+//! Columns that share no row are structurally orthogonal: the step's sensitivity can carry them
+//! in the same slot (Curtis, Powell and Reid) and still give every non-zero unmixed. The
+//! colouring is greedy in column order, so the same spec always gives the same colours;
+//! decoupled models (the flagship's drone and boat) share slots.
 
 use super::derivative::jacobian_code;
 use crate::expr::ast::BinOp;
@@ -167,43 +168,37 @@ pub fn is_valid(p: &Pattern, c: &Colouring) -> bool {
     })
 }
 
-/// Most directions one dual pass carries: wider passes move longer vectors through every
-/// operation, so more colours than this are split evenly into passes.
-pub const MAX_PASS_WIDTH: usize = 8;
-
-/// Directions per pass for `colours` colours: split evenly into passes of at most
-/// [`MAX_PASS_WIDTH`] (at least 1, so a function nothing depends on still has a value).
-pub fn pass_width(colours: usize) -> usize {
-    colours
-        .div_ceil(colours.div_ceil(MAX_PASS_WIDTH).max(1))
-        .max(1)
+/// The declaration of a pattern's structural non-zeros in a generated crate, the constant
+/// `{name}_NONZEROS`, as Rust source.
+pub fn nonzeros_declaration(name: &str, what: &str, p: &Pattern) -> String {
+    let nz = p.nonzeros();
+    let list: Vec<String> = nz.iter().map(|(i, j)| format!("({i}, {j})")).collect();
+    format!(
+        "/// The structural non-zeros (row, column) of {what}, columns numbered states then inputs.\n\
+         pub const {name}_NONZEROS: [(usize, usize); {count}] = [{nonzeros}];\n",
+        count = nz.len(),
+        nonzeros = list.join(", "),
+    )
 }
 
-/// The declarations of one Jacobian's structure in a generated crate: its non-zeros, its
-/// `Colouring` constant `name` and the constant `{name}_WIDTH` (directions per pass), as Rust
-/// source.
-pub fn declarations(name: &str, what: &str, p: &Pattern, nx: usize) -> String {
+/// The declarations of one Jacobian's structure with its colouring in a generated crate: its
+/// non-zeros ([`nonzeros_declaration`]) and its `Colouring` constant `name`, as Rust source.
+pub fn colouring_declaration(name: &str, what: &str, p: &Pattern, nx: usize) -> String {
     let c = colour_columns(p);
     debug_assert!(is_valid(p, &c));
     let colour = |j: usize| match c.colour[j] {
         Some(k) => k.to_string(),
         None => "crate::solvers::sensitivity::UNCOLOURED".to_string(),
     };
-    let nz = p.nonzeros();
     let list = |v: Vec<String>| format!("[{}]", v.join(", "));
     format!(
-        "/// The structural non-zeros (row, column) of {what}, columns numbered states then inputs.\n\
-         pub const {name}_NONZEROS: [(usize, usize); {count}] = {nonzeros};\n\
-         /// The colouring of {what}: columns that share no row share a dual direction.\n\
-         pub const {name}: Colouring<'static, NX, NU> = Colouring {{ x: {x}, u: {u}, colours: {colours}, nonzeros: &{name}_NONZEROS }};\n\
-         /// Directions per dual pass of {what}.\n\
-         pub const {name}_WIDTH: usize = {width};\n",
-        count = nz.len(),
-        nonzeros = list(nz.iter().map(|(i, j)| format!("({i}, {j})")).collect()),
+        "{nonzeros}\
+         /// The colouring of {what}: columns that share no row share a slot.\n\
+         pub const {name}: Colouring<'static, NX, NU> = Colouring {{ x: {x}, u: {u}, colours: {colours}, nonzeros: &{name}_NONZEROS }};\n",
+        nonzeros = nonzeros_declaration(name, what, p),
         x = list((0..nx).map(colour).collect()),
         u = list((nx..p.cols).map(colour).collect()),
         colours = c.colours,
-        width = pass_width(c.colours),
     )
 }
 
@@ -240,7 +235,7 @@ pub fn propagation(f: &Pattern, step: &Colouring, nx: usize) -> String {
          pub const STEP_COLOURS: usize = {colours};\n\n\
          /// `dk = F_x·σ + F_u·E` for the dynamics' Jacobian `jf` and a state's sensitivity `σ`\n\
          /// compressed by the colours of [`STEP`] (`E`: the inputs' seeds): flat code over the\n\
-         /// structural non-zeros of [`DYNAMICS`], the zeros never touched.\n\
+         /// structural non-zeros of [`DYNAMICS_NONZEROS`], the zeros never touched.\n\
          #[inline]\n\
          fn propagate(jf: &DynamicsJacobian<NX, NU>, sigma: &Compressed<NX, STEP_COLOURS>, dk: &mut Compressed<NX, STEP_COLOURS>) {{\n{body}}}\n",
         colours = step.colours,
@@ -302,9 +297,10 @@ fn rows_jacobian(
 
 /// The structure declarations a problem's generated code needs, as Rust source.
 pub struct SparsityView {
-    /// The dynamics' Jacobian (`DYNAMICS`).
+    /// The dynamics' Jacobian's non-zeros (`DYNAMICS_NONZEROS`).
     pub dynamics: String,
-    /// The step's Jacobian (`STEP`), after the integrator's fill.
+    /// The step's Jacobian's non-zeros after the integrator's fill, and for RK4 their
+    /// colouring (`STEP`), which compresses the propagated sensitivities.
     pub step: String,
     /// The flat propagation of a sensitivity through one evaluation of the dynamics
     /// (`propagate`, `STEP_COLOURS`).
@@ -312,10 +308,10 @@ pub struct SparsityView {
     /// The dynamics' value and Jacobian at its structural non-zeros as flat `f64` code
     /// derived at generation time (`dynamics_jacobian`, see [`super::derivative`]).
     pub dynamics_jacobian: String,
-    /// The stacked rows of a stage's linearisation (`STAGE_ROWS`): cost residuals, path
+    /// The non-zeros of a stage's stacked rows (`STAGE_ROWS_NONZEROS`): cost residuals, path
     /// constraints, region coordinates, touchdown rows.
     pub stage: String,
-    /// The stacked rows of the terminal linearisation (`TERMINAL_ROWS`), in the states only.
+    /// The non-zeros of the terminal stacked rows (`TERMINAL_ROWS_NONZEROS`), states only.
     pub terminal: String,
     /// A stage's stacked rows and their Jacobian as flat code (`stage_rows_jacobian`).
     pub stage_jacobian: String,
@@ -380,16 +376,19 @@ pub fn sparsity_view(p: &Problem) -> SparsityView {
     let stage = Pattern::of_expressions(&stage_rows, nx, nu);
     let terminal = Pattern::of_expressions(&terminal_rows, nx, nu).states_only(nx);
     SparsityView {
-        dynamics: declarations("DYNAMICS", "the dynamics' Jacobian", &f, nx),
-        step: declarations("STEP", "the step's Jacobian", &step, nx),
+        dynamics: nonzeros_declaration("DYNAMICS", "the dynamics' Jacobian", &f),
+        step: if evaluations.is_some() {
+            colouring_declaration("STEP", "the step's Jacobian", &step, nx)
+        } else {
+            nonzeros_declaration("STEP", "the step's Jacobian", &step)
+        },
         propagation: propagation(&f, &colour_columns(&step), nx),
         dynamics_jacobian: dynamics_jacobian(p, &f),
-        stage: declarations("STAGE_ROWS", "a stage's stacked rows", &stage, nx),
-        terminal: declarations(
+        stage: nonzeros_declaration("STAGE_ROWS", "a stage's stacked rows", &stage),
+        terminal: nonzeros_declaration(
             "TERMINAL_ROWS",
             "the terminal stage's stacked rows",
             &terminal,
-            nx,
         ),
         stage_jacobian: rows_jacobian(
             "stage_rows_jacobian",

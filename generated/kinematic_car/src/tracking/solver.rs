@@ -21,7 +21,7 @@
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::solvers::sensitivity::{Colouring, DynamicsJacobian, Compressed, rk4_jacobian};
+use crate::solvers::sensitivity::{DynamicsJacobian, Colouring, Compressed, rk4_jacobian};
 use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
 use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
@@ -350,24 +350,18 @@ impl Solver {
 
 /// The structural non-zeros (row, column) of the dynamics' Jacobian, columns numbered states then inputs.
 pub const DYNAMICS_NONZEROS: [(usize, usize); 7] = [(0, 2), (0, 3), (1, 2), (1, 3), (2, 3), (2, 5), (3, 4)];
-/// The colouring of the dynamics' Jacobian: columns that share no row share a dual direction.
-pub const DYNAMICS: Colouring<'static, NX, NU> = Colouring { x: [crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, 0, 1], u: [0, 0], colours: 2, nonzeros: &DYNAMICS_NONZEROS };
-/// Directions per dual pass of the dynamics' Jacobian.
-pub const DYNAMICS_WIDTH: usize = 2;
 
 /// The structural non-zeros (row, column) of the step's Jacobian, columns numbered states then inputs.
 pub const STEP_NONZEROS: [(usize, usize); 16] = [(0, 0), (0, 2), (0, 3), (0, 4), (0, 5), (1, 1), (1, 2), (1, 3), (1, 4), (1, 5), (2, 2), (2, 3), (2, 4), (2, 5), (3, 3), (3, 4)];
-/// The colouring of the step's Jacobian: columns that share no row share a dual direction.
+/// The colouring of the step's Jacobian: columns that share no row share a slot.
 pub const STEP: Colouring<'static, NX, NU> = Colouring { x: [0, 0, 1, 2], u: [3, 4], colours: 5, nonzeros: &STEP_NONZEROS };
-/// Directions per dual pass of the step's Jacobian.
-pub const STEP_WIDTH: usize = 5;
 
 /// Colours of the step's Jacobian: the width of the compressed sensitivities.
 pub const STEP_COLOURS: usize = 5;
 
 /// `dk = F_x·σ + F_u·E` for the dynamics' Jacobian `jf` and a state's sensitivity `σ`
 /// compressed by the colours of [`STEP`] (`E`: the inputs' seeds): flat code over the
-/// structural non-zeros of [`DYNAMICS`], the zeros never touched.
+/// structural non-zeros of [`DYNAMICS_NONZEROS`], the zeros never touched.
 #[inline]
 fn propagate(jf: &DynamicsJacobian<NX, NU>, sigma: &Compressed<NX, STEP_COLOURS>, dk: &mut Compressed<NX, STEP_COLOURS>) {
     dk[0] = crate::solvers::sensitivity::scaled(jf.0[0][2], &sigma[2]);

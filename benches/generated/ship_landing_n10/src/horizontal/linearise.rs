@@ -10,7 +10,6 @@
 use super::*;
 use crate::solvers::StageQp;
 use crate::solvers::least_squares::{least_squares, penalty, quadratic};
-use crate::solvers::sensitivity::Colouring;
 
 /// Stage rows: state bounds, input bounds, path constraints.
 const NC_BOUNDS_PATH: usize = NX + NU + NC_PATH;
@@ -102,17 +101,9 @@ const NTERMINAL_ROWS: usize = NR_TERMINAL + NC_TERMINAL + NCOORD + NTOUCHDOWN;
 
 /// The structural non-zeros (row, column) of a stage's stacked rows, columns numbered states then inputs.
 pub const STAGE_ROWS_NONZEROS: [(usize, usize); 23] = [(0, 0), (0, 1), (0, 10), (0, 11), (0, 14), (1, 0), (1, 1), (1, 10), (1, 11), (1, 14), (2, 2), (2, 12), (3, 3), (3, 13), (4, 16), (5, 17), (6, 18), (7, 19), (8, 20), (9, 12), (10, 13), (11, 2), (11, 3)];
-/// The colouring of a stage's stacked rows: columns that share no row share a dual direction.
-pub const STAGE_ROWS: Colouring<'static, NX, NU> = Colouring { x: [0, 1, 0, 1, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, 2, 3, 1, 0, 4, crate::solvers::sensitivity::UNCOLOURED], u: [0, 0, 0, 0, 0], colours: 5, nonzeros: &STAGE_ROWS_NONZEROS };
-/// Directions per dual pass of a stage's stacked rows.
-pub const STAGE_ROWS_WIDTH: usize = 5;
 
 /// The structural non-zeros (row, column) of the terminal stage's stacked rows, columns numbered states then inputs.
 pub const TERMINAL_ROWS_NONZEROS: [(usize, usize); 14] = [(0, 0), (0, 1), (0, 10), (0, 11), (0, 14), (1, 0), (1, 1), (1, 10), (1, 11), (1, 14), (2, 2), (2, 12), (3, 3), (3, 13)];
-/// The colouring of the terminal stage's stacked rows: columns that share no row share a dual direction.
-pub const TERMINAL_ROWS: Colouring<'static, NX, NU> = Colouring { x: [0, 1, 0, 0, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, 2, 3, 1, 1, 4, crate::solvers::sensitivity::UNCOLOURED], u: [crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED], colours: 5, nonzeros: &TERMINAL_ROWS_NONZEROS };
-/// Directions per dual pass of the terminal stage's stacked rows.
-pub const TERMINAL_ROWS_WIDTH: usize = 5;
 
 /// `M` rows' values and Jacobians, differentiated together.
 struct Rows<const M: usize> {
@@ -248,7 +239,7 @@ fn terminal_rows_jacobian(x: &[f64; NX], _u: &[f64; NU], _p: &[f64; NP], value: 
 }
 
 /// The stage rows at `(x, u)` and their exact Jacobians at the structural non-zeros of
-/// [`STAGE_ROWS`] (the zeros never computed).
+/// [`STAGE_ROWS_NONZEROS`] (the zeros never computed).
 fn stage_rows_at(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> StageRows {
     let mut rows = StageRows::zero();
     stage_rows_jacobian(x, u, p, &mut rows.value, &mut rows.jx, &mut rows.ju);
@@ -256,7 +247,7 @@ fn stage_rows_at(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> StageRows {
 }
 
 /// The terminal rows at `x` (inputs zero) and their exact Jacobians in the states, at the
-/// structural non-zeros of [`TERMINAL_ROWS`].
+/// structural non-zeros of [`TERMINAL_ROWS_NONZEROS`].
 fn terminal_rows_at(x: &[f64; NX], p: &[f64; NP]) -> TerminalRows {
     let mut rows = TerminalRows::zero();
     terminal_rows_jacobian(x, &[0.0; NU], p, &mut rows.value, &mut rows.jx, &mut rows.ju);

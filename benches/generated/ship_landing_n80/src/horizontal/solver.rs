@@ -21,7 +21,7 @@
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
-use crate::solvers::sensitivity::{Colouring, DynamicsJacobian, Compressed, rk4_jacobian};
+use crate::solvers::sensitivity::{DynamicsJacobian, Colouring, Compressed, rk4_jacobian};
 use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
 use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
@@ -350,24 +350,18 @@ impl Solver {
 
 /// The structural non-zeros (row, column) of the dynamics' Jacobian, columns numbered states then inputs.
 pub const DYNAMICS_NONZEROS: [(usize, usize); 32] = [(0, 2), (1, 3), (2, 2), (2, 4), (2, 6), (2, 8), (3, 3), (3, 4), (3, 6), (3, 8), (4, 5), (5, 4), (5, 5), (5, 16), (6, 7), (7, 6), (7, 7), (7, 17), (8, 9), (9, 9), (9, 18), (10, 12), (11, 13), (12, 12), (12, 14), (12, 19), (13, 13), (13, 14), (13, 19), (14, 15), (15, 15), (15, 20)];
-/// The colouring of the dynamics' Jacobian: columns that share no row share a dual direction.
-pub const DYNAMICS: Colouring<'static, NX, NU> = Colouring { x: [crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, 0, 0, 1, 0, 2, 0, 3, 0, crate::solvers::sensitivity::UNCOLOURED, crate::solvers::sensitivity::UNCOLOURED, 0, 0, 1, 0], u: [2, 1, 1, 2, 1], colours: 4, nonzeros: &DYNAMICS_NONZEROS };
-/// Directions per dual pass of the dynamics' Jacobian.
-pub const DYNAMICS_WIDTH: usize = 4;
 
 /// The structural non-zeros (row, column) of the step's Jacobian, columns numbered states then inputs.
 pub const STEP_NONZEROS: [(usize, usize); 86] = [(0, 0), (0, 2), (0, 4), (0, 5), (0, 6), (0, 7), (0, 8), (0, 9), (0, 16), (0, 17), (0, 18), (1, 1), (1, 3), (1, 4), (1, 5), (1, 6), (1, 7), (1, 8), (1, 9), (1, 16), (1, 17), (1, 18), (2, 2), (2, 4), (2, 5), (2, 6), (2, 7), (2, 8), (2, 9), (2, 16), (2, 17), (2, 18), (3, 3), (3, 4), (3, 5), (3, 6), (3, 7), (3, 8), (3, 9), (3, 16), (3, 17), (3, 18), (4, 4), (4, 5), (4, 16), (5, 4), (5, 5), (5, 16), (6, 6), (6, 7), (6, 17), (7, 6), (7, 7), (7, 17), (8, 8), (8, 9), (8, 18), (9, 9), (9, 18), (10, 10), (10, 12), (10, 14), (10, 15), (10, 19), (10, 20), (11, 11), (11, 13), (11, 14), (11, 15), (11, 19), (11, 20), (12, 12), (12, 14), (12, 15), (12, 19), (12, 20), (13, 13), (13, 14), (13, 15), (13, 19), (13, 20), (14, 14), (14, 15), (14, 20), (15, 15), (15, 20)];
-/// The colouring of the step's Jacobian: columns that share no row share a dual direction.
+/// The colouring of the step's Jacobian: columns that share no row share a slot.
 pub const STEP: Colouring<'static, NX, NU> = Colouring { x: [0, 0, 1, 1, 2, 3, 4, 5, 6, 7, 0, 0, 1, 1, 2, 3], u: [8, 9, 10, 4, 5], colours: 11, nonzeros: &STEP_NONZEROS };
-/// Directions per dual pass of the step's Jacobian.
-pub const STEP_WIDTH: usize = 6;
 
 /// Colours of the step's Jacobian: the width of the compressed sensitivities.
 pub const STEP_COLOURS: usize = 11;
 
 /// `dk = F_x·σ + F_u·E` for the dynamics' Jacobian `jf` and a state's sensitivity `σ`
 /// compressed by the colours of [`STEP`] (`E`: the inputs' seeds): flat code over the
-/// structural non-zeros of [`DYNAMICS`], the zeros never touched.
+/// structural non-zeros of [`DYNAMICS_NONZEROS`], the zeros never touched.
 #[inline]
 fn propagate(jf: &DynamicsJacobian<NX, NU>, sigma: &Compressed<NX, STEP_COLOURS>, dk: &mut Compressed<NX, STEP_COLOURS>) {
     dk[0] = crate::solvers::sensitivity::scaled(jf.0[0][2], &sigma[2]);

@@ -10,7 +10,6 @@
 use super::*;
 use crate::solvers::StageQp;
 use crate::solvers::least_squares::{least_squares, penalty, quadratic};
-use crate::solvers::sensitivity::Colouring;
 
 /// Stage rows: state bounds, input bounds, path constraints.
 const NC_BOUNDS_PATH: usize = NX + NU + NC_PATH;
@@ -102,17 +101,9 @@ const NTERMINAL_ROWS: usize = NR_TERMINAL + NC_TERMINAL + NCOORD + NTOUCHDOWN;
 
 /// The structural non-zeros (row, column) of a stage's stacked rows, columns numbered states then inputs.
 pub const STAGE_ROWS_NONZEROS: [(usize, usize); 7] = [(0, 0), (1, 1), (2, 2), (4, 0), (5, 1), (6, 0), (6, 1)];
-/// The colouring of a stage's stacked rows: columns that share no row share a dual direction.
-pub const STAGE_ROWS: Colouring<'static, NX, NU> = Colouring { x: [0, 1], u: [0], colours: 2, nonzeros: &STAGE_ROWS_NONZEROS };
-/// Directions per dual pass of a stage's stacked rows.
-pub const STAGE_ROWS_WIDTH: usize = 2;
 
 /// The structural non-zeros (row, column) of the terminal stage's stacked rows, columns numbered states then inputs.
 pub const TERMINAL_ROWS_NONZEROS: [(usize, usize); 6] = [(0, 0), (1, 1), (3, 0), (4, 1), (5, 0), (5, 1)];
-/// The colouring of the terminal stage's stacked rows: columns that share no row share a dual direction.
-pub const TERMINAL_ROWS: Colouring<'static, NX, NU> = Colouring { x: [0, 1], u: [crate::solvers::sensitivity::UNCOLOURED], colours: 2, nonzeros: &TERMINAL_ROWS_NONZEROS };
-/// Directions per dual pass of the terminal stage's stacked rows.
-pub const TERMINAL_ROWS_WIDTH: usize = 2;
 
 /// `M` rows' values and Jacobians, differentiated together.
 struct Rows<const M: usize> {
@@ -198,7 +189,7 @@ fn terminal_rows_jacobian(x: &[f64; NX], _u: &[f64; NU], p: &[f64; NP], value: &
 }
 
 /// The stage rows at `(x, u)` and their exact Jacobians at the structural non-zeros of
-/// [`STAGE_ROWS`] (the zeros never computed).
+/// [`STAGE_ROWS_NONZEROS`] (the zeros never computed).
 fn stage_rows_at(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> StageRows {
     let mut rows = StageRows::zero();
     stage_rows_jacobian(x, u, p, &mut rows.value, &mut rows.jx, &mut rows.ju);
@@ -206,7 +197,7 @@ fn stage_rows_at(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> StageRows {
 }
 
 /// The terminal rows at `x` (inputs zero) and their exact Jacobians in the states, at the
-/// structural non-zeros of [`TERMINAL_ROWS`].
+/// structural non-zeros of [`TERMINAL_ROWS_NONZEROS`].
 fn terminal_rows_at(x: &[f64; NX], p: &[f64; NP]) -> TerminalRows {
     let mut rows = TerminalRows::zero();
     terminal_rows_jacobian(x, &[0.0; NU], p, &mut rows.value, &mut rows.jx, &mut rows.ju);
