@@ -16,12 +16,15 @@
 //! Arguments: the horizon (10, 20, 40, 80), the method (`active_set`, `ipm`), and `hot` (along
 //! the sequence, reset where the flight loop reset) or `cold` (reset before every solve). It
 //! prints one line per solve: index, iterations, status, so the counts can be matched to them.
+//! With a fourth argument, a number of passes, it times every solve instead (wall clock, on a
+//! quiet machine) and prints the median, p99 and maximum over the passes, with the slowest
+//! solves by index: a quick look between two criterion runs of `benches/vertical.rs`.
 use std::hint::black_box;
 
 use mpcgen_benches::Recording;
 
 macro_rules! replay {
-    ($krate:ident, $method:expr, $hot:expr) => {{
+    ($krate:ident, $method:expr, $hot:expr, $passes:expr) => {{
         use $krate::vertical::N;
         use $krate::vertical::solver::{Input, Method, Solver};
         let mut replay: Vec<(bool, Input)> = Vec::new();
@@ -51,28 +54,65 @@ macro_rules! replay {
                 Err(f) => (f.iterations, false),
             }
         }
-        for (i, (reset, input)) in replay.iter().enumerate() {
-            if *reset || !$hot {
-                solver.reset();
+        if $passes == 0 {
+            for (i, (reset, input)) in replay.iter().enumerate() {
+                if *reset || !$hot {
+                    solver.reset();
+                }
+                let (iterations, ok) = solve_one(&mut solver, input);
+                println!("{i} {iterations} {}", if ok { "ok" } else { "failed" });
             }
-            let (iterations, ok) = solve_one(&mut solver, input);
-            println!("{i} {iterations} {}", if ok { "ok" } else { "failed" });
+        } else {
+            let mut times = Vec::with_capacity($passes * replay.len());
+            for _ in 0..$passes {
+                for (i, (reset, input)) in replay.iter().enumerate() {
+                    if *reset || !$hot {
+                        solver.reset();
+                    }
+                    let t = std::time::Instant::now();
+                    solve_one(&mut solver, input);
+                    times.push((t.elapsed().as_secs_f64() * 1e6, i));
+                }
+            }
+            times.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize].0;
+            println!(
+                "{} solves × {}: median {:.1} µs p99 {:.1} max {:.1}",
+                replay.len(),
+                $passes,
+                at(0.5),
+                at(0.99),
+                at(1.0)
+            );
+            let slowest: Vec<String> = times
+                .iter()
+                .rev()
+                .take(8)
+                .map(|(t, i)| format!("{i}: {t:.1}"))
+                .collect();
+            println!("slowest: {}", slowest.join(", "));
         }
     }};
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: vertical_replay N active_set|ipm hot|cold";
-    let (n, method, hot) = match args.as_slice() {
-        [_, n, m, h] => (n.as_str(), m.as_str(), h == "hot"),
+    let usage = "usage: vertical_replay N active_set|ipm hot|cold [PASSES]";
+    let (n, method, hot, passes) = match args.as_slice() {
+        [_, n, m, h] => (n.as_str(), m.as_str(), h == "hot", 0),
+        [_, n, m, h, p] => (
+            n.as_str(),
+            m.as_str(),
+            h == "hot",
+            p.parse::<usize>().expect(usage),
+        ),
         _ => panic!("{usage}"),
     };
     match n {
-        "10" => replay!(ship_landing_n10, method, hot),
-        "20" => replay!(ship_landing_n20, method, hot),
-        "40" => replay!(ship_landing, method, hot),
-        "80" => replay!(ship_landing_n80, method, hot),
+        "10" => replay!(ship_landing_n10, method, hot, passes),
+        "20" => replay!(ship_landing_n20, method, hot, passes),
+        "40" => replay!(ship_landing, method, hot, passes),
+        "80" => replay!(ship_landing_n80, method, hot, passes),
         _ => panic!("{usage}"),
     }
 }

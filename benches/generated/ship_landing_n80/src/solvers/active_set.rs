@@ -121,7 +121,7 @@ pub struct ActiveSet<
 }
 
 /// The data that shape the condensed Hessian: dynamics and cost Hessians.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy)]
 pub(crate) struct HessianData<const NX: usize, const NU: usize, const N: usize> {
     pub(crate) a: [[[f64; NX]; NX]; N],
     pub(crate) b: [[[f64; NU]; NX]; N],
@@ -129,6 +129,28 @@ pub(crate) struct HessianData<const NX: usize, const NU: usize, const N: usize> 
     pub(crate) qux: [[[f64; NX]; NU]; N],
     pub(crate) quu: [[[f64; NU]; NU]; N],
     pub(crate) qnn: [[f64; NX]; NX],
+}
+
+impl<const NX: usize, const NU: usize, const N: usize> HessianData<NX, NU, N> {
+    /// Whether these are the data of `qp` (compared in place: no copy of them per solve).
+    pub(crate) fn holds<const NC: usize>(&self, qp: &StageQp<NX, NU, NC, N>) -> bool {
+        self.a == qp.a
+            && self.b == qp.b
+            && self.qxx == qp.qxx
+            && self.qux == qp.qux
+            && self.quu == qp.quu
+            && self.qnn == qp.qnn
+    }
+
+    /// Keeps the data of `qp`.
+    pub(crate) fn keep<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.a = qp.a;
+        self.b = qp.b;
+        self.qxx = qp.qxx;
+        self.qux = qp.qux;
+        self.quu = qp.quu;
+        self.qnn = qp.qnn;
+    }
 }
 
 /// What one step of the iteration did.

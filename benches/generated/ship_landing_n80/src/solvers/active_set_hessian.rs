@@ -10,7 +10,7 @@
 //! R̃ = R + BᵀPB, S̃ = S + BᵀPA, K = −R̃⁻¹S̃, P ← Q + AᵀPA + S̃ᵀK): H is positive definite if and
 //! only if every R̃_k is, which is what the dual method needs.
 
-use super::active_set::{ActiveSet, HessianData};
+use super::active_set::ActiveSet;
 use super::data::StageQp;
 use super::kernels::{cholesky, cholesky_solve, dot};
 
@@ -60,19 +60,11 @@ impl<
     /// shape it are those of the last one. False if H is not positive definite (a pivot of
     /// some R̃_k had to be raised: an input without weight) or not finite.
     pub(crate) fn factor_hessian(&mut self, qp: &StageQp<NX, NU, NC, N>) -> bool {
-        let shape = HessianData {
-            a: qp.a,
-            b: qp.b,
-            qxx: qp.qxx,
-            qux: qp.qux,
-            quu: qp.quu,
-            qnn: qp.qnn,
-        };
-        self.reused_factor = self.factored && shape == self.shape;
+        self.reused_factor = self.factored && self.shape.holds(qp);
         if self.reused_factor {
             return true;
         }
-        self.shape = shape;
+        self.shape.keep(qp);
         self.gram_ready = false;
         self.factored = self.riccati(qp);
         self.factored

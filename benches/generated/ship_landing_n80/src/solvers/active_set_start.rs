@@ -159,14 +159,13 @@ impl<
     fn couplings(&self, gx: &[f64; NX], gu: &[f64; NU]) -> [f64; NW] {
         let nw = self.nw.min(NW);
         let mut w = [0.0; NW];
-        for (g, f) in gx.iter().zip(&self.front_x) {
-            for (w, f) in w[..nw].iter_mut().zip(&f[..nw]) {
-                *w += g * f;
-            }
-        }
-        for (g, f) in gu.iter().zip(&self.front_u) {
-            for (w, f) in w[..nw].iter_mut().zip(&f[..nw]) {
-                *w += g * f;
+        for (&g, f) in gx
+            .iter()
+            .zip(&self.front_x)
+            .chain(gu.iter().zip(&self.front_u))
+        {
+            if g != 0.0 {
+                accumulate(&mut w[..nw], g, &f[..nw]);
             }
         }
         w
@@ -254,5 +253,13 @@ impl<
             self.previous[c.slot] = c.state;
             self.remembered |= c.state != State::Inactive;
         }
+    }
+}
+
+/// y ← y + c·x on runs of equal length (over the working set).
+#[inline(always)]
+fn accumulate(y: &mut [f64], c: f64, x: &[f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += c * x;
     }
 }
