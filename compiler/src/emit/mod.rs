@@ -267,6 +267,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         "src/solvers/support.rs",
         include_str!("../../../solvers/src/support.rs"),
     ),
+    (
+        "src/solvers/workspace.rs",
+        include_str!("../../../solvers/src/workspace.rs"),
+    ),
 ];
 
 /// One file of a generated crate: path relative to the crate folder, and contents.

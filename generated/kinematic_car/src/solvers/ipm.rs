@@ -9,6 +9,7 @@ use super::rows::BarrierWeights;
 use super::settings::QpSettings;
 use super::status::QpStatus;
 use super::step::{MAX_STEP_FRACTION, STEP_FRACTION};
+use super::workspace::zeroed_box;
 
 /// Workspace and iterate of the interior-point method, allocated once. `NZ` must equal `N · NU`
 /// and `MS` (the capacity for inequality sides) `2 · NC · (N + 1)`.
@@ -92,13 +93,14 @@ impl<
         "NZ must equal N * NU and MS 2 * NC * (N + 1)"
     );
 
-    /// A zero workspace built directly on the heap.
+    /// A zero workspace built directly on the heap, every page of it written (no page faults
+    /// in the first solve: [`super::workspace`]).
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
         // SAFETY: every field is an array of `f64`, of `usize`, of `u16`, of `Side` (a struct of
         // `f64`, `usize` and `bool`), a struct of such arrays, a `bool` or a `usize`; the
         // all-zero bit pattern is valid for each.
-        unsafe { Box::<Self>::new_zeroed().assume_init() }
+        unsafe { zeroed_box() }
     }
 
     /// Solves `qp` from the inputs in `self.u` (the caller's warm start, or zero), projected

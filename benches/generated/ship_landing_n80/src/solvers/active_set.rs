@@ -38,6 +38,7 @@ use super::data::StageQp;
 use super::ipm::Ipm;
 use super::settings::QpSettings;
 use super::status::QpStatus;
+use super::workspace::zeroed_box;
 
 /// Workspace of the dual active-set method, allocated once. `NZ` must equal `N · NU`, `MC`
 /// (the capacity for constraints: two sides per row, and two parts per soft side)
@@ -180,13 +181,14 @@ impl<
         "NZ must equal N * NU, MC 4 * NC * (N + 1), and NW be at least NZ"
     );
 
-    /// A zero workspace built directly on the heap.
+    /// A zero workspace built directly on the heap, every page of it written (no page faults
+    /// in the first solve: [`super::workspace`]).
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
         // SAFETY: every field is an array of `f64`, `usize`, `Constraint` (a struct of `f64`,
         // `usize` and `State`) or `State` (an enum whose discriminant 0 is `Inactive`), a `bool`
         // or a `usize`; the all-zero bit pattern is valid for each.
-        unsafe { Box::<Self>::new_zeroed().assume_init() }
+        unsafe { zeroed_box() }
     }
 
     /// Starts the next solve from the last solve's working set and saturated constraints,

@@ -3,6 +3,7 @@
 //! (states, cost), and the condensed gradient of stage-wise linear terms (the adjoint recursion).
 
 use super::kernels::{axpy, dot};
+use super::workspace::zeroed_box;
 
 /// The data of one stage-wise QP. Rows with an infinite bound on a side have no such side.
 #[derive(Clone, Copy)]
@@ -79,7 +80,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> StageQp<
     pub fn boxed() -> Box<Self> {
         // SAFETY: every field is an array (or tuple, or array of tuples) of `f64`, for which
         // the all-zero bit pattern is a valid value (0.0).
-        let mut b = unsafe { Box::<Self>::new_zeroed().assume_init() };
+        let mut b = unsafe { zeroed_box::<Self>() };
         let free = (f64::NEG_INFINITY, f64::INFINITY);
         b.bounds = [[free; NC]; N];
         b.bounds_n = [free; NC];
