@@ -1,5 +1,6 @@
 //! The flagship's solvers on measured states of every plausible kind, each solve cold (as
-//! after a `reset()`): how often the iteration cap ends a solve.
+//! after a `reset()`), and the vertical one also warm-started from the unrelated solve before:
+//! how often the iteration cap ends a solve.
 //!
 //! Vertical: heights 0–30 m, vertical velocities ±5 m/s, every online parameter inside its
 //! declared range (binaries 0/1, a fifth of the instances fractional), by the spec's method and
@@ -66,8 +67,10 @@ fn assert_inside<const NU: usize>(u: &[[f64; NU]], bounds: &[(f64, f64); NU], wh
     }
 }
 
-/// Cold vertical solves by `method` (`None`: the spec's).
-fn vertical_campaign(method: Option<vertical::solver::Method>) -> Counts {
+/// Vertical solves by `method` (`None`: the spec's), each cold, or (`cold` false) each warm-started
+/// from the solve of an unrelated instance drawn outside the ranges (states three times as far,
+/// parameters a range beyond either end; that solve itself not counted).
+fn vertical_campaign(method: Option<vertical::solver::Method>, cold: bool) -> Counts {
     use vertical::solver::{Input, Solver, Status};
     use vertical::{N, NP, ONLINE_LOWER, ONLINE_UPPER, online, state};
     let mut rng = Rng(0xCA95_0001);
@@ -84,7 +87,13 @@ fn vertical_campaign(method: Option<vertical::solver::Method>) -> Counts {
         let fractional = rng.next() < 0.2;
         for k in 0..=N {
             for j in 0..NP {
-                input.online[k][j] = rng.uniform(ONLINE_LOWER[j], ONLINE_UPPER[j]);
+                let (lo, hi) = (ONLINE_LOWER[j], ONLINE_UPPER[j]);
+                input.online[k][j] = rng.uniform(lo, hi);
+                // Warm: a fifth of the parameters at an end of their range (ties, degenerate
+                // faces: where a carried working set can cycle).
+                if !cold && rng.next() < 0.2 {
+                    input.online[k][j] = if rng.next() < 0.5 { lo } else { hi };
+                }
             }
             if !fractional {
                 let inside = rng.next() < 0.5;
@@ -92,7 +101,19 @@ fn vertical_campaign(method: Option<vertical::solver::Method>) -> Counts {
                 input.online[k][online::B2] = f64::from(u8::from(!inside));
             }
         }
-        solver.reset();
+        if cold {
+            solver.reset();
+        } else {
+            let mut far = Input::new([rng.uniform(-30.0, 60.0), rng.uniform(-15.0, 15.0)]);
+            for k in 0..=N {
+                for j in 0..NP {
+                    let (lo, hi) = (ONLINE_LOWER[j], ONLINE_UPPER[j]);
+                    far.online[k][j] = rng.uniform(2.0 * lo - hi, 2.0 * hi - lo);
+                }
+            }
+            // Whatever it gives: the next solve is warm-started from it if it converged.
+            let _ = solver.solve(&far);
+        }
         counts.solves += 1;
         match solver.solve(&input) {
             Ok(s) => {
@@ -108,14 +129,22 @@ fn vertical_campaign(method: Option<vertical::solver::Method>) -> Counts {
 
 #[test]
 fn vertical_cold_solves_rarely_hit_the_cap() {
-    vertical_campaign(None).check("vertical");
+    vertical_campaign(None, true).check("vertical");
+}
+
+/// A hot start from the working set of an unrelated QP (the worst a warm start can be given)
+/// is held to the cold starts' cap rate: a carried working set that cycles is dropped, not
+/// iterated to the cap.
+#[test]
+fn vertical_warm_solves_after_unrelated_ones_rarely_hit_the_cap() {
+    vertical_campaign(None, false).check("vertical, warm after unrelated");
 }
 
 /// The vertical problem solves by the active set (`method: auto`); its interior point, which
 /// a spec may ask for, is held to the same cap rate.
 #[test]
 fn vertical_cold_interior_point_solves_rarely_hit_the_cap() {
-    vertical_campaign(Some(vertical::solver::Method::InteriorPoint))
+    vertical_campaign(Some(vertical::solver::Method::InteriorPoint), true)
         .check("vertical, interior point");
 }
 

@@ -30,7 +30,9 @@
 //! along which the dual is unbounded: its rows (the constraint and the working rows it depends
 //! on) are kept ([`ActiveSet::infeasible_rows`]). Ties between blocking constraints go to the
 //! first (Bland's rule on ties), and the iteration count is capped: at the cap the inputs are
-//! those of the current dual-feasible iterate, projected onto the hard input bounds.
+//! those of the current dual-feasible iterate, projected onto the hard input bounds. A hot
+//! start whose working set comes back to one it held (no progress: the carried set cycles)
+//! starts again cold.
 
 use super::active_set_rows::{Constraint, RowSide, State};
 use super::data::StageQp;
@@ -153,6 +155,12 @@ impl<const NX: usize, const NU: usize, const N: usize> HessianData<NX, NU, N> {
     }
 }
 
+/// How many of its last working sets a hot-started iteration compares the current one with.
+const WATCHED: usize = 8;
+
+/// A hot-started iteration came back to a working set it had held: it makes no progress.
+struct Cycling;
+
 /// What one step of the iteration did.
 pub(crate) enum Step {
     /// λ moved (a face step, or a constraint joined or left W): iterate again.
@@ -207,8 +215,7 @@ impl<
         let status = if self.factor_hessian(qp) {
             self.unconstrained(qp);
             self.collect(qp, settings.tolerance);
-            self.start(qp);
-            self.iterate(qp, settings)
+            self.solve_from_start(qp, settings.max_iterations)
         } else {
             self.z = [0.0; NZ];
             QpStatus::NumericalFailure
@@ -216,21 +223,64 @@ impl<
         self.finish(qp, status)
     }
 
+    /// Starts (hot when asked for and the last solve left a working set, else cold) and
+    /// iterates, `cap` iterations in all. A hot start whose working set comes back to one of
+    /// its last few (joins and drops that make no progress: a carried set from a QP unlike
+    /// this one can cycle) starts again cold, with the iterations left.
+    fn solve_from_start(&mut self, qp: &StageQp<NX, NU, NC, N>, cap: usize) -> QpStatus {
+        let hot = self.hot && self.remembered;
+        self.start(qp, hot);
+        if hot {
+            match self.iterate(qp, cap, true) {
+                Ok(status) => return status,
+                Err(Cycling) => self.start(qp, false),
+            }
+        }
+        // Unwatched, the iteration never reports cycling.
+        self.iterate(qp, cap, false)
+            .unwrap_or(QpStatus::MaxIterations)
+    }
+
     /// The iteration from the started working set, until optimality, a certificate of
-    /// infeasibility or the cap.
-    fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
-        for it in 0..settings.max_iterations {
-            self.iterations = it + 1;
+    /// infeasibility or `cap` iterations of the solve in all (counted in `self.iterations`);
+    /// with `watch`, until its working set repeats one of its last [`WATCHED`] sets.
+    fn iterate(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        cap: usize,
+        watch: bool,
+    ) -> Result<QpStatus, Cycling> {
+        let mut recent = [u64::MAX; WATCHED];
+        while self.iterations < cap {
+            self.iterations += 1;
             match self.step(qp) {
                 Step::Moved => {}
-                Step::Optimal => return QpStatus::Solved,
-                Step::Infeasible => return QpStatus::PrimalInfeasible,
-                Step::Full => return QpStatus::NumericalFailure,
+                Step::Optimal => return Ok(QpStatus::Solved),
+                Step::Infeasible => return Ok(QpStatus::PrimalInfeasible),
+                Step::Full => return Ok(QpStatus::NumericalFailure),
+            }
+            if watch {
+                let key = self.working_key();
+                if recent.contains(&key) {
+                    return Err(Cycling);
+                }
+                recent[self.iterations % WATCHED] = key;
             }
         }
         // λ is dual feasible but may not be the minimiser on W: its primal, not the face's.
         self.primal(qp);
-        QpStatus::MaxIterations
+        Ok(QpStatus::MaxIterations)
+    }
+
+    /// A key of the working set as a set (its size and its constraints, in any order): equal
+    /// for equal sets, and for different ones only by a rare collision (which costs a cold
+    /// restart, nothing more).
+    fn working_key(&self) -> u64 {
+        self.work[..self.nw].iter().fold(self.nw as u64, |key, &j| {
+            key ^ (j as u64 + 1)
+                .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                .rotate_left(29)
+        })
     }
 
     /// One iteration: the dual minimiser on W; a step towards it if it leaves the bounds (the

@@ -19,18 +19,18 @@ impl<
     const NW: usize,
 > ActiveSet<NX, NU, NC, N, NZ, MC, NW>
 {
-    /// The starting working set and multipliers. Cold: none, z = z0. Hot: each constraint takes
-    /// the state its slot had `shift` stages later in the last solve; the saturated ones price
-    /// zs, the working ones join in stage order (unless linearly dependent on those before),
-    /// and those whose multiplier on the face leaves its bounds are dropped one at a time
-    /// until the face minimiser is dual feasible.
+    /// The starting working set and multipliers. Cold: none, z = z0. Hot (`hot`: asked for, and
+    /// the last solve left a working set): each constraint takes the state its slot had
+    /// `shift` stages later in the last solve; the saturated ones price zs, the working ones
+    /// join in stage order (unless linearly dependent on those before), and those whose
+    /// multiplier on the face leaves its bounds are dropped one at a time until the face
+    /// minimiser is dual feasible.
     // Kept out of `solve`: inlined there (with the hot start's joins) it made every solve,
     // the trivial ones too, about 1.4 µs slower at N = 40 on fewer instructions.
     #[inline(never)]
-    pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>, hot: bool) {
         self.nw = 0;
         self.fwd_valid = 0;
-        let hot = self.hot && self.remembered;
         for c in &mut self.rows[..self.count] {
             c.certificate = false;
             c.state = State::Inactive;
