@@ -12,7 +12,8 @@
 //!
 //! - Z = AᵀP (row j of Z sums the rows of P where column j of A is nonzero), Y = Zᵀ = P·A;
 //! - R̃ = R + BᵀPB and S̃ = S + BᵀY, with the barrier weights of the stage;
-//! - the Cholesky factor L of R̃, X = L⁻¹S̃ and K = −L⁻ᵀX;
+//! - the Cholesky factor L of R̃ and X = L⁻¹S̃ (the feedback K = −L⁻ᵀX is never formed: the
+//!   solve applies L⁻ᵀ to vectors instead);
 //! - P ← Q + AᵀY − XᵀX with the barrier weights, made exactly symmetric.
 //!
 //! The stage weights are never copied: the cost Hessians are read from the data and the
@@ -20,7 +21,7 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::{axpy, cholesky, cholesky_solve, dot};
+use super::kernels::{axpy, cholesky, dot};
 
 /// The nonzeros of every A_k and B_k by column, found once per solve: the recursion's products
 /// with them visit only those.
@@ -113,8 +114,8 @@ impl<
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// Factorises the Newton system by the Riccati recursion over the stage weights W_k, from
-    /// P_N = W_N: the Cholesky factor of R̃_k and the feedback K_k of every stage into
-    /// `ric_l`, `ric_k`. False if some R̃_k is not positive definite. Not inlined: it runs once
+    /// P_N = W_N: the Cholesky factor L_k of R̃_k and X_k = L_k⁻¹S̃_k of every stage into
+    /// `ric_l`, `ric_x`. False if some R̃_k is not positive definite. Not inlined: it runs once
     /// per iteration, and on its own it profiles as itself.
     #[inline(never)]
     pub(crate) fn riccati_factor(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) -> bool {
@@ -134,7 +135,7 @@ impl<
                 return false;
             }
             forward_rows(&w.re, &mut w.se);
-            feedback_gain(&w.re, &w.se, &mut self.ric_k[k]);
+            self.ric_x[k] = w.se;
             self.ric_l[k] = w.re;
             if k == 0 {
                 break;
@@ -167,14 +168,23 @@ impl<
             w.btp[c] = Sparsity::<NX, NU, N>::column_times(column, b, c, p, [0.0; NX]);
             w.se[c] = Sparsity::<NX, NU, N>::column_times(column, b, c, &w.y, qp.qux[k][c]);
         }
-        // R̃_cd = R_cd + (BᵀP)_c·(Bᵀ)_d, the lower triangle by dot products of rows, mirrored.
-        for c in 0..NU {
-            for d in 0..=c {
-                let v = qp.quu[k][c][d] + dot(&w.btp[c], &self.bt[k][d]);
-                w.re[c][d] = v;
-                w.re[d][c] = v;
+        // R̃_cd = R_cd + Σ_l (BᵀP)_cl·B_ld over the nonzeros of column d of B, the lower
+        // triangle, mirrored.
+        w.re = qp.quu[k];
+        for d in 0..NU {
+            for &l in sp.b_column(k, d) {
+                let l = usize::from(l);
+                let bld = b[l][d];
+                for c in d..NU {
+                    w.re[c][d] += w.btp[c][l] * bld;
+                }
             }
-            w.re[c][c] += reg;
+            w.re[d][d] += reg;
+        }
+        for c in 0..NU {
+            for d in 0..c {
+                w.re[d][c] = w.re[c][d];
+            }
         }
         self.add_input_weights(qp, k, &mut w.re, &mut w.se);
     }
@@ -222,6 +232,10 @@ impl<
     /// the input steps minimising Σ ½ΔᵀW_kΔ + gᵀΔ along Δx_{k+1} = A_kΔx_k + B_kΔu_k,
     /// Δx_0 = 0, into `self.du`, and the state steps its forward pass produces on the way
     /// (Δx_1 … Δx_N) into `self.dx`.
+    ///
+    /// With K = −L⁻ᵀX: the backward pass keeps h_k = L⁻¹s̃_k (s̃ = g_u + Bᵀp) and updates
+    /// p ← g_x + Aᵀp + Kᵀs̃ = g_x + Aᵀp − Xᵀh; the forward pass takes
+    /// Δu = −R̃⁻¹s̃ + KΔx = −L⁻ᵀ(h + XΔx).
     pub(crate) fn riccati_solve(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
@@ -230,37 +244,34 @@ impl<
         gn: &[f64; NX],
     ) {
         let mut pv = *gn;
-        let mut kff = [[0.0; NU]; N];
+        let mut h = [[0.0; NU]; N];
         for k in (0..N).rev() {
-            // s̃ = g_u + Bᵀp, by the rows of Bᵀ.
-            let mut se = gu[k];
+            // s̃ = g_u + Bᵀp, by the rows of Bᵀ, then h = L⁻¹s̃.
+            let mut hk = gu[k];
             for c in 0..NU {
-                se[c] += dot(&self.bt[k][c], &pv);
+                hk[c] += dot(&self.bt[k][c], &pv);
             }
-            let mut f = se;
-            for c in 0..NU {
-                f[c] = -f[c];
-            }
-            cholesky_solve(&self.ric_l[k], &mut f);
-            kff[k] = f;
+            forward_solve(&self.ric_l[k], &mut hk);
+            h[k] = hk;
             if k > 0 {
-                // p ← g_x + Aᵀp + Kᵀs̃, as sums of the rows of A and K.
+                // p ← g_x + Aᵀp − Xᵀh, as sums of the rows of A and X.
                 let mut next = gx[k];
                 for l in 0..NX {
                     axpy(&mut next, pv[l], &qp.a[k][l]);
                 }
                 for c in 0..NU {
-                    axpy(&mut next, se[c], &self.ric_k[k][c]);
+                    axpy(&mut next, -hk[c], &self.ric_x[k][c]);
                 }
                 pv = next;
             }
         }
         let mut x = [0.0; NX];
         for k in 0..N {
-            let mut u = kff[k];
+            let mut u = h[k];
             for c in 0..NU {
-                u[c] += dot(&self.ric_k[k][c], &x);
+                u[c] += dot(&self.ric_x[k][c], &x);
             }
+            backward_solve_negated(&self.ric_l[k], &mut u);
             self.du[k] = u;
             // x ← A·x + B·u, as sums of the rows of Aᵀ and Bᵀ.
             let mut next = [0.0; NX];
@@ -273,6 +284,31 @@ impl<
             self.dx[k] = next;
             x = next;
         }
+    }
+}
+
+/// z ← L⁻¹z by forward substitution (L lower triangular, NU × NU).
+#[inline(always)]
+fn forward_solve<const NU: usize>(l: &[[f64; NU]; NU], z: &mut [f64; NU]) {
+    for i in 0..NU {
+        let mut v = z[i];
+        for j in 0..i {
+            v -= l[i][j] * z[j];
+        }
+        z[i] = v / l[i][i];
+    }
+}
+
+/// z ← −L⁻ᵀz by backward substitution (L lower triangular, NU × NU).
+#[inline(always)]
+fn backward_solve_negated<const NU: usize>(l: &[[f64; NU]; NU], z: &mut [f64; NU]) {
+    for i in (0..NU).rev() {
+        let mut v = z[i];
+        for j in i + 1..NU {
+            // (Lᵀ)_ij = L_ji; the entries j > i already hold −(L⁻ᵀz)_j.
+            v += l[j][i] * z[j];
+        }
+        z[i] = -v / l[i][i];
     }
 }
 
@@ -323,26 +359,5 @@ fn forward_rows<const NX: usize, const NU: usize>(l: &[[f64; NU]; NU], x: &mut [
         for v in x[c].iter_mut() {
             *v *= inv;
         }
-    }
-}
-
-/// K = −R̃⁻¹S̃ = −L⁻ᵀX by backward substitution on whole rows, into `kk`.
-#[inline(always)]
-fn feedback_gain<const NX: usize, const NU: usize>(
-    l: &[[f64; NU]; NU],
-    x: &[[f64; NX]; NU],
-    kk: &mut [[f64; NX]; NU],
-) {
-    for c in (0..NU).rev() {
-        let mut row = x[c];
-        for d in c + 1..NU {
-            // (Lᵀ)_cd = L_dc; the rows d > c of K hold −(L⁻ᵀX)_d.
-            axpy(&mut row, l[d][c], &kk[d]);
-        }
-        let inv = -1.0 / l[c][c];
-        for v in row.iter_mut() {
-            *v *= inv;
-        }
-        kk[c] = row;
     }
 }

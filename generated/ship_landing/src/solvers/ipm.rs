@@ -51,9 +51,10 @@ pub struct Ipm<
     pub(crate) gx: [[f64; NX]; N],
     pub(crate) gu: [[f64; NU]; N],
     pub(crate) gn: [f64; NX],
-    /// Riccati recursion: Cholesky factor of R̃_k = R_k + B_kᵀP_{k+1}B_k, and the feedback K_k.
+    /// Riccati recursion: Cholesky factor L_k of R̃_k = R_k + B_kᵀP_{k+1}B_k, and
+    /// X_k = L_k⁻¹S̃_k (the feedback is K_k = −L_k⁻ᵀX_k).
     pub(crate) ric_l: [[[f64; NU]; NU]; N],
-    pub(crate) ric_k: [[[f64; NX]; NU]; N],
+    pub(crate) ric_x: [[[f64; NX]; NU]; N],
     /// Multipliers of the last solve by slot (stage, row, side), for a warm start.
     pub(crate) prev_lambda: [f64; MS],
     /// Whether the next solve starts its hard sides from `prev_lambda`.
