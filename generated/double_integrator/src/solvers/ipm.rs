@@ -4,6 +4,7 @@
 use super::data::{StageQp, max_abs_gradient};
 use super::iterate::Side;
 use super::kernels::larger;
+use super::residuals::CostRows;
 use super::riccati::Sparsity;
 use super::rows::BarrierWeights;
 use super::settings::QpSettings;
@@ -48,6 +49,9 @@ pub struct Ipm<
     /// only those, which skips the zero blocks of decoupled models (the drone's states never
     /// move the boat's).
     pub(crate) sparsity: Sparsity<NX, NU, N>,
+    /// The nonzero rows of every stage's cost Hessian blocks, found once per solve: the dual
+    /// residual skips the zero ones.
+    pub(crate) cost_rows: CostRows<NX, NU, N>,
     pub(crate) gx: [[f64; NX]; N],
     pub(crate) gu: [[f64; NU]; N],
     pub(crate) gn: [f64; NX],

@@ -28,11 +28,13 @@ impl<
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The structure found once per solve: the nonzeros of every A_k and B_k (for the Riccati
-    /// factorisation), the general rows' sides by stage (for the stage weights), and Aᵀ and Bᵀ
+    /// factorisation), the nonzero rows of the cost Hessians (for the dual residual), the
+    /// general rows' sides by stage (for the stage weights), and Aᵀ and Bᵀ
     /// of every stage, for the contiguous row updates of the Riccati solve and the dot products
     /// of the condensed normal matrix.
     pub(crate) fn dynamics_structure(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.sparsity.find(qp);
+        self.cost_rows.find(qp);
         self.group_general_sides();
         for k in 0..N {
             for i in 0..NX {

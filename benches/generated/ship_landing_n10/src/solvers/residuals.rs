@@ -6,6 +6,57 @@ use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
 use super::kernels::{axpy, dot, larger, smaller};
 
+/// The nonzero rows of every stage's cost Hessian blocks Q_k and S_k, found once per solve:
+/// the dual residual's products with them skip the rows that are zero (states without a cost,
+/// inputs without cross terms). A row with a NaN counts as nonzero, so the NaN reaches the
+/// residual.
+#[derive(Clone)]
+pub(crate) struct CostRows<const NX: usize, const NU: usize, const N: usize> {
+    /// Rows i with Q_k[i] ≠ 0: the first `q_count[k]` entries.
+    q: [[u16; NX]; N],
+    q_count: [u16; N],
+    /// Rows c with S_k[c] ≠ 0 (S_k = `qux[k]`, NU × NX).
+    s: [[u16; NU]; N],
+    s_count: [u16; N],
+}
+
+impl<const NX: usize, const NU: usize, const N: usize> CostRows<NX, NU, N> {
+    const ROWS_FIT: () = assert!(NX <= u16::MAX as usize, "NX must fit a u16");
+
+    /// Finds the nonzero rows of the cost Hessians of `qp`.
+    pub(crate) fn find<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        let () = Self::ROWS_FIT;
+        for k in 0..N {
+            self.q_count[k] = nonzero_rows(&qp.qxx[k], &mut self.q[k]);
+            self.s_count[k] = nonzero_rows(&qp.qux[k], &mut self.s[k]);
+        }
+    }
+
+    /// The nonzero rows of Q_k.
+    #[inline(always)]
+    fn q_rows(&self, k: usize) -> &[u16] {
+        &self.q[k][..usize::from(self.q_count[k])]
+    }
+
+    /// The nonzero rows of S_k.
+    #[inline(always)]
+    fn s_rows(&self, k: usize) -> &[u16] {
+        &self.s[k][..usize::from(self.s_count[k])]
+    }
+}
+
+/// The indices of the rows of `m` with an entry other than zero into `rows`; returns how many.
+fn nonzero_rows<const R: usize, const C: usize>(m: &[[f64; C]; R], rows: &mut [u16; R]) -> u16 {
+    let mut n = 0;
+    for (i, row) in m.iter().enumerate() {
+        if row.iter().any(|v| *v != 0.0) {
+            rows[n] = i as u16;
+            n += 1;
+        }
+    }
+    n as u16
+}
+
 /// What the residuals of the sides say at an iterate.
 pub(crate) struct SideResiduals {
     /// The largest primal residual |r_p| (of a soft side also |r_p2| and |r_s|).
@@ -91,17 +142,23 @@ impl<
         for k in 0..N {
             let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
             let uk = self.u[k];
-            // q + Q·x by rows, then Sᵀu as updates along the rows of S.
+            // q + Q·x by rows, then Sᵀu as updates along the rows of S, and r + S·x + R·u:
+            // the zero rows of Q and S skipped.
+            let rows = &self.cost_rows;
             let mut gx = qp.qx[k];
-            for i in 0..NX {
+            for &i in rows.q_rows(k) {
+                let i = usize::from(i);
                 gx[i] += dot(&qp.qxx[k][i], &xk);
             }
-            for j in 0..NU {
-                axpy(&mut gx, uk[j], &qp.qux[k][j]);
+            let mut sx = [0.0; NU];
+            for &c in rows.s_rows(k) {
+                let c = usize::from(c);
+                axpy(&mut gx, uk[c], &qp.qux[k][c]);
+                sx[c] = dot(&qp.qux[k][c], &xk);
             }
             self.gx[k] = gx;
             for i in 0..NU {
-                self.gu[k][i] = qp.qu[k][i] + dot(&qp.qux[k][i], &xk) + dot(&qp.quu[k][i], &uk);
+                self.gu[k][i] = qp.qu[k][i] + sx[i] + dot(&qp.quu[k][i], &uk);
             }
         }
         let xn = self.x[N - 1];
