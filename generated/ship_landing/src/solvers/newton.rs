@@ -7,8 +7,7 @@ use super::condensed::solve_refined;
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
 use super::iterate::Side;
-use super::kernels::{cholesky, dot, larger};
-use super::rows::GENERAL;
+use super::kernels::{cholesky, dot};
 use super::settings::QpSettings;
 use super::step::StepLimits;
 
@@ -48,12 +47,11 @@ impl<
         }
     }
 
-    /// Forms and factorises the Newton system at the iterate, shared by predictor and
-    /// corrector: the stage weights, then the Riccati recursion or the condensed normal matrix
-    /// and its Cholesky factor (whose raised pivots switch on iterative refinement). False if
-    /// the factorisation failed.
+    /// Factorises the Newton system at the iterate, shared by predictor and corrector: the
+    /// Riccati recursion or the condensed normal matrix and its Cholesky factor (whose raised
+    /// pivots switch on iterative refinement), over the stage weights with the barrier weights
+    /// that the residuals set ([`Self::residuals`]). False if the factorisation failed.
     pub(crate) fn factor(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> bool {
-        self.weights();
         self.riccati = settings.riccati;
         self.reg = settings.regularisation;
         let factored = if settings.riccati {
@@ -69,36 +67,6 @@ impl<
                 true
             }
             None => false,
-        }
-    }
-
-    /// The barrier weights of the sides at the iterate (d = λ/t, and the effective weight of a
-    /// soft side with its slack eliminated), added to the diagonal increments of the stage
-    /// weights for simple bounds; general rows add their rank-one terms where the stages are
-    /// processed (`rows::BarrierWeights`), so no Hessian is copied per iteration.
-    pub(crate) fn weights(&mut self) {
-        self.dmax = 0.0;
-        let w = &mut self.barrier;
-        w.dx = [[0.0; NX]; N];
-        w.du = [[0.0; NU]; N];
-        w.dn = [0.0; NX];
-        for s in &mut self.sides[..self.count] {
-            s.d = s.lambda / s.t;
-            if s.soft {
-                s.d2 = s.lambda2 / s.t2;
-                s.m = 2.0 * s.l2 + s.d + s.d2;
-                s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
-            } else {
-                s.d_eff = s.d;
-            }
-            let (k, d) = (s.k, s.d_eff);
-            self.dmax = larger(self.dmax, d);
-            match s.unit {
-                GENERAL => {}
-                i if i < NX && k == N => w.dn[i] += d,
-                i if i < NX => w.dx[k][i] += d,
-                i => w.du[k][i - NX] += d,
-            }
         }
     }
 
@@ -210,6 +178,24 @@ impl<
         }
         limits.lengths()
     }
+}
+
+/// The barrier weight of side `s` at the iterate, d = λ/t, and of a soft side with its slack
+/// eliminated the effective weight d·(2·l2 + d₂)/m, m = 2·l2 + d + d₂ (d₂ = λ₂/t₂): stored
+/// in the side, and the effective one returned. A simple bound's weight is a diagonal
+/// increment of its stage weight; a general row adds its rank-one term where the stages are
+/// processed (`rows::BarrierWeights`), so no Hessian is copied per iteration.
+#[inline(always)]
+pub(crate) fn barrier_weight(s: &mut Side) -> f64 {
+    s.d = s.lambda / s.t;
+    if s.soft {
+        s.d2 = s.lambda2 / s.t2;
+        s.m = 2.0 * s.l2 + s.d + s.d2;
+        s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
+    } else {
+        s.d_eff = s.d;
+    }
+    s.d_eff
 }
 
 /// m − d = 2·l2 + d₂ of a soft side, summed from its terms: the difference `m − d` of the

@@ -137,6 +137,40 @@ impl<
         }
     }
 
+    /// Adds `w` times side `s`'s row coefficients to the stage gradients (as
+    /// [`Self::add_side`]) and, for a simple bound, its barrier weight `d` to the diagonal
+    /// increment of its variable (a general row's weight enters the stage weights as a
+    /// rank-one term instead, from the side itself).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn add_side_and_weight(
+        qp: &StageQp<NX, NU, NC, N>,
+        s: &Side,
+        w: f64,
+        d: f64,
+        gx: &mut [[f64; NX]; N],
+        gu: &mut [[f64; NU]; N],
+        gn: &mut [f64; NX],
+        barrier: &mut BarrierWeights<NX, NU, N, MS>,
+    ) {
+        let k = s.k;
+        match s.unit {
+            GENERAL => Self::add_row(qp, k, s.r, w, gx, gu, gn),
+            i if i < NX && k == N => {
+                gn[i] += w;
+                barrier.dn[i] += d;
+            }
+            i if i < NX => {
+                gx[k][i] += w;
+                barrier.dx[k][i] += d;
+            }
+            i => {
+                gu[k][i - NX] += w;
+                barrier.du[k][i - NX] += d;
+            }
+        }
+    }
+
     /// Adds `w` times row (k, r)'s coefficients to the stage gradients gx/gu (or gn).
     #[inline]
     fn add_row(

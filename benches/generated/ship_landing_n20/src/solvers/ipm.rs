@@ -141,9 +141,8 @@ impl<
         self.iterations = 0;
         for it in 0..settings.max_iterations {
             // Residuals at the iterate (whose states `initialise` and `take_step` keep).
-            let sides = self.side_residuals(qp);
+            let sides = self.residuals(qp);
             let (rp_max, mu, m_total) = (sides.rp_max, sides.mu, sides.pairs);
-            self.dual_residual(qp);
             // The dual residual ∇f + Gᵀλ is measured against the size of its terms.
             let scale_d = gradient_scale + sides.lambda_max * coefficient_scale;
             let rd_max = self
@@ -168,7 +167,7 @@ impl<
                 self.iterations = it;
                 break;
             }
-            if self.primal_infeasible(qp) {
+            if self.primal_infeasible(qp, sides.hard_lambda_max) {
                 status = QpStatus::PrimalInfeasible;
                 self.iterations = it;
                 break;

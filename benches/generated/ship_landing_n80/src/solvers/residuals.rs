@@ -4,7 +4,9 @@
 
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
+use super::iterate::Side;
 use super::kernels::{axpy, dot, larger, smaller};
+use super::newton::barrier_weight;
 
 /// The nonzero rows of every stage's cost Hessian blocks Q_k and S_k, found once per solve:
 /// the dual residual's products with them skip the rows that are zero (states without a cost,
@@ -67,6 +69,8 @@ pub(crate) struct SideResiduals {
     pub(crate) pairs: usize,
     /// The largest multiplier λ.
     pub(crate) lambda_max: f64,
+    /// The largest multiplier λ of a hard side (the scale of a certificate of infeasibility).
+    pub(crate) hard_lambda_max: f64,
     /// The largest min(t, λ) over the pairs: how far the least resolved pair is from having
     /// one member zero.
     pub(crate) unresolved: f64,
@@ -99,46 +103,19 @@ impl<
         coefficient_scale
     }
 
-    /// Residuals of every side, and what they say ([`SideResiduals`]).
-    pub(crate) fn side_residuals(&mut self, qp: &StageQp<NX, NU, NC, N>) -> SideResiduals {
-        let mut rp_max = 0.0f64;
-        let mut lambda_max = 0.0f64;
-        let mut unresolved = 0.0f64;
-        let mut gap = 0.0;
-        let mut m = 0;
-        for i in 0..self.count {
-            let v = Self::side_value(qp, &self.sides[i], &qp.x0, &self.x, &self.u);
-            let s = &mut self.sides[i];
-            let g = s.sign * (v - s.bound);
-            lambda_max = larger(lambda_max, s.lambda);
-            if s.soft {
-                s.rp = g - s.s + s.t;
-                s.rp2 = -s.s + s.t2;
-                s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
-                rp_max = larger(larger(rp_max, s.rp.abs()), larger(s.rp2.abs(), s.rs.abs()));
-                gap += s.t * s.lambda + s.t2 * s.lambda2;
-                let pairs = larger(smaller(s.t, s.lambda), smaller(s.t2, s.lambda2));
-                unresolved = larger(unresolved, pairs);
-                m += 2;
-            } else {
-                s.rp = g + s.t;
-                rp_max = larger(rp_max, s.rp.abs());
-                gap += s.t * s.lambda;
-                unresolved = larger(unresolved, smaller(s.t, s.lambda));
-                m += 1;
-            }
-        }
-        SideResiduals {
-            rp_max,
-            mu: if m > 0 { gap / m as f64 } else { 0.0 },
-            pairs: m,
-            lambda_max,
-            unresolved,
-        }
+    /// The residuals at the iterate: the cost's part of the stage gradients, then one pass
+    /// over the sides (their residuals, their multipliers' part Gᵀλ of the gradients and their
+    /// barrier weights for the Newton system), then the dual residual ∇f + Gᵀλ in the inputs
+    /// by the adjoint recursion, into `self.rd`. Returns what the sides' residuals say.
+    pub(crate) fn residuals(&mut self, qp: &StageQp<NX, NU, NC, N>) -> SideResiduals {
+        self.cost_gradient(qp);
+        let sides = self.side_pass(qp);
+        adjoint(qp, &self.gx, &self.gu, &self.gn, &mut self.rd);
+        sides
     }
 
-    /// The dual residual ∇f + Gᵀλ in the inputs, by the adjoint recursion.
-    pub(crate) fn dual_residual(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    /// The stage gradients of the cost at the iterate into `gx`, `gu`, `gn`.
+    fn cost_gradient(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         for k in 0..N {
             let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
             let uk = self.u[k];
@@ -165,27 +142,56 @@ impl<
         for i in 0..NX {
             self.gn[i] = qp.qn[i] + dot(&qp.qnn[i], &xn);
         }
-        for s in &self.sides[..self.count] {
-            Self::add_side(
-                qp,
-                s,
-                s.sign * s.lambda,
-                &mut self.gx,
-                &mut self.gu,
-                &mut self.gn,
-            );
+    }
+
+    /// One pass over the sides: each side's residuals, its term σλ·c of Gᵀλ added to the
+    /// stage gradients, and its barrier weight ([`barrier_weight`]), added to the diagonal
+    /// increments of the stage weights for a simple bound.
+    fn side_pass(&mut self, qp: &StageQp<NX, NU, NC, N>) -> SideResiduals {
+        let Self {
+            sides,
+            count,
+            x,
+            u,
+            gx,
+            gu,
+            gn,
+            barrier,
+            ..
+        } = self;
+        barrier.dx = [[0.0; NX]; N];
+        barrier.du = [[0.0; NU]; N];
+        barrier.dn = [0.0; NX];
+        let mut r = SideResiduals {
+            rp_max: 0.0,
+            mu: 0.0,
+            pairs: 0,
+            lambda_max: 0.0,
+            hard_lambda_max: 0.0,
+            unresolved: 0.0,
+        };
+        let mut gap = 0.0;
+        let mut dmax = 0.0;
+        for s in &mut sides[..*count] {
+            let v = Self::side_value(qp, s, &qp.x0, x, u);
+            side_residual(s, v, &mut r, &mut gap);
+            let d = barrier_weight(s);
+            dmax = larger(dmax, d);
+            Self::add_side_and_weight(qp, s, s.sign * s.lambda, d, gx, gu, gn, barrier);
         }
-        adjoint(qp, &self.gx, &self.gu, &self.gn, &mut self.rd);
+        self.dmax = dmax;
+        r.mu = if r.pairs > 0 {
+            gap / r.pairs as f64
+        } else {
+            0.0
+        };
+        r
     }
 
     /// Whether the hard rows' multipliers form a Farkas certificate: y ≥ 0 with Gᵀy = 0 in the
     /// inputs and hᵀy < 0.
-    pub(crate) fn primal_infeasible(&mut self, qp: &StageQp<NX, NU, NC, N>) -> bool {
-        let ymax = self
-            .active()
-            .iter()
-            .filter(|s| !s.soft)
-            .fold(0.0f64, |a, s| larger(a, s.lambda));
+    /// `ymax` is the largest multiplier of a hard side ([`SideResiduals::hard_lambda_max`]).
+    pub(crate) fn primal_infeasible(&mut self, qp: &StageQp<NX, NU, NC, N>, ymax: f64) -> bool {
         if ymax < 1e6 {
             return false;
         }
@@ -207,5 +213,33 @@ impl<
         adjoint(qp, &gx, &gu, &gn, &mut gy);
         let gmax = gy.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
         hy < -1e-6 && gmax <= 1e-6 * (-hy)
+    }
+}
+
+/// The residuals of side `s` whose row has value `v`, into the side (r_p; of a soft side also
+/// r_p2 and r_s), and what they say into `r`; adds its complementarity to `gap`.
+#[inline(always)]
+fn side_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
+    let g = s.sign * (v - s.bound);
+    r.lambda_max = larger(r.lambda_max, s.lambda);
+    if s.soft {
+        s.rp = g - s.s + s.t;
+        s.rp2 = -s.s + s.t2;
+        s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
+        r.rp_max = larger(
+            larger(r.rp_max, s.rp.abs()),
+            larger(s.rp2.abs(), s.rs.abs()),
+        );
+        *gap += s.t * s.lambda + s.t2 * s.lambda2;
+        let pairs = larger(smaller(s.t, s.lambda), smaller(s.t2, s.lambda2));
+        r.unresolved = larger(r.unresolved, pairs);
+        r.pairs += 2;
+    } else {
+        s.rp = g + s.t;
+        r.rp_max = larger(r.rp_max, s.rp.abs());
+        *gap += s.t * s.lambda;
+        r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
+        r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda);
+        r.pairs += 1;
     }
 }
