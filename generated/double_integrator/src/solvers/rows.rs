@@ -38,26 +38,23 @@ impl<
     }
 
     /// The index of the only coefficient of row (k, r) if it is 1 (a simple bound), else
-    /// `GENERAL`.
+    /// `GENERAL`. Counts the nonzero coefficients and keeps the index of a 1 without a branch
+    /// per coefficient: with exactly one nonzero, that index is the simple bound's variable.
     pub(crate) fn unit_of(qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> usize {
-        let (mut found, mut count) = (GENERAL, 0);
-        let mut look = |i: usize, c: f64| {
-            if c != 0.0 {
-                count += 1;
-                found = if c == 1.0 { i } else { GENERAL };
+        let (mut found, mut count) = (GENERAL, 0usize);
+        let mut look = |coefficients: &[f64], first: usize| {
+            for (i, &c) in coefficients.iter().enumerate() {
+                count += usize::from(c != 0.0);
+                if c == 1.0 {
+                    found = first + i;
+                }
             }
         };
         if k == N {
-            for (i, c) in qp.cxn[r].iter().enumerate() {
-                look(i, *c);
-            }
+            look(&qp.cxn[r], 0);
         } else {
-            for (i, c) in qp.cx[k][r].iter().enumerate() {
-                look(i, *c);
-            }
-            for (i, c) in qp.cu[k][r].iter().enumerate() {
-                look(NX + i, *c);
-            }
+            look(&qp.cx[k][r], 0);
+            look(&qp.cu[k][r], NX);
         }
         if count == 1 { found } else { GENERAL }
     }
