@@ -9,9 +9,9 @@ use super::kernels::{axpy, dot, larger, smaller};
 use super::newton::barrier_weight;
 
 /// The nonzero rows of every stage's cost Hessian blocks Q_k and S_k, found once per solve:
-/// the dual residual's products with them skip the rows that are zero (states without a cost,
-/// inputs without cross terms). A row with a NaN counts as nonzero, so the NaN reaches the
-/// residual.
+/// the dual residual's products with them (and the refinement's, [`Ipm::weight_times`]) skip
+/// the rows that are zero (states without a cost, inputs without cross terms). A row with a
+/// NaN counts as nonzero, so the NaN reaches the residual.
 #[derive(Clone)]
 pub(crate) struct CostRows<const NX: usize, const NU: usize, const N: usize> {
     /// Rows i with Q_k[i] ≠ 0: the first `q_count[k]` entries.
@@ -36,13 +36,13 @@ impl<const NX: usize, const NU: usize, const N: usize> CostRows<NX, NU, N> {
 
     /// The nonzero rows of Q_k.
     #[inline(always)]
-    fn q_rows(&self, k: usize) -> &[u16] {
+    pub(crate) fn q_rows(&self, k: usize) -> &[u16] {
         &self.q[k][..usize::from(self.q_count[k])]
     }
 
     /// The nonzero rows of S_k.
     #[inline(always)]
-    fn s_rows(&self, k: usize) -> &[u16] {
+    pub(crate) fn s_rows(&self, k: usize) -> &[u16] {
         &self.s[k][..usize::from(self.s_count[k])]
     }
 }
