@@ -38,26 +38,23 @@ impl<
     }
 
     /// The index of the only coefficient of row (k, r) if it is 1 (a simple bound), else
-    /// `GENERAL`.
+    /// `GENERAL`. Counts the nonzero coefficients and keeps the index of a 1 without a branch
+    /// per coefficient: with exactly one nonzero, that index is the simple bound's variable.
     pub(crate) fn unit_of(qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> usize {
-        let (mut found, mut count) = (GENERAL, 0);
-        let mut look = |i: usize, c: f64| {
-            if c != 0.0 {
-                count += 1;
-                found = if c == 1.0 { i } else { GENERAL };
+        let (mut found, mut count) = (GENERAL, 0usize);
+        let mut look = |coefficients: &[f64], first: usize| {
+            for (i, &c) in coefficients.iter().enumerate() {
+                count += usize::from(c != 0.0);
+                if c == 1.0 {
+                    found = first + i;
+                }
             }
         };
         if k == N {
-            for (i, c) in qp.cxn[r].iter().enumerate() {
-                look(i, *c);
-            }
+            look(&qp.cxn[r], 0);
         } else {
-            for (i, c) in qp.cx[k][r].iter().enumerate() {
-                look(i, *c);
-            }
-            for (i, c) in qp.cu[k][r].iter().enumerate() {
-                look(NX + i, *c);
-            }
+            look(&qp.cx[k][r], 0);
+            look(&qp.cu[k][r], NX);
         }
         if count == 1 { found } else { GENERAL }
     }
@@ -134,6 +131,40 @@ impl<
             i if i < NX && s.k == N => gn[i] += w,
             i if i < NX => gx[s.k][i] += w,
             i => gu[s.k][i - NX] += w,
+        }
+    }
+
+    /// Adds `w` times side `s`'s row coefficients to the stage gradients (as
+    /// [`Self::add_side`]) and, for a simple bound, its barrier weight `d` to the diagonal
+    /// increment of its variable (a general row's weight enters the stage weights as a
+    /// rank-one term instead, from the side itself).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn add_side_and_weight(
+        qp: &StageQp<NX, NU, NC, N>,
+        s: &Side,
+        w: f64,
+        d: f64,
+        gx: &mut [[f64; NX]; N],
+        gu: &mut [[f64; NU]; N],
+        gn: &mut [f64; NX],
+        barrier: &mut BarrierWeights<NX, NU, N, MS>,
+    ) {
+        let k = s.k;
+        match s.unit {
+            GENERAL => Self::add_row(qp, k, s.r, w, gx, gu, gn),
+            i if i < NX && k == N => {
+                gn[i] += w;
+                barrier.dn[i] += d;
+            }
+            i if i < NX => {
+                gx[k][i] += w;
+                barrier.dx[k][i] += d;
+            }
+            i => {
+                gu[k][i - NX] += w;
+                barrier.du[k][i - NX] += d;
+            }
         }
     }
 
@@ -311,13 +342,23 @@ impl<
         x: &[f64; NX],
         u: &[f64; NU],
     ) -> ([f64; NX], [f64; NU]) {
+        // The zero rows of Q_k and S_k skipped ([`super::residuals::CostRows`]).
         let (mut gx, mut gu) = ([0.0; NX], [0.0; NU]);
         for i in 0..NX {
-            gx[i] = dot(&qp.qxx[k][i], x) + self.barrier.dx[k][i] * x[i];
+            gx[i] = self.barrier.dx[k][i] * x[i];
+        }
+        for &i in self.cost_rows.q_rows(k) {
+            let i = usize::from(i);
+            gx[i] += dot(&qp.qxx[k][i], x);
+        }
+        let mut sx = [0.0; NU];
+        for &c in self.cost_rows.s_rows(k) {
+            let c = usize::from(c);
+            axpy(&mut gx, u[c], &qp.qux[k][c]);
+            sx[c] = dot(&qp.qux[k][c], x);
         }
         for c in 0..NU {
-            axpy(&mut gx, u[c], &qp.qux[k][c]);
-            gu[c] = dot(&qp.qux[k][c], x) + dot(&qp.quu[k][c], u) + self.barrier.du[k][c] * u[c];
+            gu[c] = sx[c] + dot(&qp.quu[k][c], u) + self.barrier.du[k][c] * u[c];
         }
         for &i in self.general_sides(k) {
             let s = &self.sides[i];

@@ -4,6 +4,7 @@
 use super::data::{StageQp, max_abs_gradient};
 use super::iterate::Side;
 use super::kernels::larger;
+use super::residuals::CostRows;
 use super::riccati::Sparsity;
 use super::rows::BarrierWeights;
 use super::settings::QpSettings;
@@ -49,12 +50,16 @@ pub struct Ipm<
     /// only those, which skips the zero blocks of decoupled models (the drone's states never
     /// move the boat's).
     pub(crate) sparsity: Sparsity<NX, NU, N>,
+    /// The nonzero rows of every stage's cost Hessian blocks, found once per solve: the dual
+    /// residual skips the zero ones.
+    pub(crate) cost_rows: CostRows<NX, NU, N>,
     pub(crate) gx: [[f64; NX]; N],
     pub(crate) gu: [[f64; NU]; N],
     pub(crate) gn: [f64; NX],
-    /// Riccati recursion: Cholesky factor of R̃_k = R_k + B_kᵀP_{k+1}B_k, and the feedback K_k.
+    /// Riccati recursion: Cholesky factor L_k of R̃_k = R_k + B_kᵀP_{k+1}B_k, and
+    /// X_k = L_k⁻¹S̃_k (the feedback is K_k = −L_k⁻ᵀX_k).
     pub(crate) ric_l: [[[f64; NU]; NU]; N],
-    pub(crate) ric_k: [[[f64; NX]; NU]; N],
+    pub(crate) ric_x: [[[f64; NX]; NU]; N],
     /// Multipliers of the last solve by slot (stage, row, side), for a warm start.
     pub(crate) prev_lambda: [f64; MS],
     /// Whether the next solve starts its hard sides from `prev_lambda`.
@@ -138,9 +143,8 @@ impl<
         self.iterations = 0;
         for it in 0..settings.max_iterations {
             // Residuals at the iterate (whose states `initialise` and `take_step` keep).
-            let sides = self.side_residuals(qp);
+            let sides = self.residuals(qp);
             let (rp_max, mu, m_total) = (sides.rp_max, sides.mu, sides.pairs);
-            self.dual_residual(qp);
             // The dual residual ∇f + Gᵀλ is measured against the size of its terms.
             let scale_d = gradient_scale + sides.lambda_max * coefficient_scale;
             let rd_max = self
@@ -165,7 +169,7 @@ impl<
                 self.iterations = it;
                 break;
             }
-            if self.primal_infeasible(qp) {
+            if self.primal_infeasible(qp, sides.hard_lambda_max) {
                 status = QpStatus::PrimalInfeasible;
                 self.iterations = it;
                 break;
