@@ -45,6 +45,30 @@ impl<const NX: usize, const NU: usize, const N: usize> CostRows<NX, NU, N> {
     pub(crate) fn s_rows(&self, k: usize) -> &[u16] {
         &self.s[k][..usize::from(self.s_count[k])]
     }
+
+    /// The cost Hessian blocks of stage k < N times (x, u) over their nonzero rows:
+    /// `gx` + Q_k·x + S_kᵀu (Q by rows, Sᵀu as updates along the rows of S) and S_k·x.
+    #[inline(always)]
+    pub(crate) fn hessian_times<const NC: usize>(
+        &self,
+        qp: &StageQp<NX, NU, NC, N>,
+        k: usize,
+        mut gx: [f64; NX],
+        x: &[f64; NX],
+        u: &[f64; NU],
+    ) -> ([f64; NX], [f64; NU]) {
+        for &i in self.q_rows(k) {
+            let i = usize::from(i);
+            gx[i] += dot(&qp.qxx[k][i], x);
+        }
+        let mut sx = [0.0; NU];
+        for &c in self.s_rows(k) {
+            let c = usize::from(c);
+            axpy(&mut gx, u[c], &qp.qux[k][c]);
+            sx[c] = dot(&qp.qux[k][c], x);
+        }
+        (gx, sx)
+    }
 }
 
 /// The indices of the rows of `m` with an entry other than zero into `rows`; returns how many.
@@ -119,20 +143,8 @@ impl<
         for k in 0..N {
             let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
             let uk = self.u[k];
-            // q + Q·x by rows, then Sᵀu as updates along the rows of S, and r + S·x + R·u:
-            // the zero rows of Q and S skipped.
-            let rows = &self.cost_rows;
-            let mut gx = qp.qx[k];
-            for &i in rows.q_rows(k) {
-                let i = usize::from(i);
-                gx[i] += dot(&qp.qxx[k][i], &xk);
-            }
-            let mut sx = [0.0; NU];
-            for &c in rows.s_rows(k) {
-                let c = usize::from(c);
-                axpy(&mut gx, uk[c], &qp.qux[k][c]);
-                sx[c] = dot(&qp.qux[k][c], &xk);
-            }
+            // q + Q·x + Sᵀu and r + S·x + R·u, the zero rows of Q and S skipped.
+            let (gx, sx) = self.cost_rows.hessian_times(qp, k, qp.qx[k], &xk, &uk);
             self.gx[k] = gx;
             for i in 0..NU {
                 self.gu[k][i] = qp.qu[k][i] + sx[i] + dot(&qp.quu[k][i], &uk);

@@ -343,20 +343,9 @@ impl<
         u: &[f64; NU],
     ) -> ([f64; NX], [f64; NU]) {
         // The zero rows of Q_k and S_k skipped ([`super::residuals::CostRows`]).
-        let (mut gx, mut gu) = ([0.0; NX], [0.0; NU]);
-        for i in 0..NX {
-            gx[i] = self.barrier.dx[k][i] * x[i];
-        }
-        for &i in self.cost_rows.q_rows(k) {
-            let i = usize::from(i);
-            gx[i] += dot(&qp.qxx[k][i], x);
-        }
-        let mut sx = [0.0; NU];
-        for &c in self.cost_rows.s_rows(k) {
-            let c = usize::from(c);
-            axpy(&mut gx, u[c], &qp.qux[k][c]);
-            sx[c] = dot(&qp.qux[k][c], x);
-        }
+        let diagonal = core::array::from_fn(|i| self.barrier.dx[k][i] * x[i]);
+        let (mut gx, sx) = self.cost_rows.hessian_times(qp, k, diagonal, x, u);
+        let mut gu = [0.0; NU];
         for c in 0..NU {
             gu[c] = sx[c] + dot(&qp.quu[k][c], u) + self.barrier.du[k][c] * u[c];
         }
