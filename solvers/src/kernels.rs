@@ -144,3 +144,13 @@ fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
     }
     s
 }
+
+/// Whether every value is finite: one pass without a branch per value (an infinity's or a
+/// NaN's exponent bits are all ones), for the checks of a solve's input and output.
+#[inline]
+pub fn all_finite(values: &[f64]) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    !values
+        .iter()
+        .fold(false, |any, v| any | (v.to_bits() & EXPONENT == EXPONENT))
+}

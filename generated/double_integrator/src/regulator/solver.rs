@@ -16,6 +16,7 @@ use num_dual::Dual64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
+use crate::solvers::kernels::all_finite;
 use crate::solvers::sqp::far_from_plan;
 use crate::solvers::{ActiveSet, Conflicts, Ipm, QpSettings, QpStatus, RowSide};
 
@@ -292,8 +293,7 @@ impl Solver {
     /// stage if that one converged and predicted x0 (cold otherwise). No heap allocation; the
     /// iteration count is capped by `MAX_ITERATIONS`.
     pub fn solve(&mut self, input: &Input) -> Result<&Solution, Failure> {
-        let finite = input.x0.iter().chain(input.online.iter().flatten()).all(|v| v.is_finite());
-        if !finite {
+        if !all_finite(&input.x0) || !all_finite(input.online.as_flattened()) {
             return Err(Failure::new(Status::InvalidInput, 0));
         }
         // A plan whose prediction of x0 is far off is no start (see `far_from_plan`).

@@ -32,20 +32,13 @@ impl<
     pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>, hot: bool) {
         self.nw = 0;
         self.fwd_valid = 0;
-        for c in &mut self.rows[..self.count] {
-            c.certificate = false;
-            c.state = State::Inactive;
-            if hot && c.k + self.shift <= N {
-                let from = slot::<NC>(c.k + self.shift, c.r, c.sign, c.slot % 2);
-                c.state = self.previous[from];
-                // Only the L1 part of a soft side can be saturated (the data may have changed).
-                if c.state == State::Saturated && !c.ub.is_finite() {
-                    c.state = State::Inactive;
-                }
-            }
-        }
         if hot {
-            self.mark_violated_by_plan();
+            self.carry_states();
+        } else {
+            for c in &mut self.rows[..self.count] {
+                c.certificate = false;
+                c.state = State::Inactive;
+            }
         }
         self.saturated_minimiser(qp);
         self.mark_violated();
@@ -55,21 +48,33 @@ impl<
         self.face_ready = true;
     }
 
-    /// At a hot start, the constraints that the last plan, shifted by the same stages,
-    /// violates in this QP are marked working too: the rows that come into play as the horizon
-    /// moves join with the shifted working set instead of one per iteration. The plan's row
-    /// values are taken from the last solve's (`rv`, at its returned inputs and states) a stage
-    /// on, against this QP's bounds: a guess (the rows' data shifted with the horizon), which
-    /// the start's drops and the iteration correct.
-    fn mark_violated_by_plan(&mut self) {
+    /// At a hot start, each constraint takes the state its slot had `shift` stages later in the
+    /// last solve (only the L1 part of a soft side can stay saturated: the data may have
+    /// changed), and those that would be inactive but that the last plan, shifted by the same
+    /// stages, violates in this QP are marked working too: the rows that come into play as the
+    /// horizon moves join with the shifted working set instead of one per iteration. The
+    /// plan's row values are taken from the last solve's (`rv`, at its returned inputs and
+    /// states) a stage on, against this QP's bounds: a guess (the rows' data shifted with the
+    /// horizon), which the start's drops and the iteration correct. One pass over the
+    /// constraints.
+    fn carry_states(&mut self) {
         let shift = self.shift;
         for c in &mut self.rows[..self.count] {
-            if c.state != State::Inactive || c.k + shift > N {
+            c.certificate = false;
+            c.state = State::Inactive;
+            if c.k + shift > N {
                 continue;
             }
-            let v = self.rv[(c.k + shift) * NC + c.r];
-            if c.sign * (v - c.bound) > c.tol {
-                c.state = State::Working;
+            let from = slot::<NC>(c.k + shift, c.r, c.sign, c.slot % 2);
+            c.state = match self.previous[from] {
+                State::Saturated if !c.ub.is_finite() => State::Inactive,
+                state => state,
+            };
+            if c.state == State::Inactive {
+                let v = self.rv[(c.k + shift) * NC + c.r];
+                if c.sign * (v - c.bound) > c.tol {
+                    c.state = State::Working;
+                }
             }
         }
     }

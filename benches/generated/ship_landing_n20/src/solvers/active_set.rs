@@ -38,6 +38,7 @@
 use super::active_set_rows::{Constraint, RowSide, State};
 use super::data::StageQp;
 use super::ipm::Ipm;
+use super::kernels::all_finite;
 use super::settings::QpSettings;
 use super::status::QpStatus;
 use super::workspace::zeroed_box;
@@ -315,12 +316,7 @@ impl<
         Ipm::<NX, NU, NC, N, NZ, MC>::project_inputs(qp, &mut self.u);
         qp.simulate(&self.u, &mut self.x);
         Self::row_values(qp, &qp.x0, &self.u, &self.x, &mut self.rv);
-        let finite = self
-            .u
-            .as_flattened()
-            .iter()
-            .chain(self.x.as_flattened())
-            .all(|v| v.is_finite());
+        let finite = all_finite(self.u.as_flattened()) && all_finite(self.x.as_flattened());
         let status = match status {
             QpStatus::Solved | QpStatus::MaxIterations if !finite => QpStatus::NumericalFailure,
             s => s,
