@@ -71,7 +71,8 @@ impl Scope<'_> {
     }
 
     /// Resolves `path[index]` at `span`, allowing the variables of `allow`; `what` names the
-    /// context for messages ("a bound", "a weight").
+    /// context for messages ("a bound", "a weight"). A variable (qualified `model.name` or
+    /// plain), else a parameter or a built-in constant, else an error that suggests a name.
     pub fn resolve(
         &self,
         path: &[String],
@@ -81,111 +82,12 @@ impl Scope<'_> {
         what: &str,
     ) -> Result<Expr, SpecError> {
         let entry = match path {
-            [model, name] => {
-                if !self.models.iter().any(|m| m == model) {
-                    let mut e = SpecError::new(
-                        ErrorCode::UndefinedName,
-                        span,
-                        format!("unknown model `{model}` in `{model}.{name}`"),
-                    )
-                    .label("not a model of this problem");
-                    e = e.help(if self.models.is_empty() {
-                        "qualified names `model.name` are available in problems".to_string()
-                    } else {
-                        format!("the models here are: {}", self.models.join(", "))
-                    });
-                    return Err(e);
-                }
-                match self
-                    .vars
-                    .iter()
-                    .find(|v| v.model.as_deref() == Some(model.as_str()) && &v.name == name)
-                {
-                    Some(v) => Some(v),
-                    None => {
-                        let cands = self
-                            .vars
-                            .iter()
-                            .filter(|v| v.model.as_deref() == Some(model.as_str()))
-                            .map(|v| v.name.as_str());
-                        let mut e = SpecError::new(
-                            ErrorCode::UndefinedName,
-                            span,
-                            format!("model `{model}` has no variable `{name}`"),
-                        )
-                        .label("undefined");
-                        if let Some(s) = suggest(name, cands) {
-                            e = e.help(format!("did you mean `{model}.{s}`?"));
-                        }
-                        return Err(e);
-                    }
-                }
-            }
-            [name] => {
-                let found = self.lookup(name);
-                if found.len() > 1 {
-                    let owners: Vec<String> = found
-                        .iter()
-                        .map(|v| {
-                            format!("`{}.{}`", v.model.as_deref().unwrap_or("problem"), v.name)
-                        })
-                        .collect();
-                    return Err(SpecError::new(
-                        ErrorCode::AmbiguousName,
-                        span,
-                        format!("`{name}` is ambiguous: several models of this problem define it"),
-                    )
-                    .label("ambiguous")
-                    .help(format!("qualify it: {}", owners.join(" or "))));
-                }
-                found.into_iter().next()
-            }
+            [model, name] => Some(self.qualified(model, name, span)?),
+            [name] => self.unqualified(name, span)?,
             _ => None,
         };
         if let Some(v) = entry {
-            if !index.is_empty() {
-                return Err(SpecError::new(
-                    ErrorCode::Shape,
-                    span,
-                    format!(
-                        "{} `{}` is a scalar and cannot be indexed",
-                        v.kind.noun(),
-                        v.name
-                    ),
-                )
-                .label("scalar")
-                .help(format!("write `{}`", v.name)));
-            }
-            let denied = match allow {
-                Allow::Everything => false,
-                Allow::OnlineOnly => v.kind != VarKind::Online,
-                Allow::ConstantOnly => true,
-            };
-            if denied {
-                let may = if allow == Allow::OnlineOnly {
-                    "parameters and online parameters"
-                } else {
-                    "parameters only"
-                };
-                return Err(SpecError::new(
-                    ErrorCode::WrongKind,
-                    span,
-                    format!(
-                        "{what} may depend on {may}, not on the {} `{}`",
-                        v.kind.noun(),
-                        v.name
-                    ),
-                )
-                .label(format!("a {}", v.kind.noun()))
-                .help(
-                    "move the expression into a path constraint or cost term, or use a parameter",
-                ));
-            }
-            return Ok(match v.kind {
-                VarKind::State => Expr::State(v.index),
-                VarKind::Input => Expr::Input(v.index),
-                VarKind::Online => Expr::Online(v.index),
-            });
+            return Self::variable(v, index, span, allow, what);
         }
         if let [name] = path {
             if let Some(r) = self.params.scalar_ref(name, index, span) {
@@ -195,6 +97,117 @@ impl Scope<'_> {
                 return Ok(Expr::Const(*c));
             }
         }
+        Err(self.undefined(path, span))
+    }
+
+    /// The variable `model.name`, or an error naming the models or the model's variables.
+    fn qualified(&self, model: &str, name: &str, span: Span) -> Result<&VarEntry, SpecError> {
+        if !self.models.iter().any(|m| m == model) {
+            let e = SpecError::new(
+                ErrorCode::UndefinedName,
+                span,
+                format!("unknown model `{model}` in `{model}.{name}`"),
+            )
+            .label("not a model of this problem");
+            return Err(e.help(if self.models.is_empty() {
+                "qualified names `model.name` are available in problems".to_string()
+            } else {
+                format!("the models here are: {}", self.models.join(", "))
+            }));
+        }
+        let of_model = || {
+            self.vars
+                .iter()
+                .filter(move |v| v.model.as_deref() == Some(model))
+        };
+        if let Some(v) = of_model().find(|v| v.name == name) {
+            return Ok(v);
+        }
+        let mut e = SpecError::new(
+            ErrorCode::UndefinedName,
+            span,
+            format!("model `{model}` has no variable `{name}`"),
+        )
+        .label("undefined");
+        if let Some(s) = suggest(name, of_model().map(|v| v.name.as_str())) {
+            e = e.help(format!("did you mean `{model}.{s}`?"));
+        }
+        Err(e)
+    }
+
+    /// The variable a plain `name` denotes, if any; an error if several models define it.
+    fn unqualified(&self, name: &str, span: Span) -> Result<Option<&VarEntry>, SpecError> {
+        let found = self.lookup(name);
+        if found.len() > 1 {
+            let owners: Vec<String> = found
+                .iter()
+                .map(|v| format!("`{}.{}`", v.model.as_deref().unwrap_or("problem"), v.name))
+                .collect();
+            return Err(SpecError::new(
+                ErrorCode::AmbiguousName,
+                span,
+                format!("`{name}` is ambiguous: several models of this problem define it"),
+            )
+            .label("ambiguous")
+            .help(format!("qualify it: {}", owners.join(" or "))));
+        }
+        Ok(found.into_iter().next())
+    }
+
+    /// The expression of variable `v`, if it is not indexed and `allow` lets the context
+    /// (`what`) depend on it.
+    fn variable(
+        v: &VarEntry,
+        index: &[usize],
+        span: Span,
+        allow: Allow,
+        what: &str,
+    ) -> Result<Expr, SpecError> {
+        if !index.is_empty() {
+            return Err(SpecError::new(
+                ErrorCode::Shape,
+                span,
+                format!(
+                    "{} `{}` is a scalar and cannot be indexed",
+                    v.kind.noun(),
+                    v.name
+                ),
+            )
+            .label("scalar")
+            .help(format!("write `{}`", v.name)));
+        }
+        let denied = match allow {
+            Allow::Everything => false,
+            Allow::OnlineOnly => v.kind != VarKind::Online,
+            Allow::ConstantOnly => true,
+        };
+        if denied {
+            let may = if allow == Allow::OnlineOnly {
+                "parameters and online parameters"
+            } else {
+                "parameters only"
+            };
+            return Err(SpecError::new(
+                ErrorCode::WrongKind,
+                span,
+                format!(
+                    "{what} may depend on {may}, not on the {} `{}`",
+                    v.kind.noun(),
+                    v.name
+                ),
+            )
+            .label(format!("a {}", v.kind.noun()))
+            .help("move the expression into a path constraint or cost term, or use a parameter"));
+        }
+        Ok(match v.kind {
+            VarKind::State => Expr::State(v.index),
+            VarKind::Input => Expr::Input(v.index),
+            VarKind::Online => Expr::Online(v.index),
+        })
+    }
+
+    /// The error for a name that is nothing in scope, with the closest name as a suggestion.
+    fn undefined(&self, path: &[String], span: Span) -> SpecError {
         let full = path.join(".");
         let candidates = self
             .vars
@@ -202,16 +215,17 @@ impl Scope<'_> {
             .map(|v| v.name.as_str())
             .chain(self.params.list.iter().map(|p| p.name.as_str()))
             .chain(CONSTANTS.iter().map(|c| c.0));
-        let mut e = SpecError::new(
+        let e = SpecError::new(
             ErrorCode::UndefinedName,
             span,
             format!("undefined name `{full}`"),
         )
         .label("not defined");
-        e = match suggest(&full, candidates) {
+        match suggest(&full, candidates) {
             Some(s) => e.help(format!("did you mean `{s}`?")),
-            None => e.help("names must be parameters, or states, inputs or online parameters of the models in scope"),
-        };
-        Err(e)
+            None => e.help(
+                "names must be parameters, or states, inputs or online parameters of the models in scope",
+            ),
+        }
     }
 }

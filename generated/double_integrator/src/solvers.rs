@@ -52,6 +52,7 @@
 //! inlined unless the callee is `#[inline]`; the small functions that the solve path calls
 //! from other modules (kernels, rows, the step, the linearisation helpers) are marked so,
 //! which keeps the speed the solver had as one module.
+#![warn(missing_docs)]
 #![allow(clippy::too_many_arguments)]
 // The numerical kernels index several fixed-size arrays in lockstep.
 #![allow(clippy::needless_range_loop)]
