@@ -144,6 +144,18 @@ fn results_do_not_depend_on_jobs_and_shards_merge_into_the_unsharded_summary() {
     let report = std::fs::read_to_string(d.join("j1/report.md")).unwrap();
     assert!(report.contains("95 % Wilson interval"), "{report}");
     assert!(report.contains("no touchdown in 2 s"), "{report}");
+    // every row of the failed runs' table has the header's cells
+    let table: Vec<&str> = report
+        .lines()
+        .skip_while(|l| !l.starts_with("| run |"))
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    assert!(table.len() > 2, "{report}");
+    let cells = |l: &str| l.matches('|').count();
+    assert!(
+        table.iter().all(|l| cells(l) == cells(table[0])),
+        "{report}"
+    );
 
     // shard 0 by the flag, shard 1 from Slurm's environment, into the same folder
     let shards = d.join("shards");

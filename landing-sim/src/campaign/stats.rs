@@ -547,22 +547,17 @@ impl CampaignSummary {
 
     /// `report.md`: the summary for a reader; `failures` are the failed runs' records.
     pub fn report(&self, failures: &[&RunRecord], wall_s: Option<f64>) -> String {
-        use std::fmt::Write;
-        let f = |v: Option<f64>, scale: f64, d: usize| {
-            v.map_or("–".into(), |v| format!("{:.d$}", v * scale))
-        };
-        let pct = |p: &Percentiles, scale: f64, d: usize| {
-            format!(
-                "| {} | {} | {} | {} | {} | {} |",
-                p.n,
-                f(p.min, scale, d),
-                f(p.p50, scale, d),
-                f(p.p90, scale, d),
-                f(p.p99, scale, d),
-                f(p.max, scale, d)
-            )
-        };
         let mut s = String::new();
+        self.write_headline(&mut s);
+        self.write_quantities(&mut s);
+        self.write_counts(&mut s, wall_s);
+        write_failures(&mut s, failures);
+        s
+    }
+
+    /// The campaign, its runs, the success rate with its interval, and the outcomes' table.
+    fn write_headline(&self, s: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(s, "# Campaign `{}`\n", self.campaign);
         let _ = writeln!(
             s,
@@ -587,41 +582,55 @@ impl CampaignSummary {
             "| clean | {} |\n| landed with safety violations | {} |\n| motors on at touchdown | {} |\n| not landed | {} |\n",
             o.clean, o.landed_with_violations, o.motors_on_at_touchdown, o.not_landed
         );
+    }
+
+    /// The table of the distributions over the runs: touchdown, margins and solve times.
+    fn write_quantities(&self, s: &mut String) {
+        use std::fmt::Write;
+        let m = &self.measured;
+        let rows: [(&str, &Percentiles, f64, usize); 6] = [
+            ("touchdown error (cm)", &self.touchdown_error_m, 100.0, 1),
+            ("impact speed (m/s)", &self.impact_speed_mps, 1.0, 2),
+            (
+                "sink at the cut − its limit (m/s, ≥ 0 within)",
+                &self.cut_margin_mps,
+                1.0,
+                3,
+            ),
+            (
+                "longest step solve per run (µs)",
+                &m.run_max_step_us,
+                1.0,
+                0,
+            ),
+            (
+                "longest horizontal solve per run (µs)",
+                &m.run_max_horizontal_us,
+                1.0,
+                0,
+            ),
+            (
+                "longest vertical solve per run (µs)",
+                &m.run_max_vertical_us,
+                1.0,
+                0,
+            ),
+        ];
         let _ = writeln!(
             s,
             "| quantity | n | min | median | p90 | p99 | max |\n|---|---|---|---|---|---|---|"
         );
-        let _ = writeln!(
-            s,
-            "| touchdown error (cm) {}",
-            pct(&self.touchdown_error_m, 100.0, 1)
-        );
-        let _ = writeln!(
-            s,
-            "| impact speed (m/s) {}",
-            pct(&self.impact_speed_mps, 1.0, 2)
-        );
-        let _ = writeln!(
-            s,
-            "| sink at the cut − its limit (m/s, ≥ 0 within) {}",
-            pct(&self.cut_margin_mps, 1.0, 3)
-        );
+        for (name, p, scale, digits) in rows {
+            let cells = [p.min, p.p50, p.p90, p.p99, p.max].map(|v| cell(v, scale, digits));
+            let _ = writeln!(s, "| {name} | {} | {} |", p.n, cells.join(" | "));
+        }
+        let _ = writeln!(s);
+    }
+
+    /// The counts of what went wrong, the step budget and the wall time.
+    fn write_counts(&self, s: &mut String, wall_s: Option<f64>) {
+        use std::fmt::Write;
         let m = &self.measured;
-        let _ = writeln!(
-            s,
-            "| longest step solve per run (µs) {}",
-            pct(&m.run_max_step_us, 1.0, 0)
-        );
-        let _ = writeln!(
-            s,
-            "| longest horizontal solve per run (µs) {}",
-            pct(&m.run_max_horizontal_us, 1.0, 0)
-        );
-        let _ = writeln!(
-            s,
-            "| longest vertical solve per run (µs) {}\n",
-            pct(&m.run_max_vertical_us, 1.0, 0)
-        );
         let _ = writeln!(
             s,
             "- motor cut sinking faster than its limit: {} runs\n- safety violations: {} steps in {} runs\n- aborts (go-arounds): {} in {} runs\n- in the water: {} runs\n- solver failures: {}\n- step budget {:.0} µs: {} runs over it (measured: the solve times vary with the machine and its load)\n- longest command delay of the compute model: {:.1} ms\n- wall time of the runs, summed: {:.1} s{}\n",
@@ -640,45 +649,58 @@ impl CampaignSummary {
                 "; this campaign's wall time {w:.1} s"
             ))
         );
-        if failures.is_empty() {
-            let _ = writeln!(s, "No failed run.");
-        } else {
-            let _ = writeln!(
-                s,
-                "## Failed runs\n\nEach is replayed by `landing-sim failures/<run>.yaml`.\n"
-            );
-            let _ = writeln!(
-                s,
-                "| run | outcome | violations | aborts | touchdown error (m) | cut margin (m/s) | drawn |\n|---|---|---|---|---|---|---|"
-            );
-            for r in failures.iter().take(200) {
-                let drawn: Vec<String> = r
-                    .sampled
-                    .iter()
-                    .map(|(k, v)| format!("{k} = {}", short(v)))
-                    .collect();
-                let _ = writeln!(
-                    s,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                    r.index,
-                    r.outcome.name(),
-                    r.why(),
-                    r.violations,
-                    r.aborts,
-                    f(r.touchdown_error_m, 1.0, 3),
-                    f(r.cut_margin_mps(), 1.0, 3),
-                    drawn.join(", ")
-                );
-            }
-            if failures.len() > 200 {
-                let _ = writeln!(
-                    s,
-                    "\n… and {} more (runs.csv has them all).",
-                    failures.len() - 200
-                );
-            }
-        }
-        s
+    }
+}
+
+/// How many failed runs `report.md` lists (runs.csv has them all).
+const LISTED_FAILURES: usize = 200;
+
+/// A table cell: `v` times `scale` to `digits` decimals, or a dash when there is no value.
+fn cell(v: Option<f64>, scale: f64, digits: usize) -> String {
+    v.map_or("–".into(), |v| format!("{:.digits$}", v * scale))
+}
+
+/// The failed runs' table (the first [`LISTED_FAILURES`]), each with why it failed and what
+/// was drawn for it; or a line saying there is none.
+fn write_failures(s: &mut String, failures: &[&RunRecord]) {
+    use std::fmt::Write;
+    if failures.is_empty() {
+        let _ = writeln!(s, "No failed run.");
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "## Failed runs\n\nEach is replayed by `landing-sim failures/<run>.yaml`.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| run | outcome | why | violations | aborts | touchdown error (m) | cut margin (m/s) | drawn |\n|---|---|---|---|---|---|---|---|"
+    );
+    for r in failures.iter().take(LISTED_FAILURES) {
+        let drawn: Vec<String> = r
+            .sampled
+            .iter()
+            .map(|(k, v)| format!("{k} = {}", short(v)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.index,
+            r.outcome.name(),
+            r.why(),
+            r.violations,
+            r.aborts,
+            cell(r.touchdown_error_m, 1.0, 3),
+            cell(r.cut_margin_mps(), 1.0, 3),
+            drawn.join(", ")
+        );
+    }
+    if failures.len() > LISTED_FAILURES {
+        let _ = writeln!(
+            s,
+            "\n… and {} more (runs.csv has them all).",
+            failures.len() - LISTED_FAILURES
+        );
     }
 }
 
