@@ -156,6 +156,12 @@ impl<const NX: usize, const NU: usize, const N: usize> HessianData<NX, NU, N> {
     }
 }
 
+/// How many times its tolerance a hard constraint may be broken at the inputs and states a
+/// solve returns as `Solved`: they are the iterate's inputs projected onto the hard input
+/// bounds and simulated, which adds rounding (more on an unstable model over a long horizon),
+/// but not the orders of magnitude of a failed solve.
+const RETURNED_SLACK: f64 = 1e4;
+
 /// How many of its last working sets a hot-started iteration compares the current one with.
 const WATCHED: usize = 8;
 
@@ -306,7 +312,7 @@ impl<
 
     /// The inputs and states of the solve's end: z projected onto the hard input bounds, the
     /// states they give, and the state of every constraint kept for a hot start (none after a
-    /// failure).
+    /// failure). A `Solved` whose returned point breaks a hard row is a `NumericalFailure`.
     fn finish(&mut self, qp: &StageQp<NX, NU, NC, N>, status: QpStatus) -> QpStatus {
         for k in 0..N {
             self.u[k].copy_from_slice(&self.z[k * NU..(k + 1) * NU]);
@@ -318,10 +324,21 @@ impl<
         let finite = all_finite(self.u.as_flattened()) && all_finite(self.x.as_flattened());
         let status = match status {
             QpStatus::Solved | QpStatus::MaxIterations if !finite => QpStatus::NumericalFailure,
+            QpStatus::Solved if self.breaks_a_hard_row() => QpStatus::NumericalFailure,
             s => s,
         };
         self.remember(matches!(status, QpStatus::Solved | QpStatus::MaxIterations));
         status
+    }
+
+    /// Whether the returned inputs and states break a hard constraint by more than
+    /// [`RETURNED_SLACK`] times its tolerance (from the row values there, `rv`): a solve that
+    /// ended optimal in its own arithmetic but whose multipliers diverged (a primal-infeasible
+    /// QP whose dependent rows the factor did not show) has a primal that holds nothing.
+    fn breaks_a_hard_row(&self) -> bool {
+        self.active_rows()
+            .iter()
+            .any(|c| !c.is_soft() && c.g(&self.rv) > RETURNED_SLACK * c.tol)
     }
 
     /// The objective at the last solution of `qp`: the quadratic part plus l1·s + l2·s² of

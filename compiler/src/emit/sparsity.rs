@@ -285,10 +285,11 @@ fn rows_jacobian(
          /// `jx` and `ju` (the other entries untouched): flat code the compiler derived at\n\
          /// generation time, every shared subexpression computed once.\n\
          #[inline]\n\
-         fn {name}({x}: &[f64; NX], {u}: &[f64; NU], {o}: &[f64; NP], value: &mut [f64; {rows_len}], {jx}: &mut [[f64; NX]; {rows_len}], {ju}: &mut [[f64; NU]; {rows_len}]) {{\n{body}}}\n",
+         fn {name}({x}: &[f64; NX], {u}: &[f64; NU], {o}: &[f64; NP], {value}: &mut [f64; {rows_len}], {jx}: &mut [[f64; NX]; {rows_len}], {ju}: &mut [[f64; NU]; {rows_len}]) {{\n{body}}}\n",
         x = parameter(code.reads.0, "x"),
         u = parameter(code.reads.1, "u"),
         o = parameter(code.reads.2, "p"),
+        value = parameter(!rows.is_empty(), "value"),
         jx = parameter(pattern.nonzeros().iter().any(|&(_, j)| j < nx), "jx"),
         ju = parameter(pattern.nonzeros().iter().any(|&(_, j)| j >= nx), "ju"),
         body = code.body,

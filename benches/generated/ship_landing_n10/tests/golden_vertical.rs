@@ -66,7 +66,15 @@ fn compare(
     input: &Input,
     reference: &reference::Reference,
 ) -> Result<(), String> {
-    let ours = solver.solve(input);
+    let ours = solver.solve(input).copied();
+    // The method under test answered itself (a numerical failure would have the other
+    // method answer instead, and hide it).
+    if solver.answered_by() != solver.method() {
+        return Err(format!(
+            "{:?} failed numerically; the other method answered",
+            solver.method()
+        ));
+    }
     match (reference.status, ours) {
         (ReferenceStatus::Solved, Ok(s)) => {
             if s.status != Status::Solved {
@@ -238,8 +246,9 @@ fn non_finite_input_is_rejected() {
     let err = solver.solve(&input).unwrap_err();
     assert_eq!(err.status, Status::InvalidInput);
     input.x0[0] = 0.0;
-    input.online[N / 2][0] = f64::INFINITY;
-    if NP > 0 {
+    // (A problem without online parameters has nothing more to check.)
+    if let Some(p) = input.online[N / 2].first_mut() {
+        *p = f64::INFINITY;
         assert_eq!(
             solver.solve(&input).unwrap_err().status,
             Status::InvalidInput

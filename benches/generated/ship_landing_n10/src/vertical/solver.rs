@@ -181,6 +181,14 @@ impl Method {
     } else {
         Method::InteriorPoint
     };
+
+    /// The other method: the one a solve falls back on when this one fails numerically.
+    pub const fn other(self) -> Method {
+        match self {
+            Method::InteriorPoint => Method::ActiveSet,
+            Method::ActiveSet => Method::InteriorPoint,
+        }
+    }
 }
 
 /// The solver: allocated once by `new`, then `solve` runs without heap allocation.
@@ -189,6 +197,9 @@ pub struct Solver {
     ipm: Box<Ipm<NX, NU, NC, N, NZ, MS>>,
     active_set: Box<ActiveSet<NX, NU, NC, N, NZ, MC, NW>>,
     method: Method,
+    /// The method whose answer the last solve holds: `method`, or the other one when
+    /// `method` failed numerically on the QP.
+    answered: Method,
     settings: QpSettings,
     active_settings: QpSettings,
     solution: Solution,
@@ -209,6 +220,7 @@ impl Solver {
             ipm: Ipm::boxed(),
             active_set: ActiveSet::boxed(),
             method: Method::SPEC,
+            answered: Method::SPEC,
             settings: QpSettings {
                 max_iterations: MAX_ITERATIONS,
                 tolerance: TOLERANCE,
@@ -255,6 +267,12 @@ impl Solver {
         self.method
     }
 
+    /// The method whose answer the last solve holds: [`Self::method`], or the other one when
+    /// that failed numerically on the QP (see [`Self::solve`]).
+    pub fn answered_by(&self) -> Method {
+        self.answered
+    }
+
     /// Forgets the previous solution, so the next solve starts cold.
     pub fn reset(&mut self) {
         self.has_previous = false;
@@ -291,7 +309,9 @@ impl Solver {
 
     /// Solves the MPC problem for `input`, warm-started from the previous solution shifted by one
     /// stage if that one converged and predicted x0 (cold otherwise). No heap allocation; the
-    /// iteration count is capped by `MAX_ITERATIONS`.
+    /// iteration count is capped by `MAX_ITERATIONS`. When the solver's method fails
+    /// numerically on the QP, the other method solves it from a cold start
+    /// ([`Self::answered_by`] says which answered).
     pub fn solve(&mut self, input: &Input) -> Result<&Solution, Failure> {
         if !all_finite(&input.x0) || !all_finite(input.online.as_flattened()) {
             return Err(Failure::new(Status::InvalidInput, 0));
@@ -311,7 +331,7 @@ impl Solver {
         let s = &mut self.solution;
         s.status = status;
         s.iterations = iterations;
-        let (objective, x, u) = match self.method {
+        let (objective, x, u) = match self.answered {
             Method::InteriorPoint => (self.ipm.objective(&self.qp), &self.ipm.x, &self.ipm.u),
             Method::ActiveSet => (
                 self.active_set.objective(&self.qp),
@@ -331,9 +351,25 @@ impl Solver {
         Ok(&self.solution)
     }
 
-    /// The formed QP by the solver's method: its status and iterations.
+    /// The formed QP by the solver's method, or, when that fails numerically, by the other
+    /// method from a cold start (each can fail where the other does not: the interior point on
+    /// badly scaled rows, the active set on a dual that diverges); the status and the
+    /// iterations of both.
     fn solve_qp(&mut self) -> (QpStatus, usize) {
-        match self.method {
+        self.answered = self.method;
+        let (status, iterations) = self.solve_by(self.method);
+        if status != QpStatus::NumericalFailure {
+            return (status, iterations);
+        }
+        self.has_previous = false;
+        self.answered = self.method.other();
+        let (status, more) = self.solve_by(self.answered);
+        (status, iterations + more)
+    }
+
+    /// The formed QP by `method`: its status and iterations.
+    fn solve_by(&mut self, method: Method) -> (QpStatus, usize) {
+        match method {
             Method::InteriorPoint => self.solve_ipm(),
             Method::ActiveSet => self.solve_active_set(),
         }
@@ -383,7 +419,7 @@ impl Solver {
     fn failure(&self, status: Status, iterations: usize) -> Failure {
         let mut failure = Failure::new(status, iterations);
         if status == Status::PrimalInfeasible {
-            failure.conflicts = match self.method {
+            failure.conflicts = match self.answered {
                 Method::InteriorPoint => self.ipm.conflicts(),
                 Method::ActiveSet => Conflicts::from_sides(
                     self.active_set.infeasible_rows().map(|s| (s.stage, s.row, s.upper)),
@@ -396,17 +432,17 @@ impl Solver {
     /// The soft-constraint violation s of each side ([lower, upper]) of row `r` at stage `k`
     /// (`k == N` for the terminal rows), at the last solution.
     pub fn violation(&self, k: usize, r: usize) -> [f64; 2] {
-        match self.method {
+        match self.answered {
             Method::InteriorPoint => self.ipm.violation(k, r),
             Method::ActiveSet => self.active_set.violation(&self.qp, k, r),
         }
     }
 
-    /// After a `PrimalInfeasible` failure of the active-set method: the sides of the hard rows
-    /// (stage, row of the QP, upper or lower) that cannot hold together. Empty for the
-    /// interior-point method.
+    /// After a `PrimalInfeasible` failure answered by the active-set method: the sides of the
+    /// hard rows (stage, row of the QP, upper or lower) that cannot hold together. Empty for
+    /// the interior-point method.
     pub fn infeasible_rows(&self) -> impl Iterator<Item = RowSide> + '_ {
-        let active = self.method == Method::ActiveSet;
+        let active = self.answered == Method::ActiveSet;
         self.active_set.infeasible_rows().filter(move |_| active)
     }
 
