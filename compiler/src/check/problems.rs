@@ -88,7 +88,7 @@ fn check_problem(
         .collect();
     let touchdown = touchdown(c, &scope, decl);
     let solver = solver_options(c, &scope, decl, kind);
-    Some(ir::Problem {
+    let problem = ir::Problem {
         name: name.to_string(),
         description: decl.description.clone(),
         kind,
@@ -108,7 +108,37 @@ fn check_problem(
         regions,
         touchdown,
         solver,
-    })
+    };
+    active_set_is_strictly_convex(c, &problem, decl);
+    Some(problem)
+}
+
+/// `method: active_set` needs a strictly convex QP: every input weighed in the stage cost (else
+/// the condensed Hessian can be singular and every solve fails). `auto` avoids it by itself.
+fn active_set_is_strictly_convex(c: &mut Checker<'_>, p: &ir::Problem, decl: &ProblemDecl) {
+    let Some(m) = decl.solver.method.as_ref() else {
+        return;
+    };
+    if p.solver.method != ir::MethodRequest::ActiveSet {
+        return;
+    }
+    let unweighted = crate::method::unweighted_inputs(p);
+    if unweighted.is_empty() {
+        return;
+    }
+    c.diags.push(
+        SpecError::new(
+            ErrorCode::Range,
+            span_of(m),
+            format!(
+                "`method: active_set` needs every input weighed in the stage cost; no stage cost \
+                 weighs {}",
+                unweighted.join(", ")
+            ),
+        )
+        .label("the condensed Hessian can be singular")
+        .help("add a positive weight on each input to the stage cost, or use `method: ipm`"),
+    );
 }
 
 /// The problem's models, in stacking order; `None` (reported) if one is listed twice or
