@@ -33,6 +33,20 @@ pub const ROW_TOUCHDOWN: usize = NC - NTOUCHDOWN;
 /// First terminal-constraint row of stage N.
 pub const ROW_TERMINAL: usize = NX;
 
+/// A bound of magnitude `NO_BOUND` or more is no bound (the convention of qpOASES and OSQP): the
+/// QP gets an infinite one, which both methods skip, where a huge finite one would wreck the
+/// interior point's scaling.
+pub const NO_BOUND: f64 = 1e20;
+
+/// The bounds `(lo, hi)` of a row whose value at the linearisation point is `v`, as the QP's
+/// bounds on its deviation from there (infinite beyond [`NO_BOUND`]).
+#[inline]
+fn shift((lo, hi): (f64, f64), v: f64) -> (f64, f64) {
+    let lo = if lo <= -NO_BOUND { f64::NEG_INFINITY } else { lo - v };
+    let hi = if hi >= NO_BOUND { f64::INFINITY } else { hi - v };
+    (lo, hi)
+}
+
 /// The stage-wise QP of this problem.
 pub type Qp = StageQp<NX, NU, NC, N>;
 
@@ -239,7 +253,6 @@ pub fn stage(qp: &mut Qp, k: usize, x: &[f64; NX], u: &[f64; NU], p: &[f64; NP],
     }
 
     let free = (f64::NEG_INFINITY, f64::INFINITY);
-    let shift = |(lo, hi): (f64, f64), v: f64| (lo - v, hi - v);
     qp.cx[k] = [[0.0; NX]; NC];
     qp.cu[k] = [[0.0; NU]; NC];
     qp.bounds[k] = [free; NC];
@@ -342,7 +355,6 @@ pub fn terminal(qp: &mut Qp, x: &[f64; NX], p: &[f64; NP], lm: f64) -> f64 {
     }
 
     let free = (f64::NEG_INFINITY, f64::INFINITY);
-    let shift = |(lo, hi): (f64, f64), v: f64| (lo - v, hi - v);
     qp.cxn = [[0.0; NX]; NC];
     qp.bounds_n = [free; NC];
     qp.soft_n = [(0.0, 0.0); NC];
