@@ -179,29 +179,40 @@ pub fn unweighted_inputs(p: &Problem) -> Vec<String> {
         .collect()
 }
 
-/// One-sided soft rows with an L2 price over the horizon (each is one more constraint the
-/// active set's working set may hold beyond the n variables): counted as `condensed_sizes`
-/// counts rows.
+/// One-sided soft rows with an L2 price over the horizon: each is a constraint of the active
+/// set that is never linearly dependent, so its working set may hold them beside N·nu others.
 pub fn l2_sides(p: &Problem) -> usize {
+    soft_sides(p, |s| s.l2 > 0.0)
+}
+
+/// One-sided soft rows with an L1 price over the horizon: each is a constraint of the active
+/// set whose multiplier may saturate at its price.
+pub fn l1_sides(p: &Problem) -> usize {
+    soft_sides(p, |s| s.l1 > 0.0)
+}
+
+/// One-sided soft rows over the horizon whose soft prices satisfy `priced`, counted as
+/// `condensed_sizes` counts rows.
+fn soft_sides(p: &Problem, priced: fn(&crate::ir::Soft) -> bool) -> usize {
     let n = p.horizon;
     let sides = |lo: &Option<Located>, hi: &Option<Located>| {
         usize::from(lo.is_some()) + usize::from(hi.is_some())
     };
-    let l2 = |s: &Option<crate::ir::Soft>| s.as_ref().is_some_and(|s| s.l2 > 0.0);
+    let priced = |s: &Option<crate::ir::Soft>| s.as_ref().is_some_and(priced);
     let mut count = 0;
-    for v in p.states.iter().filter(|v| l2(&v.soft)) {
+    for v in p.states.iter().filter(|v| priced(&v.soft)) {
         count += sides(&v.lower, &v.upper) * n;
     }
-    for c in p.path.iter().filter(|c| l2(&c.soft)) {
+    for c in p.path.iter().filter(|c| priced(&c.soft)) {
         count += sides(&c.lower, &c.upper) * n;
     }
-    for c in p.terminal.iter().filter(|c| l2(&c.soft)) {
+    for c in p.terminal.iter().filter(|c| priced(&c.soft)) {
         count += sides(&c.lower, &c.upper);
     }
-    for r in p.regions.iter().filter(|r| l2(&r.soft)) {
+    for r in p.regions.iter().filter(|r| priced(&r.soft)) {
         count += r.k.len() * n;
     }
-    if let Some(t) = p.touchdown.as_ref().filter(|t| l2(&t.soft)) {
+    if let Some(t) = p.touchdown.as_ref().filter(|t| priced(&t.soft)) {
         count += 2 * t.soft.as_ref().map_or(0, |_| n);
     }
     count

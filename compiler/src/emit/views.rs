@@ -416,6 +416,12 @@ fn solver_options(p: &ir::Problem, out: &mut Parts) {
             "usize",
             crate::method::l2_sides(p).to_string(),
         );
+        out.push(
+            "One-sided soft rows with an L1 price over the horizon (each may saturate in the active set: its iteration cap counts them).",
+            "L1_SIDES",
+            "usize",
+            crate::method::l1_sides(p).to_string(),
+        );
     }
 }
 

@@ -31,6 +31,8 @@ pub const RELAX_STATE_ROWS: Option<(f64, f64)> = None;
 pub const ACTIVE_SET: bool = true;
 /// One-sided soft rows with an L2 price over the horizon (the active set's working set holds up to N·NU + L2_SIDES constraints).
 pub const L2_SIDES: usize = 0;
+/// One-sided soft rows with an L1 price over the horizon (each may saturate in the active set: its iteration cap counts them).
+pub const L1_SIDES: usize = 160;
 /// State names in order.
 pub const STATE_NAMES: [&str; NX] = ["z", "w"];
 /// Input names in order.

@@ -367,11 +367,12 @@ impl<
     }
 
     /// After `PrimalInfeasible`: the sides of the hard rows that cannot hold together (the
-    /// constraint found dependent and the working rows it depends on).
+    /// constraint found dependent and the hard working rows it depends on: a soft row can
+    /// always hold, at a price, so it is never part of the conflict).
     pub fn infeasible_rows(&self) -> impl Iterator<Item = RowSide> + '_ {
         self.active_rows()
             .iter()
-            .filter(|c| c.certificate)
+            .filter(|c| c.certificate && !c.is_soft())
             .map(Constraint::side)
     }
 
