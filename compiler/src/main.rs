@@ -109,9 +109,17 @@ fn check(spec: &Path, format: MessageFormat) -> ExitCode {
             print!("{}", mpcgen::summary::summary(&c.ir, &c.source.name));
             ExitCode::SUCCESS
         }
-        (Ok(_), MessageFormat::Json) => {
+        (Ok(c), MessageFormat::Json) => {
             let s = spec.display().to_string();
-            let extra = serde_json::json!({});
+            let mut warnings = 0;
+            for p in &c.ir.problems {
+                for w in mpcgen::summary::warnings(p) {
+                    let line = mpcgen::message::warning_json("hard_state_bound", &w, &s, &p.name);
+                    println!("{line}");
+                    warnings += 1;
+                }
+            }
+            let extra = serde_json::json!({ "warnings": warnings });
             println!("{}", mpcgen::message::summary_json("check", &s, 0, extra));
             ExitCode::SUCCESS
         }

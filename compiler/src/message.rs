@@ -6,7 +6,7 @@
 //! | field | what it is |
 //! |---|---|
 //! | `code` | the stable error code (`unknown_key` is `yaml`, …; see `docs/spec-format.md`) |
-//! | `severity` | always `"error"` (mpcgen has no warnings) |
+//! | `severity` | `"error"`, or `"warning"` (code `hard_state_bound`, after a successful `check`) |
 //! | `message` | the one-sentence message |
 //! | `file` | the spec's path, as given on the command line |
 //! | `line`, `column` | 1-based start (`null` for errors about the whole file) |
@@ -42,6 +42,27 @@ pub fn diagnostic_json(e: &SpecError, file: &str, rendered: &str) -> Value {
         "label": e.label,
         "help": e.help,
         "rendered": rendered,
+    })
+}
+
+/// The JSON object of one warning of a successful `check` (`code` `hard_state_bound`): about
+/// problem `problem` of the spec `file`, without a location.
+pub fn warning_json(code: &str, message: &str, file: &str, problem: &str) -> Value {
+    json!({
+        "reason": "diagnostic",
+        "code": code,
+        "severity": "warning",
+        "message": message,
+        "problem": problem,
+        "file": file,
+        "line": null,
+        "column": null,
+        "end_line": null,
+        "end_column": null,
+        "span": null,
+        "label": "",
+        "help": null,
+        "rendered": format!("{file}: warning[mpcgen::{code}]: problem `{problem}`: {message}"),
     })
 }
 

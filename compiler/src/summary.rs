@@ -99,6 +99,15 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
     s
 }
 
+/// The warnings `check` gives for `p`: [`hard_state_bounds`], unless the problem relaxes its
+/// hard rows on states when a QP is infeasible.
+pub fn warnings(p: &crate::ir::Problem) -> Vec<String> {
+    match p.solver.relax_state_rows {
+        Some(_) => Vec::new(),
+        None => hard_state_bounds(p),
+    }
+}
+
 /// A warning for every state of `p` with a hard bound. The measured initial state is data, not
 /// a decision: a gust or an estimate can put it outside a state bound, and when the bounded
 /// inputs cannot bring the state back within one stage, every QP is primal infeasible and the

@@ -195,6 +195,32 @@ fn success_is_a_lone_summary() {
 }
 
 #[test]
+fn a_successful_check_gives_its_warnings_as_json_too() {
+    // The human summary warns about hard state bounds; the JSON form carries the same lines.
+    let spec = "specs/kinematic_car.yaml";
+    let human = String::from_utf8(run(&["check", spec]).stdout).unwrap();
+    let o = run(&["check", spec, "--message-format", "json"]);
+    let lines = json_lines(&o);
+    let (summary, warnings) = lines.split_last().unwrap();
+    assert!(o.status.success());
+    assert_eq!(
+        human.matches("warning: ").count(),
+        warnings.len(),
+        "{human}"
+    );
+    assert!(!warnings.is_empty(), "{human}");
+    assert_eq!(summary["warnings"], warnings.len());
+    for w in warnings {
+        assert_eq!(
+            (&w["severity"], &w["code"]),
+            (&Value::from("warning"), &Value::from("hard_state_bound"))
+        );
+        let message = w["message"].as_str().unwrap();
+        assert!(human.contains(message), "{message}");
+    }
+}
+
+#[test]
 fn an_unknown_message_format_is_refused() {
     let o = run(&[
         "check",

@@ -1,7 +1,8 @@
 //! Lowering expression syntax trees to resolved IR expressions.
 
 use crate::diagnostic::{ErrorCode, SpecError};
-use crate::expr::ast::{self, ExprKind};
+use crate::expr::ast::{self, BinOp, ExprKind};
+use crate::expr::eval::eval_const;
 use crate::expr::functions::Func;
 use crate::ir::Expr;
 use crate::source::Span;
@@ -26,11 +27,11 @@ pub fn lower(e: &ast::Expr, resolve: &mut Resolve<'_>) -> Result<Expr, SpecError
         }
         ExprKind::Name { path, index } => resolve(path, index, e.span)?,
         ExprKind::Neg(a) => Expr::Neg(Box::new(lower(a, resolve)?)),
-        ExprKind::Binary(op, a, b) => Expr::Binary(
-            *op,
-            Box::new(lower(a, resolve)?),
-            Box::new(lower(b, resolve)?),
-        ),
+        ExprKind::Binary(op, a, b) => {
+            let (a, b) = (lower(a, resolve)?, lower(b, resolve)?);
+            finite_parts(*op, &a, &b, e.span)?;
+            Expr::Binary(*op, Box::new(a), Box::new(b))
+        }
         ExprKind::Call {
             func,
             func_span,
@@ -70,6 +71,40 @@ pub fn lower(e: &ast::Expr, resolve: &mut Resolve<'_>) -> Result<Expr, SpecError
             Expr::Call(f, out)
         }
     })
+}
+
+/// In an expression that depends on variables, no operand that is a constant may be infinite
+/// or NaN and no divisor a constant zero (`v / 0`, `x * (1 / 0)`): the expression would be
+/// non-finite wherever it is evaluated. (An expression that is constant as a whole is checked
+/// where its value is used.)
+fn finite_parts(op: BinOp, a: &Expr, b: &Expr, span: Span) -> Result<(), SpecError> {
+    if a.is_constant() && b.is_constant() {
+        return Ok(());
+    }
+    if op == BinOp::Div && b.is_constant() && eval_const(b) == 0.0 {
+        return Err(
+            SpecError::new(ErrorCode::NonFinite, span, "division by a constant zero")
+                .label("the divisor is 0")
+                .help("write a divisor that is not zero"),
+        );
+    }
+    for part in [a, b] {
+        let v = if part.is_constant() {
+            eval_const(part)
+        } else {
+            0.0
+        };
+        if !v.is_finite() {
+            return Err(SpecError::new(
+                ErrorCode::NonFinite,
+                span,
+                format!("a constant part of this expression is not finite ({v})"),
+            )
+            .label("not finite")
+            .help("write finite constants"));
+        }
+    }
+    Ok(())
 }
 
 /// Levenshtein distance, for "did you mean" suggestions.

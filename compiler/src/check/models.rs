@@ -412,7 +412,11 @@ fn variables(
                 );
                 0.0
             }
-            Some(v) => constant(c, scope, v, "a default value").unwrap_or(0.0),
+            Some(v) => {
+                let value = constant(c, scope, v, "a default value").unwrap_or(0.0);
+                default_in_range(c, name, value, span_of(v), (&lower, &upper));
+                value
+            }
             None => 0.0,
         };
         out.push(Variable {
@@ -427,6 +431,39 @@ fn variables(
         });
     }
     out
+}
+
+/// An online parameter's default must lie in its declared range (where the range's ends are
+/// constants): it is the value a solve uses when the flight loop gives none.
+fn default_in_range(
+    c: &mut Checker<'_>,
+    name: &str,
+    value: f64,
+    span: Span,
+    (lower, upper): (&Option<Located>, &Option<Located>),
+) {
+    let end = |b: &Option<Located>| {
+        b.as_ref()
+            .filter(|b| b.expr.is_constant())
+            .map(|b| eval_const(&b.expr))
+    };
+    let (lo, hi) = (end(lower), end(upper));
+    if lo.is_some_and(|lo| value < lo) || hi.is_some_and(|hi| value > hi) {
+        let range = |v: Option<f64>| v.map_or("unbounded".to_string(), |v| v.to_string());
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::BoundOrder,
+                span,
+                format!(
+                    "the default {value} of online parameter `{name}` is outside its range [{}, {}]",
+                    range(lo),
+                    range(hi)
+                ),
+            )
+            .label("outside the range")
+            .help("write a default within `lower:` and `upper:`"),
+        );
+    }
 }
 
 /// Variables of a problem's own `online:` block.

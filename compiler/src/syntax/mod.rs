@@ -13,10 +13,12 @@ use std::path::Path;
 /// Reads and decodes a spec file; non-UTF-8 bytes get an error at the first bad byte.
 pub fn read_source(path: &Path) -> Result<SourceFile, SpecError> {
     let bytes = std::fs::read(path).map_err(|e| {
+        // Named by its path (with no text): the one-line form starts with the file.
         SpecError::whole_file(
             ErrorCode::Io,
             format!("cannot read `{}`: {e}", path.display()),
         )
+        .in_file(&SourceFile::new(path, String::new()))
     })?;
     decode_source(path, bytes)
 }
