@@ -206,10 +206,19 @@ fn jacobian<const M: usize>(
     (value, jx, ju)
 }
 
+/// Clarabel's tolerances (absolute gap, feasibility, KKT ratio) of a reference solve: an input
+/// whose optimum sits at the kink of an L1 penalty is found only to about the square root of the
+/// gap, and the golden tests compare inputs to 1e-6.
+const TIGHT: (f64, f64, f64) = (1e-13, 1e-12, 1e-10);
+
+/// The tolerances of a second solve when Clarabel cannot reach [`TIGHT`] (`AlmostSolved`,
+/// `InsufficientProgress`).
+const LOOSE: (f64, f64, f64) = (1e-10, 1e-10, 1e-8);
+
 /// The QP subproblem at the trajectory `(xs, us)` (x_0 … x_N, u_0 … u_{N−1}) for the initial
-/// state `x0`, in deviation variables, solved by Clarabel (absolute gap and feasibility
-/// tolerances 1e-10; the relative gap tolerance is tightened so that large penalties do not
-/// loosen it). `lm` is the Levenberg–Marquardt term on the Hessian's diagonal. The returned
+/// state `x0`, in deviation variables, solved by Clarabel ([`TIGHT`] tolerances, or [`LOOSE`]
+/// ones where it cannot reach them; the relative gap tolerance is tightened so that large
+/// penalties do not loosen it). `lm` is the Levenberg–Marquardt term on the Hessian's diagonal. The returned
 /// trajectory is `(xs, us)` plus the step; the objective is the QP's.
 pub fn subproblem(
     xs: &[[f64; NX]],
@@ -424,17 +433,24 @@ fn solve_sparse(b: &Builder, xs: &[[f64; NX]], us: &[[f64; NU]]) -> Reference {
         SupportedConeT::ZeroConeT(b.eq.len()),
         SupportedConeT::NonnegativeConeT(b.ineq.len()),
     ];
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-14)
-        .tol_feas(1e-10)
-        .tol_ktratio(1e-8)
-        .max_iter(200)
-        .build()
-        .expect("valid Clarabel settings");
-    let mut solver = DefaultSolver::new(&p, &b.q, &a, &rhs, &cones, settings).expect("valid QP data");
-    solver.solve();
+    let clarabel = |(gap, feas, ktratio): (f64, f64, f64)| {
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(gap)
+            .tol_gap_rel(1e-14)
+            .tol_feas(feas)
+            .tol_ktratio(ktratio)
+            .max_iter(200)
+            .build()
+            .expect("valid Clarabel settings");
+        let mut solver = DefaultSolver::new(&p, &b.q, &a, &rhs, &cones, settings).expect("valid QP data");
+        solver.solve();
+        solver
+    };
+    let mut solver = clarabel(TIGHT);
+    if solver.solution.status == SolverStatus::AlmostSolved || solver.solution.status == SolverStatus::InsufficientProgress {
+        solver = clarabel(LOOSE);
+    }
     let sol = &solver.solution;
     let status = match sol.status {
         SolverStatus::Solved => ReferenceStatus::Solved,
