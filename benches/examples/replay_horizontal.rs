@@ -6,18 +6,22 @@
 //!
 //! ```text
 //! cargo build --release --manifest-path benches/Cargo.toml --example replay_horizontal
-//! valgrind --tool=callgrind target/release/examples/replay_horizontal 40 [passes]
+//! valgrind --tool=callgrind target/release/examples/replay_horizontal 40 [passes] [list]
 //! ```
+//!
+//! It also prints the median, p99 and maximum of the QP iterations per step; a third argument
+//! `list` prints every step's scenario, index and QP iterations (to find the costly ones).
 use std::hint::black_box;
 
 use mpcgen_benches::Recording;
 
 macro_rules! replay {
-    ($krate:ident, $recordings:expr, $passes:expr) => {{
+    ($krate:ident, $recordings:expr, $passes:expr, $list:expr) => {{
         use $krate::horizontal::solver::{Input, Solver};
         use $krate::horizontal::{self as h, NP};
         let mut solver = Solver::new();
         let (mut steps, mut iterations, mut failures) = (0usize, 0usize, 0usize);
+        let mut per_step = Vec::new();
         for _ in 0..$passes {
             for r in $recordings {
                 let xi: Vec<usize> = h::STATE_NAMES
@@ -28,7 +32,7 @@ macro_rules! replay {
                     .iter()
                     .map(|n| r.online.iter().position(|s| s == n).expect("parameter"))
                     .collect();
-                for s in &r.solves {
+                for (index, s) in r.solves.iter().enumerate() {
                     let mut input = Input::new(core::array::from_fn(|i| s.x0[xi[i]]));
                     for (k, p) in input.online.iter_mut().enumerate() {
                         let stage = s.stage(k);
@@ -38,16 +42,22 @@ macro_rules! replay {
                         solver.reset();
                     }
                     steps += 1;
-                    if s.converge {
-                        match solver.solve_to_convergence(&input) {
-                            Ok(sol) => iterations += black_box(sol.iterations),
-                            Err(_) => failures += 1,
+                    let result = if s.converge {
+                        solver
+                            .solve_to_convergence(&input)
+                            .map(|sol| sol.iterations)
+                    } else {
+                        solver.preparation(&input.online);
+                        solver.feedback(&input.x0).map(|sol| sol.iterations)
+                    };
+                    match result {
+                        Ok(it) => {
+                            iterations += black_box(it);
+                            per_step.push(it);
+                            if $list {
+                                println!("{} {index} {it}", r.scenario);
+                            }
                         }
-                        continue;
-                    }
-                    solver.preparation(&input.online);
-                    match solver.feedback(&input.x0) {
-                        Ok(sol) => iterations += black_box(sol.iterations),
                         Err(_) => failures += 1,
                     }
                 }
@@ -57,6 +67,16 @@ macro_rules! replay {
             "N={}: {steps} steps, {iterations} QP iterations, {failures} failures",
             h::N
         );
+        per_step.sort_unstable();
+        let at = |q: f64| per_step[((per_step.len() - 1) as f64 * q).round() as usize];
+        if !per_step.is_empty() {
+            println!(
+                "QP iterations per step: median {}, p99 {}, max {}",
+                at(0.5),
+                at(0.99),
+                at(1.0)
+            );
+        }
     }};
 }
 
@@ -64,12 +84,13 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().map_or(40, |a| a.parse().expect("a horizon"));
     let passes: usize = args.next().map_or(1, |a| a.parse().expect("a pass count"));
+    let list = args.next().is_some_and(|a| a == "list");
     let recordings = Recording::shipped("horizontal");
     match n {
-        10 => replay!(ship_landing_n10, &recordings, passes),
-        20 => replay!(ship_landing_n20, &recordings, passes),
-        40 => replay!(ship_landing, &recordings, passes),
-        80 => replay!(ship_landing_n80, &recordings, passes),
+        10 => replay!(ship_landing_n10, &recordings, passes, list),
+        20 => replay!(ship_landing_n20, &recordings, passes, list),
+        40 => replay!(ship_landing, &recordings, passes, list),
+        80 => replay!(ship_landing_n80, &recordings, passes, list),
         _ => panic!("horizons: 10, 20, 40, 80"),
     }
 }
