@@ -212,7 +212,10 @@ impl<
     }
 
     /// Mehrotra's predictor–corrector on the factorised Newton system, at complementarity `mu`
-    /// over `m_total` pairs: the affine direction, the centring target from how far it gets, the
+    /// over `m_total` pairs: the affine direction, the centring target σμ from how far it gets
+    /// (σ = (μ_aff/μ)², the square rather than Mehrotra's cube: on the flagship's replayed
+    /// closed loops 2 411 → 2 381 QP iterations at N = 10, 2 314 → 2 298 at N = 20, 2 808 →
+    /// 2 797 at N = 40, 2 903 → 2 881 at N = 80, the largest at N = 10 26 → 14), the
     /// corrected direction (with the affine step's second-order term), and the step lengths
     /// along it: 0.995 of the way to the boundary far from the solution, closer to 1 as μ falls,
     /// so that the last iterations converge as fast as the predictor allows.
@@ -244,7 +247,7 @@ impl<
             0.0
         };
         let sigma = if mu > 0.0 {
-            (mu_aff / mu).powi(3).min(1.0)
+            (mu_aff / mu).powi(2).min(1.0)
         } else {
             0.0
         };
