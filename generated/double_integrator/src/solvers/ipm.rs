@@ -41,6 +41,11 @@ pub struct Ipm<
     pub(crate) rhs: [[f64; NU]; N],
     pub(crate) du: [[f64; NU]; N],
     pub(crate) dx: [[f64; NX]; N],
+    /// The direction kept while a centrality corrector is tried: input and state steps, and
+    /// every side's (Δt, Δλ, Δs, Δt₂, Δλ₂).
+    pub(crate) kept_du: [[f64; NU]; N],
+    pub(crate) kept_dx: [[f64; NX]; N],
+    pub(crate) kept_sides: [[f64; 5]; MS],
     /// The barrier weights on top of the cost Hessians (the stage weights W_k, never copied).
     pub(crate) barrier: BarrierWeights<NX, NU, N, MS>,
     pub(crate) p: [[[f64; NX]; NX]; N],
@@ -259,6 +264,7 @@ impl<
             |s| s.lambda * s.t + s.dl * s.dt - target,
             |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
         );
+        let (primal, dual) = self.centrality_correctors(qp, target, primal, dual);
         let fraction = larger(STEP_FRACTION, (1.0 - mu).min(MAX_STEP_FRACTION));
         ((fraction * primal).min(1.0), (fraction * dual).min(1.0))
     }
