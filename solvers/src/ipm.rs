@@ -40,6 +40,11 @@ pub struct Ipm<
     pub(crate) rhs: [[f64; NU]; N],
     pub(crate) du: [[f64; NU]; N],
     pub(crate) dx: [[f64; NX]; N],
+    /// The direction kept while a centrality corrector is tried: input and state steps, and
+    /// every side's (Δt, Δλ, Δs, Δt₂, Δλ₂).
+    pub(crate) kept_du: [[f64; NU]; N],
+    pub(crate) kept_dx: [[f64; NX]; N],
+    pub(crate) kept_sides: [[f64; 5]; MS],
     /// The barrier weights on top of the cost Hessians (the stage weights W_k, never copied).
     pub(crate) barrier: BarrierWeights<NX, NU, N, MS>,
     pub(crate) p: [[[f64; NX]; NX]; N],
@@ -211,7 +216,10 @@ impl<
     }
 
     /// Mehrotra's predictor–corrector on the factorised Newton system, at complementarity `mu`
-    /// over `m_total` pairs: the affine direction, the centring target from how far it gets, the
+    /// over `m_total` pairs: the affine direction, the centring target σμ from how far it gets
+    /// (σ = (μ_aff/μ)², the square rather than Mehrotra's cube: on the flagship's replayed
+    /// closed loops 2 411 → 2 381 QP iterations at N = 10, 2 314 → 2 298 at N = 20, 2 808 →
+    /// 2 797 at N = 40, 2 903 → 2 881 at N = 80, the largest at N = 10 26 → 14), the
     /// corrected direction (with the affine step's second-order term), and the step lengths
     /// along it: 0.995 of the way to the boundary far from the solution, closer to 1 as μ falls,
     /// so that the last iterations converge as fast as the predictor allows.
@@ -243,7 +251,7 @@ impl<
             0.0
         };
         let sigma = if mu > 0.0 {
-            (mu_aff / mu).powi(3).min(1.0)
+            (mu_aff / mu).powi(2).min(1.0)
         } else {
             0.0
         };
@@ -255,6 +263,7 @@ impl<
             |s| s.lambda * s.t + s.dl * s.dt - target,
             |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
         );
+        let (primal, dual) = self.centrality_correctors(qp, target, primal, dual);
         let fraction = larger(STEP_FRACTION, (1.0 - mu).min(MAX_STEP_FRACTION));
         ((fraction * primal).min(1.0), (fraction * dual).min(1.0))
     }
