@@ -243,6 +243,7 @@ fn converged_sqp_agrees_with_reference_sqp() {
     let mut rng = Rng(0x5A9_0001);
     let mut solver = Solver::new();
     let cases = 50;
+    let mut beyond_gauss_newton = 0;
     for case in 0..cases {
         let p = online(&mut rng);
         let mut x0 = state(&mut rng, &p[0], 0.3);
@@ -267,6 +268,15 @@ fn converged_sqp_agrees_with_reference_sqp() {
             }
             xs[k + 1] = problem::step(&xs[k], &us[k], &p[k]);
         }
+        let (reference, iterations) =
+            reference::sqp(&input, &xs, &us, 1e-9, problem::MAX_ITERATIONS);
+        assert_eq!(reference.status, ReferenceStatus::Solved, "case {case}");
+        if iterations >= problem::MAX_ITERATIONS {
+            // Full Gauss–Newton steps do not converge within the cap from this start (large
+            // residuals, or a start far from the solution): no reference to compare with.
+            beyond_gauss_newton += 1;
+            continue;
+        }
         solver.initialise(&xs, &us);
         let ours = *solver
             .solve_to_convergence(&input)
@@ -274,15 +284,8 @@ fn converged_sqp_agrees_with_reference_sqp() {
         assert_eq!(
             ours.status,
             Status::Solved,
-            "case {case}: SQP did not converge in {} iterations",
+            "case {case}: SQP did not converge in {} iterations (the reference did in {iterations})",
             ours.sqp_iterations
-        );
-        let (reference, iterations) =
-            reference::sqp(&input, &xs, &us, 1e-9, problem::MAX_ITERATIONS);
-        assert_eq!(reference.status, ReferenceStatus::Solved, "case {case}");
-        assert!(
-            iterations < problem::MAX_ITERATIONS,
-            "case {case}: the reference SQP did not converge"
         );
         let (ex, eu) = trajectory_error(&ours.x, &ours.u, &reference.x, &reference.u);
         assert!(
@@ -295,6 +298,11 @@ fn converged_sqp_agrees_with_reference_sqp() {
             ours.gap
         );
     }
+    // Most instances are ones Gauss–Newton is meant for; the comparison must not be empty.
+    assert!(
+        beyond_gauss_newton <= cases / 2,
+        "{beyond_gauss_newton} of {cases} cases beyond the reference's full Gauss–Newton steps"
+    );
 }
 
 #[test]

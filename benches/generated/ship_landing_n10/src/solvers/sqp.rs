@@ -14,7 +14,7 @@ use core::marker::PhantomData;
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::larger;
+use super::kernels::{dot, larger};
 use super::settings::QpSettings;
 use super::status::QpStatus;
 
@@ -92,8 +92,15 @@ pub struct SqpFailure {
     pub iterations: usize,
 }
 
-/// Weight of the shooting gaps in the line search's merit function.
-const MERIT_GAP_WEIGHT: f64 = 1e4;
+/// How many times the largest costate of the QP's solution the weight of the shooting gaps in
+/// the line search's merit function is at least: the exact ℓ1 merit decreases along the QP's
+/// step once the weight exceeds the costates, and a weight far above them rejects the full
+/// steps whose gaps are only second order (a fixed 1e4 had a pendulum swing-up backtracking to
+/// 1/8 steps for 50 iterations).
+const MERIT_COSTATE_FACTOR: f64 = 2.0;
+
+/// The least weight of the shooting gaps in the merit function.
+const MERIT_GAP_WEIGHT_MIN: f64 = 1.0;
 
 /// The method's state: the QP and its solver, allocated once, and the trajectory it
 /// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters).
@@ -175,13 +182,17 @@ impl<
         self.forget_plan();
     }
 
-    /// Sets the trajectory the next preparation linearises around (no shift).
+    /// Sets the trajectory the next preparation linearises around (no shift). The last QP's
+    /// multipliers are no start for the QP around an unrelated trajectory (kept, they stalled
+    /// a reviewer's N = 2 pendulum's QPs at their cap that solved in 5 iterations cold), so
+    /// the next QP starts cold.
     pub fn initialise(&mut self, x: &[[f64; NX]; N1], u: &[[f64; NU]; N]) {
         self.xs = *x;
         self.us = *u;
         self.has_guess = true;
         self.shift_pending = false;
         self.prepared = false;
+        self.ipm.warm_start_duals(None);
     }
 
     /// Builds a trajectory from x0 that satisfies every bound: every input at zero projected
@@ -393,12 +404,13 @@ impl<
         let mut status = QpStatus::MaxIterations;
         let mut iterations = 0;
         let mut qp_status = QpStatus::Solved;
+        let mut weight = MERIT_GAP_WEIGHT_MIN;
         for it in 0..self.options.max_iterations {
             self.linearise();
             let (xs, us) = (self.xs, self.us);
-            let weight = MERIT_GAP_WEIGHT;
-            let before = Self::merit(&xs, &us, x0, &self.online, weight);
             qp_status = self.qp_step(x0)?;
+            weight = weight.max(MERIT_COSTATE_FACTOR * self.largest_costate());
+            let before = Self::merit(&xs, &us, x0, &self.online, weight);
             // The full step is in (self.xs, self.us); back off along it while the merit rises.
             let (full_x, full_u) = (self.xs, self.us);
             let mut alpha = 1.0;
@@ -453,6 +465,45 @@ impl<
         self.shift_pending = false;
         self.prepared = false;
         Ok((status, iterations))
+    }
+
+    /// The largest costate (in magnitude) of the last QP's solution: the multipliers of its
+    /// dynamics, by the adjoint recursion from the terminal stage over the cost's gradient and
+    /// the rows' multipliers at the solution. The merit's weight of the shooting gaps must
+    /// exceed it for the QP's step to decrease the merit.
+    fn largest_costate(&self) -> f64 {
+        let (qp, ipm) = (&*self.qp, &*self.ipm);
+        // g[k − 1]: the gradient in x_k (k = 1 … N) of the cost and the rows' terms.
+        let mut g = [[0.0; NX]; N];
+        for k in 1..N {
+            let (x, u) = (&ipm.x[k - 1], &ipm.u[k]);
+            for i in 0..NX {
+                let cross: f64 = (0..NU).map(|j| qp.qux[k][j][i] * u[j]).sum();
+                g[k - 1][i] = dot(&qp.qxx[k][i], x) + cross + qp.qx[k][i];
+            }
+        }
+        for i in 0..NX {
+            g[N - 1][i] = dot(&qp.qnn[i], &ipm.x[N - 1]) + qp.qn[i];
+        }
+        for side in ipm.active().iter().filter(|s| s.k >= 1) {
+            let row = if side.k == N {
+                &qp.cxn[side.r]
+            } else {
+                &qp.cx[side.k][side.r]
+            };
+            for (g, c) in g[side.k - 1].iter_mut().zip(row) {
+                *g += side.sign * side.lambda * c;
+            }
+        }
+        let mut p = g[N - 1];
+        let mut largest = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in (1..N).rev() {
+            p = core::array::from_fn(|j| {
+                g[k - 1][j] + (0..NX).map(|i| qp.a[k][i][j] * p[i]).sum::<f64>()
+            });
+            largest = p.iter().fold(largest, |m, v| m.max(v.abs()));
+        }
+        if largest.is_finite() { largest } else { 0.0 }
     }
 
     /// Whether the initial state and every online parameter are finite.
