@@ -1,6 +1,6 @@
 //! The start of a dual active-set solve: cold from the unconstrained minimiser, or hot from the
-//! last solve's working set and saturated constraints shifted by a stage; and what a solve
-//! leaves for the next one.
+//! last solve's working set and saturated constraints shifted by a stage (what a solve leaves
+//! for the next one is kept by `ActiveSet::finish`).
 
 use super::active_set::ActiveSet;
 use super::active_set_factor::dot_prefix;
@@ -242,20 +242,6 @@ impl<
                 self.saturate(qp, j, &yj, ub);
             }
             self.remove(p);
-        }
-    }
-
-    /// Keeps each constraint's state by slot for the next solve's hot start (all inactive
-    /// after a failed solve).
-    pub(crate) fn remember(&mut self, ok: bool) {
-        self.previous = [State::Inactive; MC];
-        self.remembered = false;
-        if !ok {
-            return;
-        }
-        for c in &self.rows[..self.count] {
-            self.previous[c.slot] = c.state;
-            self.remembered |= c.state != State::Inactive;
         }
     }
 }

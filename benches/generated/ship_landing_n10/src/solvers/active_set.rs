@@ -120,6 +120,8 @@ pub struct ActiveSet<
     pub(crate) previous: [State; MC],
     /// Whether any slot of `previous` is not inactive (else a hot start is a cold one).
     pub(crate) remembered: bool,
+    /// The soft sides' penalties l1·s + l2·s² at the last solve's returned inputs and states.
+    pub(crate) penalty: f64,
     pub(crate) hot: bool,
     pub(crate) shift: usize,
 }
@@ -325,31 +327,53 @@ impl<
         let finite = all_finite(self.u.as_flattened()) && all_finite(self.x.as_flattened());
         let status = match status {
             QpStatus::Solved | QpStatus::MaxIterations if !finite => QpStatus::NumericalFailure,
-            QpStatus::Solved if self.breaks_a_hard_row() => QpStatus::NumericalFailure,
             s => s,
         };
-        self.remember(matches!(status, QpStatus::Solved | QpStatus::MaxIterations));
+        let breaks_a_hard_row = self.look_back();
+        let status = match status {
+            QpStatus::Solved if breaks_a_hard_row => QpStatus::NumericalFailure,
+            s => s,
+        };
+        if !matches!(status, QpStatus::Solved | QpStatus::MaxIterations) {
+            self.forget();
+        }
         status
     }
 
-    /// Whether the returned inputs and states break a hard constraint by more than
-    /// [`RETURNED_SLACK`] times its tolerance (from the row values there, `rv`): a solve that
-    /// ended optimal in its own arithmetic but whose multipliers diverged (a primal-infeasible
-    /// QP whose dependent rows the factor did not show) has a primal that holds nothing.
-    fn breaks_a_hard_row(&self) -> bool {
-        self.active_rows()
-            .iter()
-            .any(|c| !c.is_soft() && c.g(&self.rv) > RETURNED_SLACK * c.tol)
+    /// One pass over the constraints at the returned inputs and states (from the row values
+    /// there, `rv`): keeps each one's state by slot for the next hot start, sums the soft
+    /// sides' penalties (the objective's), and says whether a hard constraint is broken by
+    /// more than [`RETURNED_SLACK`] times its tolerance (a solve that ended optimal in its own
+    /// arithmetic but whose multipliers diverged: a primal-infeasible QP whose dependent rows
+    /// the factor did not show, has a primal that holds nothing).
+    fn look_back(&mut self) -> bool {
+        self.previous = [State::Inactive; MC];
+        self.remembered = false;
+        self.penalty = 0.0;
+        let mut broken = false;
+        for c in &self.rows[..self.count] {
+            self.previous[c.slot] = c.state;
+            self.remembered |= c.state != State::Inactive;
+            let g = c.g(&self.rv);
+            if c.is_soft() {
+                self.penalty += c.penalty(g.max(0.0));
+            } else {
+                broken |= g > RETURNED_SLACK * c.tol;
+            }
+        }
+        broken
+    }
+
+    /// Keeps nothing for a hot start (after a failed solve).
+    fn forget(&mut self) {
+        self.previous = [State::Inactive; MC];
+        self.remembered = false;
     }
 
     /// The objective at the last solution of `qp`: the quadratic part plus l1·s + l2·s² of
-    /// every soft side's violation s (from the row values the solve left at its inputs).
+    /// every soft side's violation s (summed when the solve ended, at its returned inputs).
     pub fn objective(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
-        let mut f = qp.cost(&self.u, &self.x);
-        for c in self.active_rows().iter().filter(|c| c.is_soft()) {
-            f += c.penalty(c.g(&self.rv).max(0.0));
-        }
-        f
+        qp.cost(&self.u, &self.x) + self.penalty
     }
 
     /// The violation s of each side ([lower, upper]) of soft row `r` at stage `k` (`k == N` for
