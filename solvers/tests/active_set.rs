@@ -2,7 +2,8 @@
 //! L1 and L2 prices among them): cold, and hot-started from the previous QP's working set
 //! shifted by a stage; inputs and states must agree to 1e-6 of their scale and the objective to
 //! 1e-8 relative. Also: contradictory hard rows are primal infeasible for both, with the rows
-//! named; the iteration cap returns inputs inside the hard input bounds.
+//! named; the iteration cap returns inputs inside the hard input bounds; an unstable model's
+//! infeasible QPs are never `Solved` with their hard rows broken.
 #![allow(clippy::needless_range_loop)]
 
 mod common;
@@ -284,4 +285,81 @@ fn unshifted_hot_start_on_the_solution_finishes_at_once() {
     }
     // The cold solves held constraints: the hot starts had a working set to rebuild.
     assert!(held >= INSTANCES * 4, "only {held} cold iterations in all");
+}
+
+/// A linearised inverted pendulum on a cart (unstable: its pole at 4.6 /s amplifies a thousand
+/// times over the 1.5 s horizon), with hard input bounds, soft state boxes (L1, L2 and both)
+/// and a hard bound on the final angle, from states that the bounded force cannot bring back
+/// upright in time. However the dual iteration ends, a `Solved` must hold the hard rows at the
+/// inputs and states it returns, and on the QPs Clarabel finds infeasible it must not be
+/// `Solved` at all (a diverging dual had once come back `Solved` with a final angle of 150).
+#[test]
+fn an_unstable_model_is_never_solved_with_its_hard_rows_broken() {
+    const NX: usize = 4;
+    const NU: usize = 1;
+    const NC: usize = 5;
+    const N: usize = 30;
+    let (mc, mp, l, g, dt) = (1.0, 0.1, 0.5, 9.81, 0.05);
+    let mut qp = StageQp::<NX, NU, NC, N>::boxed();
+    let ac = [
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, -mp * g / mc, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+        [0.0, 0.0, (mc + mp) * g / (mc * l), 0.0],
+    ];
+    let bc = [0.0, 1.0 / mc, 0.0, -1.0 / (mc * l)];
+    let free = (f64::NEG_INFINITY, f64::INFINITY);
+    let boxes = [(-1.0, 1.0), (-2.0, 2.0), (-0.3, 0.3), free];
+    let prices = [(1000.0, 0.0), (0.0, 100.0), (500.0, 50.0), (0.0, 0.0)];
+    for k in 0..N {
+        for i in 0..NX {
+            qp.a[k][i] = core::array::from_fn(|j| f64::from(u8::from(i == j)) + dt * ac[i][j]);
+            qp.b[k][i] = [dt * bc[i]];
+            qp.qxx[k][i][i] = 2.0 * [10.0, 1.0, 100.0, 1.0][i];
+            qp.cx[k][i][i] = 1.0;
+            // x_0 is given: its rows stay free.
+            qp.bounds[k][i] = if k == 0 { free } else { boxes[i] };
+            qp.soft[k][i] = prices[i];
+        }
+        qp.quu[k][0][0] = 0.02;
+        qp.cu[k][NX][0] = 1.0;
+        qp.bounds[k][NX] = (-10.0, 10.0);
+    }
+    for i in 0..NX {
+        qp.qnn[i][i] = 2.0 * [100.0, 10.0, 1000.0, 10.0][i];
+        qp.cxn[i][i] = 1.0;
+        qp.bounds_n[i] = boxes[i];
+        qp.soft_n[i] = prices[i];
+    }
+    qp.cxn[NX][2] = 1.0;
+    qp.bounds_n[NX] = (-0.05, 0.05);
+    let mut solver = boxed_active_set!(NX, NU, NC, N);
+    let mut rng = Rng(0xCA27_901E);
+    let (mut infeasible, mut solved) = (0, 0);
+    for case in 0..40 {
+        qp.x0 = [
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(-5.0, 5.0),
+            rng.uniform(-0.8, 0.8),
+            rng.uniform(-4.0, 4.0),
+        ];
+        let reference = clarabel(&*qp);
+        solver.warm_start(None);
+        let status = solver.solve(&qp, &settings(1000));
+        if reference.status == SolverStatus::PrimalInfeasible {
+            infeasible += 1;
+            assert_ne!(status, QpStatus::Solved, "case {case}: Clarabel infeasible");
+        }
+        if status == QpStatus::Solved {
+            solved += 1;
+            let theta = solver.x[N - 1][2];
+            assert!(theta.abs() <= 0.05 + 1e-6, "case {case}: θ_N = {theta}");
+            assert!(solver.u.iter().all(|u| u[0].abs() <= 10.0), "case {case}");
+        }
+    }
+    // Both kinds are among the instances.
+    assert!(
+        infeasible >= 5 && solved >= 5,
+        "{infeasible} infeasible, {solved} solved"
+    );
 }
