@@ -292,10 +292,10 @@ fn converged_sqp_agrees_with_reference_sqp() {
             ex <= 1e-6 && eu <= 1e-6,
             "case {case}: states differ by {ex:e}, inputs by {eu:e} (relative)"
         );
+        let gap = solver.gap();
         assert!(
-            ours.gap <= 1e-8,
-            "case {case}: shooting gap {} after convergence",
-            ours.gap
+            gap <= 1e-8,
+            "case {case}: shooting gap {gap} after convergence"
         );
     }
     // Most instances are ones Gauss–Newton is meant for; the comparison must not be empty.

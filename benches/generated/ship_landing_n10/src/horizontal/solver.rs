@@ -140,8 +140,6 @@ pub struct Solution {
     /// The objective at the returned trajectory: Σ_k ‖r_k − ref_k‖²_W + ‖r_N − ref_N‖²_W +
     /// Σ (l1·s + l2·s²) over the soft rows' violations.
     pub objective: f64,
-    /// Largest gap between the shooting nodes, |x_{k+1} − F(x_k, u_k)|∞.
-    pub gap: f64,
     /// Predicted states x_0 … x_N.
     pub x: [[f64; NX]; N + 1],
     /// Planned inputs u_0 … u_{N−1}.
@@ -250,7 +248,6 @@ impl Solver {
                 iterations: 0,
                 sqp_iterations: 0,
                 objective: 0.0,
-                gap: 0.0,
                 x: [[0.0; NX]; N + 1],
                 u: [[0.0; NU]; N],
                 u0: [0.0; NU],
@@ -272,6 +269,14 @@ impl Solver {
     /// Sets the trajectory the next preparation linearises around (no shift).
     pub fn initialise(&mut self, x: &[[f64; NX]; N + 1], u: &[[f64; NU]; N]) {
         self.sqp.initialise(x, u);
+    }
+
+    /// The largest gap between the shooting nodes of the held trajectory,
+    /// max_k |x_{k+1} − F(x_k, u_k)|∞: after a solve, of its solution. A diagnostic, computed
+    /// on request (N integrations of the dynamics, about 3 % of a real-time iteration at the
+    /// flagship's N = 40), not by the solve.
+    pub fn gap(&self) -> f64 {
+        max_gap(&self.sqp.xs, &self.sqp.us, &self.sqp.online)
     }
 
     /// The trajectory the solver holds (the linearisation point before a feedback, the
@@ -328,7 +333,6 @@ impl Solver {
         s.iterations = sqp.ipm.iterations;
         s.sqp_iterations = sqp_iterations;
         s.objective = objective(&sqp.xs, &sqp.us, &sqp.online);
-        s.gap = max_gap(&sqp.xs, &sqp.us, &sqp.online);
         s.x = sqp.xs;
         s.u = sqp.us;
         s.u0 = sqp.us[0];
