@@ -12,7 +12,6 @@
 //! let solution = solver.solve(&input).unwrap();
 //! assert_eq!(solution.u.len(), vertical::N);
 //! ```
-use num_dual::Dual64;
 
 use super::linearise::{self, MS, NC, Qp};
 use super::*;
@@ -296,11 +295,11 @@ impl Solver {
             let p = &input.online[k];
             qp.a[k] = AD;
             qp.b[k] = BD;
-            let f0 = dynamics(&zx.map(Dual64::from), &zu.map(Dual64::from), &p.map(Dual64::from));
+            let f0 = dynamics(&zx, &zu, p);
             for i in 0..NX {
                 let mut c = 0.0;
                 for j in 0..NX {
-                    c += ED[i][j] * f0[j].re;
+                    c += ED[i][j] * f0[j];
                 }
                 qp.c[k][i] = c;
             }
