@@ -102,6 +102,7 @@ impl<
                         l1,
                         l2,
                         soft: l1 > 0.0 || l2 > 0.0,
+                        floor: l1 > 0.0,
                         ..Side::default()
                     };
                     self.count += 1;
@@ -120,7 +121,15 @@ impl<
             let s = &mut self.sides[i];
             let g = s.sign * (v - s.bound);
             s.lambda = 1.0;
-            if s.soft {
+            if s.soft && !s.floor {
+                // No bound s ≥ 0 (l2 alone): the multiplier balances the slack's price,
+                // λ = 2·l2·s (so r_s = 0), at least 2 as below.
+                s.s = g.max(0.0) + 1.0;
+                s.t = s.s - g;
+                s.t2 = 1.0;
+                s.lambda = (2.0 * s.l2 * s.s).max(2.0);
+                s.lambda2 = 0.0;
+            } else if s.soft {
                 // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so r_s =
                 // 0), split so that both complementarity products are equal.
                 s.s = g.max(0.0) + 1.0;

@@ -234,7 +234,15 @@ impl<
 fn side_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
     let g = s.sign * (v - s.bound);
     r.lambda_max = larger(r.lambda_max, s.lambda);
-    if s.soft {
+    if s.soft && !s.floor {
+        s.rp = g - s.s + s.t;
+        s.rp2 = 0.0;
+        s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda;
+        r.rp_max = larger(larger(r.rp_max, s.rp.abs()), s.rs.abs());
+        *gap += s.t * s.lambda;
+        r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
+        r.pairs += 1;
+    } else if s.soft {
         s.rp = g - s.s + s.t;
         s.rp2 = -s.s + s.t2;
         s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;

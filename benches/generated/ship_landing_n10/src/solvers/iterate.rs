@@ -25,6 +25,13 @@ pub(crate) struct Side {
     pub(crate) l1: f64,
     pub(crate) l2: f64,
     pub(crate) soft: bool,
+    /// Whether a soft side's violation has its own bound s ≥ 0 (with the pair t₂, λ₂): only
+    /// with an L1 weight. With l2 alone the bound is redundant (stationarity in s gives
+    /// s = λ/(2·l2) ≥ 0), and its pair tends to (0, 0) at every side whose row is inside its
+    /// bound: a degenerate pair, along which the complementarity falls only linearly (on the
+    /// cart-pole's soft speed limits, by a factor of about 7 an iteration, for 10 iterations
+    /// after the residuals had converged).
+    pub(crate) floor: bool,
     pub(crate) t: f64,
     pub(crate) lambda: f64,
     pub(crate) s: f64,
@@ -80,7 +87,8 @@ impl<
             .iter()
             .filter(|s| s.k == k && s.r == r && s.soft)
         {
-            out[usize::from(s.sign > 0.0)] = s.s;
+            // Without the bound s ≥ 0 (l2 alone), an iterate's violation can be below zero.
+            out[usize::from(s.sign > 0.0)] = s.s.max(0.0);
         }
         out
     }

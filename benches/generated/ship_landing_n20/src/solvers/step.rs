@@ -42,7 +42,7 @@ impl StepLimits {
         };
         limit(&mut self.primal, s.t, s.dt);
         limit(&mut self.dual, s.lambda, s.dl);
-        if s.soft {
+        if s.floor {
             limit(&mut self.primal, s.t2, s.dt2);
             limit(&mut self.dual, s.lambda2, s.dl2);
         }
@@ -70,7 +70,7 @@ impl<
         let mut gap = 0.0;
         for s in self.active() {
             gap += (s.t + primal * s.dt) * (s.lambda + dual * s.dl);
-            if s.soft {
+            if s.floor {
                 gap += (s.t2 + primal * s.dt2) * (s.lambda2 + dual * s.dl2);
             }
         }

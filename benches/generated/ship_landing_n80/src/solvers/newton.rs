@@ -189,7 +189,7 @@ impl<
 pub(crate) fn barrier_weight(s: &mut Side) -> f64 {
     s.d = s.lambda / s.t;
     if s.soft {
-        s.d2 = s.lambda2 / s.t2;
+        s.d2 = if s.floor { s.lambda2 / s.t2 } else { 0.0 };
         s.m = 2.0 * s.l2 + s.d + s.d2;
         s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
     } else {
@@ -214,7 +214,12 @@ fn m_minus_d(s: &Side) -> f64 {
 fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
     let e1 = (s.lambda * s.rp - rc) / s.t;
     if s.soft {
-        let e2 = (s.lambda2 * s.rp2 - rc2) / s.t2;
+        // Without the bound s ≥ 0 there is no second pair (d₂ = 0, and Δλ₂ = 0 follows).
+        let e2 = if s.floor {
+            (s.lambda2 * s.rp2 - rc2) / s.t2
+        } else {
+            0.0
+        };
         // Keep e1, e2 in the step fields until the recovery.
         s.dl = e1;
         s.dl2 = e2;
