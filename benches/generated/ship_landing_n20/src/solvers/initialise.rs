@@ -153,6 +153,35 @@ impl<
                 s.t = (-g).max(SLACK_FLOOR);
             }
         }
+        if !self.warm_duals {
+            self.centre_hard_sides();
+        }
+    }
+
+    /// Raises the cold multipliers of the hard sides to λ = μ_soft/t, μ_soft the mean
+    /// complementarity product of the soft sides' pairs (set by their slack prices, the l1
+    /// and l2 weights), where that is above 1: the start is then centred, every pair's product
+    /// about the same. With multipliers of 1 against soft products in the hundreds (l1 = 1000),
+    /// the centring target, set by the soft pairs, held the hard sides far from their bounds
+    /// while their multipliers grew from 1 to ~1e5: steps of 0.2–0.4 for 20 iterations on the
+    /// cart-pole with bang-bang inputs.
+    fn centre_hard_sides(&mut self) {
+        let (mut gap, mut pairs) = (0.0, 0usize);
+        for s in self.sides[..self.count].iter().filter(|s| s.soft) {
+            gap += s.t * s.lambda;
+            pairs += 1;
+            if s.floor {
+                gap += s.t2 * s.lambda2;
+                pairs += 1;
+            }
+        }
+        if pairs == 0 {
+            return;
+        }
+        let mu = gap / pairs as f64;
+        for s in self.sides[..self.count].iter_mut().filter(|s| !s.soft) {
+            s.lambda = larger(s.lambda, mu / s.t);
+        }
     }
 
     /// Projects `self.u` onto the hard simple input bounds among the collected sides: what
