@@ -89,6 +89,14 @@ pub struct Ipm<
 /// real-time step at N = 40 without it, 6.6 with it).
 const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 
+/// A step (the longer of primal and dual) below this length, from an iterate that meets the
+/// tolerance with the plain complementarity test μ ≤ tol, ends the solve there: the direction
+/// is lost to rounding, as after a failed factorisation (where the same test accepts the
+/// iterate). Without it, on the cart-pole's soft state boxes at μ ≈ 4e-13, one step of
+/// length ~1e-4 along a wrong direction threw the residuals back to 1 and the solve ended
+/// at the cap.
+const STALLED_STEP: f64 = 1e-3;
+
 impl<
     const NX: usize,
     const NU: usize,
@@ -196,6 +204,7 @@ impl<
                 self.iterations = it;
                 break;
             }
+            let acceptable_plain = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
             let (primal, dual) = self.predictor_corrector(qp, mu, m_total);
             let finite = primal.is_finite() && dual.is_finite();
             if !finite || self.du.iter().flatten().any(|v| !v.is_finite()) {
@@ -207,6 +216,14 @@ impl<
                 } else {
                     QpStatus::NumericalFailure
                 };
+                self.iterations = it;
+                break;
+            }
+            if primal.max(dual) < STALLED_STEP && acceptable_plain {
+                // Rounding has taken over the direction (the barrier weights near 1e15 at
+                // μ ≈ 1e-13): no further iteration can tighten the iterate, which meets the
+                // tolerance with the plain complementarity test.
+                status = QpStatus::Solved;
                 self.iterations = it;
                 break;
             }
