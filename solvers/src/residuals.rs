@@ -84,8 +84,13 @@ fn nonzero_rows<const R: usize, const C: usize>(m: &[[f64; C]; R], rows: &mut [u
 
 /// What the residuals of the sides say at an iterate.
 pub(crate) struct SideResiduals {
-    /// The largest primal residual |r_p| (of a soft side also |r_p2| and |r_s|).
+    /// The largest primal residual |r_p| (of a soft side also |r_p2|).
     pub(crate) rp_max: f64,
+    /// The largest |r_s| = |2·l2·s + l1 − λ − λ₂| of a soft side: the dual residual in its
+    /// violation s, measured against the dual residual's scale (its terms are of the size of
+    /// the multipliers, rounded to their precision: on the point mass at velocities of 3e7
+    /// with the bounds at ±1e6, |r_s| stuck at 6e-8 against an absolute 1e-8, at λ ≈ 5e8).
+    pub(crate) rs_max: f64,
     /// The average complementarity μ = Σ t·λ / pairs.
     pub(crate) mu: f64,
     /// The number of complementarity pairs (t, λ).
@@ -175,6 +180,7 @@ impl<
         barrier.dn = [0.0; NX];
         let mut r = SideResiduals {
             rp_max: 0.0,
+            rs_max: 0.0,
             mu: 0.0,
             pairs: 0,
             lambda_max: 0.0,
@@ -237,7 +243,8 @@ fn side_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
         s.rp = g - s.s + s.t;
         s.rp2 = 0.0;
         s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda;
-        r.rp_max = larger(larger(r.rp_max, s.rp.abs()), s.rs.abs());
+        r.rp_max = larger(r.rp_max, s.rp.abs());
+        r.rs_max = larger(r.rs_max, s.rs.abs());
         *gap += s.t * s.lambda;
         r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
         r.pairs += 1;
@@ -245,10 +252,8 @@ fn side_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
         s.rp = g - s.s + s.t;
         s.rp2 = -s.s + s.t2;
         s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
-        r.rp_max = larger(
-            larger(r.rp_max, s.rp.abs()),
-            larger(s.rp2.abs(), s.rs.abs()),
-        );
+        r.rp_max = larger(larger(r.rp_max, s.rp.abs()), s.rp2.abs());
+        r.rs_max = larger(r.rs_max, s.rs.abs());
         *gap += s.t * s.lambda + s.t2 * s.lambda2;
         let pairs = larger(smaller(s.t, s.lambda), smaller(s.t2, s.lambda2));
         r.unresolved = larger(r.unresolved, pairs);

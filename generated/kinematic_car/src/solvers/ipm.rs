@@ -89,6 +89,14 @@ pub struct Ipm<
 /// real-time step at N = 40 without it, 6.6 with it).
 const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 
+/// With the average complementarity below [`COMPLEMENTARITY_FACTOR`] times the tolerance, every
+/// pair's min(t, λ) must still be at most this many times the tolerance: the average over
+/// hundreds of resolved pairs can hide one weakly active row (the point mass's terminal speed
+/// limit, t = 8e-7 and λ = 2e-5 at μ = 8e-14, left the inputs 8e-6 from Clarabel's). The
+/// iterate then solves the QP with each bound moved, or multiplier zeroed, by at most this
+/// many tolerances.
+const UNRESOLVED_FACTOR: f64 = 10.0;
+
 /// A step (the longer of primal and dual) below this length, from an iterate that meets the
 /// tolerance with the plain complementarity test μ ≤ tol, ends the solve there: the direction
 /// is lost to rounding, as after a failed factorisation (where the same test accepts the
@@ -158,13 +166,14 @@ impl<
             // Residuals at the iterate (whose states `initialise` and `take_step` keep).
             let sides = self.residuals(qp);
             let (rp_max, mu, m_total) = (sides.rp_max, sides.mu, sides.pairs);
-            // The dual residual ∇f + Gᵀλ is measured against the size of its terms.
+            // The dual residual ∇f + Gᵀλ, and in the soft violations r_s, is measured against
+            // the size of its terms.
             let scale_d = gradient_scale + sides.lambda_max * coefficient_scale;
             let rd_max = self
                 .rd
                 .iter()
                 .flatten()
-                .fold(0.0f64, |a, v| larger(a, v.abs()));
+                .fold(sides.rs_max, |a, v| larger(a, v.abs()));
             // Sums propagate NaN, where maxima would skip it.
             let rd_sum: f64 = self.rd.iter().flatten().map(|v| v.abs()).sum();
             let x_sum: f64 = self.x.iter().flatten().chain(self.u.iter().flatten()).sum();
@@ -175,7 +184,9 @@ impl<
             let gap = mu * m_total as f64;
             if rp_max <= tol
                 && rd_max <= tol * scale_d
-                && (mu <= COMPLEMENTARITY_FACTOR * tol || sides.unresolved <= tol)
+                && (sides.unresolved <= tol
+                    || (mu <= COMPLEMENTARITY_FACTOR * tol
+                        && sides.unresolved <= UNRESOLVED_FACTOR * tol))
                 && gap <= tol * (1.0 + self.objective(qp).abs())
             {
                 status = QpStatus::Solved;
