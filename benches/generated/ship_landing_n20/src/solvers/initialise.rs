@@ -102,6 +102,7 @@ impl<
                         l1,
                         l2,
                         soft: l1 > 0.0 || l2 > 0.0,
+                        floor: l1 > 0.0,
                         ..Side::default()
                     };
                     self.count += 1;
@@ -120,7 +121,15 @@ impl<
             let s = &mut self.sides[i];
             let g = s.sign * (v - s.bound);
             s.lambda = 1.0;
-            if s.soft {
+            if s.soft && !s.floor {
+                // No bound s ≥ 0 (l2 alone): the multiplier balances the slack's price,
+                // λ = 2·l2·s (so r_s = 0), at least 2 as below.
+                s.s = g.max(0.0) + 1.0;
+                s.t = s.s - g;
+                s.t2 = 1.0;
+                s.lambda = (2.0 * s.l2 * s.s).max(2.0);
+                s.lambda2 = 0.0;
+            } else if s.soft {
                 // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so r_s =
                 // 0), split so that both complementarity products are equal.
                 s.s = g.max(0.0) + 1.0;
@@ -143,6 +152,35 @@ impl<
             } else {
                 s.t = (-g).max(SLACK_FLOOR);
             }
+        }
+        if !self.warm_duals {
+            self.centre_hard_sides();
+        }
+    }
+
+    /// Raises the cold multipliers of the hard sides to λ = μ_soft/t, μ_soft the mean
+    /// complementarity product of the soft sides' pairs (set by their slack prices, the l1
+    /// and l2 weights), where that is above 1: the start is then centred, every pair's product
+    /// about the same. With multipliers of 1 against soft products in the hundreds (l1 = 1000),
+    /// the centring target, set by the soft pairs, held the hard sides far from their bounds
+    /// while their multipliers grew from 1 to ~1e5: steps of 0.2–0.4 for 20 iterations on the
+    /// cart-pole with bang-bang inputs.
+    fn centre_hard_sides(&mut self) {
+        let (mut gap, mut pairs) = (0.0, 0usize);
+        for s in self.sides[..self.count].iter().filter(|s| s.soft) {
+            gap += s.t * s.lambda;
+            pairs += 1;
+            if s.floor {
+                gap += s.t2 * s.lambda2;
+                pairs += 1;
+            }
+        }
+        if pairs == 0 {
+            return;
+        }
+        let mu = gap / pairs as f64;
+        for s in self.sides[..self.count].iter_mut().filter(|s| !s.soft) {
+            s.lambda = larger(s.lambda, mu / s.t);
         }
     }
 
