@@ -192,28 +192,40 @@ pub fn l1_sides(p: &Problem) -> usize {
 }
 
 /// One-sided soft rows over the horizon whose soft prices satisfy `priced`, counted as
-/// `condensed_sizes` counts rows.
+/// `condensed_sizes` counts rows; with `relax_state_rows` priced so, the hard rows on states it
+/// relaxes when a QP is infeasible count too (the relaxed QP is solved by the same method).
 fn soft_sides(p: &Problem, priced: fn(&crate::ir::Soft) -> bool) -> usize {
     let n = p.horizon;
     let sides = |lo: &Option<Located>, hi: &Option<Located>| {
         usize::from(lo.is_some()) + usize::from(hi.is_some())
     };
-    let priced = |s: &Option<crate::ir::Soft>| s.as_ref().is_some_and(priced);
+    let relaxed = p.solver.relax_state_rows.as_ref().is_some_and(priced);
+    // Whether a row with these soft prices (on the states, or not) counts.
+    let counts = |soft: &Option<crate::ir::Soft>, on_states: bool| match soft {
+        Some(s) => priced(s),
+        None => relaxed && on_states,
+    };
     let mut count = 0;
-    for v in p.states.iter().filter(|v| priced(&v.soft)) {
+    for v in p.states.iter().filter(|v| counts(&v.soft, true)) {
         count += sides(&v.lower, &v.upper) * n;
     }
-    for c in p.path.iter().filter(|c| priced(&c.soft)) {
-        count += sides(&c.lower, &c.upper) * n;
+    for c in p.path.iter() {
+        let mut on_states = false;
+        c.expr
+            .expr
+            .walk(&mut |e| on_states |= matches!(e, crate::ir::Expr::State(_)));
+        if counts(&c.soft, on_states) {
+            count += sides(&c.lower, &c.upper) * n;
+        }
     }
-    for c in p.terminal.iter().filter(|c| priced(&c.soft)) {
+    for c in p.terminal.iter().filter(|c| counts(&c.soft, true)) {
         count += sides(&c.lower, &c.upper);
     }
-    for r in p.regions.iter().filter(|r| priced(&r.soft)) {
+    for r in p.regions.iter().filter(|r| counts(&r.soft, true)) {
         count += r.k.len() * n;
     }
-    if let Some(t) = p.touchdown.as_ref().filter(|t| priced(&t.soft)) {
-        count += 2 * t.soft.as_ref().map_or(0, |_| n);
+    if p.touchdown.as_ref().is_some_and(|t| counts(&t.soft, true)) {
+        count += 2 * n;
     }
     count
 }

@@ -112,6 +112,8 @@ fn compare(
         (ReferenceStatus::PrimalInfeasible, Err(f)) if f.status == Status::PrimalInfeasible => {
             explained(&f)
         }
+        // Infeasible with the hard rows on states: the spec has them relaxed instead.
+        (ReferenceStatus::PrimalInfeasible, Ok(s)) if s.relaxed => Ok(()),
         (r, o) => Err(format!(
             "Clarabel {r:?}, generated solver {:?}",
             o.map(|s| s.status).map_err(|f| f.status)
