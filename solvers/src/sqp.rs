@@ -13,7 +13,7 @@ use core::marker::PhantomData;
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::{dot, larger};
+use super::kernels::{all_finite, dot, larger};
 use super::settings::QpSettings;
 use super::status::QpStatus;
 
@@ -258,7 +258,7 @@ impl<
     /// x0 − x̄_0, solved and expanded into the new trajectory. The solution is shifted at the
     /// next preparation. Returns the QP's status (`Solved` or `MaxIterations`).
     pub fn feedback(&mut self, x0: &[f64; NX]) -> Result<QpStatus, SqpFailure> {
-        if x0.iter().any(|v| !v.is_finite()) {
+        if !all_finite(x0) {
             return Err(SqpFailure {
                 status: None,
                 iterations: 0,
@@ -507,9 +507,7 @@ impl<
 
     /// Whether the initial state and every online parameter are finite.
     fn finite(x0: &[f64; NX], online: &[[f64; NP]; N1]) -> bool {
-        x0.iter()
-            .chain(online.iter().flatten())
-            .all(|v| v.is_finite())
+        all_finite(x0) && all_finite(online.as_flattened())
     }
 
     /// The objective of a trajectory: the stage and terminal objectives summed.

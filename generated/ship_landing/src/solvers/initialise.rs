@@ -121,23 +121,22 @@ impl<
             let s = &mut self.sides[i];
             let g = s.sign * (v - s.bound);
             s.lambda = 1.0;
-            if s.soft && !s.floor {
-                // No bound s ≥ 0 (l2 alone): the multiplier balances the slack's price,
-                // λ = 2·l2·s (so r_s = 0), at least 2 as below.
-                s.s = g.max(0.0) + 1.0;
-                s.t = s.s - g;
-                s.t2 = 1.0;
-                s.lambda = (2.0 * s.l2 * s.s).max(2.0);
-                s.lambda2 = 0.0;
-            } else if s.soft {
+            if s.soft {
                 // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so r_s =
-                // 0), split so that both complementarity products are equal.
+                // 0): split so that both complementarity products are equal, or all of it in
+                // λ without the bound s ≥ 0 (l2 alone: no pair t₂, λ₂).
                 s.s = g.max(0.0) + 1.0;
                 s.t = s.s - g;
-                s.t2 = s.s;
                 let price = (s.l1 + 2.0 * s.l2 * s.s).max(2.0);
-                s.lambda = price * s.t2 / (s.t + s.t2);
-                s.lambda2 = price * s.t / (s.t + s.t2);
+                if s.floor {
+                    s.t2 = s.s;
+                    s.lambda = price * s.t2 / (s.t + s.t2);
+                    s.lambda2 = price * s.t / (s.t + s.t2);
+                } else {
+                    s.t2 = 1.0;
+                    s.lambda = price;
+                    s.lambda2 = 0.0;
+                }
             } else if self.warm_duals {
                 // The previous QP's multiplier (shifted by `warm_shift` stages), kept away
                 // from zero; the slack as cold.

@@ -240,25 +240,21 @@ impl<
 fn side_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
     let g = s.sign * (v - s.bound);
     r.lambda_max = larger(r.lambda_max, s.lambda);
-    if s.soft && !s.floor {
+    if s.soft {
         s.rp = g - s.s + s.t;
-        s.rp2 = 0.0;
-        s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda;
-        r.rp_max = larger(r.rp_max, s.rp.abs());
-        r.rs_max = larger(r.rs_max, s.rs.abs());
-        *gap += s.t * s.lambda;
-        r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
-        r.pairs += 1;
-    } else if s.soft {
-        s.rp = g - s.s + s.t;
-        s.rp2 = -s.s + s.t2;
+        // λ₂ is 0 without the bound s ≥ 0 (`Side::floor`): its pair only counts with it.
         s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
+        s.rp2 = if s.floor { -s.s + s.t2 } else { 0.0 };
         r.rp_max = larger(larger(r.rp_max, s.rp.abs()), s.rp2.abs());
         r.rs_max = larger(r.rs_max, s.rs.abs());
-        *gap += s.t * s.lambda + s.t2 * s.lambda2;
-        let pairs = larger(smaller(s.t, s.lambda), smaller(s.t2, s.lambda2));
-        r.unresolved = larger(r.unresolved, pairs);
-        r.pairs += 2;
+        let (mut products, mut least) = (s.t * s.lambda, smaller(s.t, s.lambda));
+        if s.floor {
+            products += s.t2 * s.lambda2;
+            least = larger(least, smaller(s.t2, s.lambda2));
+        }
+        *gap += products;
+        r.unresolved = larger(r.unresolved, least);
+        r.pairs += 1 + usize::from(s.floor);
     } else {
         s.rp = g + s.t;
         r.rp_max = larger(r.rp_max, s.rp.abs());

@@ -3,7 +3,7 @@
 
 use super::data::{StageQp, max_abs_gradient};
 use super::iterate::Side;
-use super::kernels::larger;
+use super::kernels::{all_finite, larger};
 use super::residuals::CostRows;
 use super::riccati::Sparsity;
 use super::rows::BarrierWeights;
@@ -138,12 +138,7 @@ impl<
         let status = self.iterate(qp, settings);
         self.project_onto_sides();
         qp.simulate(&self.u, &mut self.x);
-        let finite = self
-            .u
-            .iter()
-            .flatten()
-            .chain(self.x.iter().flatten())
-            .all(|v| v.is_finite());
+        let finite = all_finite(self.u.as_flattened()) && all_finite(self.x.as_flattened());
         self.remember_duals();
         self.warm_duals = false;
         match status {
@@ -218,7 +213,7 @@ impl<
             let acceptable_plain = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
             let (primal, dual) = self.predictor_corrector(qp, mu, m_total);
             let finite = primal.is_finite() && dual.is_finite();
-            if !finite || self.du.iter().flatten().any(|v| !v.is_finite()) {
+            if !finite || !all_finite(self.du.as_flattened()) {
                 // A direction the factorisation could not resolve: keep the iterate, and
                 // accept it if it meets the tolerance with the plain complementarity test.
                 let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
