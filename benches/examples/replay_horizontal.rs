@@ -9,7 +9,8 @@
 //! valgrind --tool=callgrind target/release/examples/replay_horizontal 40 [passes] [list]
 //! ```
 //!
-//! It also prints the median, p99 and maximum of the QP iterations per step; a third argument
+//! It also prints the median, p99 and maximum of the QP iterations per step and a digest of the
+//! bits of every plan's inputs (equal digests: a change left every answer as it was); a third argument
 //! `list` prints every step's scenario, index and QP iterations (to find the costly ones).
 use std::hint::black_box;
 
@@ -22,6 +23,8 @@ macro_rules! replay {
         let mut solver = Solver::new();
         let (mut steps, mut iterations, mut failures) = (0usize, 0usize, 0usize);
         let mut per_step = Vec::new();
+        // FNV-1a over the bits of every plan's inputs: equal digests, equal answers.
+        let mut digest: u64 = 0xcbf2_9ce4_8422_2325;
         for _ in 0..$passes {
             for r in $recordings {
                 let xi: Vec<usize> = h::STATE_NAMES
@@ -43,13 +46,17 @@ macro_rules! replay {
                     }
                     steps += 1;
                     let result = if s.converge {
-                        solver
-                            .solve_to_convergence(&input)
-                            .map(|sol| sol.iterations)
+                        solver.solve_to_convergence(&input)
                     } else {
                         solver.preparation(&input.online);
-                        solver.feedback(&input.x0).map(|sol| sol.iterations)
-                    };
+                        solver.feedback(&input.x0)
+                    }
+                    .map(|sol| {
+                        digest = sol.u.iter().flatten().fold(digest, |d, v| {
+                            (d ^ v.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
+                        });
+                        sol.iterations
+                    });
                     match result {
                         Ok(it) => {
                             iterations += black_box(it);
@@ -67,6 +74,7 @@ macro_rules! replay {
             "N={}: {steps} steps, {iterations} QP iterations, {failures} failures",
             h::N
         );
+        println!("digest of the plans' inputs: {digest:016x}");
         per_step.sort_unstable();
         let at = |q: f64| per_step[((per_step.len() - 1) as f64 * q).round() as usize];
         if !per_step.is_empty() {

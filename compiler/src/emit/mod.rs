@@ -268,6 +268,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/support.rs"),
     ),
     (
+        "src/solvers/vector_unit.rs",
+        include_str!("../../../solvers/src/vector_unit.rs"),
+    ),
+    (
         "src/solvers/workspace.rs",
         include_str!("../../../solvers/src/workspace.rs"),
     ),

@@ -83,6 +83,7 @@ pub mod sqp;
 pub mod status;
 pub mod step;
 pub mod support;
+pub(crate) mod vector_unit;
 pub(crate) mod workspace;
 
 pub use active_set::ActiveSet;

@@ -74,24 +74,39 @@ fn stage_derivative<const NX: usize, const NU: usize, const C: usize>(
     k
 }
 
-/// `s + a·k` and its compressed sensitivity `σ + a·dk`.
+/// `t = s + a·k` and `ts = σ + a·dk`: the point and the sensitivity of the next RK4 stage,
+/// written in place (no copies of the compressed sensitivities).
 #[inline]
 fn advance<const NX: usize, const C: usize>(
-    s: &[f64; NX],
-    sigma: &Compressed<NX, C>,
+    (s, sigma): (&[f64; NX], &Compressed<NX, C>),
     a: f64,
-    k: &[f64; NX],
+    (k, dk): (&[f64; NX], &Compressed<NX, C>),
+    (t, ts): (&mut [f64; NX], &mut Compressed<NX, C>),
+) {
+    for ((t, s), k) in t.iter_mut().zip(s).zip(k) {
+        *t = s + k * a;
+    }
+    for ((ts, sigma), dk) in ts.iter_mut().zip(sigma).zip(dk) {
+        for ((v, s), d) in ts.iter_mut().zip(sigma).zip(dk) {
+            *v = s + a * d;
+        }
+    }
+}
+
+/// `sum ← sum + w·dk` entry by entry (`w` is 1 or 2): the RK4 weights of the stages'
+/// sensitivities, summed in the order `k₁ + 2k₂ + 2k₃ + k₄` so the result is the same number
+/// for number as the sum written out.
+#[inline]
+fn accumulate<const NX: usize, const C: usize>(
+    sum: &mut Compressed<NX, C>,
+    w: f64,
     dk: &Compressed<NX, C>,
-) -> ([f64; NX], Compressed<NX, C>) {
-    let mut t = *s;
-    let mut ts = *sigma;
-    for (t, k) in t.iter_mut().zip(k) {
-        *t += k * a;
+) {
+    for (sum, dk) in sum.iter_mut().zip(dk) {
+        for (v, d) in sum.iter_mut().zip(dk) {
+            *v += d * w;
+        }
     }
-    for (ts, dk) in ts.iter_mut().zip(dk) {
-        add_scaled(ts, a, dk);
-    }
-    (t, ts)
 }
 
 /// One sample interval `dt` of the dynamics by classical RK4 in `substeps` substeps, the
@@ -120,29 +135,30 @@ pub fn rk4_jacobian<const NX: usize, const NU: usize, const C: usize>(
             sigma[i][step.x[i]] = 1.0;
         }
     }
-    // Entries off the dynamics' pattern stay zero from here on.
+    // Entries off the dynamics' pattern stay zero from here on. One buffer for every stage's
+    // sensitivity `dk` (`propagate` writes all of it), and one for the next stage's
+    // sensitivity `ts`.
     let mut jf: DynamicsJacobian<NX, NU> = ([[0.0; NX]; NX], [[0.0; NU]; NX]);
-    let (mut k1s, mut k2s, mut k3s, mut k4s) = (
-        [[0.0; C]; NX],
-        [[0.0; C]; NX],
-        [[0.0; C]; NX],
-        [[0.0; C]; NX],
-    );
+    let mut dk = [[0.0; C]; NX];
+    let mut ts = [[0.0; C]; NX];
+    let mut t = [0.0; NX];
     for _ in 0..substeps {
-        let k1 = stage_derivative(&jacobian, &propagate, &s, u, &sigma, &mut jf, &mut k1s);
-        let (t, ts) = advance(&s, &sigma, h * 0.5, &k1, &k1s);
-        let k2 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut k2s);
-        let (t, ts) = advance(&s, &sigma, h * 0.5, &k2, &k2s);
-        let k3 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut k3s);
-        let (t, ts) = advance(&s, &sigma, h, &k3, &k3s);
-        let k4 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut k4s);
+        let k1 = stage_derivative(&jacobian, &propagate, &s, u, &sigma, &mut jf, &mut dk);
+        let mut sum = dk;
+        advance((&s, &sigma), h * 0.5, (&k1, &dk), (&mut t, &mut ts));
+        let k2 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut dk);
+        accumulate(&mut sum, 2.0, &dk);
+        advance((&s, &sigma), h * 0.5, (&k2, &dk), (&mut t, &mut ts));
+        let k3 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut dk);
+        accumulate(&mut sum, 2.0, &dk);
+        advance((&s, &sigma), h, (&k3, &dk), (&mut t, &mut ts));
+        let k4 = stage_derivative(&jacobian, &propagate, &t, u, &ts, &mut jf, &mut dk);
         for i in 0..NX {
             s[i] += (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + k4[i]) * (h / 6.0);
         }
-        for i in 0..NX {
-            let (a, b, c, d) = (&k1s[i], &k2s[i], &k3s[i], &k4s[i]);
-            for (l, v) in sigma[i].iter_mut().enumerate() {
-                *v += (a[l] + b[l] * 2.0 + c[l] * 2.0 + d[l]) * (h / 6.0);
+        for ((sigma, sum), d) in sigma.iter_mut().zip(&sum).zip(&dk) {
+            for ((v, w), d) in sigma.iter_mut().zip(sum).zip(d) {
+                *v += (w + d) * (h / 6.0);
             }
         }
     }

@@ -22,6 +22,7 @@
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::kernels::{axpy, cholesky, dot};
+use super::vector_unit::dispatch;
 
 /// The nonzeros of every A_k and B_k by column, found once per solve: the recursion's products
 /// with them visit only those.
@@ -113,12 +114,20 @@ impl<
     const MS: usize,
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
-    /// Factorises the Newton system by the Riccati recursion over the stage weights W_k, from
-    /// P_N = W_N: the Cholesky factor L_k of R̃_k and X_k = L_k⁻¹S̃_k of every stage into
-    /// `ric_l`, `ric_x`. False if some R̃_k is not positive definite. Not inlined: it runs once
-    /// per iteration, and on its own it profiles as itself.
-    #[inline(never)]
-    pub(crate) fn riccati_factor(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) -> bool {
+    dispatch! {
+        /// Factorises the Newton system by the Riccati recursion over the stage weights W_k,
+        /// from P_N = W_N: the Cholesky factor L_k of R̃_k and X_k = L_k⁻¹S̃_k of every stage
+        /// into `ric_l`, `ric_x`. False if some R̃_k is not positive definite. Not inlined: it
+        /// runs once per iteration, and on its own it profiles as itself; on AVX2 in its
+        /// clone for it ([`super::vector_unit`]).
+        #[inline(never)]
+        pub(crate) fn riccati_factor / riccati_factor_avx2 => factor_recursion
+            (&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) -> bool
+    }
+
+    /// The recursion of [`Self::riccati_factor`], inlined into each of its clones.
+    #[inline(always)]
+    fn factor_recursion(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) -> bool {
         let mut p = qp.qnn;
         self.add_state_weights(qp, N, &mut p);
         let mut w = StageProducts {
@@ -228,15 +237,23 @@ impl<
         }
     }
 
-    /// Solves the factorised Newton system for the stage-wise linear terms (gx, gu, gn):
-    /// the input steps minimising Σ ½ΔᵀW_kΔ + gᵀΔ along Δx_{k+1} = A_kΔx_k + B_kΔu_k,
-    /// Δx_0 = 0, into `self.du`, and the state steps its forward pass produces on the way
-    /// (Δx_1 … Δx_N) into `self.dx`.
-    ///
-    /// With K = −L⁻ᵀX: the backward pass keeps h_k = L⁻¹s̃_k (s̃ = g_u + Bᵀp) and updates
-    /// p ← g_x + Aᵀp + Kᵀs̃ = g_x + Aᵀp − Xᵀh; the forward pass takes
-    /// Δu = −R̃⁻¹s̃ + KΔx = −L⁻ᵀ(h + XΔx).
-    pub(crate) fn riccati_solve(
+    dispatch! {
+        /// Solves the factorised Newton system for the stage-wise linear terms (gx, gu, gn):
+        /// the input steps minimising Σ ½ΔᵀW_kΔ + gᵀΔ along Δx_{k+1} = A_kΔx_k + B_kΔu_k,
+        /// Δx_0 = 0, into `self.du`, and the state steps its forward pass produces on the way
+        /// (Δx_1 … Δx_N) into `self.dx`.
+        ///
+        /// With K = −L⁻ᵀX: the backward pass keeps h_k = L⁻¹s̃_k (s̃ = g_u + Bᵀp) and updates
+        /// p ← g_x + Aᵀp + Kᵀs̃ = g_x + Aᵀp − Xᵀh; the forward pass takes
+        /// Δu = −R̃⁻¹s̃ + KΔx = −L⁻ᵀ(h + XΔx).
+        /// On AVX2 in its clone for it ([`super::vector_unit`]).
+        pub(crate) fn riccati_solve / riccati_solve_avx2 => solve_recursion
+            (&mut self, qp: &StageQp<NX, NU, NC, N>, gx: &[[f64; NX]; N], gu: &[[f64; NU]; N], gn: &[f64; NX])
+    }
+
+    /// The two passes of [`Self::riccati_solve`], inlined into each of its clones.
+    #[inline(always)]
+    fn solve_recursion(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
         gx: &[[f64; NX]; N],

@@ -1,0 +1,61 @@
+//! The vector unit the hot recursions run on, chosen at run time.
+//!
+//! A crate built for the baseline x86-64 target may use SSE2 only: two doubles per vector
+//! instruction. Nearly every x86-64 CPU since 2013 also has AVX2: four. So on x86-64 the
+//! recursions that dominate a solve (the Riccati factorisation and solve, the adjoint
+//! recursion, the residual and step passes of the interior point, the RK4 sensitivities) are
+//! compiled twice, for the baseline and for AVX2, and each call takes the AVX2 clone where
+//! [`avx2`] says the CPU has it: one cached load and a branch.
+//!
+//! Both clones perform the same arithmetic, element by element and in the same order (the
+//! fixed-length row updates and the dot products with their fixed accumulators only run four
+//! lanes side by side instead of two, and no multiply–add is fused, since `kernels::fused` is
+//! chosen at compile time), so a solve's answers and iteration counts are the same to the
+//! last bit on any x86-64 CPU. A build for a target that has AVX2 (`-C target-cpu=native`,
+//! docs/generated-crates.md) compiles one clone only and may also fuse multiply–adds; other
+//! architectures compile one clone for their target.
+
+/// Whether to take the AVX2 clones: true on an x86-64 CPU with AVX2 when the crate was built
+/// without it (with it, or elsewhere, the one clone is already the best and this is `false`).
+/// The standard library detects the feature once and caches it.
+#[inline(always)]
+pub(crate) fn avx2() -> bool {
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(all(target_arch = "x86_64", not(target_feature = "avx2"))))]
+    {
+        false
+    }
+}
+
+/// Defines `$name` to call `$body` (an `#[inline(always)]` method of the same signature) in
+/// its AVX2 clone when [`avx2`] allows, else in its baseline clone: the two clones differ only
+/// in the instructions the compiler may use (see the module's documentation).
+macro_rules! dispatch {
+    (
+        $(#[$attr:meta])*
+        $vis:vis fn $name:ident / $clone:ident => $body:ident
+        (&mut self $(, $arg:ident : $ty:ty)* $(,)?) $(-> $ret:ty)?
+    ) => {
+        $(#[$attr])*
+        $vis fn $name(&mut self $(, $arg: $ty)*) $(-> $ret)? {
+            #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+            if super::vector_unit::avx2() {
+                // SAFETY: the CPU has AVX2 (detected by `avx2`), the one feature the clone
+                // is compiled for.
+                return unsafe { self.$clone($($arg),*) };
+            }
+            self.$body($($arg),*)
+        }
+
+        /// The AVX2 clone of the method above.
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+        #[target_feature(enable = "avx2")]
+        fn $clone(&mut self $(, $arg: $ty)*) $(-> $ret)? {
+            self.$body($($arg),*)
+        }
+    };
+}
+pub(crate) use dispatch;
