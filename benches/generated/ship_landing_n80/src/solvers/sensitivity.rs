@@ -58,7 +58,7 @@ pub fn add_scaled<const C: usize>(d: &mut [f64; C], a: f64, s: &[f64; C]) {
 /// The dynamics' value at one point and its Jacobian into `jf` (by the generated flat code
 /// `jacobian`), and `dk = F_x·σ + F_u·E` (`E`: the inputs' seeds) by the generated flat code
 /// `propagate`.
-#[inline]
+#[inline(always)]
 fn stage_derivative<const NX: usize, const NU: usize, const C: usize>(
     jacobian: &impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
     propagate: &impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
@@ -76,7 +76,7 @@ fn stage_derivative<const NX: usize, const NU: usize, const C: usize>(
 
 /// `t = s + a·k` and `ts = σ + a·dk`: the point and the sensitivity of the next RK4 stage,
 /// written in place (no copies of the compressed sensitivities).
-#[inline]
+#[inline(always)]
 fn advance<const NX: usize, const C: usize>(
     (s, sigma): (&[f64; NX], &Compressed<NX, C>),
     a: f64,
@@ -96,7 +96,7 @@ fn advance<const NX: usize, const C: usize>(
 /// `sum ← sum + w·dk` entry by entry (`w` is 1 or 2): the RK4 weights of the stages'
 /// sensitivities, summed in the order `k₁ + 2k₂ + 2k₃ + k₄` so the result is the same number
 /// for number as the sum written out.
-#[inline]
+#[inline(always)]
 fn accumulate<const NX: usize, const C: usize>(
     sum: &mut Compressed<NX, C>,
     w: f64,
@@ -116,9 +116,46 @@ fn accumulate<const NX: usize, const C: usize>(
 /// `jf` stays zero); `step` is the colouring of the step's pattern (the fill of the dynamics'
 /// pattern through the stages), with `C` its colours. `propagate` writes `dk = F_x·σ + F_u·E`
 /// for a compressed sensitivity `σ`: the generated crate's flat code over the non-zeros of
-/// `F`.
+/// `F`. On AVX2 in its clone for it ([`super::vector_unit`]).
 #[allow(clippy::type_complexity)]
 pub fn rk4_jacobian<const NX: usize, const NU: usize, const C: usize>(
+    jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
+    propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
+    x: &[f64; NX],
+    u: &[f64; NU],
+    dt: f64,
+    substeps: usize,
+    step: &Colouring<'_, NX, NU>,
+) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+    if super::vector_unit::avx2() {
+        // SAFETY: the CPU has AVX2 (detected by `avx2`), the one feature the clone is
+        // compiled for.
+        return unsafe { rk4_jacobian_avx2(jacobian, propagate, x, u, dt, substeps, step) };
+    }
+    rk4_stages(jacobian, propagate, x, u, dt, substeps, step)
+}
+
+/// The AVX2 clone of [`rk4_jacobian`].
+#[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::type_complexity)]
+fn rk4_jacobian_avx2<const NX: usize, const NU: usize, const C: usize>(
+    jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
+    propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
+    x: &[f64; NX],
+    u: &[f64; NU],
+    dt: f64,
+    substeps: usize,
+    step: &Colouring<'_, NX, NU>,
+) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
+    rk4_stages(jacobian, propagate, x, u, dt, substeps, step)
+}
+
+/// The substeps of [`rk4_jacobian`], inlined into each of its clones.
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn rk4_stages<const NX: usize, const NU: usize, const C: usize>(
     jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
     propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
     x: &[f64; NX],
