@@ -35,7 +35,8 @@
 //! iterate of the inequality rows ([`iterate`]) and its starting point ([`initialise`]), the
 //! rows ([`rows`]), the residuals ([`residuals`]), the Newton system ([`newton`], solved by
 //! [`riccati`] or [`condensed`]), the step ([`step`]), the method's loop ([`ipm`]), what a certificate of
-//! infeasibility says ([`certificate`]) and the dense kernels ([`kernels`]); besides, the nonlinear method built on it — multiple shooting,
+//! infeasibility says ([`certificate`]), the dense kernels ([`kernels`]) and the vector unit they run on
+//! ([`vector_unit`]: AVX2 clones of the hot recursions, chosen at run time); besides, the nonlinear method built on it — multiple shooting,
 //! real-time iterations and full SQP — generic over the problem ([`sqp`]), what forms the QP of
 //! a spec's least-squares costs and rows ([`least_squares`]), the recovery that relaxes hard
 //! rows on states when they cannot all hold ([`relax`]), the QP dump ([`qp_json`]) and the
@@ -83,7 +84,7 @@ pub mod sqp;
 pub mod status;
 pub mod step;
 pub mod support;
-pub(crate) mod vector_unit;
+pub mod vector_unit;
 pub(crate) mod workspace;
 
 pub use active_set::ActiveSet;

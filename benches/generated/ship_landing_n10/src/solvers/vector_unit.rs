@@ -16,11 +16,23 @@
 //! docs/generated-crates.md) compiles one clone only and may also fuse multiply–adds; other
 //! architectures compile one clone for their target.
 
-/// Whether to take the AVX2 clones: true on an x86-64 CPU with AVX2 when the crate was built
-/// without it (with it, or elsewhere, the one clone is already the best and this is `false`).
-/// The standard library detects the feature once and caches it.
-#[inline(always)]
-pub(crate) fn avx2() -> bool {
+use core::sync::atomic::{AtomicBool, Ordering};
+
+/// Set by [`use_baseline_only`].
+static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
+
+/// Makes every later call in this process take the baseline clones (`true`) or the best the
+/// CPU has (`false`, the default). The answers are the same either way; this is for measuring
+/// what a CPU without AVX2 would spend, and for the test that checks the answers agree to the
+/// bit (`solvers/tests/vector_unit.rs`).
+pub fn use_baseline_only(baseline: bool) {
+    BASELINE_ONLY.store(baseline, Ordering::Relaxed);
+}
+
+/// Whether the AVX2 clones can run here: an x86-64 CPU with AVX2, in a crate built without it
+/// (with it, or elsewhere, there is one clone, already the best, and this is `false`). The
+/// standard library detects the feature once and caches it.
+pub fn avx2_available() -> bool {
     #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
     {
         std::arch::is_x86_feature_detected!("avx2")
@@ -29,6 +41,13 @@ pub(crate) fn avx2() -> bool {
     {
         false
     }
+}
+
+/// Whether to take the AVX2 clones: where they can run ([`avx2_available`]), unless
+/// [`use_baseline_only`] said otherwise.
+#[inline(always)]
+pub(crate) fn avx2() -> bool {
+    avx2_available() && !BASELINE_ONLY.load(Ordering::Relaxed)
 }
 
 /// Defines `$name` to call `$body` (an `#[inline(always)]` method of the same signature) in
