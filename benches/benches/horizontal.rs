@@ -11,7 +11,9 @@
 //! QP subproblem.
 //!
 //! The same replays are printed with the condensed normal matrix in place of the Riccati
-//! recursion. Before anything is timed, every fifth step of every replay is checked: the
+//! recursion, and on the baseline clones of the recursions (`vector_unit::use_baseline_only`:
+//! what a CPU without AVX2 runs, same answers), for the gain of the AVX2 clones in the same
+//! run. Before anything is timed, every fifth step of every replay is checked: the
 //! feedback of the generated solver (both Newton paths) against Clarabel's solution of the same
 //! QP subproblem, at the trajectory the solver held.
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -175,6 +177,16 @@ macro_rules! horizontal {
             .flat_map(|(_, steps)| replay(&mut condensed, steps))
             .collect();
         print_line(&format!("N={N} all, condensed"), &all);
+        // The same replays on the baseline clones of the recursions (SSE2 on x86-64: what a
+        // CPU without AVX2 runs; the answers are the same to the bit).
+        $krate::solvers::vector_unit::use_baseline_only(true);
+        let mut baseline = Solver::new();
+        let all: Vec<_> = replays
+            .iter()
+            .flat_map(|(_, steps)| replay(&mut baseline, steps))
+            .collect();
+        $krate::solvers::vector_unit::use_baseline_only(false);
+        print_line(&format!("N={N} all, baseline clones"), &all);
         let mut group = $c.benchmark_group("horizontal");
         group.sample_size(10);
         let (scenario, steps) = &replays[0];
