@@ -287,13 +287,24 @@ pub struct Touchdown {
     pub soft: Option<Soft>,
 }
 
-/// Condensing choice.
+/// How the interior-point method solves its Newton systems.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Condensing {
-    /// Dense QP in the inputs.
+    /// The condensed normal matrix in the inputs, by a dense Cholesky.
     Full,
-    /// Sparse, stage-wise QP.
+    /// A Riccati recursion over the stages.
     None,
+}
+
+/// The condensing the spec asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CondensingRequest {
+    /// `full`.
+    Full,
+    /// `none`.
+    None,
+    /// Whichever the cost model ([`crate::method::condensing`]) estimates cheaper.
+    Auto,
 }
 
 /// The QP method the spec asks for (linear problems).
@@ -318,8 +329,8 @@ pub struct SolverOptions {
     pub tolerance: f64,
     /// Warm start from the previous solution.
     pub warm_start: bool,
-    /// Condensing choice.
-    pub condensing: Condensing,
+    /// The condensing asked for (resolved by [`crate::method::condensing`]).
+    pub condensing: CondensingRequest,
     /// Levenberg–Marquardt term.
     pub levenberg_marquardt: f64,
     /// Slack weights the hard rows on states get when a QP is infeasible with them.

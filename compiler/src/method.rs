@@ -32,7 +32,7 @@
 //! set's capacity would be large (more L2-priced soft sides than variables); otherwise it takes
 //! the method with the smaller estimate.
 
-use crate::ir::{Condensing, Located, MethodRequest, Problem, ProblemKind};
+use crate::ir::{Condensing, CondensingRequest, Located, MethodRequest, Problem, ProblemKind};
 
 /// Interior-point iterations of a typical cold solve (measured: 8.8–9.6 at N = 10–80).
 pub const IPM_ITERATIONS: usize = 10;
@@ -135,16 +135,79 @@ pub fn estimates(p: &Problem) -> (usize, usize) {
     let (nx, nu, big_n) = (p.nx(), p.nu(), p.horizon);
     let (n, s) = (big_n * nu, nx + nu);
     let (_, m, _) = crate::summary::condensed_sizes(p);
-    let newton = match p.solver.condensing {
-        Condensing::None => big_n * s.pow(3),
-        Condensing::Full => big_n * big_n * nx * nx * nu + n * n * n / 3,
-    };
+    let newton = newton_units(p, condensing(p).condensing);
     let ipm = IPM_ITERATIONS * (IPM_ROW * m * s + IPM_NEWTON * newton);
     let changes = n.min(m / 20) + 2;
     let per_change =
         AS_CHANGE_ROW * m * s + AS_CHANGE_STAGE * big_n * nx * s + AS_FACTOR * changes * changes;
     let fixed = AS_ROW * m * s + AS_STAGE * big_n * s.pow(3);
     (ipm, fixed + changes * per_change)
+}
+
+/// How the interior point of problem `p` solves its Newton systems, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CondensingChoice {
+    /// The Riccati recursion (`None`) or the condensed normal matrix (`Full`).
+    pub condensing: Condensing,
+    /// Why, as `mpcgen check` prints it.
+    pub reason: String,
+}
+
+/// The condensing problem `p` is generated with: the spec's, or for `auto` (the default) the
+/// one with the smaller count of the cost model's units per factorisation
+/// ([`newton_units`]); a tie takes the Riccati recursion, whose cost grows only linearly
+/// with the horizon.
+pub fn condensing(p: &Problem) -> CondensingChoice {
+    let (riccati, condensed) = (
+        newton_units(p, Condensing::None),
+        newton_units(p, Condensing::Full),
+    );
+    let figures = format!(
+        "estimated {} units per factorisation (N·(nx + nu)³) against {} condensed \
+         (N²·nx²·nu + (N·nu)³/3)",
+        thousands(riccati),
+        thousands(condensed)
+    );
+    match p.solver.condensing {
+        CondensingRequest::None => CondensingChoice {
+            condensing: Condensing::None,
+            reason: "asked for (`condensing: none`)".into(),
+        },
+        CondensingRequest::Full => CondensingChoice {
+            condensing: Condensing::Full,
+            reason: "asked for (`condensing: full`)".into(),
+        },
+        CondensingRequest::Auto if condensed < riccati => CondensingChoice {
+            condensing: Condensing::Full,
+            reason: format!("auto: {figures}"),
+        },
+        CondensingRequest::Auto => CondensingChoice {
+            condensing: Condensing::None,
+            reason: format!("auto: {figures}"),
+        },
+    }
+}
+
+/// The cost model's units of one factorisation of the interior point's Newton system with
+/// `condensing`: N·s³ (s = nx + nu) for the Riccati recursion, N²·nx²·nu + n³/3 (n = N·nu)
+/// for forming and factorising the condensed normal matrix. A unit costs about
+/// [`IPM_NEWTON`] instructions either way (the calibration above).
+pub fn newton_units(p: &Problem, condensing: Condensing) -> usize {
+    let (nx, nu, big_n) = (p.nx(), p.nu(), p.horizon);
+    let n = big_n * nu;
+    match condensing {
+        Condensing::None => big_n * (nx + nu).pow(3),
+        Condensing::Full => big_n * big_n * nx * nx * nu + n * n * n / 3,
+    }
+}
+
+/// `n` in thousands with a `k` (at least one decimal below 10k).
+fn thousands(n: usize) -> String {
+    if n < 10_000 {
+        format!("{:.1}k", n as f64 / 1e3)
+    } else {
+        format!("{:.0}k", n as f64 / 1e3)
+    }
 }
 
 /// The inputs that no stage cost term weighs (no residual with a positive weight on its
@@ -232,7 +295,7 @@ fn soft_sides(p: &Problem, priced: fn(&crate::ir::Soft) -> bool) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use super::{condensing as condensing_choice, *};
 
     /// The checked problem of a linear spec on `auto` whose stage cost is `stage`.
     fn problem(stage: &str) -> Problem {
@@ -261,6 +324,65 @@ mod tests {
         let (ipm, active) = estimates(&p);
         assert!(active < ipm, "active set {active}, interior point {ipm}");
         assert_eq!(choose(&p).method, Method::ActiveSet);
+    }
+
+    /// The checked problem of a nonlinear spec with `nx` states and `nu` inputs at horizon
+    /// `n`, its `condensing` key as given (`None`: absent).
+    fn sized(nx: usize, nu: usize, n: usize, condensing: Option<&str>) -> Problem {
+        let states: Vec<String> = (0..nx).map(|i| format!("x{i}: {{}}")).collect();
+        let inputs: Vec<String> = (0..nu).map(|i| format!("u{i}: {{}}")).collect();
+        let dynamics: Vec<String> = (0..nx)
+            .map(|i| format!("x{i}: \"sin(x{}) + u{}\"", (i + 1) % nx, i % nu))
+            .collect();
+        let residual: Vec<String> = (0..nx)
+            .map(|i| format!("x{i}"))
+            .chain((0..nu).map(|i| format!("u{i}")))
+            .collect();
+        let solver = condensing.map_or(String::new(), |c| {
+            format!("    solver: {{ condensing: {c} }}\n")
+        });
+        let text = format!(
+            "name: t\nmodels:\n  m:\n    states: {{ {} }}\n    inputs: {{ {} }}\n    dynamics:\n      continuous: {{ {} }}\nproblems:\n  p:\n    kind: nonlinear\n    models: [m]\n    dt: 0.1\n    horizon: {n}\n    cost:\n      stage: [{{ residual: [{}], weight: 1 }}]\n{solver}",
+            states.join(", "),
+            inputs.join(", "),
+            dynamics.join(", "),
+            residual.join(", ")
+        );
+        let source = crate::source::SourceFile::new(std::path::Path::new("t.yaml"), text);
+        let compiled = crate::compile_source(source).unwrap_or_else(|d| panic!("{d:?}"));
+        compiled.ir.problems[0].clone()
+    }
+
+    #[test]
+    fn auto_condensing_takes_the_riccati_recursion_at_long_horizons() {
+        for condensing in [None, Some("auto")] {
+            let p = sized(9, 4, 20, condensing);
+            let choice = condensing_choice(&p);
+            assert_eq!(choice.condensing, Condensing::None, "{}", choice.reason);
+            assert!(
+                choice.reason.starts_with("auto: estimated 44k"),
+                "{}",
+                choice.reason
+            );
+        }
+    }
+
+    #[test]
+    fn auto_condensing_condenses_a_short_horizon_with_one_input() {
+        let p = sized(10, 1, 5, None);
+        assert_eq!(newton_units(&p, Condensing::None), 6655);
+        assert_eq!(newton_units(&p, Condensing::Full), 2541);
+        assert_eq!(condensing_choice(&p).condensing, Condensing::Full);
+    }
+
+    #[test]
+    fn an_explicit_condensing_is_kept() {
+        let p = sized(10, 1, 5, Some("none"));
+        assert_eq!(condensing_choice(&p).condensing, Condensing::None);
+        let p = sized(9, 4, 20, Some("full"));
+        let choice = condensing_choice(&p);
+        assert_eq!(choice.condensing, Condensing::Full);
+        assert!(choice.reason.contains("asked for"), "{}", choice.reason);
     }
 
     #[test]

@@ -70,6 +70,16 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
             };
             let _ = writeln!(s, "    QP method: {method} ({})", choice.reason);
         }
+        let newton = crate::method::condensing(p);
+        let how = match newton.condensing {
+            crate::ir::Condensing::None => "Riccati recursion",
+            crate::ir::Condensing::Full => "condensed normal matrix",
+        };
+        let _ = writeln!(
+            s,
+            "    interior point's Newton systems: {how} ({})",
+            newton.reason
+        );
         let _ = writeln!(
             s,
             "    cost: {} stage terms ({} residuals), {} terminal terms ({} residuals)",

@@ -12,8 +12,8 @@ use super::params::ParamTable;
 use super::scope::{Allow, Scope, VarEntry, VarKind};
 use crate::diagnostic::{ErrorCode, SpecError};
 use crate::ir::{
-    self, Condensing, Constraint, CostTerm, Expr, Integrator, Located, ParamValue, ProblemKind,
-    Region, SolverOptions, TimeKind, Touchdown, Variable,
+    self, CondensingRequest, Constraint, CostTerm, Expr, Integrator, Located, ParamValue,
+    ProblemKind, Region, SolverOptions, TimeKind, Touchdown, Variable,
 };
 use crate::source::Span;
 use crate::syntax::{
@@ -1112,8 +1112,9 @@ fn solver_options(
         tolerance,
         warm_start: s.warm_start.unwrap_or(true),
         condensing: match s.condensing {
-            Some(CondensingDecl::None) => Condensing::None,
-            _ => Condensing::Full,
+            Some(CondensingDecl::None) => CondensingRequest::None,
+            Some(CondensingDecl::Full) => CondensingRequest::Full,
+            Some(CondensingDecl::Auto) | None => CondensingRequest::Auto,
         },
         levenberg_marquardt,
         relax_state_rows: s

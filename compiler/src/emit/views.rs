@@ -380,10 +380,10 @@ fn solver_options(p: &ir::Problem, out: &mut Parts) {
         s.warm_start.to_string(),
     );
     out.push(
-        "Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages.",
+        "Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages (`auto`: the cost model's choice, which `mpcgen check` prints).",
         "CONDENSED",
         "bool",
-        (s.condensing == ir::Condensing::Full).to_string(),
+        (crate::method::condensing(p).condensing == ir::Condensing::Full).to_string(),
     );
     out.push(
         "Levenberg–Marquardt term added to the Gauss–Newton Hessian.",

@@ -132,14 +132,16 @@ pub enum IntegratorDecl {
     Zoh,
 }
 
-/// Condensing choice for the solver.
+/// How the interior-point method solves its Newton systems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CondensingDecl {
-    /// States eliminated: a dense QP in the inputs.
+    /// The condensed normal matrix in the inputs, factorised by a dense Cholesky.
     Full,
-    /// States kept as variables: a sparse, stage-wise QP.
+    /// A Riccati recursion over the stages.
     None,
+    /// Whichever the cost model estimates cheaper, from the sizes (the default).
+    Auto,
 }
 
 /// The QP method of a linear problem.
@@ -377,7 +379,8 @@ pub struct SolverDecl {
     /// Warm start from the previous, shifted solution.
     #[serde(default)]
     pub warm_start: Option<bool>,
-    /// Condensing choice.
+    /// How the interior-point method solves its Newton systems: `full`, `none` or `auto`
+    /// (the default).
     #[serde(default)]
     pub condensing: Option<CondensingDecl>,
     /// Levenberg–Marquardt regularisation added to the Gauss–Newton Hessian.

@@ -19,8 +19,8 @@ pub const QP_MAX_ITERATIONS: usize = 50;
 pub const TOLERANCE: f64 = 1e-8;
 /// Warm start from the previous, shifted solution.
 pub const WARM_START: bool = true;
-/// Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages.
-pub const CONDENSED: bool = true;
+/// Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages (`auto`: the cost model's choice, which `mpcgen check` prints).
+pub const CONDENSED: bool = false;
 /// Levenberg–Marquardt term added to the Gauss–Newton Hessian.
 pub const LEVENBERG_MARQUARDT: f64 = 1e-6;
 /// When a QP is primal infeasible: the slack weights (L1, L2) its hard rows on states get for a second solve (`relax_state_rows`); `None`: the solve fails.

@@ -21,7 +21,7 @@ pub const QP_MAX_ITERATIONS: usize = 100;
 pub const TOLERANCE: f64 = 1e-8;
 /// Warm start from the previous, shifted solution.
 pub const WARM_START: bool = true;
-/// Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages.
+/// Condensing `full`: the Newton systems are the dense condensed normal matrix, factorised by Cholesky; `none`: a Riccati recursion over the stages (`auto`: the cost model's choice, which `mpcgen check` prints).
 pub const CONDENSED: bool = false;
 /// Levenberg–Marquardt term added to the Gauss–Newton Hessian.
 pub const LEVENBERG_MARQUARDT: f64 = 0.0;
