@@ -3,6 +3,7 @@
 //! (states, cost), and the condensed gradient of stage-wise linear terms (the adjoint recursion).
 
 use super::kernels::{axpy, dot};
+use super::vector_unit::dispatch;
 use super::workspace::zeroed_box;
 
 /// The data of one stage-wise QP. Rows with an infinite bound on a side have no such side.
@@ -145,35 +146,18 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> Default
     }
 }
 
-/// The condensed gradient of Σ gx_kᵀx_k + gu_kᵀu_k + gnᵀx_N with respect to the inputs, by
-/// the adjoint recursion; on AVX2 in its clone for it ([`super::vector_unit`]).
-pub(crate) fn adjoint<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
-    qp: &StageQp<NX, NU, NC, N>,
-    gx: &[[f64; NX]; N],
-    gu: &[[f64; NU]; N],
-    gn: &[f64; NX],
-    out: &mut [[f64; NU]; N],
-) {
-    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-    if super::vector_unit::avx2() {
-        // SAFETY: the CPU has AVX2 (detected by `avx2`), the one feature the clone is
-        // compiled for.
-        return unsafe { adjoint_avx2(qp, gx, gu, gn, out) };
-    }
-    adjoint_recursion(qp, gx, gu, gn, out);
-}
-
-/// The AVX2 clone of [`adjoint`].
-#[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-#[target_feature(enable = "avx2")]
-fn adjoint_avx2<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
-    qp: &StageQp<NX, NU, NC, N>,
-    gx: &[[f64; NX]; N],
-    gu: &[[f64; NU]; N],
-    gn: &[f64; NX],
-    out: &mut [[f64; NU]; N],
-) {
-    adjoint_recursion(qp, gx, gu, gn, out);
+dispatch! {
+    /// The condensed gradient of Σ gx_kᵀx_k + gu_kᵀu_k + gnᵀx_N with respect to the inputs, by
+    /// the adjoint recursion; on AVX2 in its clone for it ([`super::vector_unit`]).
+    pub(crate) fn adjoint / adjoint_avx2 => adjoint_recursion
+        <const NX: usize, const NU: usize, const NC: usize, const N: usize>
+        (
+            qp: &StageQp<NX, NU, NC, N>,
+            gx: &[[f64; NX]; N],
+            gu: &[[f64; NU]; N],
+            gn: &[f64; NX],
+            out: &mut [[f64; NU]; N],
+        )
 }
 
 /// The recursion of [`adjoint`], inlined into each of its clones.

@@ -8,6 +8,8 @@
 //! derivative of the same RK4 map, so it equals differentiating the integrator with dual
 //! numbers up to rounding.
 
+use super::vector_unit::dispatch;
+
 /// The generation-time structure of one Jacobian with `NX` state and `NU` input columns: the
 /// slot (colour) of every column and where the structural non-zeros are.
 #[derive(Clone, Copy, Debug)]
@@ -109,47 +111,27 @@ fn accumulate<const NX: usize, const C: usize>(
     }
 }
 
-/// One sample interval `dt` of the dynamics by classical RK4 in `substeps` substeps, the
-/// input held constant, with the exact Jacobians ∂x⁺/∂x and ∂x⁺/∂u at the non-zeros of
-/// `step`. `jacobian` writes the dynamics' value and its Jacobian `F` at one point (the
-/// generated crate's flat code; only the structural non-zeros of `F` are written, the rest of
-/// `jf` stays zero); `step` is the colouring of the step's pattern (the fill of the dynamics'
-/// pattern through the stages), with `C` its colours. `propagate` writes `dk = F_x·σ + F_u·E`
-/// for a compressed sensitivity `σ`: the generated crate's flat code over the non-zeros of
-/// `F`. On AVX2 in its clone for it ([`super::vector_unit`]).
-#[allow(clippy::type_complexity)]
-pub fn rk4_jacobian<const NX: usize, const NU: usize, const C: usize>(
-    jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
-    propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
-    x: &[f64; NX],
-    u: &[f64; NU],
-    dt: f64,
-    substeps: usize,
-    step: &Colouring<'_, NX, NU>,
-) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
-    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-    if super::vector_unit::avx2() {
-        // SAFETY: the CPU has AVX2 (detected by `avx2`), the one feature the clone is
-        // compiled for.
-        return unsafe { rk4_jacobian_avx2(jacobian, propagate, x, u, dt, substeps, step) };
-    }
-    rk4_stages(jacobian, propagate, x, u, dt, substeps, step)
-}
-
-/// The AVX2 clone of [`rk4_jacobian`].
-#[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::type_complexity)]
-fn rk4_jacobian_avx2<const NX: usize, const NU: usize, const C: usize>(
-    jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
-    propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
-    x: &[f64; NX],
-    u: &[f64; NU],
-    dt: f64,
-    substeps: usize,
-    step: &Colouring<'_, NX, NU>,
-) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX]) {
-    rk4_stages(jacobian, propagate, x, u, dt, substeps, step)
+dispatch! {
+    /// One sample interval `dt` of the dynamics by classical RK4 in `substeps` substeps, the
+    /// input held constant, with the exact Jacobians ∂x⁺/∂x and ∂x⁺/∂u at the non-zeros of
+    /// `step`. `jacobian` writes the dynamics' value and its Jacobian `F` at one point (the
+    /// generated crate's flat code; only the structural non-zeros of `F` are written, the rest of
+    /// `jf` stays zero); `step` is the colouring of the step's pattern (the fill of the dynamics'
+    /// pattern through the stages), with `C` its colours. `propagate` writes `dk = F_x·σ + F_u·E`
+    /// for a compressed sensitivity `σ`: the generated crate's flat code over the non-zeros of
+    /// `F`. On AVX2 in its clone for it ([`super::vector_unit`]).
+    #[allow(clippy::type_complexity)]
+    pub fn rk4_jacobian / rk4_jacobian_avx2 => rk4_stages
+        <const NX: usize, const NU: usize, const C: usize>
+        (
+            jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
+            propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
+            x: &[f64; NX],
+            u: &[f64; NU],
+            dt: f64,
+            substeps: usize,
+            step: &Colouring<'_, NX, NU>,
+        ) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX])
 }
 
 /// The substeps of [`rk4_jacobian`], inlined into each of its clones.

@@ -50,9 +50,10 @@ pub(crate) fn avx2() -> bool {
     avx2_available() && !BASELINE_ONLY.load(Ordering::Relaxed)
 }
 
-/// Defines `$name` to call `$body` (an `#[inline(always)]` method of the same signature) in
-/// its AVX2 clone when [`avx2`] allows, else in its baseline clone: the two clones differ only
-/// in the instructions the compiler may use (see the module's documentation).
+/// Defines `$name` to call `$body` (an `#[inline(always)]` method or function of the same
+/// signature) in its AVX2 clone when [`avx2`] allows, else in its baseline clone: the two
+/// clones differ only in the instructions the compiler may use (see the module's
+/// documentation). A method takes `&mut self`; a function, const generics.
 macro_rules! dispatch {
     (
         $(#[$attr:meta])*
@@ -75,6 +76,31 @@ macro_rules! dispatch {
         #[target_feature(enable = "avx2")]
         fn $clone(&mut self $(, $arg: $ty)*) $(-> $ret)? {
             self.$body($($arg),*)
+        }
+    };
+    (
+        $(#[$attr:meta])*
+        $vis:vis fn $name:ident / $clone:ident => $body:ident
+        <$(const $g:ident : $gt:ty),* $(,)?>
+        ($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)?
+    ) => {
+        $(#[$attr])*
+        $vis fn $name<$(const $g: $gt),*>($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+            if super::vector_unit::avx2() {
+                // SAFETY: the CPU has AVX2 (detected by `avx2`), the one feature the clone
+                // is compiled for.
+                return unsafe { $clone($($arg),*) };
+            }
+            $body($($arg),*)
+        }
+
+        /// The AVX2 clone of the function above.
+        #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+        #[target_feature(enable = "avx2")]
+        $(#[$attr])*
+        fn $clone<$(const $g: $gt),*>($($arg: $ty),*) $(-> $ret)? {
+            $body($($arg),*)
         }
     };
 }
