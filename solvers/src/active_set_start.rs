@@ -90,10 +90,52 @@ impl<
         {
             return;
         }
+        let mut marked = 0;
         for c in &mut self.rows[..self.count] {
             if c.g(&self.rvs) > c.tol {
                 c.state = State::Working;
+                marked += 1;
             }
+        }
+        if marked > NW {
+            self.keep_most_violated_per_stage();
+        }
+    }
+
+    /// Of the constraints marked working, keeps at each stage only the `NU` most violated:
+    /// when more are violated than the working set holds, joining them in stage order would
+    /// fill it with the first stages' (a vertex whose multipliers are mostly of the wrong
+    /// sign) and leave the last ones to join one per iteration.
+    fn keep_most_violated_per_stage(&mut self) {
+        let mut first = 0;
+        while first < self.count {
+            let k = self.rows[first].k;
+            let mut end = first;
+            while end < self.count && self.rows[end].k == k {
+                end += 1;
+            }
+            loop {
+                let marked = self.rows[first..end]
+                    .iter()
+                    .filter(|c| c.state == State::Working)
+                    .count();
+                if marked <= NU {
+                    break;
+                }
+                // Unmark the least violated of the stage.
+                let mut least = first;
+                let mut by = f64::INFINITY;
+                for j in first..end {
+                    let c = &self.rows[j];
+                    let v = c.g(&self.rvs);
+                    if c.state == State::Working && v < by {
+                        by = v;
+                        least = j;
+                    }
+                }
+                self.rows[least].state = State::Inactive;
+            }
+            first = end;
         }
     }
 
