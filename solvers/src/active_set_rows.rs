@@ -215,9 +215,11 @@ impl<
 {
     /// Collects the constraints of `qp`: every finite side of every row (leaving out rows of
     /// stage 0 that do not involve u_0: x_0 is given), one constraint per hard side and one per
-    /// part of a soft side, all inactive.
-    pub(crate) fn collect(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64) {
+    /// part of a soft side, all inactive, or with `carry` in the state the hot start carries
+    /// to each ([`Self::carried_state`]).
+    pub(crate) fn collect(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64, carry: bool) {
         self.count = 0;
+        self.marked = [0; 3];
         for k in 0..=N {
             for r in 0..NC {
                 let ((lo, hi), (l1, l2)) = if k < N {
@@ -230,7 +232,7 @@ impl<
                 }
                 for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
                     if bound.is_finite() {
-                        self.push_side((k, r, sign, bound), (l1, l2), tolerance);
+                        self.push_side((k, r, sign, bound), (l1, l2), tolerance, carry);
                     }
                 }
             }
@@ -243,6 +245,7 @@ impl<
         (k, r, sign, bound): (usize, usize, f64, f64),
         (l1, l2): (f64, f64),
         tolerance: f64,
+        carry: bool,
     ) {
         let soft = l1 > 0.0 || l2 > 0.0;
         // Part 0: the hard side or the L1 part (multiplier bound l1); part 1: the L2 part.
@@ -260,7 +263,7 @@ impl<
         ];
         for (part, (present, ub, reg)) in parts.into_iter().enumerate() {
             if present && self.count < MC {
-                self.rows[self.count] = Constraint {
+                let mut c = Constraint {
                     k,
                     r,
                     sign,
@@ -273,8 +276,34 @@ impl<
                     tol: tolerance * (1.0 + bound.abs()),
                     certificate: false,
                 };
+                if carry {
+                    c.state = self.carried_state(&c);
+                    self.marked[c.state as usize] += 1;
+                }
+                self.rows[self.count] = c;
                 self.count += 1;
             }
+        }
+    }
+
+    /// The state a hot start gives constraint `c`: the one its slot had `shift` stages later in
+    /// the last solve (only the L1 part of a soft side can stay saturated: the data may have
+    /// changed), or working if it would be inactive but the last plan, shifted by the same
+    /// stages, violates it in this QP: the rows that come into play as the horizon moves join
+    /// with the shifted working set instead of one per iteration. The plan's row values are
+    /// taken from the last solve's (`rv`, at its returned inputs and states) a stage on,
+    /// against this QP's bounds: a guess (the rows' data shifted with the horizon), which the
+    /// start's drops and the iteration correct.
+    #[inline(always)]
+    fn carried_state(&self, c: &Constraint) -> State {
+        let k = c.k + self.shift;
+        if k > N {
+            return State::Inactive;
+        }
+        match self.previous[slot::<NC>(k, c.r, c.sign, c.slot % 2)] {
+            State::Saturated if !c.ub.is_finite() => State::Inactive,
+            State::Inactive if c.sign * (self.rv[k * NC + c.r] - c.bound) > c.tol => State::Working,
+            state => state,
         }
     }
 

@@ -6,7 +6,7 @@
 use super::active_set::ActiveSet;
 use super::active_set_factor::dot_prefix;
 use super::active_set_hessian::Gradient;
-use super::active_set_rows::{State, slot};
+use super::active_set_rows::State;
 use super::data::StageQp;
 use super::kernels::dot;
 
@@ -21,24 +21,23 @@ impl<
 > ActiveSet<NX, NU, NC, N, NZ, MC, NW>
 {
     /// The starting working set and multipliers. Cold: none, z = z0. Hot (`hot`: asked for, and
-    /// the last solve left a working set): each constraint takes the state its slot had
-    /// `shift` stages later in the last solve; the saturated ones price zs, the working ones
-    /// join in stage order (unless linearly dependent on those before), and those whose
-    /// multiplier on the face leaves its bounds are dropped one at a time until the face
-    /// minimiser is dual feasible.
+    /// the last solve left a working set): each constraint holds the state `collect` carried
+    /// to it (its slot's `shift` stages later in the last solve); the saturated ones price
+    /// zs, the working ones join in stage order (unless linearly dependent on those before),
+    /// and those whose multiplier on the face leaves its bounds are dropped one at a time
+    /// until the face minimiser is dual feasible.
     // Kept out of `solve`: inlined there (with the hot start's joins) it made every solve,
     // the trivial ones too, about 1.4 µs slower at N = 40 on fewer instructions.
     #[inline(never)]
     pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>, hot: bool) {
         self.nw = 0;
         self.fwd_valid = 0;
-        if hot {
-            self.carry_states();
-        } else {
+        if !hot {
             for c in &mut self.rows[..self.count] {
                 c.certificate = false;
                 c.state = State::Inactive;
             }
+            self.marked = [0; 3];
         }
         self.saturated_minimiser(qp);
         self.mark_violated();
@@ -48,47 +47,13 @@ impl<
         self.face_ready = true;
     }
 
-    /// At a hot start, each constraint takes the state its slot had `shift` stages later in the
-    /// last solve (only the L1 part of a soft side can stay saturated: the data may have
-    /// changed), and those that would be inactive but that the last plan, shifted by the same
-    /// stages, violates in this QP are marked working too: the rows that come into play as the
-    /// horizon moves join with the shifted working set instead of one per iteration. The
-    /// plan's row values are taken from the last solve's (`rv`, at its returned inputs and
-    /// states) a stage on, against this QP's bounds: a guess (the rows' data shifted with the
-    /// horizon), which the start's drops and the iteration correct. One pass over the
-    /// constraints.
-    fn carry_states(&mut self) {
-        let shift = self.shift;
-        for c in &mut self.rows[..self.count] {
-            c.certificate = false;
-            c.state = State::Inactive;
-            if c.k + shift > N {
-                continue;
-            }
-            let from = slot::<NC>(c.k + shift, c.r, c.sign, c.slot % 2);
-            c.state = match self.previous[from] {
-                State::Saturated if !c.ub.is_finite() => State::Inactive,
-                state => state,
-            };
-            if c.state == State::Inactive {
-                let v = self.rv[(c.k + shift) * NC + c.r];
-                if c.sign * (v - c.bound) > c.tol {
-                    c.state = State::Working;
-                }
-            }
-        }
-    }
-
     /// With nothing carried over (a cold start, or a hot one after a solve that held nothing),
     /// the constraints the saturated minimiser violates are marked working: they join at once
     /// and the start's drops leave the dual-feasible part of them, where the iteration would
     /// otherwise add them one per iteration (after a change of regime, some thirty). Only a
     /// start: what it leaves out joins later, what it keeps wrongly the iteration drops.
     fn mark_violated(&mut self) {
-        if self.rows[..self.count]
-            .iter()
-            .any(|c| c.state != State::Inactive)
-        {
+        if self.marked[State::Working as usize] + self.marked[State::Saturated as usize] > 0 {
             return;
         }
         let mut marked = 0;
@@ -99,15 +64,17 @@ impl<
             }
         }
         if marked > NW {
-            self.keep_most_violated_per_stage();
+            marked = self.keep_most_violated_per_stage();
         }
+        self.marked[State::Working as usize] = marked;
     }
 
     /// Of the constraints marked working, keeps at each stage only the `NU` most violated:
     /// when more are violated than the working set holds, joining them in stage order would
     /// fill it with the first stages' (a vertex whose multipliers are mostly of the wrong
-    /// sign) and leave the last ones to join one per iteration.
-    fn keep_most_violated_per_stage(&mut self) {
+    /// sign) and leave the last ones to join one per iteration. How many it keeps.
+    fn keep_most_violated_per_stage(&mut self) -> usize {
+        let mut kept = 0;
         let mut first = 0;
         while first < self.count {
             let k = self.rows[first].k;
@@ -121,6 +88,7 @@ impl<
                     .filter(|c| c.state == State::Working)
                     .count();
                 if marked <= NU {
+                    kept += marked;
                     break;
                 }
                 // Unmark the least violated of the stage.
@@ -138,6 +106,7 @@ impl<
             }
             first = end;
         }
+        kept
     }
 
     /// The constraints marked working join the working set in stage order (the order of
@@ -151,10 +120,7 @@ impl<
     /// border L⁻¹m itself. A join costs O(nw·(nx + nu)) and a stage O(nw·nx·(nx + nu)), with no
     /// pass over the stages per constraint and no substitution through the factor.
     fn join_working(&mut self, qp: &StageQp<NX, NU, NC, N>) {
-        if !self.rows[..self.count]
-            .iter()
-            .any(|c| c.state == State::Working)
-        {
+        if self.marked[State::Working as usize] == 0 {
             return;
         }
         self.gramian(qp);
@@ -242,16 +208,14 @@ impl<
     /// prices added stage by stage and carried by one pass of the Riccati factorisation.
     fn saturated_minimiser(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.zs = self.z0;
-        let mut g = Gradient::zero();
-        let mut any = false;
-        for c in self.rows[..self.count]
-            .iter()
-            .filter(|c| c.state == State::Saturated)
-        {
-            any = true;
-            c.add_to(qp, c.ub, &mut g);
-        }
-        if any {
+        if self.marked[State::Saturated as usize] > 0 {
+            let mut g = Gradient::zero();
+            for c in self.rows[..self.count]
+                .iter()
+                .filter(|c| c.state == State::Saturated)
+            {
+                c.add_to(qp, c.ub, &mut g);
+            }
             let y = self.respond(qp, &g, N);
             for (z, y) in self.zs.iter_mut().zip(y.u.as_flattened()) {
                 *z -= y;

@@ -124,6 +124,10 @@ pub struct ActiveSet<
     pub(crate) penalty: f64,
     pub(crate) hot: bool,
     pub(crate) shift: usize,
+    /// How many constraints the start holds in each state (by `State as usize`; the working
+    /// and saturated counts are the ones read), counted as they are marked: the start's
+    /// passes over the constraints are skipped where there are none of a kind.
+    pub(crate) marked: [usize; 3],
 }
 
 /// The data that shape the condensed Hessian: dynamics and cost Hessians.
@@ -224,7 +228,8 @@ impl<
         self.iterations = 0;
         let status = if self.factor_hessian(qp) {
             self.unconstrained(qp);
-            self.collect(qp, settings.tolerance);
+            // A hot start's states are carried as the constraints are collected.
+            self.collect(qp, settings.tolerance, self.hot && self.remembered);
             self.solve_from_start(qp, settings.max_iterations)
         } else {
             self.z = [0.0; NZ];
