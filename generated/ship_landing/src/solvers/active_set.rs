@@ -142,14 +142,26 @@ pub(crate) struct HessianData<const NX: usize, const NU: usize, const N: usize> 
 }
 
 impl<const NX: usize, const NU: usize, const N: usize> HessianData<NX, NU, N> {
-    /// Whether these are the data of `qp` (compared in place: no copy of them per solve).
+    /// Whether these are the data of `qp` (compared in place: no copy of them per solve), bit
+    /// for bit: a branch-free pass that the compiler vectorises, where `==` on the arrays
+    /// branched per entry (data that differ only as 0.0 and −0.0 are refactored).
     pub(crate) fn holds<const NC: usize>(&self, qp: &StageQp<NX, NU, NC, N>) -> bool {
-        self.a == qp.a
-            && self.b == qp.b
-            && self.qxx == qp.qxx
-            && self.qux == qp.qux
-            && self.quu == qp.quu
-            && self.qnn == qp.qnn
+        same_bits(
+            self.a.as_flattened().as_flattened(),
+            qp.a.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.b.as_flattened().as_flattened(),
+            qp.b.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.qxx.as_flattened().as_flattened(),
+            qp.qxx.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.qux.as_flattened().as_flattened(),
+            qp.qux.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.quu.as_flattened().as_flattened(),
+            qp.quu.as_flattened().as_flattened(),
+        ) & same_bits(self.qnn.as_flattened(), qp.qnn.as_flattened())
     }
 
     /// Keeps the data of `qp`.
@@ -161,6 +173,16 @@ impl<const NX: usize, const NU: usize, const N: usize> HessianData<NX, NU, N> {
         self.quu = qp.quu;
         self.qnn = qp.qnn;
     }
+}
+
+/// Whether two runs of values are equal bit for bit (one pass without a branch per value).
+#[inline]
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .fold(0u64, |diff, (x, y)| diff | (x.to_bits() ^ y.to_bits()))
+            == 0
 }
 
 /// How many times its tolerance a hard constraint may be broken at the inputs and states a
