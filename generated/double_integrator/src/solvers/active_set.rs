@@ -35,7 +35,7 @@
 //! start whose working set comes back to one it held (no progress: the carried set cycles)
 //! starts again cold.
 
-use super::active_set_rows::{Constraint, RowSide, State};
+use super::active_set_rows::{Constraint, Layout, RowSide, State};
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::kernels::all_finite;
@@ -128,6 +128,10 @@ pub struct ActiveSet<
     /// and saturated counts are the ones read), counted as they are marked: the start's
     /// passes over the constraints are skipped where there are none of a kind.
     pub(crate) marked: [usize; 3],
+    /// The layout `rows` was collected for (while it holds, only the bounds are renewed), and
+    /// whether there is one.
+    pub(crate) layout: Layout<NU, NC, N>,
+    pub(crate) collected: bool,
 }
 
 /// The data that shape the condensed Hessian: dynamics and cost Hessians.
@@ -229,8 +233,9 @@ impl<
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
         // SAFETY: every field is an array of `f64`, `usize`, `Constraint` (a struct of `f64`,
-        // `usize` and `State`) or `State` (an enum whose discriminant 0 is `Inactive`), a `bool`
-        // or a `usize`; the all-zero bit pattern is valid for each.
+        // `usize` and `State`) or `State` (an enum whose discriminant 0 is `Inactive`), a `bool`,
+        // a `usize` or a `Layout` or `HessianData` (structs of arrays of `f64` and `bool`); the
+        // all-zero bit pattern is valid for each.
         unsafe { zeroed_box() }
     }
 

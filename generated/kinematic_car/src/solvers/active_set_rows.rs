@@ -197,6 +197,64 @@ impl Constraint {
     }
 }
 
+/// What shapes the list of constraints [`ActiveSet::collect`] builds from a QP: the soft
+/// prices of every row, which of its sides are finite, and the input coefficients of the rows
+/// of stage 0 (those without any are left out). While a QP has the layout of the last one, the
+/// list is kept and only its bounds renewed.
+#[derive(Clone, Copy)]
+pub(crate) struct Layout<const NU: usize, const NC: usize, const N: usize> {
+    soft: [[(f64, f64); NC]; N],
+    soft_n: [(f64, f64); NC],
+    finite: [[[bool; 2]; NC]; N],
+    finite_n: [[bool; 2]; NC],
+    cu0: [[f64; NU]; NC],
+}
+
+impl<const NU: usize, const NC: usize, const N: usize> Layout<NU, NC, N> {
+    /// Whether `qp` has this layout, bit for bit: one pass without a branch per value.
+    pub(crate) fn holds<const NX: usize>(&self, qp: &StageQp<NX, NU, NC, N>) -> bool {
+        let mut diff =
+            pair_bits(&self.soft_n, &qp.soft_n) | finite_bits(&self.finite_n, &qp.bounds_n);
+        for k in 0..N {
+            diff |=
+                pair_bits(&self.soft[k], &qp.soft[k]) | finite_bits(&self.finite[k], &qp.bounds[k]);
+        }
+        for (kept, cu) in self.cu0.iter().zip(&qp.cu[0]) {
+            for (a, b) in kept.iter().zip(cu) {
+                diff |= a.to_bits() ^ b.to_bits();
+            }
+        }
+        diff == 0
+    }
+
+    /// Keeps the layout of `qp`.
+    pub(crate) fn keep<const NX: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.soft = qp.soft;
+        self.soft_n = qp.soft_n;
+        for k in 0..N {
+            self.finite[k] = qp.bounds[k].map(|(lo, hi)| [lo.is_finite(), hi.is_finite()]);
+        }
+        self.finite_n = qp.bounds_n.map(|(lo, hi)| [lo.is_finite(), hi.is_finite()]);
+        self.cu0 = qp.cu[0];
+    }
+}
+
+/// The bits in which two runs of pairs differ (zero if equal bit for bit).
+#[inline]
+fn pair_bits(a: &[(f64, f64)], b: &[(f64, f64)]) -> u64 {
+    a.iter().zip(b).fold(0, |diff, (x, y)| {
+        diff | (x.0.to_bits() ^ y.0.to_bits()) | (x.1.to_bits() ^ y.1.to_bits())
+    })
+}
+
+/// Nonzero if the finiteness of the bounds differs from the kept one.
+#[inline]
+fn finite_bits(kept: &[[bool; 2]], bounds: &[(f64, f64)]) -> u64 {
+    kept.iter().zip(bounds).fold(0, |diff, (f, (lo, hi))| {
+        diff | u64::from(f[0] != lo.is_finite()) | u64::from(f[1] != hi.is_finite())
+    })
+}
+
 /// Slot of part `part` (0: hard or L1, 1: L2) of side (stage k, row r, lower/upper) in
 /// per-slot arrays of length 4·NC·(N + 1).
 #[inline(always)]
@@ -219,8 +277,14 @@ impl<
     /// part of a soft side, all inactive, or with `carry` in the state the hot start carries
     /// to each ([`Self::carried_state`]).
     pub(crate) fn collect(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64, carry: bool) {
-        self.count = 0;
         self.marked = [0; 3];
+        if self.collected && self.layout.holds(qp) {
+            self.renew(qp, tolerance, carry);
+            return;
+        }
+        self.layout.keep(qp);
+        self.collected = true;
+        self.count = 0;
         for k in 0..=N {
             for r in 0..NC {
                 let ((lo, hi), (l1, l2)) = if k < N {
@@ -237,6 +301,29 @@ impl<
                     }
                 }
             }
+        }
+    }
+
+    /// The constraints of the last [`Self::collect`], for a `qp` of the same layout: each one's
+    /// bound and tolerance renewed, and its state as `collect` gives it (a pass over the
+    /// constraints that builds none).
+    fn renew(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64, carry: bool) {
+        for j in 0..self.count.min(MC) {
+            let mut c = self.rows[j];
+            let (lo, hi) = if c.k < N {
+                qp.bounds[c.k][c.r]
+            } else {
+                qp.bounds_n[c.r]
+            };
+            c.bound = if c.sign > 0.0 { hi } else { lo };
+            c.tol = tolerance * (1.0 + c.bound.abs());
+            c.certificate = false;
+            c.state = State::Inactive;
+            if carry {
+                c.state = self.carried_state(&c);
+                self.marked[c.state as usize] += 1;
+            }
+            self.rows[j] = c;
         }
     }
 
