@@ -10,6 +10,10 @@ use super::active_set_rows::State;
 use super::data::StageQp;
 use super::kernels::dot;
 
+/// The size from which a carried working set is tested for another regime's
+/// ([`ActiveSet::carried_set_is_foreign`]).
+const FOREIGN_MIN: usize = 16;
+
 impl<
     const NX: usize,
     const NU: usize,
@@ -25,7 +29,9 @@ impl<
     /// to it (its slot's `shift` stages later in the last solve); the saturated ones price
     /// zs, the working ones join in stage order (unless linearly dependent on those before),
     /// and those whose multiplier on the face leaves its bounds are dropped one at a time
-    /// until the face minimiser is dual feasible.
+    /// until the face minimiser is dual feasible. A carried set of [`FOREIGN_MIN`] or more
+    /// constraints, most of whose face multipliers are out of their bounds, is given up for
+    /// a cold start ([`Self::carried_set_is_foreign`]).
     // Kept out of `solve`: inlined there (with the hot start's joins) it made every solve,
     // the trivial ones too, about 1.4 µs slower at N = 40 on fewer instructions.
     #[inline(never)]
@@ -42,9 +48,43 @@ impl<
         self.saturated_minimiser(qp);
         self.mark_violated();
         self.join_working(qp);
-        self.drop_infeasible_multipliers(qp);
+        // The test solves for the face minimiser: the drops start from it unless it starts over.
+        let mut face = hot && self.nw >= FOREIGN_MIN;
+        if face && self.carried_set_is_foreign() {
+            self.start_over_cold(qp);
+            face = false;
+        }
+        self.drop_infeasible_multipliers(qp, face);
         self.lambda = self.target;
         self.face_ready = true;
+    }
+
+    /// Whether the carried working set has more than half of its multipliers on its face
+    /// (solved for here, into `target`) out of their bounds: it is another regime's, and
+    /// its drops, one at a time, would cost more than a cold start.
+    fn carried_set_is_foreign(&mut self) -> bool {
+        self.face_minimiser();
+        let outside = (0..self.nw)
+            .filter(|&i| {
+                let (t, ub) = (self.target[i], self.rows[self.work[i]].ub);
+                t < 0.0 || t > ub
+            })
+            .count();
+        2 * outside > self.nw
+    }
+
+    /// Gives up the carried working set for a cold start's.
+    #[cold]
+    fn start_over_cold(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        for c in &mut self.rows[..self.count] {
+            c.state = State::Inactive;
+        }
+        self.marked = [0; 3];
+        self.nw = 0;
+        self.fwd_valid = 0;
+        self.saturated_minimiser(qp);
+        self.mark_violated();
+        self.join_working(qp);
     }
 
     /// With nothing carried over (a cold start, or a hot one after a solve that held nothing),
@@ -226,10 +266,15 @@ impl<
     }
 
     /// Drops, one at a time, the working constraint whose face multiplier is furthest outside
-    /// its bounds (to λ = 0, or saturated above l1), until the face minimiser is inside them.
-    fn drop_infeasible_multipliers(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    /// its bounds (to λ = 0, or saturated above l1), until the face minimiser is inside them
+    /// (`face_ready`: `target` holds it for the set as it is).
+    fn drop_infeasible_multipliers(&mut self, qp: &StageQp<NX, NU, NC, N>, face_ready: bool) {
+        let mut face_ready = face_ready;
         loop {
-            self.face_minimiser();
+            if !face_ready {
+                self.face_minimiser();
+            }
+            face_ready = false;
             let mut worst = None;
             let mut by = 0.0;
             for i in 0..self.nw {
