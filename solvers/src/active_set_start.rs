@@ -5,9 +5,13 @@
 use super::active_set::ActiveSet;
 use super::active_set_factor::dot_prefix;
 use super::active_set_hessian::Gradient;
-use super::active_set_rows::{State, slot};
+use super::active_set_rows::State;
 use super::data::StageQp;
 use super::kernels::dot;
+
+/// The size from which a carried working set is tested for another regime's
+/// ([`ActiveSet::carried_set_is_foreign`]).
+const FOREIGN_MIN: usize = 16;
 
 impl<
     const NX: usize,
@@ -20,62 +24,66 @@ impl<
 > ActiveSet<NX, NU, NC, N, NZ, MC, NW>
 {
     /// The starting working set and multipliers. Cold: none, z = z0. Hot (`hot`: asked for, and
-    /// the last solve left a working set): each constraint takes the state its slot had
-    /// `shift` stages later in the last solve; the saturated ones price zs, the working ones
-    /// join in stage order (unless linearly dependent on those before), and those whose
-    /// multiplier on the face leaves its bounds are dropped one at a time until the face
-    /// minimiser is dual feasible.
+    /// the last solve left a working set): each constraint holds the state `collect` carried
+    /// to it (its slot's `shift` stages later in the last solve); the saturated ones price
+    /// zs, the working ones join in stage order (unless linearly dependent on those before),
+    /// and those whose multiplier on the face leaves its bounds are dropped one at a time
+    /// until the face minimiser is dual feasible. A carried set of [`FOREIGN_MIN`] or more
+    /// constraints, most of whose face multipliers are out of their bounds, is given up for
+    /// a cold start ([`Self::carried_set_is_foreign`]).
     // Kept out of `solve`: inlined there (with the hot start's joins) it made every solve,
     // the trivial ones too, about 1.4 µs slower at N = 40 on fewer instructions.
     #[inline(never)]
     pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>, hot: bool) {
         self.nw = 0;
         self.fwd_valid = 0;
-        if hot {
-            self.carry_states();
-        } else {
+        if !hot {
             for c in &mut self.rows[..self.count] {
                 c.certificate = false;
                 c.state = State::Inactive;
             }
+            self.marked = [0; 3];
         }
         self.saturated_minimiser(qp);
         self.mark_violated();
         self.join_working(qp);
-        self.drop_infeasible_multipliers(qp);
+        // The test solves for the face minimiser: the drops start from it unless it starts over.
+        let mut face = hot && self.nw >= FOREIGN_MIN;
+        if face && self.carried_set_is_foreign() {
+            self.start_over_cold(qp);
+            face = false;
+        }
+        self.drop_infeasible_multipliers(qp, face);
         self.lambda = self.target;
         self.face_ready = true;
     }
 
-    /// At a hot start, each constraint takes the state its slot had `shift` stages later in the
-    /// last solve (only the L1 part of a soft side can stay saturated: the data may have
-    /// changed), and those that would be inactive but that the last plan, shifted by the same
-    /// stages, violates in this QP are marked working too: the rows that come into play as the
-    /// horizon moves join with the shifted working set instead of one per iteration. The
-    /// plan's row values are taken from the last solve's (`rv`, at its returned inputs and
-    /// states) a stage on, against this QP's bounds: a guess (the rows' data shifted with the
-    /// horizon), which the start's drops and the iteration correct. One pass over the
-    /// constraints.
-    fn carry_states(&mut self) {
-        let shift = self.shift;
+    /// Whether the carried working set has more than half of its multipliers on its face
+    /// (solved for here, into `target`) out of their bounds: it is another regime's, and
+    /// its drops, one at a time, would cost more than a cold start.
+    fn carried_set_is_foreign(&mut self) -> bool {
+        self.face_minimiser();
+        let outside = (0..self.nw)
+            .filter(|&i| {
+                let (t, ub) = (self.target[i], self.rows[self.work[i]].ub);
+                t < 0.0 || t > ub
+            })
+            .count();
+        2 * outside > self.nw
+    }
+
+    /// Gives up the carried working set for a cold start's.
+    #[cold]
+    fn start_over_cold(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         for c in &mut self.rows[..self.count] {
-            c.certificate = false;
             c.state = State::Inactive;
-            if c.k + shift > N {
-                continue;
-            }
-            let from = slot::<NC>(c.k + shift, c.r, c.sign, c.slot % 2);
-            c.state = match self.previous[from] {
-                State::Saturated if !c.ub.is_finite() => State::Inactive,
-                state => state,
-            };
-            if c.state == State::Inactive {
-                let v = self.rv[(c.k + shift) * NC + c.r];
-                if c.sign * (v - c.bound) > c.tol {
-                    c.state = State::Working;
-                }
-            }
         }
+        self.marked = [0; 3];
+        self.nw = 0;
+        self.fwd_valid = 0;
+        self.saturated_minimiser(qp);
+        self.mark_violated();
+        self.join_working(qp);
     }
 
     /// With nothing carried over (a cold start, or a hot one after a solve that held nothing),
@@ -84,17 +92,60 @@ impl<
     /// otherwise add them one per iteration (after a change of regime, some thirty). Only a
     /// start: what it leaves out joins later, what it keeps wrongly the iteration drops.
     fn mark_violated(&mut self) {
-        if self.rows[..self.count]
-            .iter()
-            .any(|c| c.state != State::Inactive)
-        {
+        if self.marked[State::Working as usize] + self.marked[State::Saturated as usize] > 0 {
             return;
         }
+        let mut marked = 0;
         for c in &mut self.rows[..self.count] {
             if c.g(&self.rvs) > c.tol {
                 c.state = State::Working;
+                marked += 1;
             }
         }
+        if marked > NW {
+            marked = self.keep_most_violated_per_stage();
+        }
+        self.marked[State::Working as usize] = marked;
+    }
+
+    /// Of the constraints marked working, keeps at each stage only the `NU` most violated:
+    /// when more are violated than the working set holds, joining them in stage order would
+    /// fill it with the first stages' (a vertex whose multipliers are mostly of the wrong
+    /// sign) and leave the last ones to join one per iteration. How many it keeps.
+    fn keep_most_violated_per_stage(&mut self) -> usize {
+        let mut kept = 0;
+        let mut first = 0;
+        while first < self.count {
+            let k = self.rows[first].k;
+            let mut end = first;
+            while end < self.count && self.rows[end].k == k {
+                end += 1;
+            }
+            loop {
+                let marked = self.rows[first..end]
+                    .iter()
+                    .filter(|c| c.state == State::Working)
+                    .count();
+                if marked <= NU {
+                    kept += marked;
+                    break;
+                }
+                // Unmark the least violated of the stage.
+                let mut least = first;
+                let mut by = f64::INFINITY;
+                for j in first..end {
+                    let c = &self.rows[j];
+                    let v = c.g(&self.rvs);
+                    if c.state == State::Working && v < by {
+                        by = v;
+                        least = j;
+                    }
+                }
+                self.rows[least].state = State::Inactive;
+            }
+            first = end;
+        }
+        kept
     }
 
     /// The constraints marked working join the working set in stage order (the order of
@@ -108,10 +159,7 @@ impl<
     /// border L⁻¹m itself. A join costs O(nw·(nx + nu)) and a stage O(nw·nx·(nx + nu)), with no
     /// pass over the stages per constraint and no substitution through the factor.
     fn join_working(&mut self, qp: &StageQp<NX, NU, NC, N>) {
-        if !self.rows[..self.count]
-            .iter()
-            .any(|c| c.state == State::Working)
-        {
+        if self.marked[State::Working as usize] == 0 {
             return;
         }
         self.gramian(qp);
@@ -199,16 +247,14 @@ impl<
     /// prices added stage by stage and carried by one pass of the Riccati factorisation.
     fn saturated_minimiser(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.zs = self.z0;
-        let mut g = Gradient::zero();
-        let mut any = false;
-        for c in self.rows[..self.count]
-            .iter()
-            .filter(|c| c.state == State::Saturated)
-        {
-            any = true;
-            c.add_to(qp, c.ub, &mut g);
-        }
-        if any {
+        if self.marked[State::Saturated as usize] > 0 {
+            let mut g = Gradient::zero();
+            for c in self.rows[..self.count]
+                .iter()
+                .filter(|c| c.state == State::Saturated)
+            {
+                c.add_to(qp, c.ub, &mut g);
+            }
             let y = self.respond(qp, &g, N);
             for (z, y) in self.zs.iter_mut().zip(y.u.as_flattened()) {
                 *z -= y;
@@ -219,10 +265,15 @@ impl<
     }
 
     /// Drops, one at a time, the working constraint whose face multiplier is furthest outside
-    /// its bounds (to λ = 0, or saturated above l1), until the face minimiser is inside them.
-    fn drop_infeasible_multipliers(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    /// its bounds (to λ = 0, or saturated above l1), until the face minimiser is inside them
+    /// (`face_ready`: `target` holds it for the set as it is).
+    fn drop_infeasible_multipliers(&mut self, qp: &StageQp<NX, NU, NC, N>, face_ready: bool) {
+        let mut face_ready = face_ready;
         loop {
-            self.face_minimiser();
+            if !face_ready {
+                self.face_minimiser();
+            }
+            face_ready = false;
             let mut worst = None;
             let mut by = 0.0;
             for i in 0..self.nw {

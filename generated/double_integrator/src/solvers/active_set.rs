@@ -35,7 +35,7 @@
 //! start whose working set comes back to one it held (no progress: the carried set cycles)
 //! starts again cold.
 
-use super::active_set_rows::{Constraint, RowSide, State};
+use super::active_set_rows::{Constraint, Layout, RowSide, State};
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::kernels::all_finite;
@@ -124,6 +124,14 @@ pub struct ActiveSet<
     pub(crate) penalty: f64,
     pub(crate) hot: bool,
     pub(crate) shift: usize,
+    /// How many constraints the start holds in each state (by `State as usize`; the working
+    /// and saturated counts are the ones read), counted as they are marked: the start's
+    /// passes over the constraints are skipped where there are none of a kind.
+    pub(crate) marked: [usize; 3],
+    /// The layout `rows` was collected for (while it holds, only the bounds are renewed), and
+    /// whether there is one.
+    pub(crate) layout: Layout<NU, NC, N>,
+    pub(crate) collected: bool,
 }
 
 /// The data that shape the condensed Hessian: dynamics and cost Hessians.
@@ -138,14 +146,26 @@ pub(crate) struct HessianData<const NX: usize, const NU: usize, const N: usize> 
 }
 
 impl<const NX: usize, const NU: usize, const N: usize> HessianData<NX, NU, N> {
-    /// Whether these are the data of `qp` (compared in place: no copy of them per solve).
+    /// Whether these are the data of `qp` (compared in place: no copy of them per solve), bit
+    /// for bit: a branch-free pass that the compiler vectorises, where `==` on the arrays
+    /// branched per entry (data that differ only as 0.0 and −0.0 are refactored).
     pub(crate) fn holds<const NC: usize>(&self, qp: &StageQp<NX, NU, NC, N>) -> bool {
-        self.a == qp.a
-            && self.b == qp.b
-            && self.qxx == qp.qxx
-            && self.qux == qp.qux
-            && self.quu == qp.quu
-            && self.qnn == qp.qnn
+        same_bits(
+            self.a.as_flattened().as_flattened(),
+            qp.a.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.b.as_flattened().as_flattened(),
+            qp.b.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.qxx.as_flattened().as_flattened(),
+            qp.qxx.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.qux.as_flattened().as_flattened(),
+            qp.qux.as_flattened().as_flattened(),
+        ) & same_bits(
+            self.quu.as_flattened().as_flattened(),
+            qp.quu.as_flattened().as_flattened(),
+        ) & same_bits(self.qnn.as_flattened(), qp.qnn.as_flattened())
     }
 
     /// Keeps the data of `qp`.
@@ -157,6 +177,16 @@ impl<const NX: usize, const NU: usize, const N: usize> HessianData<NX, NU, N> {
         self.quu = qp.quu;
         self.qnn = qp.qnn;
     }
+}
+
+/// Whether two runs of values are equal bit for bit (one pass without a branch per value).
+#[inline]
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .fold(0u64, |diff, (x, y)| diff | (x.to_bits() ^ y.to_bits()))
+            == 0
 }
 
 /// How many times its tolerance a hard constraint may be broken at the inputs and states a
@@ -203,8 +233,9 @@ impl<
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
         // SAFETY: every field is an array of `f64`, `usize`, `Constraint` (a struct of `f64`,
-        // `usize` and `State`) or `State` (an enum whose discriminant 0 is `Inactive`), a `bool`
-        // or a `usize`; the all-zero bit pattern is valid for each.
+        // `usize` and `State`) or `State` (an enum whose discriminant 0 is `Inactive`), a `bool`,
+        // a `usize` or a `Layout` or `HessianData` (structs of arrays of `f64` and `bool`); the
+        // all-zero bit pattern is valid for each.
         unsafe { zeroed_box() }
     }
 
@@ -224,7 +255,8 @@ impl<
         self.iterations = 0;
         let status = if self.factor_hessian(qp) {
             self.unconstrained(qp);
-            self.collect(qp, settings.tolerance);
+            // A hot start's states are carried as the constraints are collected.
+            self.collect(qp, settings.tolerance, self.hot && self.remembered);
             self.solve_from_start(qp, settings.max_iterations)
         } else {
             self.z = [0.0; NZ];
