@@ -160,9 +160,9 @@ def make_solver(N, qp_solver, warm, cond_n, build_dir, hpipm_mode):
     ocp.constraints.idxbx_e = idx
     ocp.constraints.lbx_e, ocp.constraints.ubx_e = -lim, lim
     # Horizontal speed at stages 0..N-1.
-    ocp.constraints.lh = np.array([-1e9])  # one-sided: vx^2 + vy^2 >= 0 always
+    ocp.constraints.lh = np.array([0.0])  # vx^2 + vy^2 >= 0 always: one-sided in effect
     ocp.constraints.uh = np.array([v_max**2])
-    ocp.constraints.lh_0 = np.array([-1e9])
+    ocp.constraints.lh_0 = np.array([0.0])
     ocp.constraints.uh_0 = np.array([v_max**2])
 
     o = ocp.solver_options
@@ -238,6 +238,11 @@ def replay(solver, N, steps):
             tot += tp + solver.get_stats("time_tot")
             qp += solver.get_stats("time_qp")
             qp_it += int(np.sum(solver.get_stats("qp_iter")))
+            # The QP's own status (2: iteration cap, 3: minimum step) is in the statistics,
+            # not in what the RTI's solve returns.
+            stats = solver.get_stats("statistics")
+            qp_status = int(stats[1][-1]) if stats.shape[0] > 1 else 0
+            status = status or qp_status
         rows.append((tot * 1e6, prep * 1e6, lin * 1e6, qp * 1e6, wall * 1e6, qp_it, status,
                      solver.get(0, "u")))
     return rows
@@ -261,7 +266,7 @@ def line(what, rows):
     print(f"acados horizontal replay {what}: {len(rows)} steps; RTI median {tm:.0f} µs p99 {tp:.0f} "
           f"max {tx:.0f} (wall clock median {wm:.0f} p99 {wp:.0f} max {wx:.0f}); preparation "
           f"median {pm:.0f} (time_lin {lm:.0f}); time_qp median {qm:.0f} p99 {qpp:.0f} max {qx:.0f}; "
-          f"QP iterations median {im:.0f} p99 {ip:.0f} max {ix:.0f}; nonzero status {bad}",
+          f"QP iterations median {im:.0f} p99 {ip:.0f} max {ix:.0f}; nonzero acados/QP status {bad}",
           flush=True)
     return dict(steps=len(rows), rti=(tm, tp, tx), prep=pm, lin=lm, qp=(qm, qpp, qx),
                 wall=(wm, wp, wx), qp_iter=(im, ip, ix), nonzero_status=bad)
