@@ -287,6 +287,8 @@ def main():
     a.add_argument("--passes", type=int, default=1,
                    help="replays of all scenarios; the last is reported (default 1)")
     a.add_argument("--json", help="write the summary lines to this JSON file")
+    a.add_argument("--dump-u0", help="write every step's QP iterations and u0 to FILE.<N>.<qp>"
+                   " (to compare the plans with our solver's)")
     args = a.parse_args()
 
     recordings = [(s, load(s)) for s in SCENARIOS]
@@ -307,6 +309,12 @@ def main():
                     rows = replay(solver, N, steps)
                     per.append((scenario, rows))
                     every.extend(rows)
+            if args.dump_u0:
+                with open(f"{args.dump_u0}.{N}.{qp_solver}", "w") as f:
+                    for scenario, rows in per:
+                        for i, r in enumerate(rows):
+                            u = " ".join(f"{v:.9e}" for v in r[7])
+                            f.write(f"{scenario} {i} {r[5]} {u}\n")
             for scenario, rows in per:
                 summary.append(dict(what=f"{tag} {scenario}", **line(f"{tag} {scenario}", rows)))
             summary.append(dict(what=f"{tag} all", **line(f"{tag} all", every)))
