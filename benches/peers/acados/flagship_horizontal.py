@@ -21,6 +21,11 @@ vx^2 + vy^2 <= 22^2 at stages 0..N-1 (con_h; the spec's path rows hold at 0..N-1
 All hard (our solver's `relax_state_rows` fallback for infeasible QPs is not reproduced: an
 infeasible QP shows as a nonzero acados status, counted and printed).
 
+Initial guesses as our solver makes them: after a reset our cold guess (inputs at zero, states
+simulated from x0 and projected into their bounds), otherwise the last solution shifted by one
+stage (the last state integrated), both set between solves, outside acados' timers
+(`--guess keep` leaves acados' own warm start: the last solution, unshifted).
+
 Per recorded solve: (reset where `reset` is true), set the stage parameters, preparation
 phase (rti_phase 1), set x0, feedback phase (rti_phase 2). Timed by acados' own timers:
 time_tot of both phases (RTI), time_tot of the preparation, time_lin, time_qp, and the QP
@@ -188,6 +193,20 @@ def make_solver(N, qp_solver, warm, cond_n, build_dir, hpipm_mode):
         solver = AcadosOcpSolver(ocp, json_file=json_file, verbose=False)
     finally:
         os.chdir(cwd)
+    # The integrator of the spec (RK4, 2 substeps) in casadi, for the cold guess and the shift.
+    import casadi as ca
+    f = ca.Function("f", [m.x, m.u, m.p], [m.f_expl_expr])
+    x, u, p = m.x, m.u, m.p
+    h = DT / 2
+    xn = x
+    for _ in range(2):
+        k1 = f(xn, u, p)
+        k2 = f(xn + h / 2 * k1, u, p)
+        k3 = f(xn + h / 2 * k2, u, p)
+        k4 = f(xn + h * k3, u, p)
+        xn = xn + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function("step", [x, u, p], [xn])
+    solver.step = lambda x, u, p: np.array(step(x, u, p)).ravel()
     return solver
 
 
@@ -207,16 +226,48 @@ def load(scenario):
     return out
 
 
-def replay(solver, N, steps):
+BOUNDED = np.array([STATES.index(n) for n in ("phi", "theta", "psi_dot")])
+BOUND = np.array([tilt_max, tilt_max, psi_dot_max])
+
+
+def cold_guess(solver, N, x0, p):
+    """Our solver's cold start (solvers/src/sqp.rs, cold_guess): inputs at zero (inside their
+    bounds), states simulated from x0 and each projected into its bounds."""
+    x = np.array(x0)
+    u = np.zeros(5)
+    solver.set(0, "x", x)
+    for k in range(N):
+        solver.set(k, "u", u)
+        x = solver.step(x, u, p[k])
+        x[BOUNDED] = np.clip(x[BOUNDED], -BOUND, BOUND)
+        solver.set(k + 1, "x", x)
+
+
+def shift(solver, N, p):
+    """Our solver's shift (solvers/src/sqp.rs, shift): x_k <- x_{k+1}, u_k <- u_{k+1}, the
+    last input kept and the last state integrated from it with the new stage N-1 parameters."""
+    xs = [solver.get(k, "x") for k in range(N + 1)]
+    us = [solver.get(k, "u") for k in range(N)]
+    xs = xs[1:] + [None]
+    us = us[1:] + [us[-1]]
+    xs[N] = solver.step(xs[N - 1], us[N - 1], p[N - 1])
+    for k in range(N):
+        solver.set(k, "x", xs[k])
+        solver.set(k, "u", us[k])
+    solver.set(N, "x", xs[N])
+
+
+def replay(solver, N, steps, warm="shift"):
     rows = []
-    nx = len(STATES)
     for reset, converge, x0, stages in steps:
+        p = [stages[min(k, len(stages) - 1)] for k in range(N + 1)]
         if reset:
             solver.reset()
-            for k in range(N + 1):
-                solver.set(k, "x", x0)
+            cold_guess(solver, N, x0, p)
+        elif warm == "shift":
+            shift(solver, N, p)
         for k in range(N + 1):
-            solver.set(k, "p", stages[min(k, len(stages) - 1)])
+            solver.set(k, "p", p[k])
         n_rti = 50 if converge else 1  # no recording has converge steps; kept for completeness
         tot = prep = lin = qp = wall = 0.0
         qp_it = 0
@@ -286,6 +337,9 @@ def main():
                    help="where the generated C code and solver are built (not the repository)")
     a.add_argument("--passes", type=int, default=1,
                    help="replays of all scenarios; the last is reported (default 1)")
+    a.add_argument("--guess", default="shift", choices=["shift", "keep"],
+                   help="between solves: shift the last solution by one stage as our solver"
+                   " does (default), or keep it as acados does by itself")
     a.add_argument("--json", help="write the summary lines to this JSON file")
     a.add_argument("--dump-u0", help="write every step's QP iterations and u0 to FILE.<N>.<qp>"
                    " (to compare the plans with our solver's)")
@@ -298,15 +352,15 @@ def main():
             d = os.path.join(args.build_dir, f"N{N}_{qp_solver}_w{args.warm}_{args.hpipm_mode}"
                              f"_c{args.cond_n}")
             solver = make_solver(N, qp_solver, args.warm, args.cond_n, d, args.hpipm_mode)
-            tag = f"N={N} {qp_solver} warm={args.warm} {args.hpipm_mode}"
+            tag = f"N={N} {qp_solver} warm={args.warm} {args.hpipm_mode} {args.guess}"
             if qp_solver.startswith("PARTIAL"):
                 tag += f" cond_N={args.cond_n or N}"
-            replay(solver, N, recordings[0][1])  # a first pass, as our bench does
+            replay(solver, N, recordings[0][1], args.guess)  # a first pass, as our bench does
             for _ in range(args.passes):
                 every = []
                 per = []
                 for scenario, steps in recordings:
-                    rows = replay(solver, N, steps)
+                    rows = replay(solver, N, steps, args.guess)
                     per.append((scenario, rows))
                     every.extend(rows)
             if args.dump_u0:
