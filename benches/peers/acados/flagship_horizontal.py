@@ -165,9 +165,11 @@ def make_solver(N, qp_solver, warm, cond_n, build_dir, hpipm_mode):
     ocp.constraints.idxbx_e = idx
     ocp.constraints.lbx_e, ocp.constraints.ubx_e = -lim, lim
     # Horizontal speed at stages 0..N-1.
-    ocp.constraints.lh = np.array([0.0])  # vx^2 + vy^2 >= 0 always: one-sided in effect
+    # One-sided: a lower bound <= -ACADOS_INFTY (1e10) is masked out of the QP (a finite one such
+    # as -1e9 is kept, and held HPIPM at its iteration cap; 0 would linearise into a cut).
+    ocp.constraints.lh = np.array([-1e10])
     ocp.constraints.uh = np.array([v_max**2])
-    ocp.constraints.lh_0 = np.array([0.0])
+    ocp.constraints.lh_0 = np.array([-1e10])
     ocp.constraints.uh_0 = np.array([v_max**2])
 
     o = ocp.solver_options
