@@ -17,7 +17,8 @@ The problem, written again here by hand from the spec (the spec is the reference
 Our cost has no factor 1/2 and no dt scaling (docs/spec-format.md, "Cost"): J = sum r'Wr, so
 acados gets W = 2 diag(w) and cost_scaling = 1 at every stage, the same objective.
 Constraints: input bounds; phi, theta in +-35 deg and psi_dot in +-150 deg/s at stages 1..N;
-vx^2 + vy^2 <= 22^2 at stages 0..N-1 (con_h; the spec's path rows hold at 0..N-1); x0 fixed.
+vx^2 + vy^2 <= 22^2 at stages 0..N-1 (con_h, one-sided: lh = -1e10, which acados masks; the
+spec's path rows hold at 0..N-1); x0 fixed.
 All hard (our solver's `relax_state_rows` fallback for infeasible QPs is not reproduced: an
 infeasible QP shows as a nonzero acados status, counted and printed).
 
