@@ -201,9 +201,11 @@ pub fn newton_units(p: &Problem, condensing: Condensing) -> usize {
     }
 }
 
-/// `n` in thousands with a `k` (at least one decimal below 10k).
+/// `n` as is below a thousand, else in thousands with a `k` (one decimal below 10k).
 fn thousands(n: usize) -> String {
-    if n < 10_000 {
+    if n < 1_000 {
+        n.to_string()
+    } else if n < 10_000 {
         format!("{:.1}k", n as f64 / 1e3)
     } else {
         format!("{:.0}k", n as f64 / 1e3)
