@@ -114,7 +114,8 @@ impl<
     /// Slacks and multipliers of every side at the inputs in `self.u` and their states: cold
     /// (slack from the row's value, at least [`SLACK_FLOOR`], multiplier 1; a soft side's
     /// violation and multipliers balanced), or for hard sides from the last solve's
-    /// multipliers (warm start).
+    /// multipliers (warm start); then centred on the soft sides' products
+    /// ([`Self::centre_hard_sides`]).
     fn start_sides(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         for i in 0..self.count {
             let v = Self::side_value(qp, &self.sides[i], &qp.x0, &self.x, &self.u);
@@ -152,9 +153,7 @@ impl<
                 s.t = (-g).max(SLACK_FLOOR);
             }
         }
-        if !self.warm_duals {
-            self.centre_hard_sides();
-        }
+        self.centre_hard_sides(self.warm_duals);
     }
 
     /// Raises the cold multipliers of the hard sides to λ = μ_soft/t, μ_soft the mean
@@ -164,7 +163,16 @@ impl<
     /// the centring target, set by the soft pairs, held the hard sides far from their bounds
     /// while their multipliers grew from 1 to ~1e5: steps of 0.2–0.4 for 20 iterations on the
     /// cart-pole with bang-bang inputs.
-    fn centre_hard_sides(&mut self) {
+    ///
+    /// On a warm start (`warm`) only the hard sides whose carried multiplier is at the floor
+    /// [`WARM_MULTIPLIER_FLOOR`] are raised (those the last solve found inactive, or knew
+    /// nothing of): the carried ones keep what the last solve learned. Without it, a warm
+    /// start from a QP unlike this one (the cart-pole's golden test, hot from the previous
+    /// random instance) left hard multipliers at 1e-3 against soft products ~3e3, and the
+    /// solve ended at its cap of 30 where Clarabel solved it; raising every warm multiplier
+    /// instead fixed that instance and broke another. A problem without soft rows (the
+    /// flagship's horizontal) starts as before.
+    fn centre_hard_sides(&mut self, warm: bool) {
         let (mut gap, mut pairs) = (0.0, 0usize);
         for s in self.sides[..self.count].iter().filter(|s| s.soft) {
             gap += s.t * s.lambda;
@@ -179,7 +187,9 @@ impl<
         }
         let mu = gap / pairs as f64;
         for s in self.sides[..self.count].iter_mut().filter(|s| !s.soft) {
-            s.lambda = larger(s.lambda, mu / s.t);
+            if !warm || s.lambda <= WARM_MULTIPLIER_FLOOR {
+                s.lambda = larger(s.lambda, mu / s.t);
+            }
         }
     }
 
