@@ -1,6 +1,7 @@
 //! The QP method of a linear problem: the spec's `solver: { method }`, and for `auto` the cost
 //! model that chooses at generation time between the interior-point method and the dual
-//! active-set method from the sizes and the rows.
+//! active-set method from the sizes and the rows; and how the interior point solves its Newton
+//! systems (`solver: { condensing }`, [`condensing`]), for `auto` by the same model's units.
 //!
 //! The model estimates the instructions of one cold solve (the QP's formation included), with
 //! n = N·nu variables, m one-sided rows and s = nx + nu (docs/spec-format.md, "Solver options",
@@ -162,30 +163,23 @@ pub fn condensing(p: &Problem) -> CondensingChoice {
         newton_units(p, Condensing::None),
         newton_units(p, Condensing::Full),
     );
-    let figures = format!(
-        "estimated {} units per factorisation (N·(nx + nu)³) against {} condensed \
-         (N²·nx²·nu + (N·nu)³/3)",
-        thousands(riccati),
-        thousands(condensed)
-    );
-    match p.solver.condensing {
-        CondensingRequest::None => CondensingChoice {
-            condensing: Condensing::None,
-            reason: "asked for (`condensing: none`)".into(),
-        },
-        CondensingRequest::Full => CondensingChoice {
-            condensing: Condensing::Full,
-            reason: "asked for (`condensing: full`)".into(),
-        },
-        CondensingRequest::Auto if condensed < riccati => CondensingChoice {
-            condensing: Condensing::Full,
-            reason: format!("auto: {figures}"),
-        },
-        CondensingRequest::Auto => CondensingChoice {
-            condensing: Condensing::None,
-            reason: format!("auto: {figures}"),
-        },
-    }
+    let condensing = match p.solver.condensing {
+        CondensingRequest::None => Condensing::None,
+        CondensingRequest::Full => Condensing::Full,
+        CondensingRequest::Auto if condensed < riccati => Condensing::Full,
+        CondensingRequest::Auto => Condensing::None,
+    };
+    let reason = match p.solver.condensing {
+        CondensingRequest::None => "asked for (`condensing: none`)".into(),
+        CondensingRequest::Full => "asked for (`condensing: full`)".into(),
+        CondensingRequest::Auto => format!(
+            "auto: estimated {} units per factorisation (N·(nx + nu)³) against {} condensed \
+             (N²·nx²·nu + (N·nu)³/3)",
+            thousands(riccati),
+            thousands(condensed)
+        ),
+    };
+    CondensingChoice { condensing, reason }
 }
 
 /// The cost model's units of one factorisation of the interior point's Newton system with

@@ -36,22 +36,15 @@ impl<
     // the trivial ones too, about 1.4 µs slower at N = 40 on fewer instructions.
     #[inline(never)]
     pub(crate) fn start(&mut self, qp: &StageQp<NX, NU, NC, N>, hot: bool) {
-        self.nw = 0;
-        self.fwd_valid = 0;
         if !hot {
-            for c in &mut self.rows[..self.count] {
-                c.certificate = false;
-                c.state = State::Inactive;
-            }
-            self.marked = [0; 3];
+            self.forget_states();
         }
-        self.saturated_minimiser(qp);
-        self.mark_violated();
-        self.join_working(qp);
+        self.join_start(qp);
         // The test solves for the face minimiser: the drops start from it unless it starts over.
         let mut face = hot && self.nw >= FOREIGN_MIN;
         if face && self.carried_set_is_foreign() {
-            self.start_over_cold(qp);
+            self.forget_states();
+            self.join_start(qp);
             face = false;
         }
         self.drop_infeasible_multipliers(qp, face);
@@ -73,13 +66,20 @@ impl<
         2 * outside > self.nw
     }
 
-    /// Gives up the carried working set for a cold start's.
-    #[cold]
-    fn start_over_cold(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    /// Every constraint inactive, as a cold start has them (or after giving up a carried
+    /// working set).
+    fn forget_states(&mut self) {
         for c in &mut self.rows[..self.count] {
+            c.certificate = false;
             c.state = State::Inactive;
         }
         self.marked = [0; 3];
+    }
+
+    /// The working set the marked states give: the saturated constraints price the
+    /// minimiser, the violated ones are marked where nothing was carried, and the working
+    /// ones join.
+    fn join_start(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         self.nw = 0;
         self.fwd_valid = 0;
         self.saturated_minimiser(qp);

@@ -95,7 +95,7 @@ fn advance<const NX: usize, const C: usize>(
     }
 }
 
-/// `sum ← sum + w·dk` entry by entry (`w` is 1 or 2): the RK4 weights of the stages'
+/// `sum ← sum + w·dk` entry by entry (`w` = 2, the weight of the middle stages): the RK4 weights of the stages'
 /// sensitivities, summed in the order `k₁ + 2k₂ + 2k₃ + k₄` so the result is the same number
 /// for number as the sum written out.
 #[inline(always)]

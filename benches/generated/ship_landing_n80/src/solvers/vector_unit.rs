@@ -4,9 +4,9 @@
 //! A crate built for the baseline x86-64 target may use SSE2 only: two doubles per vector
 //! instruction. Nearly every x86-64 CPU since 2013 also has AVX2: four. So on x86-64 the
 //! recursions that dominate a solve (the Riccati factorisation and solve, the adjoint
-//! recursion, the residual and step passes of the interior point, the RK4 sensitivities) are
-//! compiled twice, for the baseline and for AVX2, and each call takes the AVX2 clone where
-//! [`avx2`] says the CPU has it: one cached load and a branch.
+//! recursion of the dual residual, the RK4 sensitivities) are compiled twice, for the
+//! baseline and for AVX2, and each call takes the AVX2 clone where [`avx2`] says the CPU has
+//! it: one cached load and a branch.
 //!
 //! Both clones perform the same arithmetic, element by element and in the same order (the
 //! fixed-length row updates and the dot products with their fixed accumulators only run four
