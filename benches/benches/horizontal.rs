@@ -178,7 +178,7 @@ macro_rules! horizontal {
             .collect();
         print_line(&format!("N={N} all, condensed"), &all);
         // The same replays on the baseline clones of the recursions (SSE2 on x86-64: what a
-        // CPU without AVX2 runs; the answers are the same to the bit).
+        // CPU without AVX2 runs; the answers agree to rounding: the AVX2 clones fuse multiply–adds).
         $krate::solvers::vector_unit::use_baseline_only(true);
         let mut baseline = Solver::new();
         let all: Vec<_> = replays

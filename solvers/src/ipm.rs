@@ -28,6 +28,12 @@ pub struct Ipm<
     pub x: [[f64; NX]; N],
     pub(crate) sides: [Side; MS],
     pub(crate) count: usize,
+    /// Where the input lane and the state lane of the sides end (the general lane follows to
+    /// `count`: [`super::simple_bounds`]).
+    pub(crate) lanes: [usize; 2],
+    /// The variable of every row (k, r) at `k·NC + r` ([`Self::unit_of`]), or [`super::initialise::NO_SIDES`] if
+    /// it has no side to collect: found once per solve, for the lanes' passes over the rows.
+    pub(crate) row_unit: [usize; MS],
     /// Condensed normal matrix, then its Cholesky factor (lower triangle).
     pub(crate) h: [[f64; NZ]; NZ],
     pub(crate) hdiag: [f64; NZ],

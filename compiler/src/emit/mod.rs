@@ -252,6 +252,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/settings.rs"),
     ),
     (
+        "src/solvers/simple_bounds.rs",
+        include_str!("../../../solvers/src/simple_bounds.rs"),
+    ),
+    (
         "src/solvers/sqp.rs",
         include_str!("../../../solvers/src/sqp.rs"),
     ),

@@ -80,6 +80,7 @@ pub mod riccati;
 pub mod rows;
 pub mod sensitivity;
 pub mod settings;
+pub mod simple_bounds;
 pub mod sqp;
 pub mod status;
 pub mod step;

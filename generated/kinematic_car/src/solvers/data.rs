@@ -2,7 +2,7 @@
 //! The problem data: one stage-wise QP (dynamics, stage costs, rows), what its inputs give
 //! (states, cost), and the condensed gradient of stage-wise linear terms (the adjoint recursion).
 
-use super::kernels::{axpy, dot};
+use super::kernels::{axpy_in, dot};
 use super::vector_unit::dispatch;
 use super::workspace::zeroed_box;
 
@@ -162,7 +162,13 @@ dispatch! {
 
 /// The recursion of [`adjoint`], inlined into each of its clones.
 #[inline(always)]
-fn adjoint_recursion<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+fn adjoint_recursion<
+    const FMA: bool,
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+>(
     qp: &StageQp<NX, NU, NC, N>,
     gx: &[[f64; NX]; N],
     gu: &[[f64; NU]; N],
@@ -174,13 +180,13 @@ fn adjoint_recursion<const NX: usize, const NU: usize, const NC: usize, const N:
     for k in (0..N).rev() {
         let mut v = gu[k];
         for l in 0..NX {
-            axpy(&mut v, lam[l], &qp.b[k][l]);
+            axpy_in::<FMA, _>(&mut v, lam[l], &qp.b[k][l]);
         }
         out[k] = v;
         if k > 0 {
             let mut next = gx[k];
             for l in 0..NX {
-                axpy(&mut next, lam[l], &qp.a[k][l]);
+                axpy_in::<FMA, _>(&mut next, lam[l], &qp.a[k][l]);
             }
             lam = next;
         }

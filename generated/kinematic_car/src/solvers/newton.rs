@@ -91,7 +91,8 @@ impl<
         } else {
             ([[0.0; NX]; N], [[0.0; NU]; N], [0.0; NX])
         };
-        for s in &mut self.sides[..self.count] {
+        self.simple_rhs(&rc, &mut gx, &mut gu);
+        for s in &mut self.sides[self.lanes[1]..self.count] {
             let (c1, c2) = (rc(s), rc2(s));
             let e = rhs_eff(s, c1, c2);
             let w = s.sign * e;
@@ -170,7 +171,8 @@ impl<
     fn recover_sides(&mut self, qp: &StageQp<NX, NU, NC, N>) -> (f64, f64) {
         let zero = [0.0; NX];
         let mut limits = StepLimits::new();
-        for s in &mut self.sides[..self.count] {
+        self.simple_recover(&mut limits);
+        for s in &mut self.sides[self.lanes[1]..self.count] {
             let dv = Self::side_value(qp, s, &zero, &self.dx, &self.du);
             let l = s.sign * dv;
             recover(s, l);

@@ -7,6 +7,10 @@ use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::larger;
 use super::rows::GENERAL;
+use super::simple_bounds::Lane;
+
+/// `Ipm::row_unit` of a row without sides to collect.
+pub(crate) const NO_SIDES: usize = usize::MAX - 1;
 
 /// Slot of side (stage k, row r, lower/upper) in per-slot arrays of length 2·NC·(N + 1).
 #[inline(always)]
@@ -72,42 +76,87 @@ impl<
     }
 
     /// The sides with a finite bound, their data only (stage, row, variable of a simple
-    /// bound, sign, bound, slack weights).
+    /// bound, lane and the variable's index, sign, bound, slack weights), lane by lane
+    /// ([`Lane::ORDER`]): a row's two sides next to each other, rows in stage order within
+    /// a lane.
     fn collect_sides(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.find_row_units(qp);
         self.count = 0;
-        for k in 0..=N {
-            for r in 0..NC {
-                let ((lo, hi), (l1, l2)) = if k < N {
-                    (qp.bounds[k][r], qp.soft[k][r])
-                } else {
-                    (qp.bounds_n[r], qp.soft_n[r])
-                };
-                if k == 0 && qp.cu[0][r].iter().all(|c| *c == 0.0) {
-                    continue;
-                }
-                if !lo.is_finite() && !hi.is_finite() {
-                    continue;
-                }
-                let unit = Self::unit_of(qp, k, r);
-                for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
-                    if !bound.is_finite() || self.count == MS {
+        for (i, lane) in Lane::ORDER.into_iter().enumerate() {
+            for k in 0..=N {
+                for r in 0..NC {
+                    let unit = self.row_unit.get(k * NC + r).copied().unwrap_or(NO_SIDES);
+                    if unit == NO_SIDES {
                         continue;
                     }
-                    self.sides[self.count] = Side {
-                        k,
-                        r,
-                        unit,
-                        sign,
-                        bound,
-                        l1,
-                        l2,
-                        soft: l1 > 0.0 || l2 > 0.0,
-                        floor: l1 > 0.0,
-                        ..Side::default()
-                    };
-                    self.count += 1;
+                    let (in_lane, at) = Self::lane_of(qp, k, r, unit);
+                    if in_lane == lane {
+                        self.push_sides(qp, k, r, unit, at);
+                    }
                 }
             }
+            if let Some(end) = self.lanes.get_mut(i) {
+                *end = self.count;
+            }
+        }
+    }
+
+    /// The variable of every row ([`Self::unit_of`]) into `row_unit`, or [`NO_SIDES`] for
+    /// a row without a finite bound and for a row of stage 0 that does not involve u_0.
+    fn find_row_units(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        for k in 0..=N {
+            for r in 0..NC {
+                let (lo, hi) = if k < N {
+                    qp.bounds[k][r]
+                } else {
+                    qp.bounds_n[r]
+                };
+                let unit = if (k == 0 && qp.cu[0][r].iter().all(|c| *c == 0.0))
+                    || (!lo.is_finite() && !hi.is_finite())
+                {
+                    NO_SIDES
+                } else {
+                    Self::unit_of(qp, k, r)
+                };
+                if let Some(slot) = self.row_unit.get_mut(k * NC + r) {
+                    *slot = unit;
+                }
+            }
+        }
+    }
+
+    /// Appends the sides of row (k, r) with a finite bound (while there is room).
+    fn push_sides(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        k: usize,
+        r: usize,
+        unit: usize,
+        at: usize,
+    ) {
+        let ((lo, hi), (l1, l2)) = if k < N {
+            (qp.bounds[k][r], qp.soft[k][r])
+        } else {
+            (qp.bounds_n[r], qp.soft_n[r])
+        };
+        for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
+            if !bound.is_finite() || self.count == MS {
+                continue;
+            }
+            self.sides[self.count] = Side {
+                k,
+                r,
+                unit,
+                at,
+                sign,
+                bound,
+                l1,
+                l2,
+                soft: l1 > 0.0 || l2 > 0.0,
+                floor: l1 > 0.0,
+                ..Side::default()
+            };
+            self.count += 1;
         }
     }
 

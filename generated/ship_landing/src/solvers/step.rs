@@ -48,6 +48,17 @@ impl StepLimits {
         }
     }
 
+    /// Limits the steps by hard side `s`'s slack and multiplier and their steps.
+    #[inline(always)]
+    pub(crate) fn add_hard(&mut self, s: &Side) {
+        if s.dt < 0.0 && s.t < -self.primal * s.dt {
+            self.primal = -s.t / s.dt;
+        }
+        if s.dl < 0.0 && s.lambda < -self.dual * s.dl {
+            self.dual = -s.lambda / s.dl;
+        }
+    }
+
     /// (α_p, α_d) over the sides seen.
     #[inline(always)]
     pub(crate) fn lengths(&self) -> (f64, f64) {
@@ -68,7 +79,11 @@ impl<
     #[inline]
     pub(crate) fn mu_after(&self, primal: f64, dual: f64) -> f64 {
         let mut gap = 0.0;
-        for s in self.active() {
+        // The simple lanes' sides are hard: one pair each.
+        for s in &self.sides[..self.lanes[1]] {
+            gap += (s.t + primal * s.dt) * (s.lambda + dual * s.dl);
+        }
+        for s in &self.sides[self.lanes[1]..self.count] {
             gap += (s.t + primal * s.dt) * (s.lambda + dual * s.dl);
             if s.floor {
                 gap += (s.t2 + primal * s.dt2) * (s.lambda2 + dual * s.dl2);
@@ -89,7 +104,11 @@ impl<
                 self.x[k][i] += primal * self.dx[k][i];
             }
         }
-        for s in &mut self.sides[..self.count] {
+        for s in &mut self.sides[..self.lanes[1]] {
+            s.t += primal * s.dt;
+            s.lambda += dual * s.dl;
+        }
+        for s in &mut self.sides[self.lanes[1]..self.count] {
             s.t += primal * s.dt;
             s.lambda += dual * s.dl;
             if s.soft {

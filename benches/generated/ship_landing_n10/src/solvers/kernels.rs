@@ -24,6 +24,16 @@ pub(crate) fn cholesky<const NZ: usize>(
     h: &mut [[f64; NZ]; NZ],
     diag: &mut [f64; NZ],
 ) -> Option<bool> {
+    cholesky_in::<false, NZ>(h, diag)
+}
+
+/// [`cholesky`] with its multiply–adds fused where `FMA` says ([`fused_in`]); inlined, so
+/// that a clone for a CPU with the instruction compiles it with it.
+#[inline(always)]
+pub(crate) fn cholesky_in<const FMA: bool, const NZ: usize>(
+    h: &mut [[f64; NZ]; NZ],
+    diag: &mut [f64; NZ],
+) -> Option<bool> {
     let mut floored = false;
     for j in 0..NZ {
         diag[j] = h[j][j];
@@ -31,7 +41,7 @@ pub(crate) fn cholesky<const NZ: usize>(
     for j in 0..NZ {
         let floor = PIVOT_FLOOR * diag[j].abs().max(f64::MIN_POSITIVE);
         let row_j = &mut h[j];
-        let d = row_j[j] - dot_slices(&row_j[..j], &row_j[..j]);
+        let d = row_j[j] - dot_slices::<FMA>(&row_j[..j], &row_j[..j]);
         if !d.is_finite() {
             return None;
         }
@@ -42,7 +52,7 @@ pub(crate) fn cholesky<const NZ: usize>(
         let (upper, lower) = h.split_at_mut(j + 1);
         let lj = &upper[j][..j];
         for row_i in lower.iter_mut() {
-            let v = row_i[j] - dot_slices(&row_i[..j], lj);
+            let v = row_i[j] - dot_slices::<FMA>(&row_i[..j], lj);
             row_i[j] = v * inv;
         }
     }
@@ -58,7 +68,7 @@ const PIVOT_FLOOR: f64 = 1e-14;
 #[inline]
 pub(crate) fn cholesky_solve<const M: usize>(l: &[[f64; M]; M], z: &mut [f64]) {
     for i in 0..M {
-        let v = z[i] - dot_slices(&l[i][..i], &z[..i]);
+        let v = z[i] - dot_slices::<false>(&l[i][..i], &z[..i]);
         z[i] = v / l[i][i];
     }
     for i in (0..M).rev() {
@@ -74,8 +84,14 @@ pub(crate) fn cholesky_solve<const M: usize>(l: &[[f64; M]; M], z: &mut [f64]) {
 /// vectorises).
 #[inline(always)]
 pub(crate) fn axpy<const M: usize>(y: &mut [f64; M], alpha: f64, x: &[f64; M]) {
+    axpy_in::<false, M>(y, alpha, x);
+}
+
+/// [`axpy`] with its multiply–adds fused where `FMA` says ([`fused_in`]).
+#[inline(always)]
+pub(crate) fn axpy_in<const FMA: bool, const M: usize>(y: &mut [f64; M], alpha: f64, x: &[f64; M]) {
     for i in 0..M {
-        y[i] = fused(alpha, x[i], y[i]);
+        y[i] = fused_in::<FMA>(alpha, x[i], y[i]);
     }
 }
 
@@ -95,15 +111,30 @@ pub(crate) fn fused(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// a·b + c as [`fused`], or one fused multiply–add whatever the build targets if `FMA`: only
+/// for code that runs on a CPU with the instruction and is compiled for it, i.e. inlined into
+/// a function that enables the feature (the clones of [`super::vector_unit`]); elsewhere
+/// `f64::mul_add` is a library call.
+#[inline(always)]
+pub(crate) fn fused_in<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA { a.mul_add(b, c) } else { fused(a, b, c) }
+}
+
 /// The dot product of two rows, with four independent accumulators so that the additions
 /// pipeline (and vectorise) instead of waiting on one another.
 #[inline(always)]
 pub(crate) fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
+    dot_in::<false, M>(a, b)
+}
+
+/// [`dot`] with its multiply–adds fused where `FMA` says ([`fused_in`]).
+#[inline(always)]
+pub(crate) fn dot_in<const FMA: bool, const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
     if M < 8 {
         // Short rows: a plain loop the compiler unrolls completely.
         let mut s = 0.0;
         for i in 0..M {
-            s = fused(a[i], b[i], s);
+            s = fused_in::<FMA>(a[i], b[i], s);
         }
         return s;
     }
@@ -115,7 +146,7 @@ pub(crate) fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
     let mut acc = [0.0; 4];
     for (x, y) in ca.iter().zip(cb) {
         for i in 0..4 {
-            acc[i] = fused(x[i], y[i], acc[i]);
+            acc[i] = fused_in::<FMA>(x[i], y[i], acc[i]);
         }
     }
     let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
@@ -127,17 +158,17 @@ pub(crate) fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
 
 /// The dot product of two slices of equal length (see [`dot`]).
 #[inline(always)]
-fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
+fn dot_slices<const FMA: bool>(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0; 4];
     let mut ca = a.chunks_exact(4);
     let mut cb = b.chunks_exact(4);
     for (x, y) in (&mut ca).zip(&mut cb) {
-        acc[0] = fused(x[0], y[0], acc[0]);
-        acc[1] = fused(x[1], y[1], acc[1]);
-        acc[2] = fused(x[2], y[2], acc[2]);
-        acc[3] = fused(x[3], y[3], acc[3]);
+        acc[0] = fused_in::<FMA>(x[0], y[0], acc[0]);
+        acc[1] = fused_in::<FMA>(x[1], y[1], acc[1]);
+        acc[2] = fused_in::<FMA>(x[2], y[2], acc[2]);
+        acc[3] = fused_in::<FMA>(x[3], y[3], acc[3]);
     }
     let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
     for (x, y) in ca.remainder().iter().zip(cb.remainder()) {

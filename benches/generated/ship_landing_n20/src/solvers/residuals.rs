@@ -165,20 +165,9 @@ impl<
     /// stage gradients, and its barrier weight ([`barrier_weight`]), added to the diagonal
     /// increments of the stage weights for a simple bound.
     fn side_pass(&mut self, qp: &StageQp<NX, NU, NC, N>) -> SideResiduals {
-        let Self {
-            sides,
-            count,
-            x,
-            u,
-            gx,
-            gu,
-            gn,
-            barrier,
-            ..
-        } = self;
-        barrier.dx = [[0.0; NX]; N];
-        barrier.du = [[0.0; NU]; N];
-        barrier.dn = [0.0; NX];
+        self.barrier.dx = [[0.0; NX]; N];
+        self.barrier.du = [[0.0; NU]; N];
+        self.barrier.dn = [0.0; NX];
         let mut r = SideResiduals {
             rp_max: 0.0,
             rs_max: 0.0,
@@ -189,8 +178,20 @@ impl<
             unresolved: 0.0,
         };
         let mut gap = 0.0;
-        let mut dmax = 0.0;
-        for s in &mut sides[..*count] {
+        let mut dmax = self.simple_side_pass(&mut r, &mut gap);
+        let Self {
+            sides,
+            count,
+            x,
+            u,
+            gx,
+            gu,
+            gn,
+            barrier,
+            lanes,
+            ..
+        } = self;
+        for s in &mut sides[lanes[1]..*count] {
             let v = Self::side_value(qp, s, &qp.x0, x, u);
             side_residual(s, v, &mut r, &mut gap);
             let d = barrier_weight(s);

@@ -21,7 +21,7 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::{axpy, cholesky, dot};
+use super::kernels::{axpy_in, cholesky_in, dot_in, fused_in};
 use super::vector_unit::dispatch;
 
 /// The nonzeros of every A_k and B_k by column, found once per solve: the recursion's products
@@ -80,7 +80,7 @@ impl<const NX: usize, const NU: usize, const N: usize> Sparsity<NX, NU, N> {
     /// `init` plus row `j` of MᵀV = Σ_l M_lj·V_l over the nonzeros of column j of M (M = A_k
     /// or B_k, given by `column`), accumulated in a local row.
     #[inline(always)]
-    fn column_times<const M: usize>(
+    fn column_times<const FMA: bool, const M: usize>(
         column: &[u16],
         m: &[[f64; M]; NX],
         j: usize,
@@ -90,7 +90,7 @@ impl<const NX: usize, const NU: usize, const N: usize> Sparsity<NX, NU, N> {
         let mut acc = init;
         for &l in column {
             let l = usize::from(l);
-            axpy(&mut acc, m[l][j], &v[l]);
+            axpy_in::<FMA, _>(&mut acc, m[l][j], &v[l]);
         }
         acc
     }
@@ -127,7 +127,7 @@ impl<
 
     /// The recursion of [`Self::riccati_factor`], inlined into each of its clones.
     #[inline(always)]
-    fn factor_recursion(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) -> bool {
+    fn factor_recursion<const FMA: bool>(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) -> bool {
         let mut p = qp.qnn;
         self.add_state_weights(qp, N, &mut p);
         let mut w = StageProducts {
@@ -137,19 +137,19 @@ impl<
             se: [[0.0; NX]; NU],
         };
         for k in (0..N).rev() {
-            self.stage_products(qp, k, &p, reg, &mut w);
+            self.stage_products::<FMA>(qp, k, &p, reg, &mut w);
             // Cholesky of R̃ (NU × NU); a pivot at the floor means R̃ is not positive definite.
             let mut diag = [0.0; NU];
-            if cholesky(&mut w.re, &mut diag) != Some(false) {
+            if cholesky_in::<FMA, NU>(&mut w.re, &mut diag) != Some(false) {
                 return false;
             }
-            forward_rows(&w.re, &mut w.se);
+            forward_rows::<FMA, NX, NU>(&w.re, &mut w.se);
             self.ric_x[k] = w.se;
             self.ric_l[k] = w.re;
             if k == 0 {
                 break;
             }
-            self.next_cost_to_go(qp, k, &w.y, &w.se, &mut p);
+            self.next_cost_to_go::<FMA>(qp, k, &w.y, &w.se, &mut p);
         }
         true
     }
@@ -157,7 +157,7 @@ impl<
     /// Y = P·A (through Z = AᵀP, whose rows are sums of rows of P), BᵀP, R̃ = R + BᵀPB + reg·I
     /// and S̃ = S + BᵀY with stage k's barrier weights, for P = P_{k+1}.
     #[inline(always)]
-    fn stage_products(
+    fn stage_products<const FMA: bool>(
         &self,
         qp: &StageQp<NX, NU, NC, N>,
         k: usize,
@@ -167,15 +167,22 @@ impl<
     ) {
         let (sp, a, b) = (&self.sparsity, &qp.a[k], &qp.b[k]);
         for j in 0..NX {
-            let z = Sparsity::<NX, NU, N>::column_times(sp.a_column(k, j), a, j, p, [0.0; NX]);
+            let z = Sparsity::<NX, NU, N>::column_times::<FMA, NX>(
+                sp.a_column(k, j),
+                a,
+                j,
+                p,
+                [0.0; NX],
+            );
             for i in 0..NX {
                 w.y[i][j] = z[i];
             }
         }
         for c in 0..NU {
             let column = sp.b_column(k, c);
-            w.btp[c] = Sparsity::<NX, NU, N>::column_times(column, b, c, p, [0.0; NX]);
-            w.se[c] = Sparsity::<NX, NU, N>::column_times(column, b, c, &w.y, qp.qux[k][c]);
+            w.btp[c] = Sparsity::<NX, NU, N>::column_times::<FMA, NU>(column, b, c, p, [0.0; NX]);
+            w.se[c] =
+                Sparsity::<NX, NU, N>::column_times::<FMA, NU>(column, b, c, &w.y, qp.qux[k][c]);
         }
         // R̃_cd = R_cd + Σ_l (BᵀP)_cl·B_ld over the nonzeros of column d of B, the lower
         // triangle, mirrored.
@@ -185,7 +192,7 @@ impl<
                 let l = usize::from(l);
                 let bld = b[l][d];
                 for c in d..NU {
-                    w.re[c][d] += w.btp[c][l] * bld;
+                    w.re[c][d] = fused_in::<FMA>(w.btp[c][l], bld, w.re[c][d]);
                 }
             }
             w.re[d][d] += reg;
@@ -204,7 +211,7 @@ impl<
     /// 4·(⌊i/4⌋ + 1) columns ([`cost_to_go_row`]), so the first rows cost a fraction of a full
     /// row; the upper triangle is mirrored from it.
     #[inline(always)]
-    fn next_cost_to_go(
+    fn next_cost_to_go<const FMA: bool>(
         &self,
         qp: &StageQp<NX, NU, NC, N>,
         k: usize,
@@ -217,14 +224,14 @@ impl<
             let column = sp.a_column(k, i);
             let row = &mut p[i];
             let done = match i / 4 {
-                0 => cost_to_go_row::<NX, NU, 4>(column, a, i, y, x, q, row),
-                1 => cost_to_go_row::<NX, NU, 8>(column, a, i, y, x, q, row),
-                2 => cost_to_go_row::<NX, NU, 12>(column, a, i, y, x, q, row),
-                3 => cost_to_go_row::<NX, NU, 16>(column, a, i, y, x, q, row),
+                0 => cost_to_go_row::<FMA, NX, NU, 4>(column, a, i, y, x, q, row),
+                1 => cost_to_go_row::<FMA, NX, NU, 8>(column, a, i, y, x, q, row),
+                2 => cost_to_go_row::<FMA, NX, NU, 12>(column, a, i, y, x, q, row),
+                3 => cost_to_go_row::<FMA, NX, NU, 16>(column, a, i, y, x, q, row),
                 _ => false,
             };
             if !done {
-                cost_to_go_row::<NX, NU, NX>(column, a, i, y, x, q, row);
+                cost_to_go_row::<FMA, NX, NU, NX>(column, a, i, y, x, q, row);
             }
         }
         self.add_state_weights(qp, k, p);
@@ -253,7 +260,7 @@ impl<
 
     /// The two passes of [`Self::riccati_solve`], inlined into each of its clones.
     #[inline(always)]
-    fn solve_recursion(
+    fn solve_recursion<const FMA: bool>(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
         gx: &[[f64; NX]; N],
@@ -266,7 +273,7 @@ impl<
             // s̃ = g_u + Bᵀp, by the rows of Bᵀ, then h = L⁻¹s̃.
             let mut hk = gu[k];
             for c in 0..NU {
-                hk[c] += dot(&self.bt[k][c], &pv);
+                hk[c] += dot_in::<FMA, _>(&self.bt[k][c], &pv);
             }
             forward_solve(&self.ric_l[k], &mut hk);
             h[k] = hk;
@@ -274,10 +281,10 @@ impl<
                 // p ← g_x + Aᵀp − Xᵀh, as sums of the rows of A and X.
                 let mut next = gx[k];
                 for l in 0..NX {
-                    axpy(&mut next, pv[l], &qp.a[k][l]);
+                    axpy_in::<FMA, _>(&mut next, pv[l], &qp.a[k][l]);
                 }
                 for c in 0..NU {
-                    axpy(&mut next, -hk[c], &self.ric_x[k][c]);
+                    axpy_in::<FMA, _>(&mut next, -hk[c], &self.ric_x[k][c]);
                 }
                 pv = next;
             }
@@ -286,17 +293,17 @@ impl<
         for k in 0..N {
             let mut u = h[k];
             for c in 0..NU {
-                u[c] += dot(&self.ric_x[k][c], &x);
+                u[c] += dot_in::<FMA, _>(&self.ric_x[k][c], &x);
             }
             backward_solve_negated(&self.ric_l[k], &mut u);
             self.du[k] = u;
             // x ← A·x + B·u, as sums of the rows of Aᵀ and Bᵀ.
             let mut next = [0.0; NX];
             for j in 0..NX {
-                axpy(&mut next, x[j], &self.at[k][j]);
+                axpy_in::<FMA, _>(&mut next, x[j], &self.at[k][j]);
             }
             for c in 0..NU {
-                axpy(&mut next, u[c], &self.bt[k][c]);
+                axpy_in::<FMA, _>(&mut next, u[c], &self.bt[k][c]);
             }
             self.dx[k] = next;
             x = next;
@@ -334,7 +341,7 @@ fn backward_solve_negated<const NU: usize>(l: &[[f64; NU]; NU], z: &mut [f64; NU
 /// column i of A is nonzero (`column`) and the rows of X. False (and nothing written) if the
 /// rows are shorter than `W`, for the caller to take full rows instead.
 #[inline(always)]
-fn cost_to_go_row<const NX: usize, const NU: usize, const W: usize>(
+fn cost_to_go_row<const FMA: bool, const NX: usize, const NU: usize, const W: usize>(
     column: &[u16],
     a: &[[f64; NX]; NX],
     i: usize,
@@ -350,12 +357,12 @@ fn cost_to_go_row<const NX: usize, const NU: usize, const W: usize>(
     for &l in column {
         let l = usize::from(l);
         if let Some(yl) = y[l].first_chunk::<W>() {
-            axpy(&mut acc, a[l][i], yl);
+            axpy_in::<FMA, _>(&mut acc, a[l][i], yl);
         }
     }
     for xc in x {
         if let Some(head) = xc.first_chunk::<W>() {
-            axpy(&mut acc, -xc[i], head);
+            axpy_in::<FMA, _>(&mut acc, -xc[i], head);
         }
     }
     if let Some(out) = row.first_chunk_mut::<W>() {
@@ -366,11 +373,14 @@ fn cost_to_go_row<const NX: usize, const NU: usize, const W: usize>(
 
 /// X = L⁻¹S̃ in place by forward substitution on whole rows (L lower triangular, NU × NU).
 #[inline(always)]
-fn forward_rows<const NX: usize, const NU: usize>(l: &[[f64; NU]; NU], x: &mut [[f64; NX]; NU]) {
+fn forward_rows<const FMA: bool, const NX: usize, const NU: usize>(
+    l: &[[f64; NU]; NU],
+    x: &mut [[f64; NX]; NU],
+) {
     for c in 0..NU {
         for d in 0..c {
             let (done, rest) = x.split_at_mut(c);
-            axpy(&mut rest[0], -l[c][d], &done[d]);
+            axpy_in::<FMA, _>(&mut rest[0], -l[c][d], &done[d]);
         }
         let inv = 1.0 / l[c][c];
         for v in x[c].iter_mut() {

@@ -134,10 +134,12 @@ dispatch! {
         ) -> ([f64; NX], [[f64; NX]; NX], [[f64; NU]; NX])
 }
 
-/// The substeps of [`rk4_jacobian`], inlined into each of its clones.
+/// The substeps of [`rk4_jacobian`], inlined into each of its clones. No multiply–add is fused
+/// in either clone (`FMA` is the dispatch's and unused here): the sums keep the order and the
+/// roundings of the RK4 map written out, so both clones give the same sensitivities to the bit.
 #[inline(always)]
 #[allow(clippy::type_complexity)]
-fn rk4_stages<const NX: usize, const NU: usize, const C: usize>(
+fn rk4_stages<const FMA: bool, const NX: usize, const NU: usize, const C: usize>(
     jacobian: impl Fn(&[f64; NX], &[f64; NU], &mut [f64; NX], &mut DynamicsJacobian<NX, NU>),
     propagate: impl Fn(&DynamicsJacobian<NX, NU>, &Compressed<NX, C>, &mut Compressed<NX, C>),
     x: &[f64; NX],

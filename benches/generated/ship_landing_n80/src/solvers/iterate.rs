@@ -17,6 +17,9 @@ pub(crate) struct Side {
     /// For a simple bound (one coefficient, equal to 1): the index of its variable in the
     /// stage's (x_k, u_k); `GENERAL` for any other row.
     pub(crate) unit: usize,
+    /// For a side of the input or state lane ([`super::simple_bounds::Lane`]): the index of its
+    /// variable in the flattened inputs u_0 … u_{N−1} or states x_1 … x_N.
+    pub(crate) at: usize,
     /// −1 for a lower bound, +1 for an upper bound.
     pub(crate) sign: f64,
     /// The bound.

@@ -2,19 +2,25 @@
 //! The vector unit the hot recursions run on, chosen at run time.
 //!
 //! A crate built for the baseline x86-64 target may use SSE2 only: two doubles per vector
-//! instruction. Nearly every x86-64 CPU since 2013 also has AVX2: four. So on x86-64 the
+//! instruction, no fused multiply–add. Nearly every x86-64 CPU since 2013 also has AVX2 and
+//! FMA: four doubles, and a·b + c in one instruction rounded once. So on x86-64 the
 //! recursions that dominate a solve (the Riccati factorisation and solve, the adjoint
 //! recursion of the dual residual, the RK4 sensitivities) are compiled twice, for the
-//! baseline and for AVX2, and each call takes the AVX2 clone where [`avx2`] says the CPU has
-//! it: one cached load and a branch.
+//! baseline and for AVX2 with FMA, and each call takes the AVX2 clone where [`avx2`] says the
+//! CPU has both: one cached load and a branch.
 //!
-//! Both clones perform the same arithmetic, element by element and in the same order (the
-//! fixed-length row updates and the dot products with their fixed accumulators only run four
-//! lanes side by side instead of two, and no multiply–add is fused, since `kernels::fused` is
-//! chosen at compile time), so a solve's answers and iteration counts are the same to the
-//! last bit on any x86-64 CPU. A build for a target that has AVX2 (`-C target-cpu=native`,
-//! docs/generated-crates.md) compiles one clone only and may also fuse multiply–adds; other
-//! architectures compile one clone for their target.
+//! The clones run the same operations in the same order (the fixed-length row updates and
+//! the dot products with their fixed accumulators run four lanes side by side instead of
+//! two), but the AVX2 clones of the Riccati recursion and of the adjoint fuse their
+//! multiply–adds (`kernels::fused_in`): 16 % fewer instructions in the factorisation and
+//! 24 % in its solve, and answers that differ from the baseline clones' in the last digits
+//! (one rounding where there were two). `solvers/tests/vector_unit.rs` holds the clones to
+//! the same statuses and to solutions within 1e-8 of scale of each other, a hundredth of what
+//! the golden tests allow against Clarabel. The RK4 sensitivities fuse nothing: their sums
+//! keep the roundings of the RK4 map written out. [`use_baseline_only`] gives the baseline's
+//! answers on any x86-64 CPU. A build for a target that has AVX2 (`-C target-cpu=native`,
+//! docs/generated-crates.md) compiles one clone only, which fuses wherever `kernels::fused`
+//! does; other architectures compile one clone for their target.
 
 use core::sync::atomic::{AtomicBool, Ordering};
 
@@ -22,20 +28,21 @@ use core::sync::atomic::{AtomicBool, Ordering};
 static BASELINE_ONLY: AtomicBool = AtomicBool::new(false);
 
 /// Makes every later call in this process take the baseline clones (`true`) or the best the
-/// CPU has (`false`, the default). The answers are the same either way; this is for measuring
-/// what a CPU without AVX2 would spend, and for the test that checks the answers agree to the
-/// bit (`solvers/tests/vector_unit.rs`).
+/// CPU has (`false`, the default). The answers agree to rounding either way; this is for
+/// answers that are the same to the bit on every x86-64 CPU, for measuring what a CPU
+/// without AVX2 would spend, and for the test that compares the clones
+/// (`solvers/tests/vector_unit.rs`).
 pub fn use_baseline_only(baseline: bool) {
     BASELINE_ONLY.store(baseline, Ordering::Relaxed);
 }
 
-/// Whether the AVX2 clones can run here: an x86-64 CPU with AVX2, in a crate built without it
-/// (with it, or elsewhere, there is one clone, already the best, and this is `false`). The
-/// standard library detects the feature once and caches it.
+/// Whether the AVX2 clones can run here: an x86-64 CPU with AVX2 and FMA, in a crate built
+/// without AVX2 (with it, or elsewhere, there is one clone, already the best, and this is
+/// `false`). The standard library detects the features once and caches them.
 pub fn avx2_available() -> bool {
     #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
     {
-        std::arch::is_x86_feature_detected!("avx2")
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
     }
     #[cfg(not(all(target_arch = "x86_64", not(target_feature = "avx2"))))]
     {
@@ -64,18 +71,18 @@ macro_rules! dispatch {
         $vis fn $name(&mut self $(, $arg: $ty)*) $(-> $ret)? {
             #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
             if super::vector_unit::avx2() {
-                // SAFETY: the CPU has AVX2 (detected by `avx2`), the one feature the clone
-                // is compiled for.
+                // SAFETY: the CPU has AVX2 and FMA (detected by `avx2`), the features the
+                // clone is compiled for.
                 return unsafe { self.$clone($($arg),*) };
             }
-            self.$body($($arg),*)
+            self.$body::<false>($($arg),*)
         }
 
         /// The AVX2 clone of the method above.
         #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         fn $clone(&mut self $(, $arg: $ty)*) $(-> $ret)? {
-            self.$body($($arg),*)
+            self.$body::<true>($($arg),*)
         }
     };
     (
@@ -88,19 +95,19 @@ macro_rules! dispatch {
         $vis fn $name<$(const $g: $gt),*>($($arg: $ty),*) $(-> $ret)? {
             #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
             if super::vector_unit::avx2() {
-                // SAFETY: the CPU has AVX2 (detected by `avx2`), the one feature the clone
-                // is compiled for.
+                // SAFETY: the CPU has AVX2 and FMA (detected by `avx2`), the features the
+                // clone is compiled for.
                 return unsafe { $clone($($arg),*) };
             }
-            $body($($arg),*)
+            $body::<false, $($g),*>($($arg),*)
         }
 
         /// The AVX2 clone of the function above.
         #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         $(#[$attr])*
         fn $clone<$(const $g: $gt),*>($($arg: $ty),*) $(-> $ret)? {
-            $body($($arg),*)
+            $body::<true, $($g),*>($($arg),*)
         }
     };
 }

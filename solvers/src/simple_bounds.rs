@@ -1,0 +1,192 @@
+//! The hard simple bounds in passes of their own: most sides of an MPC problem are a hard
+//! bound on one input or one state (`lo ≤ u_k[i] ≤ hi`, `lo ≤ x_k[j] ≤ hi`), and their
+//! residuals, barrier weights, right-hand sides and steps need none of the general sides'
+//! branches (soft or hard, simple or general, input or state, initial or terminal stage). The
+//! sides are collected in three lanes ([`Lane`]), hard input bounds first, then hard state
+//! bounds of stages 1 … N−1, then every other side; the passes of the interior-point
+//! iteration run the first two lanes here, each side's variable read at its index in the
+//! flattened inputs or states ([`Side::at`]), and the general lane as before.
+
+use super::data::StageQp;
+use super::ipm::Ipm;
+use super::iterate::Side;
+use super::kernels::{larger, smaller};
+use super::residuals::SideResiduals;
+use super::rows::GENERAL;
+use super::step::StepLimits;
+
+/// The lane a side is collected in, in this order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Lane {
+    /// A hard bound on one input of stage k < N.
+    Input,
+    /// A hard bound on one state of stage 1 ≤ k < N.
+    State,
+    /// Every other side: soft, general rows, the terminal stage's.
+    General,
+}
+
+impl Lane {
+    /// The three lanes in the order the sides are collected.
+    pub(crate) const ORDER: [Lane; 3] = [Lane::Input, Lane::State, Lane::General];
+
+    /// The lane of a side of row (k, r) of `N` stages, whose variable is `unit` (states then
+    /// inputs of its stage, or [`GENERAL`]), hard or `soft`, and the index of its variable in
+    /// the flattened inputs (input lane) or states x_1 … x_N (state lane).
+    pub(crate) fn of<const NX: usize, const NU: usize, const N: usize>(
+        k: usize,
+        unit: usize,
+        soft: bool,
+    ) -> (Lane, usize) {
+        if soft || unit == GENERAL || k >= N {
+            (Lane::General, 0)
+        } else if unit >= NX {
+            (Lane::Input, k * NU + (unit - NX))
+        } else if k >= 1 {
+            (Lane::State, (k - 1) * NX + unit)
+        } else {
+            (Lane::General, 0)
+        }
+    }
+}
+
+/// The residual of a hard side whose variable has value `v` into the side, and what it says
+/// into `r` (as `residuals::side_residual` for a hard side).
+#[inline(always)]
+fn hard_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
+    s.rp = s.sign * (v - s.bound) + s.t;
+    r.lambda_max = larger(r.lambda_max, s.lambda);
+    r.rp_max = larger(r.rp_max, s.rp.abs());
+    *gap += s.t * s.lambda;
+    r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
+    r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda);
+}
+
+/// A hard side's barrier weight d = λ/t (as `newton::barrier_weight`).
+#[inline(always)]
+fn hard_weight(s: &mut Side) -> f64 {
+    s.d = s.lambda / s.t;
+    s.d_eff = s.d;
+    s.d
+}
+
+/// A hard side's step from its row's change `l` (as `newton::recover`), its right-hand side
+/// term e₁ kept in Δλ until then.
+#[inline(always)]
+fn hard_recover(s: &mut Side, l: f64) {
+    let e1 = s.dl;
+    s.dt = -s.rp - l;
+    s.dl = s.d * l + e1;
+}
+
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NZ: usize,
+    const MS: usize,
+> Ipm<NX, NU, NC, N, NZ, MS>
+{
+    /// The residual pass of the simple lanes (see `residuals::side_pass`): each side's
+    /// residual, its term σλ of Gᵀλ in the stage gradients, its barrier weight on the diagonal
+    /// of its variable. Returns the largest barrier weight.
+    pub(crate) fn simple_side_pass(&mut self, r: &mut SideResiduals, gap: &mut f64) -> f64 {
+        let mut dmax = 0.0;
+        let (inputs, states) = self.sides[..self.lanes[1]].split_at_mut(self.lanes[0]);
+        let (u, gu, du) = (
+            self.u.as_flattened(),
+            self.gu.as_flattened_mut(),
+            self.barrier.du.as_flattened_mut(),
+        );
+        for s in inputs {
+            let (Some(&v), Some(g), Some(w)) = (u.get(s.at), gu.get_mut(s.at), du.get_mut(s.at))
+            else {
+                continue;
+            };
+            hard_residual(s, v, r, gap);
+            let d = hard_weight(s);
+            dmax = larger(dmax, d);
+            *g += s.sign * s.lambda;
+            *w += d;
+        }
+        // A state bound of stage k reads x_k (at `at`) and adds to stage k's gradient and
+        // weights (one stage further on in arrays that start at stage 0).
+        let (x, gx, dx) = (
+            self.x.as_flattened(),
+            self.gx.as_flattened_mut(),
+            self.barrier.dx.as_flattened_mut(),
+        );
+        for s in states {
+            let (Some(&v), Some(g), Some(w)) =
+                (x.get(s.at), gx.get_mut(s.at + NX), dx.get_mut(s.at + NX))
+            else {
+                continue;
+            };
+            hard_residual(s, v, r, gap);
+            let d = hard_weight(s);
+            dmax = larger(dmax, d);
+            *g += s.sign * s.lambda;
+            *w += d;
+        }
+        r.pairs += self.lanes[1];
+        dmax
+    }
+
+    /// The right-hand side terms of the simple lanes for complementarity targets `rc` into
+    /// the stage gradients `gx`, `gu` (see `newton::rhs_eff`): e₁ = (λ·r_p − rc)/t, kept in
+    /// Δλ for the recovery.
+    pub(crate) fn simple_rhs(
+        &mut self,
+        rc: &impl Fn(&Side) -> f64,
+        gx: &mut [[f64; NX]; N],
+        gu: &mut [[f64; NU]; N],
+    ) {
+        let (inputs, states) = self.sides[..self.lanes[1]].split_at_mut(self.lanes[0]);
+        let (gu, gx) = (gu.as_flattened_mut(), gx.as_flattened_mut());
+        for s in inputs {
+            let e1 = (s.lambda * s.rp - rc(s)) / s.t;
+            s.dl = e1;
+            if let Some(g) = gu.get_mut(s.at) {
+                *g += s.sign * e1;
+            }
+        }
+        for s in states {
+            let e1 = (s.lambda * s.rp - rc(s)) / s.t;
+            s.dl = e1;
+            if let Some(g) = gx.get_mut(s.at + NX) {
+                *g += s.sign * e1;
+            }
+        }
+    }
+
+    /// The steps of the simple lanes from the input and state steps in `self.du`, `self.dx`
+    /// (see `newton::recover_sides`), their limits into `limits`.
+    pub(crate) fn simple_recover(&mut self, limits: &mut StepLimits) {
+        let (inputs, states) = self.sides[..self.lanes[1]].split_at_mut(self.lanes[0]);
+        let (du, dx) = (self.du.as_flattened(), self.dx.as_flattened());
+        for s in inputs {
+            let dv = du.get(s.at).copied().unwrap_or(0.0);
+            hard_recover(s, s.sign * dv);
+            limits.add_hard(s);
+        }
+        for s in states {
+            let dv = dx.get(s.at).copied().unwrap_or(0.0);
+            hard_recover(s, s.sign * dv);
+            limits.add_hard(s);
+        }
+    }
+
+    /// The lane and the variable's index of side (k, r) with variable `unit`, for the
+    /// collection of the sides.
+    #[inline]
+    pub(crate) fn lane_of(
+        qp: &StageQp<NX, NU, NC, N>,
+        k: usize,
+        r: usize,
+        unit: usize,
+    ) -> (Lane, usize) {
+        let (l1, l2) = if k < N { qp.soft[k][r] } else { qp.soft_n[r] };
+        Lane::of::<NX, NU, N>(k, unit, l1 > 0.0 || l2 > 0.0)
+    }
+}
