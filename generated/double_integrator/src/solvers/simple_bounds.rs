@@ -80,6 +80,60 @@ fn hard_recover(s: &mut Side, l: f64) {
     s.dl = s.d * l + e1;
 }
 
+/// The arrays one simple lane works on: its sides' variables (`values`, at `at`), and the
+/// stage gradient and diagonal barrier weights they add to (at `at + shift`).
+struct LaneArrays<'a> {
+    values: &'a [f64],
+    gradient: &'a mut [f64],
+    weights: &'a mut [f64],
+    shift: usize,
+}
+
+impl LaneArrays<'_> {
+    /// The residual pass over one lane's `sides`; returns the largest barrier weight.
+    #[inline(always)]
+    fn side_pass(self, sides: &mut [Side], r: &mut SideResiduals, gap: &mut f64) -> f64 {
+        let mut dmax = 0.0;
+        for s in sides {
+            let (Some(&v), Some(g), Some(w)) = (
+                self.values.get(s.at),
+                self.gradient.get_mut(s.at + self.shift),
+                self.weights.get_mut(s.at + self.shift),
+            ) else {
+                continue;
+            };
+            hard_residual(s, v, r, gap);
+            let d = hard_weight(s);
+            dmax = larger(dmax, d);
+            *g += s.sign * s.lambda;
+            *w += d;
+        }
+        dmax
+    }
+}
+
+/// The right-hand side terms of one lane's `sides` into its stage gradient (at `at + shift`).
+#[inline(always)]
+fn lane_rhs(sides: &mut [Side], rc: &impl Fn(&Side) -> f64, gradient: &mut [f64], shift: usize) {
+    for s in sides {
+        let e1 = (s.lambda * s.rp - rc(s)) / s.t;
+        s.dl = e1;
+        if let Some(g) = gradient.get_mut(s.at + shift) {
+            *g += s.sign * e1;
+        }
+    }
+}
+
+/// The steps of one lane's `sides` from the steps of their variables, `steps` (at `at`).
+#[inline(always)]
+fn lane_recover(sides: &mut [Side], steps: &[f64], limits: &mut StepLimits) {
+    for s in sides {
+        let dv = steps.get(s.at).copied().unwrap_or(0.0);
+        hard_recover(s, s.sign * dv);
+        limits.add_hard(s);
+    }
+}
+
 impl<
     const NX: usize,
     const NU: usize,
@@ -93,43 +147,23 @@ impl<
     /// residual, its term σλ of Gᵀλ in the stage gradients, its barrier weight on the diagonal
     /// of its variable. Returns the largest barrier weight.
     pub(crate) fn simple_side_pass(&mut self, r: &mut SideResiduals, gap: &mut f64) -> f64 {
-        let mut dmax = 0.0;
         let (inputs, states) = self.sides[..self.lanes[1]].split_at_mut(self.lanes[0]);
-        let (u, gu, du) = (
-            self.u.as_flattened(),
-            self.gu.as_flattened_mut(),
-            self.barrier.du.as_flattened_mut(),
-        );
-        for s in inputs {
-            let (Some(&v), Some(g), Some(w)) = (u.get(s.at), gu.get_mut(s.at), du.get_mut(s.at))
-            else {
-                continue;
-            };
-            hard_residual(s, v, r, gap);
-            let d = hard_weight(s);
-            dmax = larger(dmax, d);
-            *g += s.sign * s.lambda;
-            *w += d;
-        }
+        let input_lane = LaneArrays {
+            values: self.u.as_flattened(),
+            gradient: self.gu.as_flattened_mut(),
+            weights: self.barrier.du.as_flattened_mut(),
+            shift: 0,
+        };
+        let dmax = input_lane.side_pass(inputs, r, gap);
         // A state bound of stage k reads x_k (at `at`) and adds to stage k's gradient and
-        // weights (one stage further on in arrays that start at stage 0).
-        let (x, gx, dx) = (
-            self.x.as_flattened(),
-            self.gx.as_flattened_mut(),
-            self.barrier.dx.as_flattened_mut(),
-        );
-        for s in states {
-            let (Some(&v), Some(g), Some(w)) =
-                (x.get(s.at), gx.get_mut(s.at + NX), dx.get_mut(s.at + NX))
-            else {
-                continue;
-            };
-            hard_residual(s, v, r, gap);
-            let d = hard_weight(s);
-            dmax = larger(dmax, d);
-            *g += s.sign * s.lambda;
-            *w += d;
-        }
+        // weights, one stage further on in arrays that start at stage 0.
+        let state_lane = LaneArrays {
+            values: self.x.as_flattened(),
+            gradient: self.gx.as_flattened_mut(),
+            weights: self.barrier.dx.as_flattened_mut(),
+            shift: NX,
+        };
+        let dmax = larger(dmax, state_lane.side_pass(states, r, gap));
         r.pairs += self.lanes[1];
         dmax
     }
@@ -144,38 +178,16 @@ impl<
         gu: &mut [[f64; NU]; N],
     ) {
         let (inputs, states) = self.sides[..self.lanes[1]].split_at_mut(self.lanes[0]);
-        let (gu, gx) = (gu.as_flattened_mut(), gx.as_flattened_mut());
-        for s in inputs {
-            let e1 = (s.lambda * s.rp - rc(s)) / s.t;
-            s.dl = e1;
-            if let Some(g) = gu.get_mut(s.at) {
-                *g += s.sign * e1;
-            }
-        }
-        for s in states {
-            let e1 = (s.lambda * s.rp - rc(s)) / s.t;
-            s.dl = e1;
-            if let Some(g) = gx.get_mut(s.at + NX) {
-                *g += s.sign * e1;
-            }
-        }
+        lane_rhs(inputs, rc, gu.as_flattened_mut(), 0);
+        lane_rhs(states, rc, gx.as_flattened_mut(), NX);
     }
 
     /// The steps of the simple lanes from the input and state steps in `self.du`, `self.dx`
     /// (see `newton::recover_sides`), their limits into `limits`.
     pub(crate) fn simple_recover(&mut self, limits: &mut StepLimits) {
         let (inputs, states) = self.sides[..self.lanes[1]].split_at_mut(self.lanes[0]);
-        let (du, dx) = (self.du.as_flattened(), self.dx.as_flattened());
-        for s in inputs {
-            let dv = du.get(s.at).copied().unwrap_or(0.0);
-            hard_recover(s, s.sign * dv);
-            limits.add_hard(s);
-        }
-        for s in states {
-            let dv = dx.get(s.at).copied().unwrap_or(0.0);
-            hard_recover(s, s.sign * dv);
-            limits.add_hard(s);
-        }
+        lane_recover(inputs, self.du.as_flattened(), limits);
+        lane_recover(states, self.dx.as_flattened(), limits);
     }
 
     /// The lane and the variable's index of side (k, r) with variable `unit`, for the
