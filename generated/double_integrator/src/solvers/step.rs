@@ -5,6 +5,7 @@
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
+use super::kernels::smaller;
 
 /// Largest fraction of the way to the boundary a step may go, near the solution.
 pub(crate) const MAX_STEP_FRACTION: f64 = 0.9999;
@@ -51,12 +52,11 @@ impl StepLimits {
     /// Limits the steps by hard side `s`'s slack and multiplier and their steps.
     #[inline(always)]
     pub(crate) fn add_hard(&mut self, s: &Side) {
-        if s.dt < 0.0 && s.t < -self.primal * s.dt {
-            self.primal = -s.t / s.dt;
-        }
-        if s.dl < 0.0 && s.lambda < -self.dual * s.dl {
-            self.dual = -s.lambda / s.dl;
-        }
+        // Without a branch on the signs (a step's sign is as often one as the other): a
+        // quotient for every side, the selects and minima the compiler makes branch-free.
+        let ratio = |v: f64, dv: f64| if dv < 0.0 { -v / dv } else { f64::INFINITY };
+        self.primal = smaller(self.primal, ratio(s.t, s.dt));
+        self.dual = smaller(self.dual, ratio(s.lambda, s.dl));
     }
 
     /// (α_p, α_d) over the sides seen.
