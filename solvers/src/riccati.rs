@@ -145,6 +145,7 @@ impl<
             forward_rows::<FMA, NX, NU>(&w.re, &mut w.se);
             self.ric_x[k] = w.se;
             self.ric_l[k] = w.re;
+            self.ric_l_inv[k] = core::array::from_fn(|c| 1.0 / w.re[c][c]);
             if k == 0 {
                 break;
             }
@@ -274,7 +275,7 @@ impl<
             for c in 0..NU {
                 hk[c] += dot_in::<FMA, _>(&self.bt[k][c], &pv);
             }
-            forward_solve(&self.ric_l[k], &mut hk);
+            forward_solve(&self.ric_l[k], &self.ric_l_inv[k], &mut hk);
             h[k] = hk;
             if k > 0 {
                 // p ← g_x + Aᵀp − Xᵀh, as sums of the rows of A and X.
@@ -294,7 +295,7 @@ impl<
             for c in 0..NU {
                 u[c] += dot_in::<FMA, _>(&self.ric_x[k][c], &x);
             }
-            backward_solve_negated(&self.ric_l[k], &mut u);
+            backward_solve_negated(&self.ric_l[k], &self.ric_l_inv[k], &mut u);
             self.du[k] = u;
             // x ← A·x + B·u, as sums of the rows of Aᵀ and Bᵀ.
             let mut next = [0.0; NX];
@@ -310,28 +311,34 @@ impl<
     }
 }
 
-/// z ← L⁻¹z by forward substitution (L lower triangular, NU × NU).
+/// z ← L⁻¹z by forward substitution (L lower triangular, NU × NU, `inv` the reciprocals of
+/// its diagonal).
 #[inline(always)]
-fn forward_solve<const NU: usize>(l: &[[f64; NU]; NU], z: &mut [f64; NU]) {
+fn forward_solve<const NU: usize>(l: &[[f64; NU]; NU], inv: &[f64; NU], z: &mut [f64; NU]) {
     for i in 0..NU {
         let mut v = z[i];
         for j in 0..i {
             v -= l[i][j] * z[j];
         }
-        z[i] = v / l[i][i];
+        z[i] = v * inv[i];
     }
 }
 
-/// z ← −L⁻ᵀz by backward substitution (L lower triangular, NU × NU).
+/// z ← −L⁻ᵀz by backward substitution (L lower triangular, NU × NU, `inv` the reciprocals of
+/// its diagonal).
 #[inline(always)]
-fn backward_solve_negated<const NU: usize>(l: &[[f64; NU]; NU], z: &mut [f64; NU]) {
+fn backward_solve_negated<const NU: usize>(
+    l: &[[f64; NU]; NU],
+    inv: &[f64; NU],
+    z: &mut [f64; NU],
+) {
     for i in (0..NU).rev() {
         let mut v = z[i];
         for j in i + 1..NU {
             // (Lᵀ)_ij = L_ji; the entries j > i already hold −(L⁻ᵀz)_j.
             v += l[j][i] * z[j];
         }
-        z[i] = -v / l[i][i];
+        z[i] = -v * inv[i];
     }
 }
 

@@ -70,6 +70,9 @@ pub struct Ipm<
     /// Riccati recursion: Cholesky factor L_k of R̃_k = R_k + B_kᵀP_{k+1}B_k, and
     /// X_k = L_k⁻¹S̃_k (the feedback is K_k = −L_k⁻ᵀX_k).
     pub(crate) ric_l: [[[f64; NU]; NU]; N],
+    /// The reciprocals of the diagonal of every L_k: the solve's substitutions multiply by
+    /// them instead of dividing (a division's latency on its critical path).
+    pub(crate) ric_l_inv: [[f64; NU]; N],
     pub(crate) ric_x: [[[f64; NX]; NU]; N],
     /// Multipliers of the last solve by slot (stage, row, side), for a warm start.
     pub(crate) prev_lambda: [f64; MS],
