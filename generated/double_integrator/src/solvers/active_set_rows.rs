@@ -308,8 +308,10 @@ impl<
     /// bound and tolerance renewed, and its state as `collect` gives it (a pass over the
     /// constraints that builds none).
     fn renew(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64, carry: bool) {
+        // Field by field in place: a copy of each constraint out and back cost more than the
+        // renewal itself.
         for j in 0..self.count.min(MC) {
-            let mut c = self.rows[j];
+            let c = &mut self.rows[j];
             let (lo, hi) = if c.k < N {
                 qp.bounds[c.k][c.r]
             } else {
@@ -320,10 +322,10 @@ impl<
             c.certificate = false;
             c.state = State::Inactive;
             if carry {
-                c.state = self.carried_state(&c);
-                self.marked[c.state as usize] += 1;
+                let state = self.carried_state(&self.rows[j]);
+                self.rows[j].state = state;
+                self.marked[state as usize] += 1;
             }
-            self.rows[j] = c;
         }
     }
 
@@ -384,10 +386,7 @@ impl<
     /// start's drops and the iteration correct.
     #[inline(always)]
     fn carried_state(&self, c: &Constraint) -> State {
-        let k = c.k + self.shift;
-        if k > N {
-            return State::Inactive;
-        }
+        let k = (c.k + self.shift).min(N);
         match self.previous[slot::<NC>(k, c.r, c.sign, c.slot % 2)] {
             State::Saturated if !c.ub.is_finite() => State::Inactive,
             State::Inactive if c.sign * (self.rv[k * NC + c.r] - c.bound) > c.tol => State::Working,
@@ -423,14 +422,38 @@ impl<
         x: &[[f64; NX]; N],
         out: &mut [f64; MC],
     ) {
+        Self::each_row_value(qp, x0, u, x, |i, v| out[i] = v);
+    }
+
+    /// `out` = `base` less the value of every row along a response `y` (from x_0 = 0): the
+    /// row values at zs − y from those at zs, in one pass.
+    pub(crate) fn row_values_less(
+        qp: &StageQp<NX, NU, NC, N>,
+        y: &Response<NX, NU, N>,
+        base: &[f64; MC],
+        out: &mut [f64; MC],
+    ) {
+        Self::each_row_value(qp, &[0.0; NX], &y.u, &y.x, |i, v| out[i] = base[i] - v);
+    }
+
+    /// The value of every row (k, r) at inputs `u` and states `x0`, `x`, handed to `put` with
+    /// its index k·NC + r.
+    #[inline(always)]
+    fn each_row_value(
+        qp: &StageQp<NX, NU, NC, N>,
+        x0: &[f64; NX],
+        u: &[[f64; NU]; N],
+        x: &[[f64; NX]; N],
+        mut put: impl FnMut(usize, f64),
+    ) {
         for k in 0..N {
             let xk = if k == 0 { x0 } else { &x[k - 1] };
             for r in 0..NC {
-                out[k * NC + r] = dot(&qp.cx[k][r], xk) + dot(&qp.cu[k][r], &u[k]);
+                put(k * NC + r, dot(&qp.cx[k][r], xk) + dot(&qp.cu[k][r], &u[k]));
             }
         }
         for r in 0..NC {
-            out[N * NC + r] = dot(&qp.cxn[r], &x[N - 1]);
+            put(N * NC + r, dot(&qp.cxn[r], &x[N - 1]));
         }
     }
 

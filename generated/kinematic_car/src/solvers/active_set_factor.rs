@@ -64,7 +64,7 @@ impl<
         Border {
             w,
             pivot,
-            dependent: pivot <= DEPENDENT_PIVOT * own,
+            dependent: is_dependent(pivot, own),
         }
     }
 
@@ -165,6 +165,13 @@ impl<
             }
         }
     }
+}
+
+/// Whether a joining constraint whose diagonal entry is `own` (nⱼᵀH⁻¹nⱼ + regⱼ) and whose new
+/// pivot would be `pivot` is linearly dependent on the working set.
+#[inline]
+pub(crate) fn is_dependent(pivot: f64, own: f64) -> bool {
+    pivot <= DEPENDENT_PIVOT * own
 }
 
 /// aᵀb over two slices of one length, by four partial sums (the rows of the unit factor).

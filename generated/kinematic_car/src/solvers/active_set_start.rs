@@ -4,11 +4,10 @@
 //! for the next one is kept by `ActiveSet::finish`).
 
 use super::active_set::ActiveSet;
-use super::active_set_factor::dot_prefix;
+use super::active_set_factor::is_dependent;
 use super::active_set_hessian::Gradient;
 use super::active_set_rows::State;
 use super::data::StageQp;
-use super::kernels::dot;
 
 /// The size from which a carried working set is tested for another regime's
 /// ([`ActiveSet::carried_set_is_foreign`]).
@@ -180,67 +179,147 @@ impl<
                 t += 1;
             }
             let (gx, gu) = c.stage_gradient(qp);
-            let w = self.couplings(&gx, &gu);
-            let (mut x, mut u) = self.own_response(c.k, &gx, &gu);
-            let border = self.border_of(w, c.linear_at(qp, &x, &u) + c.reg);
-            if border.dependent {
+            let (x, u) = self.own_response(c.k, &gx, &gu);
+            let own = c.linear_at(qp, &x, &u) + c.reg;
+            let p = self.nw;
+            let (wl, carried_x, carried_u) = self.factor_row(&gx, &gu, p);
+            let pivot = own - wl;
+            if is_dependent(pivot, own) {
                 continue;
             }
-            let p = self.nw;
-            self.append(j, &border, 0.0);
+            self.fd[p] = pivot;
+            self.fdi[p] = 1.0 / pivot;
+            self.work[p] = j;
+            self.lambda[p] = 0.0;
+            self.nw += 1;
             self.rows[j].state = State::Working;
-            // Its carried response: the new row of L⁻¹ (just appended) applied to the responses.
-            let l = &self.fl[p][..p];
-            for (x, f) in x.iter_mut().zip(&self.front_x) {
-                *x -= dot_prefix(l, &f[..p]);
+            // Its carried response: the new row of L⁻¹ applied to the responses.
+            for ((f, x), cx) in self.front_x.iter_mut().zip(x).zip(carried_x) {
+                f[p] = x - cx;
             }
-            for (u, f) in u.iter_mut().zip(&self.front_u) {
-                *u -= dot_prefix(l, &f[..p]);
-            }
-            for (f, x) in self.front_x.iter_mut().zip(x) {
-                f[p] = x;
-            }
-            for (f, u) in self.front_u.iter_mut().zip(u) {
-                f[p] = u;
+            for ((f, u), cu) in self.front_u.iter_mut().zip(u).zip(carried_u) {
+                f[p] = u - cu;
             }
         }
     }
 
-    /// The joining constraint's couplings with the working set, n_jᵀ(L⁻¹F)_p for every carried
-    /// response p, from its stage gradient (`gx`, `gu`, signed): by components, each a run
-    /// over the working set.
-    fn couplings(&self, gx: &[f64; NX], gu: &[f64; NU]) -> [f64; NW] {
-        let nw = self.nw.min(NW);
-        let mut w = [0.0; NW];
-        for (&g, f) in gx
-            .iter()
-            .zip(&self.front_x)
-            .chain(gu.iter().zip(&self.front_u))
-        {
-            if g != 0.0 {
-                accumulate(&mut w[..nw], g, &f[..nw]);
+    /// The row `p` a joining constraint (stage gradient `gx`, `gu`, signed) adds to the
+    /// factor, written into `fl[p]`, in one pass over the carried responses: its couplings
+    /// w = n_jᵀ(L⁻¹F) with them (the border L⁻¹m), the row l = D⁻¹w, and the sums wᵀl (what its
+    /// pivot loses) and Σ lᵢ(L⁻¹F)ᵢ by component (what its own carried response loses), by
+    /// [`LANES`] responses at a time.
+    fn factor_row(
+        &mut self,
+        gx: &[f64; NX],
+        gu: &[f64; NU],
+        p: usize,
+    ) -> (f64, [f64; NX], [f64; NU]) {
+        let mut sums = RowSums::<NX, NU, LANES>::zero();
+        let full = p / LANES * LANES;
+        for s in (0..full).step_by(LANES) {
+            self.factor_lanes(gx, gu, p, s, &mut sums);
+        }
+        let mut tail = RowSums::<NX, NU, 1>::zero();
+        for s in full..p {
+            self.factor_lanes(gx, gu, p, s, &mut tail);
+        }
+        let (wl, x, u) = sums.total();
+        let (twl, tx, tu) = tail.total();
+        (
+            wl + twl,
+            core::array::from_fn(|c| x[c] + tx[c]),
+            core::array::from_fn(|c| u[c] + tu[c]),
+        )
+    }
+
+    /// [`Self::factor_row`] on the `L` carried responses from `s`.
+    #[inline(always)]
+    fn factor_lanes<const L: usize>(
+        &mut self,
+        gx: &[f64; NX],
+        gu: &[f64; NU],
+        p: usize,
+        s: usize,
+        sums: &mut RowSums<NX, NU, L>,
+    ) {
+        let fx: [[f64; L]; NX] = core::array::from_fn(|c| lanes(&self.front_x[c], s));
+        let fu: [[f64; L]; NU] = core::array::from_fn(|c| lanes(&self.front_u[c], s));
+        let fdi: [f64; L] = lanes(&self.fdi, s);
+        let mut l = [0.0; L];
+        for q in 0..L {
+            let mut w = 0.0;
+            for c in 0..NX {
+                w += gx[c] * fx[c][q];
+            }
+            for c in 0..NU {
+                w += gu[c] * fu[c][q];
+            }
+            l[q] = w * fdi[q];
+            sums.wl[q] += w * l[q];
+            for c in 0..NX {
+                sums.x[c][q] += l[q] * fx[c][q];
+            }
+            for c in 0..NU {
+                sums.u[c][q] += l[q] * fu[c][q];
             }
         }
-        w
+        self.fl[p][s..s + L].copy_from_slice(&l);
     }
 
     /// Moves the carried responses from stage `t` to t + 1: x ← A_t x + B_t u, then
     /// u ← K_{t+1}x (beyond its own stage a response follows the closed loop; no input at the
-    /// terminal stage).
+    /// terminal stage), by [`LANES`] responses at a time.
     fn advance_fronts(&mut self, qp: &StageQp<NX, NU, NC, N>, t: usize) {
         let (a, b) = (&qp.a[t], &qp.b[t]);
-        let closed = t + 1 < N;
-        let gain = &self.gain[(t + 1).min(N - 1)];
-        for p in 0..self.nw.min(NW) {
-            let x: [f64; NX] = core::array::from_fn(|j| self.front_x[j][p]);
-            let u: [f64; NU] = core::array::from_fn(|j| self.front_u[j][p]);
-            let next: [f64; NX] = core::array::from_fn(|i| dot(&a[i], &x) + dot(&b[i], &u));
-            for (f, v) in self.front_x.iter_mut().zip(next) {
-                f[p] = v;
+        let gain = (t + 1 < N).then(|| self.gain[t + 1]);
+        let nw = self.nw.min(NW);
+        let full = nw / LANES * LANES;
+        for s in (0..full).step_by(LANES) {
+            self.advance_lanes::<LANES>(a, b, gain.as_ref(), s);
+        }
+        for s in full..nw {
+            self.advance_lanes::<1>(a, b, gain.as_ref(), s);
+        }
+    }
+
+    /// [`Self::advance_fronts`] on the `L` carried responses from `s`.
+    #[inline(always)]
+    fn advance_lanes<const L: usize>(
+        &mut self,
+        a: &[[f64; NX]; NX],
+        b: &[[f64; NU]; NX],
+        gain: Option<&[[f64; NX]; NU]>,
+        s: usize,
+    ) {
+        let x: [[f64; L]; NX] = core::array::from_fn(|c| lanes(&self.front_x[c], s));
+        let u: [[f64; L]; NU] = core::array::from_fn(|c| lanes(&self.front_u[c], s));
+        let mut next = [[0.0; L]; NX];
+        for (next, (a, b)) in next.iter_mut().zip(a.iter().zip(b)) {
+            for q in 0..L {
+                let mut v = a[0] * x[0][q];
+                for c in 1..NX {
+                    v += a[c] * x[c][q];
+                }
+                for c in 0..NU {
+                    v += b[c] * u[c][q];
+                }
+                next[q] = v;
             }
-            for (f, g) in self.front_u.iter_mut().zip(gain) {
-                f[p] = if closed { dot(g, &next) } else { 0.0 };
+        }
+        for (f, v) in self.front_x.iter_mut().zip(&next) {
+            f[s..s + L].copy_from_slice(v);
+        }
+        for (m, f) in self.front_u.iter_mut().enumerate() {
+            let mut v = [0.0; L];
+            if let Some(gain) = gain {
+                for q in 0..L {
+                    v[q] = gain[m][0] * next[0][q];
+                    for c in 1..NX {
+                        v[q] += gain[m][c] * next[c][q];
+                    }
+                }
             }
+            f[s..s + L].copy_from_slice(&v);
         }
     }
 
@@ -298,10 +377,40 @@ impl<
     }
 }
 
-/// y ← y + c·x on runs of equal length (over the working set).
+/// How many carried responses the start's passes over them take at a time: independent lanes
+/// that the compiler packs into vector registers.
+const LANES: usize = 4;
+
+/// The `L` entries of a run from `s`.
 #[inline(always)]
-fn accumulate(y: &mut [f64], c: f64, x: &[f64]) {
-    for (y, x) in y.iter_mut().zip(x) {
-        *y += c * x;
+fn lanes<const L: usize, const M: usize>(run: &[f64; M], s: usize) -> [f64; L] {
+    let mut out = [0.0; L];
+    out.copy_from_slice(&run[s..s + L]);
+    out
+}
+
+/// The sums [`ActiveSet::factor_row`] forms, lane by lane: wᵀl, and Σ lᵢ(L⁻¹F)ᵢ by component.
+struct RowSums<const NX: usize, const NU: usize, const L: usize> {
+    wl: [f64; L],
+    x: [[f64; L]; NX],
+    u: [[f64; L]; NU],
+}
+
+impl<const NX: usize, const NU: usize, const L: usize> RowSums<NX, NU, L> {
+    fn zero() -> Self {
+        Self {
+            wl: [0.0; L],
+            x: [[0.0; L]; NX],
+            u: [[0.0; L]; NU],
+        }
+    }
+
+    /// The lanes summed.
+    fn total(&self) -> (f64, [f64; NX], [f64; NU]) {
+        (
+            self.wl.iter().sum(),
+            core::array::from_fn(|c| self.x[c].iter().sum()),
+            core::array::from_fn(|c| self.u[c].iter().sum()),
+        )
     }
 }

@@ -108,8 +108,15 @@ impl<
     }
 
     /// The primal of the current multipliers, z = zs − y with y = H⁻¹N_Wᵀλ (one pass of the
-    /// Riccati factorisation), and the row values there (those at zs less those along y).
+    /// Riccati factorisation), and the row values there (those at zs less those along y). With
+    /// no working constraint, y = 0: z is zs and its row values are those at zs.
     pub(crate) fn primal(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        if self.nw == 0 {
+            self.z = self.zs;
+            let rows = NC * (N + 1);
+            self.rv[..rows].copy_from_slice(&self.rvs[..rows]);
+            return;
+        }
         let mut g = Gradient::zero();
         for i in 0..self.nw {
             self.rows[self.work[i]].add_to(qp, self.lambda[i], &mut g);
@@ -122,10 +129,7 @@ impl<
         {
             *z = zs - y;
         }
-        Self::row_values(qp, &[0.0; NX], &y.u, &y.x, &mut self.rv);
-        for (rv, rvs) in self.rv[..NC * (N + 1)].iter_mut().zip(&self.rvs) {
-            *rv = rvs - *rv;
-        }
+        Self::row_values_less(qp, &y, &self.rvs, &mut self.rv);
     }
 
     /// The constraint outside the working set that z(λ) violates most (by more than its

@@ -380,19 +380,20 @@ impl<
     /// the factor did not show, has a primal that holds nothing).
     fn look_back(&mut self) -> bool {
         self.previous = [State::Inactive; MC];
-        self.remembered = false;
-        self.penalty = 0.0;
-        let mut broken = false;
+        // Sums in locals: kept in the fields, each constraint stored them back.
+        let (mut remembered, mut penalty, mut broken) = (false, 0.0, false);
         for c in &self.rows[..self.count] {
             self.previous[c.slot] = c.state;
-            self.remembered |= c.state != State::Inactive;
+            remembered |= c.state != State::Inactive;
             let g = c.g(&self.rv);
             if c.is_soft() {
-                self.penalty += c.penalty(g.max(0.0));
+                penalty += c.penalty(g.max(0.0));
             } else {
                 broken |= g > RETURNED_SLACK * c.tol;
             }
         }
+        self.remembered = remembered;
+        self.penalty = penalty;
         broken
     }
 
