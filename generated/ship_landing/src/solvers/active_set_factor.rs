@@ -174,17 +174,19 @@ pub(crate) fn is_dependent(pivot: f64, own: f64) -> bool {
     pivot <= DEPENDENT_PIVOT * own
 }
 
-/// aᵀb over two slices of one length, by four partial sums (the rows of the unit factor).
+/// aᵀb over two slices of one length, by eight partial sums (the rows of the unit factor):
+/// chunks of eight that the compiler keeps in four vector registers (on chunks of four it
+/// vectorised across chunks, shuffling each one into place).
 #[inline]
 pub(crate) fn dot_prefix(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let ((ca, ra), (cb, rb)) = (a.as_chunks::<4>(), b.as_chunks::<4>());
+    let mut acc = [0.0; 8];
+    let ((ca, ra), (cb, rb)) = (a.as_chunks::<8>(), b.as_chunks::<8>());
     for (x, y) in ca.iter().zip(cb) {
-        for q in 0..4 {
+        for q in 0..8 {
             acc[q] += x[q] * y[q];
         }
     }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
     for (x, y) in ra.iter().zip(rb) {
         s += x * y;
     }
