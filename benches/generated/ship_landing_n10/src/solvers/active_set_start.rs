@@ -165,10 +165,16 @@ impl<
         self.gramian(qp);
         // The stage the carried responses in `front_x`, `front_u` are at.
         let mut t = 0;
+        // The marked constraints not yet met: the pass ends at the last one.
+        let mut unmet = self.marked[State::Working as usize];
         for j in 0..self.count {
+            if unmet == 0 {
+                break;
+            }
             if self.rows[j].state != State::Working {
                 continue;
             }
+            unmet -= 1;
             self.rows[j].state = State::Inactive;
             if self.nw == NW {
                 continue;
@@ -182,11 +188,14 @@ impl<
             let (x, u) = self.own_response(c.k, &gx, &gu);
             let own = c.linear_at(qp, &x, &u) + c.reg;
             let p = self.nw;
-            let (wl, carried_x, carried_u) = self.factor_row(&gx, &gu, p);
-            let pivot = own - wl;
+            let sums = self.factor_row(&gx, &gu, p);
+            let pivot = own - sums.wl[0];
             if is_dependent(pivot, own) {
                 continue;
             }
+            // The face's forward substitution gains its entry: the kept one is L⁻¹g_W(zs).
+            self.fwd[p] = c.g(&self.rvs) - sums.fwd[0];
+            self.fwd_valid = p + 1;
             self.fd[p] = pivot;
             self.fdi[p] = 1.0 / pivot;
             self.work[p] = j;
@@ -194,10 +203,10 @@ impl<
             self.nw += 1;
             self.rows[j].state = State::Working;
             // Its carried response: the new row of L⁻¹ applied to the responses.
-            for ((f, x), cx) in self.front_x.iter_mut().zip(x).zip(carried_x) {
+            for ((f, x), [cx]) in self.front_x.iter_mut().zip(x).zip(sums.x) {
                 f[p] = x - cx;
             }
-            for ((f, u), cu) in self.front_u.iter_mut().zip(u).zip(carried_u) {
+            for ((f, u), [cu]) in self.front_u.iter_mut().zip(u).zip(sums.u) {
                 f[p] = u - cu;
             }
         }
@@ -206,14 +215,10 @@ impl<
     /// The row `p` a joining constraint (stage gradient `gx`, `gu`, signed) adds to the
     /// factor, written into `fl[p]`, in one pass over the carried responses: its couplings
     /// w = n_jᵀ(L⁻¹F) with them (the border L⁻¹m), the row l = D⁻¹w, and the sums wᵀl (what its
-    /// pivot loses) and Σ lᵢ(L⁻¹F)ᵢ by component (what its own carried response loses), by
-    /// [`LANES`] responses at a time.
-    fn factor_row(
-        &mut self,
-        gx: &[f64; NX],
-        gu: &[f64; NU],
-        p: usize,
-    ) -> (f64, [f64; NX], [f64; NU]) {
+    /// pivot loses), lᵀ(L⁻¹g_W(zs)) (what its entry of the face's forward substitution loses)
+    /// and Σ lᵢ(L⁻¹F)ᵢ by component (what its own carried response loses), by [`LANES`]
+    /// responses at a time.
+    fn factor_row(&mut self, gx: &[f64; NX], gu: &[f64; NU], p: usize) -> RowSums<NX, NU, 1> {
         let mut sums = RowSums::<NX, NU, LANES>::zero();
         let full = p / LANES * LANES;
         for s in (0..full).step_by(LANES) {
@@ -223,13 +228,7 @@ impl<
         for s in full..p {
             self.factor_lanes(gx, gu, p, s, &mut tail);
         }
-        let (wl, x, u) = sums.total();
-        let (twl, tx, tu) = tail.total();
-        (
-            wl + twl,
-            core::array::from_fn(|c| x[c] + tx[c]),
-            core::array::from_fn(|c| u[c] + tu[c]),
-        )
+        sums.total().plus(&tail)
     }
 
     /// [`Self::factor_row`] on the `L` carried responses from `s`.
@@ -245,6 +244,7 @@ impl<
         let fx: [[f64; L]; NX] = core::array::from_fn(|c| lanes(&self.front_x[c], s));
         let fu: [[f64; L]; NU] = core::array::from_fn(|c| lanes(&self.front_u[c], s));
         let fdi: [f64; L] = lanes(&self.fdi, s);
+        let fwd: [f64; L] = lanes(&self.fwd, s);
         let mut l = [0.0; L];
         for q in 0..L {
             let mut w = 0.0;
@@ -256,6 +256,7 @@ impl<
             }
             l[q] = w * fdi[q];
             sums.wl[q] += w * l[q];
+            sums.fwd[q] += l[q] * fwd[q];
             for c in 0..NX {
                 sums.x[c][q] += l[q] * fx[c][q];
             }
@@ -389,28 +390,45 @@ fn lanes<const L: usize, const M: usize>(run: &[f64; M], s: usize) -> [f64; L] {
     out
 }
 
-/// The sums [`ActiveSet::factor_row`] forms, lane by lane: wᵀl, and Σ lᵢ(L⁻¹F)ᵢ by component.
+/// The sums [`ActiveSet::factor_row`] forms, lane by lane: wᵀl, lᵀ(L⁻¹g_W(zs)), and
+/// Σ lᵢ(L⁻¹F)ᵢ by component.
 struct RowSums<const NX: usize, const NU: usize, const L: usize> {
     wl: [f64; L],
+    fwd: [f64; L],
     x: [[f64; L]; NX],
     u: [[f64; L]; NU],
+}
+
+/// The totals of [`RowSums`].
+impl<const NX: usize, const NU: usize> RowSums<NX, NU, 1> {
+    /// These totals and `other`'s added.
+    fn plus(self, other: &Self) -> Self {
+        RowSums {
+            wl: [self.wl[0] + other.wl[0]],
+            fwd: [self.fwd[0] + other.fwd[0]],
+            x: core::array::from_fn(|c| [self.x[c][0] + other.x[c][0]]),
+            u: core::array::from_fn(|c| [self.u[c][0] + other.u[c][0]]),
+        }
+    }
 }
 
 impl<const NX: usize, const NU: usize, const L: usize> RowSums<NX, NU, L> {
     fn zero() -> Self {
         Self {
             wl: [0.0; L],
+            fwd: [0.0; L],
             x: [[0.0; L]; NX],
             u: [[0.0; L]; NU],
         }
     }
 
     /// The lanes summed.
-    fn total(&self) -> (f64, [f64; NX], [f64; NU]) {
-        (
-            self.wl.iter().sum(),
-            core::array::from_fn(|c| self.x[c].iter().sum()),
-            core::array::from_fn(|c| self.u[c].iter().sum()),
-        )
+    fn total(&self) -> RowSums<NX, NU, 1> {
+        RowSums {
+            wl: [self.wl.iter().sum()],
+            fwd: [self.fwd.iter().sum()],
+            x: core::array::from_fn(|c| [self.x[c].iter().sum()]),
+            u: core::array::from_fn(|c| [self.u[c].iter().sum()]),
+        }
     }
 }
