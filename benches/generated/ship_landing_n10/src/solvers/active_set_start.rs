@@ -269,14 +269,14 @@ impl<
 
     /// Moves the carried responses from stage `t` to t + 1: x ← A_t x + B_t u, then
     /// u ← K_{t+1}x (beyond its own stage a response follows the closed loop; no input at the
-    /// terminal stage), by [`LANES`] responses at a time.
+    /// terminal stage), by [`ADVANCE_LANES`] responses at a time.
     fn advance_fronts(&mut self, qp: &StageQp<NX, NU, NC, N>, t: usize) {
         let (a, b) = (&qp.a[t], &qp.b[t]);
         let gain = (t + 1 < N).then(|| self.gain[t + 1]);
         let nw = self.nw.min(NW);
-        let full = nw / LANES * LANES;
-        for s in (0..full).step_by(LANES) {
-            self.advance_lanes::<LANES>(a, b, gain.as_ref(), s);
+        let full = nw / ADVANCE_LANES * ADVANCE_LANES;
+        for s in (0..full).step_by(ADVANCE_LANES) {
+            self.advance_lanes::<ADVANCE_LANES>(a, b, gain.as_ref(), s);
         }
         for s in full..nw {
             self.advance_lanes::<1>(a, b, gain.as_ref(), s);
@@ -380,7 +380,11 @@ impl<
 
 /// How many carried responses the start's passes over them take at a time: independent lanes
 /// that the compiler packs into vector registers.
-const LANES: usize = 4;
+const LANES: usize = 2;
+
+/// How many carried responses [`ActiveSet::advance_fronts`] takes at a time (its lanes hold
+/// fewer sums than the factor row's, and more of them fit the registers).
+const ADVANCE_LANES: usize = 4;
 
 /// The `L` entries of a run from `s`.
 #[inline(always)]
