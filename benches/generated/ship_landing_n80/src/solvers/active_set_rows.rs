@@ -13,7 +13,7 @@
 use super::active_set::ActiveSet;
 use super::active_set_hessian::{Gradient, Response};
 use super::data::StageQp;
-use super::kernels::dot;
+use super::kernels::{dot, fused};
 
 /// Where a constraint is in the dual active-set method.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -255,6 +255,21 @@ fn finite_bits(kept: &[[bool; 2]], bounds: &[(f64, f64)]) -> u64 {
     })
 }
 
+/// aᵀb for a row's coefficients: [`dot`]'s sum without its leading addition of zero (the same
+/// value, but for the sign of a zero result), an instruction per product saved in the passes
+/// over every row.
+#[inline(always)]
+fn row_dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
+    if M == 0 {
+        return 0.0;
+    }
+    let mut s = a[0] * b[0];
+    for i in 1..M {
+        s = fused(a[i], b[i], s);
+    }
+    s
+}
+
 /// Slot of part `part` (0: hard or L1, 1: L2) of side (stage k, row r, lower/upper) in
 /// per-slot arrays of length 4·NC·(N + 1).
 #[inline(always)]
@@ -449,11 +464,14 @@ impl<
         for k in 0..N {
             let xk = if k == 0 { x0 } else { &x[k - 1] };
             for r in 0..NC {
-                put(k * NC + r, dot(&qp.cx[k][r], xk) + dot(&qp.cu[k][r], &u[k]));
+                put(
+                    k * NC + r,
+                    row_dot(&qp.cx[k][r], xk) + row_dot(&qp.cu[k][r], &u[k]),
+                );
             }
         }
         for r in 0..NC {
-            put(N * NC + r, dot(&qp.cxn[r], &x[N - 1]));
+            put(N * NC + r, row_dot(&qp.cxn[r], &x[N - 1]));
         }
     }
 
