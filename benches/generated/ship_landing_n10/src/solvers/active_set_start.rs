@@ -156,8 +156,10 @@ impl<
     /// there comes from the Gramians. What is carried stage by stage along the closed loop is
     /// not the responses F but L⁻¹F (the factor's forward substitution applied to them, which
     /// commutes with the row and with the dynamics, both linear): the row on them is the
-    /// border L⁻¹m itself. A join costs O(nw·(nx + nu)) and a stage O(nw·nx·(nx + nu)), with no
-    /// pass over the stages per constraint and no substitution through the factor.
+    /// border L⁻¹m itself. The same pass over the carried responses extends the face's forward
+    /// substitution L⁻¹g_W(zs) by the joining entry. A join costs O(nw·(nx + nu)) and a stage
+    /// O(nw·nx·(nx + nu)), with no pass over the stages per constraint and no substitution
+    /// through the factor.
     fn join_working(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         if self.marked[State::Working as usize] == 0 {
             return;
