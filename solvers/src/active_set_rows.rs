@@ -394,12 +394,13 @@ impl<
     /// the last solve, or at its terminal stage for the stages the shift moves past the
     /// horizon (the last plan's end is the guess for the new end: a row held there, as at a
     /// touchdown, stays held instead of joining again by an iteration of its own; only the
-    /// L1 part of a soft side can stay saturated: the data may have changed), or working if it would be inactive but the last plan, shifted by the same
-    /// stages, violates it in this QP: the rows that come into play as the horizon moves join
-    /// with the shifted working set instead of one per iteration. The plan's row values are
-    /// taken from the last solve's (`rv`, at its returned inputs and states) a stage on,
-    /// against this QP's bounds: a guess (the rows' data shifted with the horizon), which the
-    /// start's drops and the iteration correct.
+    /// L1 part of a soft side can stay saturated: the data may have changed), or working if
+    /// it would be inactive but the last plan, shifted by the same stages, violates it in this
+    /// QP: the rows that come into play as the horizon moves join with the shifted working set
+    /// instead of one per iteration. The plan's row values are taken from the last solve's
+    /// (`rv`, at its returned inputs and states) a stage on, against this QP's bounds: a guess
+    /// (the rows' data shifted with the horizon), which the start's drops and the iteration
+    /// correct.
     #[inline(always)]
     fn carried_state(&self, c: &Constraint) -> State {
         let k = (c.k + self.shift).min(N);

@@ -238,29 +238,38 @@ impl<
 /// r_p2 and r_s), and what they say into `r`; adds its complementarity to `gap`.
 #[inline(always)]
 fn side_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
+    if !s.soft {
+        hard_residual(s, v, r, gap);
+        return;
+    }
     let g = s.sign * (v - s.bound);
     r.lambda_max = larger(r.lambda_max, s.lambda);
-    if s.soft {
-        s.rp = g - s.s + s.t;
-        // λ₂ is 0 without the bound s ≥ 0 (`Side::floor`): its pair only counts with it.
-        s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
-        s.rp2 = if s.floor { -s.s + s.t2 } else { 0.0 };
-        r.rp_max = larger(larger(r.rp_max, s.rp.abs()), s.rp2.abs());
-        r.rs_max = larger(r.rs_max, s.rs.abs());
-        let (mut products, mut least) = (s.t * s.lambda, smaller(s.t, s.lambda));
-        if s.floor {
-            products += s.t2 * s.lambda2;
-            least = larger(least, smaller(s.t2, s.lambda2));
-        }
-        *gap += products;
-        r.unresolved = larger(r.unresolved, least);
-        r.pairs += 1 + usize::from(s.floor);
-    } else {
-        s.rp = g + s.t;
-        r.rp_max = larger(r.rp_max, s.rp.abs());
-        *gap += s.t * s.lambda;
-        r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
-        r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda);
-        r.pairs += 1;
+    s.rp = g - s.s + s.t;
+    // λ₂ is 0 without the bound s ≥ 0 (`Side::floor`): its pair only counts with it.
+    s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
+    s.rp2 = if s.floor { -s.s + s.t2 } else { 0.0 };
+    r.rp_max = larger(larger(r.rp_max, s.rp.abs()), s.rp2.abs());
+    r.rs_max = larger(r.rs_max, s.rs.abs());
+    let (mut products, mut least) = (s.t * s.lambda, smaller(s.t, s.lambda));
+    if s.floor {
+        products += s.t2 * s.lambda2;
+        least = larger(least, smaller(s.t2, s.lambda2));
     }
+    *gap += products;
+    r.unresolved = larger(r.unresolved, least);
+    r.pairs += 1 + usize::from(s.floor);
+}
+
+/// The residual of hard side `s` whose row has value `v` into the side (r_p), and what it
+/// says into `r`; adds its complementarity to `gap`. Also the simple lanes' pass
+/// ([`super::simple_bounds`]).
+#[inline(always)]
+pub(crate) fn hard_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
+    s.rp = s.sign * (v - s.bound) + s.t;
+    r.lambda_max = larger(r.lambda_max, s.lambda);
+    r.rp_max = larger(r.rp_max, s.rp.abs());
+    *gap += s.t * s.lambda;
+    r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
+    r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda);
+    r.pairs += 1;
 }

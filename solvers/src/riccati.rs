@@ -142,10 +142,11 @@ impl<
             if cholesky_in::<FMA, NU>(&mut w.re, &mut diag) != Some(false) {
                 return false;
             }
-            forward_rows::<FMA, NX, NU>(&w.re, &mut w.se);
+            let inv = core::array::from_fn(|c| 1.0 / w.re[c][c]);
+            forward_rows::<FMA, NX, NU>(&w.re, &inv, &mut w.se);
             self.ric_x[k] = w.se;
             self.ric_l[k] = w.re;
-            self.ric_l_inv[k] = core::array::from_fn(|c| 1.0 / w.re[c][c]);
+            self.ric_l_inv[k] = inv;
             if k == 0 {
                 break;
             }
@@ -377,10 +378,12 @@ fn cost_to_go_row<const FMA: bool, const NX: usize, const NU: usize, const W: us
     true
 }
 
-/// X = L⁻¹S̃ in place by forward substitution on whole rows (L lower triangular, NU × NU).
+/// X = L⁻¹S̃ in place by forward substitution on whole rows (L lower triangular, NU × NU, `inv`
+/// the reciprocals of its diagonal).
 #[inline(always)]
 fn forward_rows<const FMA: bool, const NX: usize, const NU: usize>(
     l: &[[f64; NU]; NU],
+    inv: &[f64; NU],
     x: &mut [[f64; NX]; NU],
 ) {
     for c in 0..NU {
@@ -388,9 +391,8 @@ fn forward_rows<const FMA: bool, const NX: usize, const NU: usize>(
             let (done, rest) = x.split_at_mut(c);
             axpy_in::<FMA, _>(&mut rest[0], -l[c][d], &done[d]);
         }
-        let inv = 1.0 / l[c][c];
         for v in x[c].iter_mut() {
-            *v *= inv;
+            *v *= inv[c];
         }
     }
 }

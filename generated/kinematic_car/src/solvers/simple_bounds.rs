@@ -11,8 +11,9 @@
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
-use super::kernels::{larger, smaller};
-use super::residuals::SideResiduals;
+use super::kernels::larger;
+use super::newton::{hard_recover, hard_weight, pair_rhs};
+use super::residuals::{SideResiduals, hard_residual};
 use super::rows::GENERAL;
 use super::step::StepLimits;
 
@@ -51,35 +52,6 @@ impl Lane {
     }
 }
 
-/// The residual of a hard side whose variable has value `v` into the side, and what it says
-/// into `r` (as `residuals::side_residual` for a hard side).
-#[inline(always)]
-fn hard_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
-    s.rp = s.sign * (v - s.bound) + s.t;
-    r.lambda_max = larger(r.lambda_max, s.lambda);
-    r.rp_max = larger(r.rp_max, s.rp.abs());
-    *gap += s.t * s.lambda;
-    r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
-    r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda);
-}
-
-/// A hard side's barrier weight d = λ/t (as `newton::barrier_weight`).
-#[inline(always)]
-fn hard_weight(s: &mut Side) -> f64 {
-    s.d = s.lambda / s.t;
-    s.d_eff = s.d;
-    s.d
-}
-
-/// A hard side's step from its row's change `l` (as `newton::recover`), its right-hand side
-/// term e₁ kept in Δλ until then.
-#[inline(always)]
-fn hard_recover(s: &mut Side, l: f64) {
-    let e1 = s.dl;
-    s.dt = -s.rp - l;
-    s.dl = s.d * l + e1;
-}
-
 /// The arrays one simple lane works on: its sides' variables (`values`, at `at`), and the
 /// stage gradient and diagonal barrier weights they add to (at `at + shift`).
 struct LaneArrays<'a> {
@@ -116,8 +88,7 @@ impl LaneArrays<'_> {
 #[inline(always)]
 fn lane_rhs(sides: &mut [Side], rc: &impl Fn(&Side) -> f64, gradient: &mut [f64], shift: usize) {
     for s in sides {
-        let e1 = (s.lambda * s.rp - rc(s)) / s.t;
-        s.dl = e1;
+        let e1 = pair_rhs(s, rc(s));
         if let Some(g) = gradient.get_mut(s.at + shift) {
             *g += s.sign * e1;
         }
@@ -163,9 +134,7 @@ impl<
             weights: self.barrier.dx.as_flattened_mut(),
             shift: NX,
         };
-        let dmax = larger(dmax, state_lane.side_pass(states, r, gap));
-        r.pairs += self.lanes[1];
-        dmax
+        larger(dmax, state_lane.side_pass(states, r, gap))
     }
 
     /// The right-hand side terms of the simple lanes for complementarity targets `rc` into

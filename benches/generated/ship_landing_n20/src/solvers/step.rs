@@ -23,6 +23,14 @@ pub(crate) struct StepLimits {
     dual: f64,
 }
 
+/// The step at which `v + step·dv` reaches zero, +∞ if `dv` does not decrease it. Without a
+/// branch on the sign (a step's sign is as often one as the other): a quotient for every side,
+/// the selects and minima the compiler makes branch-free.
+#[inline(always)]
+fn ratio(v: f64, dv: f64) -> f64 {
+    if dv < 0.0 { -v / dv } else { f64::INFINITY }
+}
+
 impl StepLimits {
     /// No side seen yet.
     #[inline(always)]
@@ -36,25 +44,16 @@ impl StepLimits {
     /// Limits the steps by side `s`'s slacks and multipliers and their steps.
     #[inline(always)]
     pub(crate) fn add(&mut self, s: &Side) {
-        let limit = |alpha: &mut f64, v: f64, dv: f64| {
-            if dv < 0.0 && v < -*alpha * dv {
-                *alpha = -v / dv;
-            }
-        };
-        limit(&mut self.primal, s.t, s.dt);
-        limit(&mut self.dual, s.lambda, s.dl);
+        self.add_hard(s);
         if s.floor {
-            limit(&mut self.primal, s.t2, s.dt2);
-            limit(&mut self.dual, s.lambda2, s.dl2);
+            self.primal = smaller(self.primal, ratio(s.t2, s.dt2));
+            self.dual = smaller(self.dual, ratio(s.lambda2, s.dl2));
         }
     }
 
-    /// Limits the steps by hard side `s`'s slack and multiplier and their steps.
+    /// Limits the steps by side `s`'s pair (t, λ) and its steps: all of a hard side.
     #[inline(always)]
     pub(crate) fn add_hard(&mut self, s: &Side) {
-        // Without a branch on the signs (a step's sign is as often one as the other): a
-        // quotient for every side, the selects and minima the compiler makes branch-free.
-        let ratio = |v: f64, dv: f64| if dv < 0.0 { -v / dv } else { f64::INFINITY };
         self.primal = smaller(self.primal, ratio(s.t, s.dt));
         self.dual = smaller(self.dual, ratio(s.lambda, s.dl));
     }
@@ -79,11 +78,7 @@ impl<
     #[inline]
     pub(crate) fn mu_after(&self, primal: f64, dual: f64) -> f64 {
         let mut gap = 0.0;
-        // The simple lanes' sides are hard: one pair each.
-        for s in &self.sides[..self.lanes[1]] {
-            gap += (s.t + primal * s.dt) * (s.lambda + dual * s.dl);
-        }
-        for s in &self.sides[self.lanes[1]..self.count] {
+        for s in self.active() {
             gap += (s.t + primal * s.dt) * (s.lambda + dual * s.dl);
             if s.floor {
                 gap += (s.t2 + primal * s.dt2) * (s.lambda2 + dual * s.dl2);
@@ -104,11 +99,7 @@ impl<
                 self.x[k][i] += primal * self.dx[k][i];
             }
         }
-        for s in &mut self.sides[..self.lanes[1]] {
-            s.t += primal * s.dt;
-            s.lambda += dual * s.dl;
-        }
-        for s in &mut self.sides[self.lanes[1]..self.count] {
+        for s in &mut self.sides[..self.count] {
             s.t += primal * s.dt;
             s.lambda += dual * s.dl;
             if s.soft {

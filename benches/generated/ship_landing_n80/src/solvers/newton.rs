@@ -189,15 +189,22 @@ impl<
 /// processed (`rows::BarrierWeights`), so no Hessian is copied per iteration.
 #[inline(always)]
 pub(crate) fn barrier_weight(s: &mut Side) -> f64 {
-    s.d = s.lambda / s.t;
-    if s.soft {
-        s.d2 = if s.floor { s.lambda2 / s.t2 } else { 0.0 };
-        s.m = 2.0 * s.l2 + s.d + s.d2;
-        s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
-    } else {
-        s.d_eff = s.d;
+    if !s.soft {
+        return hard_weight(s);
     }
+    s.d = s.lambda / s.t;
+    s.d2 = if s.floor { s.lambda2 / s.t2 } else { 0.0 };
+    s.m = 2.0 * s.l2 + s.d + s.d2;
+    s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
     s.d_eff
+}
+
+/// A hard side's barrier weight d = λ/t, stored as its weight and its effective weight.
+#[inline(always)]
+pub(crate) fn hard_weight(s: &mut Side) -> f64 {
+    s.d = s.lambda / s.t;
+    s.d_eff = s.d;
+    s.d
 }
 
 /// m − d = 2·l2 + d₂ of a soft side, summed from its terms: the difference `m − d` of the
@@ -214,7 +221,7 @@ fn m_minus_d(s: &Side) -> f64 {
 /// Written so that no term is a difference of large numbers when the barrier weight d = λ/t is
 /// large (an active row): d/m ≤ 1 and (m − d) = 2·l2 + d₂ are used instead of 1 − d/m.
 fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
-    let e1 = (s.lambda * s.rp - rc) / s.t;
+    let e1 = pair_rhs(s, rc);
     if s.soft {
         // Without the bound s ≥ 0 there is no second pair (d₂ = 0, and Δλ₂ = 0 follows).
         let e2 = if s.floor {
@@ -222,14 +229,21 @@ fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
         } else {
             0.0
         };
-        // Keep e1, e2 in the step fields until the recovery.
-        s.dl = e1;
+        // Keep e2 in its step field until the recovery, as e1 is.
         s.dl2 = e2;
         (e1 * m_minus_d(s) - s.d * (e2 - s.rs)) / s.m
     } else {
-        s.dl = e1;
         e1
     }
+}
+
+/// The term e₁ = (λ·r_p − rc)/t of side `s`'s pair (t, λ) for the complementarity target `rc`,
+/// kept in Δλ until the recovery: the whole right-hand side term of a hard side.
+#[inline(always)]
+pub(crate) fn pair_rhs(s: &mut Side, rc: f64) -> f64 {
+    let e1 = (s.lambda * s.rp - rc) / s.t;
+    s.dl = e1;
+    e1
 }
 
 /// Recovers the side's step from ℓΔu (the change of its row function g).
@@ -254,7 +268,15 @@ fn recover(s: &mut Side, l: f64) {
             s.dl2 = l2x2 * s.ds - s.dl + s.rs;
         }
     } else {
-        s.dt = -s.rp - l;
-        s.dl = s.d * l + e1;
+        hard_recover(s, l);
     }
+}
+
+/// A hard side's step from its row's change `l`, its right-hand side term e₁ kept in Δλ until
+/// then.
+#[inline(always)]
+pub(crate) fn hard_recover(s: &mut Side, l: f64) {
+    let e1 = s.dl;
+    s.dt = -s.rp - l;
+    s.dl = s.d * l + e1;
 }
