@@ -101,8 +101,11 @@ impl<
     }
 
     /// The variable of every row ([`Self::unit_of`]) into `row_unit`, or [`NO_SIDES`] for
-    /// a row without a finite bound and for a row of stage 0 that does not involve u_0.
+    /// a row without a finite bound and for a row of stage 0 that does not involve u_0; the
+    /// largest coefficient of the rows with sides into `coefficient_scale`, from the same scan
+    /// ([`Self::row_shape`]).
     fn find_row_units(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+        self.coefficient_scale = 0.0;
         for k in 0..=N {
             for r in 0..NC {
                 let (lo, hi) = if k < N {
@@ -115,7 +118,9 @@ impl<
                 {
                     NO_SIDES
                 } else {
-                    Self::unit_of(qp, k, r)
+                    let (unit, scale) = Self::row_shape(qp, k, r);
+                    self.coefficient_scale = larger(self.coefficient_scale, scale);
+                    unit
                 };
                 if let Some(slot) = self.row_unit.get_mut(k * NC + r) {
                     *slot = unit;

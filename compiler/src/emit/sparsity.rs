@@ -231,15 +231,24 @@ pub fn propagation(f: &Pattern, step: &Colouring, nx: usize) -> String {
         }
     }
     format!(
-        "/// Colours of the step's Jacobian: the width of the compressed sensitivities.\n\
-         pub const STEP_COLOURS: usize = {colours};\n\n\
+        "/// The width of the compressed sensitivities: the colours of the step's Jacobian ({colours}),\n\
+         /// rounded up to whole vector registers of four (the slots past the colours stay zero).\n\
+         pub const STEP_COLOURS: usize = {width};\n\n\
          /// `dk = F_x·σ + F_u·E` for the dynamics' Jacobian `jf` and a state's sensitivity `σ`\n\
          /// compressed by the colours of [`STEP`] (`E`: the inputs' seeds): flat code over the\n\
          /// structural non-zeros of [`DYNAMICS_NONZEROS`], the zeros never touched.\n\
          #[inline]\n\
          fn propagate(jf: &DynamicsJacobian<NX, NU>, sigma: &Compressed<NX, STEP_COLOURS>, dk: &mut Compressed<NX, STEP_COLOURS>) {{\n{body}}}\n",
         colours = step.colours,
+        width = compressed_width(step.colours),
     )
+}
+
+/// The width of the compressed sensitivities for `colours` colours: a whole number of vector
+/// registers of four `f64`, so that every pass over a row of them (the propagation, the RK4
+/// stages' sums) is whole vector instructions; on the flagship's 11 colours, 12.
+pub fn compressed_width(colours: usize) -> usize {
+    colours.div_ceil(4) * 4
 }
 
 /// The parameter name `n`, or `_n` when the code does not read it.

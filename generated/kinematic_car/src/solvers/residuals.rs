@@ -114,24 +114,6 @@ impl<
     const MS: usize,
 > Ipm<NX, NU, NC, N, NZ, MS>
 {
-    /// The largest coefficient of the active sides' rows: the scale of the multipliers' part
-    /// of the dual residual.
-    pub(crate) fn coefficient_scale(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
-        let mut coefficient_scale = 0.0f64;
-        for s in self.active() {
-            let c = if s.k == N {
-                qp.cxn[s.r].iter().fold(0.0f64, |a, v| larger(a, v.abs()))
-            } else {
-                qp.cx[s.k][s.r]
-                    .iter()
-                    .chain(&qp.cu[s.k][s.r])
-                    .fold(0.0f64, |a, v| larger(a, v.abs()))
-            };
-            coefficient_scale = larger(coefficient_scale, c);
-        }
-        coefficient_scale
-    }
-
     /// The residuals at the iterate: the cost's part of the stage gradients, then one pass
     /// over the sides (their residuals, their multipliers' part Gᵀλ of the gradients and their
     /// barrier weights for the Newton system), then the dual residual ∇f + Gᵀλ in the inputs

@@ -21,8 +21,12 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::{axpy_in, cholesky_in, dot_in, fused_in};
+use super::kernels::{axpy_in, cholesky_in, cholesky_small_in, dot_in, fused_in};
 use super::vector_unit::dispatch;
+
+/// The largest R̃_k factorised by [`cholesky_small_in`] (completely unrolled); larger ones by the
+/// general factorisation, whose dot products vectorise.
+const SMALL_FACTOR: usize = 8;
 
 /// The nonzeros of every A_k and B_k by column, found once per solve: the recursion's products
 /// with them visit only those.
@@ -140,7 +144,12 @@ impl<
             self.stage_products::<FMA>(qp, k, &p, reg, &mut w);
             // Cholesky of R̃ (NU × NU); a pivot at the floor means R̃ is not positive definite.
             let mut diag = [0.0; NU];
-            if cholesky_in::<FMA, NU>(&mut w.re, &mut diag) != Some(false) {
+            let factored = if NU <= SMALL_FACTOR {
+                cholesky_small_in::<FMA, NU>(&mut w.re, &mut diag)
+            } else {
+                cholesky_in::<FMA, NU>(&mut w.re, &mut diag)
+            };
+            if factored != Some(false) {
                 return false;
             }
             let inv = core::array::from_fn(|c| 1.0 / w.re[c][c]);

@@ -117,7 +117,7 @@ dispatch! {
     /// `step`. `jacobian` writes the dynamics' value and its Jacobian `F` at one point (the
     /// generated crate's flat code; only the structural non-zeros of `F` are written, the rest of
     /// `jf` stays zero); `step` is the colouring of the step's pattern (the fill of the dynamics'
-    /// pattern through the stages), with `C` its colours. `propagate` writes `dk = F_x·σ + F_u·E`
+    /// pattern through the stages), with `C` at least its colours (the slots past them stay zero). `propagate` writes `dk = F_x·σ + F_u·E`
     /// for a compressed sensitivity `σ`: the generated crate's flat code over the non-zeros of
     /// `F`. On AVX2 in its clone for it ([`super::vector_unit`]).
     #[allow(clippy::type_complexity)]

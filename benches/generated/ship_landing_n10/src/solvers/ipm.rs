@@ -35,6 +35,9 @@ pub struct Ipm<
     /// The variable of every row (k, r) at `k·NC + r` ([`Self::unit_of`]), or [`super::initialise::NO_SIDES`] if
     /// it has no side to collect: found once per solve, for the lanes' passes over the rows.
     pub(crate) row_unit: [usize; MS],
+    /// The largest coefficient of the rows with sides: the scale of the multipliers' part of
+    /// the dual residual (found with `row_unit`).
+    pub(crate) coefficient_scale: f64,
     /// Condensed normal matrix, then its Cholesky factor (lower triangle).
     pub(crate) h: [[f64; NZ]; NZ],
     pub(crate) hdiag: [f64; NZ],
@@ -163,7 +166,6 @@ impl<
         self.dynamics_structure(qp);
         let tol = settings.tolerance;
         let gradient_scale = 1.0 + max_abs_gradient(qp);
-        let coefficient_scale = self.coefficient_scale(qp);
         let mut status = QpStatus::MaxIterations;
         self.iterations = 0;
         for it in 0..settings.max_iterations {
@@ -172,7 +174,7 @@ impl<
             let (rp_max, mu, m_total) = (sides.rp_max, sides.mu, sides.pairs);
             // The dual residual ∇f + Gᵀλ, and in the soft violations r_s, is measured against
             // the size of its terms.
-            let scale_d = gradient_scale + sides.lambda_max * coefficient_scale;
+            let scale_d = gradient_scale + sides.lambda_max * self.coefficient_scale;
             let rd_max = self
                 .rd
                 .iter()

@@ -5,7 +5,7 @@
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
-use super::kernels::{axpy, dot};
+use super::kernels::{axpy, dot, larger};
 
 /// `Side::unit` of a row that is not a simple bound.
 pub(crate) const GENERAL: usize = usize::MAX;
@@ -38,13 +38,24 @@ impl<
     }
 
     /// The index of the only coefficient of row (k, r) if it is 1 (a simple bound), else
-    /// `GENERAL`. Counts the nonzero coefficients and keeps the index of a 1 without a branch
-    /// per coefficient: with exactly one nonzero, that index is the simple bound's variable.
+    /// `GENERAL` ([`Self::row_shape`]).
+    #[inline]
     pub(crate) fn unit_of(qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> usize {
-        let (mut found, mut count) = (GENERAL, 0usize);
+        Self::row_shape(qp, k, r).0
+    }
+
+    /// The variable of row (k, r) (see [`Self::unit_of`]) and its largest coefficient in
+    /// magnitude, in one scan of its coefficients. Counts the nonzero coefficients and keeps
+    /// the index of a 1 without a branch per coefficient: with exactly one nonzero, that index
+    /// is the simple bound's variable. A NaN coefficient counts as nonzero and is skipped by
+    /// the largest ([`larger`]).
+    #[inline]
+    pub(crate) fn row_shape(qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> (usize, f64) {
+        let (mut found, mut count, mut scale) = (GENERAL, 0usize, 0.0f64);
         let mut look = |coefficients: &[f64], first: usize| {
             for (i, &c) in coefficients.iter().enumerate() {
                 count += usize::from(c != 0.0);
+                scale = larger(scale, c.abs());
                 if c == 1.0 {
                     found = first + i;
                 }
@@ -56,7 +67,7 @@ impl<
             look(&qp.cx[k][r], 0);
             look(&qp.cu[k][r], NX);
         }
-        if count == 1 { found } else { GENERAL }
+        (if count == 1 { found } else { GENERAL }, scale)
     }
 
     /// Projects inputs `u` onto the QP's hard simple input bounds: every hard row of a stage

@@ -360,8 +360,9 @@ pub const STEP_NONZEROS: [(usize, usize); 86] = [(0, 0), (0, 2), (0, 4), (0, 5),
 /// The colouring of the step's Jacobian: columns that share no row share a slot.
 pub const STEP: Colouring<'static, NX, NU> = Colouring { x: [0, 0, 1, 1, 2, 3, 4, 5, 6, 7, 0, 0, 1, 1, 2, 3], u: [8, 9, 10, 4, 5], colours: 11, nonzeros: &STEP_NONZEROS };
 
-/// Colours of the step's Jacobian: the width of the compressed sensitivities.
-pub const STEP_COLOURS: usize = 11;
+/// The width of the compressed sensitivities: the colours of the step's Jacobian (11),
+/// rounded up to whole vector registers of four (the slots past the colours stay zero).
+pub const STEP_COLOURS: usize = 12;
 
 /// `dk = F_x·σ + F_u·E` for the dynamics' Jacobian `jf` and a state's sensitivity `σ`
 /// compressed by the colours of [`STEP`] (`E`: the inputs' seeds): flat code over the
