@@ -5,8 +5,9 @@
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
 use super::iterate::Side;
-use super::kernels::{axpy, dot, larger, smaller};
+use super::kernels::{axpy_in, dot_in, larger, smaller};
 use super::newton::barrier_weight;
+use super::vector_unit::dispatch;
 
 /// The nonzero rows of every stage's cost Hessian blocks Q_k and S_k, found once per solve:
 /// the dual residual's products with them (and the refinement's, [`Ipm::weight_times`]) skip
@@ -47,9 +48,10 @@ impl<const NX: usize, const NU: usize, const N: usize> CostRows<NX, NU, N> {
     }
 
     /// The cost Hessian blocks of stage k < N times (x, u) over their nonzero rows:
-    /// `gx` + Q_k·x + S_kᵀu (Q by rows, Sᵀu as updates along the rows of S) and S_k·x.
+    /// `gx` + Q_k·x + S_kᵀu (Q by rows, Sᵀu as updates along the rows of S) and S_k·x, the
+    /// multiply–adds fused where `FMA` says ([`super::kernels::fused_in`]).
     #[inline(always)]
-    pub(crate) fn hessian_times<const NC: usize>(
+    pub(crate) fn hessian_times<const FMA: bool, const NC: usize>(
         &self,
         qp: &StageQp<NX, NU, NC, N>,
         k: usize,
@@ -59,13 +61,13 @@ impl<const NX: usize, const NU: usize, const N: usize> CostRows<NX, NU, N> {
     ) -> ([f64; NX], [f64; NU]) {
         for &i in self.q_rows(k) {
             let i = usize::from(i);
-            gx[i] += dot(&qp.qxx[k][i], x);
+            gx[i] += dot_in::<FMA, NX>(&qp.qxx[k][i], x);
         }
         let mut sx = [0.0; NU];
         for &c in self.s_rows(k) {
             let c = usize::from(c);
-            axpy(&mut gx, u[c], &qp.qux[k][c]);
-            sx[c] = dot(&qp.qux[k][c], x);
+            axpy_in::<FMA, NX>(&mut gx, u[c], &qp.qux[k][c]);
+            sx[c] = dot_in::<FMA, NX>(&qp.qux[k][c], x);
         }
         (gx, sx)
     }
@@ -125,21 +127,32 @@ impl<
         sides
     }
 
-    /// The stage gradients of the cost at the iterate into `gx`, `gu`, `gn`.
-    fn cost_gradient(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    dispatch! {
+        /// The stage gradients of the cost at the iterate into `gx`, `gu`, `gn`; on AVX2 in
+        /// its clone for it ([`super::vector_unit`]: the products with the cost Hessians are
+        /// dot products of whole rows).
+        fn cost_gradient / cost_gradient_avx2 => stage_gradients
+            (&mut self, qp: &StageQp<NX, NU, NC, N>)
+    }
+
+    /// The body of [`Self::cost_gradient`], inlined into each of its clones.
+    #[inline(always)]
+    fn stage_gradients<const FMA: bool>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         for k in 0..N {
             let xk = if k == 0 { qp.x0 } else { self.x[k - 1] };
             let uk = self.u[k];
             // q + Q·x + Sᵀu and r + S·x + R·u, the zero rows of Q and S skipped.
-            let (gx, sx) = self.cost_rows.hessian_times(qp, k, qp.qx[k], &xk, &uk);
+            let (gx, sx) = self
+                .cost_rows
+                .hessian_times::<FMA, NC>(qp, k, qp.qx[k], &xk, &uk);
             self.gx[k] = gx;
             for i in 0..NU {
-                self.gu[k][i] = qp.qu[k][i] + sx[i] + dot(&qp.quu[k][i], &uk);
+                self.gu[k][i] = qp.qu[k][i] + sx[i] + dot_in::<FMA, NU>(&qp.quu[k][i], &uk);
             }
         }
         let xn = self.x[N - 1];
         for i in 0..NX {
-            self.gn[i] = qp.qn[i] + dot(&qp.qnn[i], &xn);
+            self.gn[i] = qp.qn[i] + dot_in::<FMA, NX>(&qp.qnn[i], &xn);
         }
     }
 

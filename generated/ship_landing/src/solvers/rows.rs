@@ -355,7 +355,9 @@ impl<
     ) -> ([f64; NX], [f64; NU]) {
         // The zero rows of Q_k and S_k skipped ([`super::residuals::CostRows`]).
         let diagonal = core::array::from_fn(|i| self.barrier.dx[k][i] * x[i]);
-        let (mut gx, sx) = self.cost_rows.hessian_times(qp, k, diagonal, x, u);
+        let (mut gx, sx) = self
+            .cost_rows
+            .hessian_times::<false, NC>(qp, k, diagonal, x, u);
         let mut gu = [0.0; NU];
         for c in 0..NU {
             gu[c] = sx[c] + dot(&qp.quu[k][c], u) + self.barrier.du[k][c] * u[c];

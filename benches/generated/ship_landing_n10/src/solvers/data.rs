@@ -2,7 +2,7 @@
 //! The problem data: one stage-wise QP (dynamics, stage costs, rows), what its inputs give
 //! (states, cost), and the condensed gradient of stage-wise linear terms (the adjoint recursion).
 
-use super::kernels::{axpy_in, dot};
+use super::kernels::{axpy_in, dot_in};
 use super::vector_unit::dispatch;
 use super::workspace::zeroed_box;
 
@@ -88,17 +88,10 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> StageQp<
         b
     }
 
-    /// The states x_1 … x_N that the inputs `u` give (x_0 from the data).
+    /// The states x_1 … x_N that the inputs `u` give (x_0 from the data); on AVX2 in its
+    /// clone for it ([`super::vector_unit`]: every state is two dot products of whole rows).
     pub fn simulate(&self, u: &[[f64; NU]; N], x: &mut [[f64; NX]; N]) {
-        let mut prev = self.x0;
-        for k in 0..N {
-            let mut next = self.c[k];
-            for i in 0..NX {
-                next[i] += dot(&self.a[k][i], &prev) + dot(&self.b[k][i], &u[k]);
-            }
-            x[k] = next;
-            prev = next;
-        }
+        simulate_stages(self, u, x);
     }
 
     /// The quadratic part of the objective at inputs `u` and states `x` (x_1 … x_N), without
@@ -143,6 +136,38 @@ impl<const NX: usize, const NU: usize, const NC: usize, const N: usize> Default
 {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+dispatch! {
+    /// The forward simulation of [`StageQp::simulate`].
+    fn simulate_stages / simulate_stages_avx2 => forward_simulation
+        <const NX: usize, const NU: usize, const NC: usize, const N: usize>
+        (qp: &StageQp<NX, NU, NC, N>, u: &[[f64; NU]; N], x: &mut [[f64; NX]; N])
+}
+
+/// The body of [`simulate_stages`], inlined into each of its clones.
+#[inline(always)]
+fn forward_simulation<
+    const FMA: bool,
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+>(
+    qp: &StageQp<NX, NU, NC, N>,
+    u: &[[f64; NU]; N],
+    x: &mut [[f64; NX]; N],
+) {
+    let mut prev = qp.x0;
+    for k in 0..N {
+        let mut next = qp.c[k];
+        for i in 0..NX {
+            next[i] +=
+                dot_in::<FMA, NX>(&qp.a[k][i], &prev) + dot_in::<FMA, NU>(&qp.b[k][i], &u[k]);
+        }
+        x[k] = next;
+        prev = next;
     }
 }
 
