@@ -63,6 +63,10 @@ pub(crate) struct Constraint {
     pub(crate) tol: f64,
     /// Whether it is in the certificate of primal infeasibility.
     pub(crate) certificate: bool,
+    /// The start (by its count, `ActiveSet::starts`) that last held it as the shift carried it:
+    /// a constraint working at the end of a solve that its start did not hold so joined during
+    /// the solve, or was held at its own stage ([`ActiveSet::look_back`]).
+    pub(crate) started: u32,
 }
 
 impl Constraint {
@@ -295,8 +299,13 @@ impl<
         self.marked = [0; 3];
         if self.collected && self.layout.holds(qp) {
             self.renew(qp, tolerance, carry);
+            if carry {
+                self.anchor();
+            }
             return;
         }
+        // The anchors are indices into the last layout's constraints.
+        self.anchored = 0;
         self.layout.keep(qp);
         self.collected = true;
         self.count = 0;
@@ -380,6 +389,7 @@ impl<
                     row: k * NC + r,
                     tol: tolerance * (1.0 + bound.abs()),
                     certificate: false,
+                    started: 0,
                 };
                 if carry {
                     c.state = self.carried_state(&c);
@@ -401,7 +411,7 @@ impl<
     /// instead of one per iteration. The plan's row values are taken from the last solve's
     /// (`rv`, at its returned inputs and states) a stage on, against this QP's bounds: a guess
     /// (the rows' data shifted with the horizon), which the start's drops and the iteration
-    /// correct.
+    /// correct. (While the layout holds, the anchors are working too: [`Self::anchor`].)
     #[inline(always)]
     fn carried_state(&self, c: &Constraint) -> State {
         let k = (c.k + self.shift).min(N);
@@ -409,6 +419,23 @@ impl<
             State::Saturated if !c.ub.is_finite() => State::Inactive,
             State::Inactive if c.sign * (self.rv[k * NC + c.r] - c.bound) > c.tol => State::Working,
             state => state,
+        }
+    }
+
+    /// The anchors of the last solve ([`ActiveSet::keep_anchors`]: the working constraints of
+    /// its latest working stage that joined during its iteration, the shift having not brought
+    /// them, or that its start held there) are working at their own stage too, unshifted:
+    /// where the end of a run of held rows is tied to the horizon's (at the same stage from
+    /// solve to solve, as the touchdown's sink rate near the horizon's end), it is held from
+    /// the start instead of joining again.
+    fn anchor(&mut self) {
+        for &j in &self.anchors[..self.anchored.min(NW)] {
+            if let Some(c) = self.rows[..self.count].get_mut(j)
+                && c.state == State::Inactive
+            {
+                c.state = State::Working;
+                self.marked[State::Working as usize] += 1;
+            }
         }
     }
 

@@ -49,6 +49,24 @@ impl<
         self.drop_infeasible_multipliers(qp, face);
         self.lambda = self.target;
         self.face_ready = true;
+        self.stamp_started(hot);
+    }
+
+    /// Stamps the constraints the start holds with its count, but for a hot start's anchors
+    /// (held at their own stage: left unstamped, as if they joined during the iteration, they
+    /// stay anchors while they are held at the latest stage).
+    fn stamp_started(&mut self, hot: bool) {
+        self.starts = self.starts.wrapping_add(1);
+        for &j in &self.work[..self.nw.min(NW)] {
+            self.rows[j].started = self.starts;
+        }
+        if hot {
+            for &j in &self.anchors[..self.anchored.min(NW)] {
+                if let Some(c) = self.rows.get_mut(j) {
+                    c.started = 0;
+                }
+            }
+        }
     }
 
     /// Whether the carried working set has more than half of its multipliers on its face

@@ -118,6 +118,13 @@ pub struct ActiveSet<
     pub(crate) target: [f64; NW],
     /// The state of each constraint slot at the end of the last solve, for a hot start.
     pub(crate) previous: [State; MC],
+    /// The anchors a hot start holds at their own stage (indices into `rows`, the first
+    /// `anchored`: [`Self::keep_anchors`]).
+    pub(crate) anchors: [usize; NW],
+    pub(crate) anchored: usize,
+    /// How many starts there have been (wrapping): a constraint's `started` is the last that
+    /// held it as carried by the shift.
+    pub(crate) starts: u32,
     /// Whether any slot of `previous` is not inactive (else a hot start is a cold one).
     pub(crate) remembered: bool,
     /// The soft sides' penalties l1·s + l2·s² at the last solve's returned inputs and states.
@@ -394,12 +401,33 @@ impl<
         }
         self.remembered = remembered;
         self.penalty = penalty;
+        self.keep_anchors();
         broken
+    }
+
+    /// Keeps the anchors for the next hot start: the working constraints of the latest stage
+    /// of the working set that the start did not hold as the shift carried them (they joined
+    /// during the iteration, or the start held them as anchors).
+    fn keep_anchors(&mut self) {
+        let (mut latest, mut anchored) = (0, 0);
+        for &j in &self.work[..self.nw.min(NW)] {
+            let c = &self.rows[j];
+            if c.k > latest {
+                latest = c.k;
+                anchored = 0;
+            }
+            if c.k == latest && c.started != self.starts {
+                self.anchors[anchored] = j;
+                anchored += 1;
+            }
+        }
+        self.anchored = anchored;
     }
 
     /// Keeps nothing for a hot start (after a failed solve).
     fn forget(&mut self) {
         self.previous = [State::Inactive; MC];
+        self.anchored = 0;
         self.remembered = false;
     }
 
