@@ -331,25 +331,35 @@ impl<
     /// bound and tolerance renewed, and its state as `collect` gives it (a pass over the
     /// constraints that builds none).
     fn renew(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64, carry: bool) {
-        // Field by field in place: a copy of each constraint out and back cost more than the
-        // renewal itself.
-        for j in 0..self.count.min(MC) {
-            let c = &mut self.rows[j];
-            let (lo, hi) = if c.k < N {
-                qp.bounds[c.k][c.r]
-            } else {
-                qp.bounds_n[c.r]
-            };
-            c.bound = if c.sign > 0.0 { hi } else { lo };
-            c.tol = tolerance * (1.0 + c.bound.abs());
-            c.certificate = false;
-            c.state = State::Inactive;
-            if carry {
+        // One loop for each case (the compiler kept the test of `carry` inside the loop).
+        if carry {
+            for j in 0..self.count.min(MC) {
+                Self::renew_bound(&mut self.rows[j], qp, tolerance);
                 let state = self.carried_state(&self.rows[j]);
                 self.rows[j].state = state;
                 self.marked[state as usize] += 1;
             }
+        } else {
+            for c in &mut self.rows[..self.count.min(MC)] {
+                Self::renew_bound(c, qp, tolerance);
+            }
         }
+    }
+
+    /// Constraint `c`'s bound and tolerance renewed from `qp`, and its state inactive: field by
+    /// field in place (a copy of each constraint out and back cost more than the renewal
+    /// itself).
+    #[inline(always)]
+    fn renew_bound(c: &mut Constraint, qp: &StageQp<NX, NU, NC, N>, tolerance: f64) {
+        let (lo, hi) = if c.k < N {
+            qp.bounds[c.k][c.r]
+        } else {
+            qp.bounds_n[c.r]
+        };
+        c.bound = if c.sign > 0.0 { hi } else { lo };
+        c.tol = tolerance * (1.0 + c.bound.abs());
+        c.certificate = false;
+        c.state = State::Inactive;
     }
 
     /// The constraints of one finite side: one if hard, its L1 and L2 parts if soft.
@@ -416,9 +426,28 @@ impl<
         let k = (c.k + self.shift).min(N);
         match self.previous[slot::<NC>(k, c.r, c.sign, c.slot % 2)] {
             State::Saturated if !c.ub.is_finite() => State::Inactive,
-            State::Inactive if c.sign * (self.rv[k * NC + c.r] - c.bound) > c.tol => State::Working,
+            State::Inactive
+                if c.sign * (self.rv[k * NC + c.r] - c.bound) > c.tol
+                    && self.carried_at(k) < NU =>
+            {
+                State::Working
+            }
             state => state,
         }
+    }
+
+    /// How many constraints the last solve held at stage `k` (those a shift carries to one
+    /// stage): with `NU` of them, the stage takes no constraint that the last plan only
+    /// violates (with one input per stage, a second row held at a stage is most often
+    /// linearly dependent on the first and those before it). Out of line: asked only of the
+    /// few constraints the last plan violates, it kept the renewal's pass over every
+    /// constraint from its registers.
+    #[inline(never)]
+    fn carried_at(&self, k: usize) -> usize {
+        let stage = 4 * NC * k;
+        self.previous.get(stage..stage + 4 * NC).map_or(0, |slots| {
+            slots.iter().filter(|&&s| s == State::Working).count()
+        })
     }
 
     /// The anchors of the last solve ([`ActiveSet::keep_anchors`]: the working constraints of

@@ -95,45 +95,50 @@ impl<
     /// Removes the working constraint at position `p`: the rows below it move up, and the
     /// trailing block absorbs the removed pivot by a rank-one update
     /// (L₃₃D₃L₃₃ᵀ + d_p·l₃₂l₃₂ᵀ, Gill, Golub, Murray and Saunders' method C1).
+    ///
+    /// Row by row, each row moved up and updated in one pass: the method's column-by-column
+    /// order, rearranged (every entry of a row takes its update from the columns before it,
+    /// whose multipliers its earlier rows completed), does the same operations on every entry
+    /// in the same order, with no second pass over the trailing block and its running
+    /// quantity held in a register.
     pub(crate) fn remove(&mut self, p: usize) {
-        let nw = self.nw;
-        let mut alpha = self.fd[p];
-        let mut y = [0.0; NW];
-        for i in p + 1..nw {
-            y[i - p - 1] = self.fl[i][p];
+        let nw = self.nw.min(NW);
+        if p >= nw {
+            return;
         }
+        let mut alpha = self.fd[p];
+        // By column of the trailing block (from p): the update's multiplier and coefficient.
+        let mut mult = [0.0; NW];
+        let mut beta = [0.0; NW];
         for i in p + 1..nw {
-            for k in 0..p {
-                self.fl[i - 1][k] = self.fl[i][k];
+            let (above, below) = self.fl.split_at_mut(i);
+            let (from, to) = (&below[0], &mut above[i - 1]);
+            to[..p].copy_from_slice(&from[..p]);
+            let mut y = from[p];
+            let done = i - 1 - p;
+            for (((to, from), m), b) in to[p..i - 1]
+                .iter_mut()
+                .zip(&from[p + 1..i])
+                .zip(&mult[..done])
+                .zip(&beta[..done])
+            {
+                y -= m * from;
+                *to = from + b * y;
             }
-            for k in p + 1..i {
-                self.fl[i - 1][k - 1] = self.fl[i][k];
-            }
-            self.fd[i - 1] = self.fd[i];
-            self.fdi[i - 1] = self.fdi[i];
+            // The row's running quantity is complete: its column's turn.
+            let dj = self.fd[i] + alpha * y * y;
+            beta[done] = y * alpha / dj;
+            mult[done] = y;
+            alpha *= self.fd[i] / dj;
+            self.fd[i - 1] = dj;
+            self.fdi[i - 1] = 1.0 / dj;
             self.work[i - 1] = self.work[i];
             self.lambda[i - 1] = self.lambda[i];
             self.target[i - 1] = self.target[i];
         }
-        self.nw -= 1;
+        self.nw = nw - 1;
         // The kept forward substitution holds only before p (the rows after it changed).
         self.fwd_valid = self.fwd_valid.min(p);
-        let m = self.nw - p;
-        // The update proper, on the trailing block (rows and columns p … nw − 1).
-        for jj in 0..m {
-            let j = p + jj;
-            let pj = y[jj];
-            let dj = self.fd[j] + alpha * pj * pj;
-            let beta = pj * alpha / dj;
-            alpha *= self.fd[j] / dj;
-            self.fd[j] = dj;
-            self.fdi[j] = 1.0 / dj;
-            for ii in jj + 1..m {
-                let i = p + ii;
-                y[ii] -= pj * self.fl[i][j];
-                self.fl[i][j] += beta * y[ii];
-            }
-        }
     }
 
     /// Solves M_W λ = b for b = g_W(zs) (the working constraints at the saturated minimiser),
