@@ -121,23 +121,6 @@ impl Constraint {
         self.sign * row
     }
 
-    /// nᵀy from a response's state `x` and input `u` at the constraint's stage (u unused at
-    /// the terminal stage; x is zero at stage 0).
-    #[inline]
-    pub(crate) fn linear_at<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
-        &self,
-        qp: &StageQp<NX, NU, NC, N>,
-        x: &[f64; NX],
-        u: &[f64; NU],
-    ) -> f64 {
-        let row = if self.k == N {
-            dot(&qp.cxn[self.r], x)
-        } else {
-            dot(&qp.cx[self.k][self.r], x) + dot(&qp.cu[self.k][self.r], u)
-        };
-        self.sign * row
-    }
-
     /// Its gradient n at its own stage: σ·∂row/∂x_k and σ·∂row/∂u_k (zero at the terminal
     /// stage, which has no input).
     #[inline]

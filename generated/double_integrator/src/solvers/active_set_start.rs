@@ -8,6 +8,7 @@ use super::active_set_factor::is_dependent;
 use super::active_set_hessian::Gradient;
 use super::active_set_rows::State;
 use super::data::StageQp;
+use super::kernels::dot;
 
 /// The size from which a carried working set is tested for another regime's
 /// ([`ActiveSet::carried_set_is_foreign`]).
@@ -175,16 +176,20 @@ impl<
     /// not the responses F but L⁻¹F (the factor's forward substitution applied to them, which
     /// commutes with the row and with the dynamics, both linear): the row on them is the
     /// border L⁻¹m itself. The same pass over the carried responses extends the face's forward
-    /// substitution L⁻¹g_W(zs) by the joining entry. A join costs O(nw·(nx + nu)) and a stage
-    /// O(nw·nx·(nx + nu)), with no pass over the stages per constraint and no substitution
-    /// through the factor.
+    /// substitution L⁻¹g_W(zs) by the joining entry. A response's input is the closed loop's
+    /// past its own stage, so it is carried as its state and the part of its input that is not
+    /// the closed loop's (nonzero at its own stage only): a stage moves the states by A_cl,
+    /// and a joining row meets the states through its costate s = gx + Kᵀgu. A join costs
+    /// O(nw·nx) and a stage O(nw·nx²), with no pass over the stages per constraint and no
+    /// substitution through the factor.
     fn join_working(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         if self.marked[State::Working as usize] == 0 {
             return;
         }
         self.gramian(qp);
-        // The stage the carried responses in `front_x`, `front_u` are at.
+        // The stage the carried responses in `front_x`, `front_e` are at.
         let mut t = 0;
+        self.fresh = 0;
         // The marked constraints not yet met: the pass ends at the last one.
         let mut unmet = self.marked[State::Working as usize];
         for j in 0..self.count {
@@ -205,10 +210,11 @@ impl<
                 t += 1;
             }
             let (gx, gu) = c.stage_gradient(qp);
-            let (x, u) = self.own_response(c.k, &gx, &gu);
-            let own = c.linear_at(qp, &x, &u) + c.reg;
+            let (s, x, e) = self.own_response(c.k, &gx, &gu);
+            // nᵀy = gxᵀx + guᵀ(Kx + e).
+            let own = dot(&s, &x) + dot(&gu, &e) + c.reg;
             let p = self.nw;
-            let sums = self.factor_row(&gx, &gu, p);
+            let sums = self.factor_row(&s, &gu, p);
             let pivot = own - sums.wl[0];
             if is_dependent(pivot, own) {
                 continue;
@@ -226,121 +232,138 @@ impl<
             for ((f, x), [cx]) in self.front_x.iter_mut().zip(x).zip(sums.x) {
                 f[p] = x - cx;
             }
-            for ((f, u), [cu]) in self.front_u.iter_mut().zip(u).zip(sums.u) {
-                f[p] = u - cu;
+            for ((f, e), [ce]) in self.front_e.iter_mut().zip(e).zip(sums.e) {
+                f[p] = e - ce;
             }
         }
     }
 
-    /// The row `p` a joining constraint (stage gradient `gx`, `gu`, signed) adds to the
-    /// factor, written into `fl[p]`, in one pass over the carried responses: its couplings
-    /// w = n_jᵀ(L⁻¹F) with them (the border L⁻¹m), the row l = D⁻¹w, and the sums wᵀl (what its
-    /// pivot loses), lᵀ(L⁻¹g_W(zs)) (what its entry of the face's forward substitution loses)
-    /// and Σ lᵢ(L⁻¹F)ᵢ by component (what its own carried response loses), by [`LANES`]
-    /// responses at a time.
-    fn factor_row(&mut self, gx: &[f64; NX], gu: &[f64; NU], p: usize) -> RowSums<NX, NU, 1> {
+    /// The row `p` a joining constraint (costate `s` at its stage, input gradient `gu`,
+    /// signed) adds to the factor, written into `fl[p]`, in one pass over the carried
+    /// responses: its couplings w = sᵀx + guᵀe with them (the border L⁻¹m), the row l = D⁻¹w,
+    /// and the sums wᵀl (what its pivot loses), lᵀ(L⁻¹g_W(zs)) (what its entry of the face's
+    /// forward substitution loses) and Σ lᵢ(x, e)ᵢ by component (what its own carried
+    /// response loses), by [`LANES`] responses at a time (the input parts of those that joined
+    /// at this stage only: the others' are zero).
+    fn factor_row(&mut self, s: &[f64; NX], gu: &[f64; NU], p: usize) -> RowSums<NX, NU, 1> {
+        let fresh = self.fresh.min(p);
         let mut sums = RowSums::<NX, NU, LANES>::zero();
-        let full = p / LANES * LANES;
-        for s in (0..full).step_by(LANES) {
-            self.factor_lanes(gx, gu, p, s, &mut sums);
+        let full = fresh / LANES * LANES;
+        for q in (0..full).step_by(LANES) {
+            self.factor_lanes::<LANES, false>(s, gu, p, q, &mut sums);
         }
         let mut tail = RowSums::<NX, NU, 1>::zero();
-        for s in full..p {
-            self.factor_lanes(gx, gu, p, s, &mut tail);
+        for q in full..fresh {
+            self.factor_lanes::<1, false>(s, gu, p, q, &mut tail);
+        }
+        for q in fresh..p {
+            self.factor_lanes::<1, true>(s, gu, p, q, &mut tail);
         }
         sums.total().plus(&tail)
     }
 
-    /// [`Self::factor_row`] on the `L` carried responses from `s`.
+    /// [`Self::factor_row`] on the `L` carried responses from `q` (with their input parts:
+    /// `E`).
     #[inline(always)]
-    fn factor_lanes<const L: usize>(
+    fn factor_lanes<const L: usize, const E: bool>(
         &mut self,
-        gx: &[f64; NX],
+        s: &[f64; NX],
         gu: &[f64; NU],
         p: usize,
-        s: usize,
+        q: usize,
         sums: &mut RowSums<NX, NU, L>,
     ) {
-        let fx: [[f64; L]; NX] = core::array::from_fn(|c| lanes(&self.front_x[c], s));
-        let fu: [[f64; L]; NU] = core::array::from_fn(|c| lanes(&self.front_u[c], s));
-        let fdi: [f64; L] = lanes(&self.fdi, s);
-        let fwd: [f64; L] = lanes(&self.fwd, s);
+        let fx: [[f64; L]; NX] = core::array::from_fn(|c| lanes(&self.front_x[c], q));
+        let fe: [[f64; L]; NU] = if E {
+            core::array::from_fn(|c| lanes(&self.front_e[c], q))
+        } else {
+            [[0.0; L]; NU]
+        };
+        let fdi: [f64; L] = lanes(&self.fdi, q);
+        let fwd: [f64; L] = lanes(&self.fwd, q);
         let mut l = [0.0; L];
-        for q in 0..L {
+        for r in 0..L {
             let mut w = 0.0;
             for c in 0..NX {
-                w += gx[c] * fx[c][q];
+                w += s[c] * fx[c][r];
             }
-            for c in 0..NU {
-                w += gu[c] * fu[c][q];
-            }
-            l[q] = w * fdi[q];
-            sums.wl[q] += w * l[q];
-            sums.fwd[q] += l[q] * fwd[q];
-            for c in 0..NX {
-                sums.x[c][q] += l[q] * fx[c][q];
-            }
-            for c in 0..NU {
-                sums.u[c][q] += l[q] * fu[c][q];
-            }
-        }
-        self.fl[p][s..s + L].copy_from_slice(&l);
-    }
-
-    /// Moves the carried responses from stage `t` to t + 1: x ← A_t x + B_t u, then
-    /// u ← K_{t+1}x (beyond its own stage a response follows the closed loop; no input at the
-    /// terminal stage), by [`ADVANCE_LANES`] responses at a time.
-    fn advance_fronts(&mut self, qp: &StageQp<NX, NU, NC, N>, t: usize) {
-        let (a, b) = (&qp.a[t], &qp.b[t]);
-        let gain = (t + 1 < N).then(|| self.gain[t + 1]);
-        let nw = self.nw.min(NW);
-        let full = nw / ADVANCE_LANES * ADVANCE_LANES;
-        for s in (0..full).step_by(ADVANCE_LANES) {
-            self.advance_lanes::<ADVANCE_LANES>(a, b, gain.as_ref(), s);
-        }
-        for s in full..nw {
-            self.advance_lanes::<1>(a, b, gain.as_ref(), s);
-        }
-    }
-
-    /// [`Self::advance_fronts`] on the `L` carried responses from `s`.
-    #[inline(always)]
-    fn advance_lanes<const L: usize>(
-        &mut self,
-        a: &[[f64; NX]; NX],
-        b: &[[f64; NU]; NX],
-        gain: Option<&[[f64; NX]; NU]>,
-        s: usize,
-    ) {
-        let x: [[f64; L]; NX] = core::array::from_fn(|c| lanes(&self.front_x[c], s));
-        let u: [[f64; L]; NU] = core::array::from_fn(|c| lanes(&self.front_u[c], s));
-        let mut next = [[0.0; L]; NX];
-        for (next, (a, b)) in next.iter_mut().zip(a.iter().zip(b)) {
-            for q in 0..L {
-                let mut v = a[0] * x[0][q];
-                for c in 1..NX {
-                    v += a[c] * x[c][q];
-                }
+            if E {
                 for c in 0..NU {
-                    v += b[c] * u[c][q];
+                    w += gu[c] * fe[c][r];
                 }
-                next[q] = v;
+            }
+            l[r] = w * fdi[r];
+            sums.wl[r] += w * l[r];
+            sums.fwd[r] += l[r] * fwd[r];
+            for c in 0..NX {
+                sums.x[c][r] += l[r] * fx[c][r];
+            }
+            if E {
+                for c in 0..NU {
+                    sums.e[c][r] += l[r] * fe[c][r];
+                }
+            }
+        }
+        self.fl[p][q..q + L].copy_from_slice(&l);
+    }
+
+    /// Moves the carried responses from stage `t` to t + 1: x ← A_cl x + B e (the input part
+    /// e of those that joined at t only, then zero: beyond its own stage a response follows
+    /// the closed loop), by [`ADVANCE_LANES`] responses at a time.
+    fn advance_fronts(&mut self, qp: &StageQp<NX, NU, NC, N>, t: usize) {
+        let (acl, b) = (self.acl[t], &qp.b[t]);
+        let nw = self.nw.min(NW);
+        let fresh = self.fresh.min(nw);
+        let full = fresh / ADVANCE_LANES * ADVANCE_LANES;
+        for q in (0..full).step_by(ADVANCE_LANES) {
+            self.advance_lanes::<ADVANCE_LANES, false>(&acl, b, q);
+        }
+        for q in full..fresh {
+            self.advance_lanes::<1, false>(&acl, b, q);
+        }
+        for q in fresh..nw {
+            self.advance_lanes::<1, true>(&acl, b, q);
+        }
+        self.fresh = nw;
+    }
+
+    /// [`Self::advance_fronts`] on the `L` carried responses from `q` (with their input parts,
+    /// cleared: `E`).
+    #[inline(always)]
+    fn advance_lanes<const L: usize, const E: bool>(
+        &mut self,
+        acl: &[[f64; NX]; NX],
+        b: &[[f64; NU]; NX],
+        q: usize,
+    ) {
+        let x: [[f64; L]; NX] = core::array::from_fn(|c| lanes(&self.front_x[c], q));
+        let e: [[f64; L]; NU] = if E {
+            core::array::from_fn(|c| lanes(&self.front_e[c], q))
+        } else {
+            [[0.0; L]; NU]
+        };
+        let mut next = [[0.0; L]; NX];
+        for (next, (a, b)) in next.iter_mut().zip(acl.iter().zip(b)) {
+            for r in 0..L {
+                let mut v = a[0] * x[0][r];
+                for c in 1..NX {
+                    v += a[c] * x[c][r];
+                }
+                if E {
+                    for c in 0..NU {
+                        v += b[c] * e[c][r];
+                    }
+                }
+                next[r] = v;
             }
         }
         for (f, v) in self.front_x.iter_mut().zip(&next) {
-            f[s..s + L].copy_from_slice(v);
+            f[q..q + L].copy_from_slice(v);
         }
-        for (m, f) in self.front_u.iter_mut().enumerate() {
-            let mut v = [0.0; L];
-            if let Some(gain) = gain {
-                for q in 0..L {
-                    v[q] = gain[m][0] * next[0][q];
-                    for c in 1..NX {
-                        v[q] += gain[m][c] * next[c][q];
-                    }
-                }
+        if E {
+            for f in &mut self.front_e {
+                f[q..q + L].copy_from_slice(&[0.0; L]);
             }
-            f[s..s + L].copy_from_slice(&v);
         }
     }
 
@@ -415,12 +438,12 @@ fn lanes<const L: usize, const M: usize>(run: &[f64; M], s: usize) -> [f64; L] {
 }
 
 /// The sums [`ActiveSet::factor_row`] forms, lane by lane: wᵀl, lᵀ(L⁻¹g_W(zs)), and
-/// Σ lᵢ(L⁻¹F)ᵢ by component.
+/// Σ lᵢ(L⁻¹F)ᵢ by component (states and input parts).
 struct RowSums<const NX: usize, const NU: usize, const L: usize> {
     wl: [f64; L],
     fwd: [f64; L],
     x: [[f64; L]; NX],
-    u: [[f64; L]; NU],
+    e: [[f64; L]; NU],
 }
 
 /// The totals of [`RowSums`].
@@ -431,7 +454,7 @@ impl<const NX: usize, const NU: usize> RowSums<NX, NU, 1> {
             wl: [self.wl[0] + other.wl[0]],
             fwd: [self.fwd[0] + other.fwd[0]],
             x: core::array::from_fn(|c| [self.x[c][0] + other.x[c][0]]),
-            u: core::array::from_fn(|c| [self.u[c][0] + other.u[c][0]]),
+            e: core::array::from_fn(|c| [self.e[c][0] + other.e[c][0]]),
         }
     }
 }
@@ -442,7 +465,7 @@ impl<const NX: usize, const NU: usize, const L: usize> RowSums<NX, NU, L> {
             wl: [0.0; L],
             fwd: [0.0; L],
             x: [[0.0; L]; NX],
-            u: [[0.0; L]; NU],
+            e: [[0.0; L]; NU],
         }
     }
 
@@ -452,7 +475,7 @@ impl<const NX: usize, const NU: usize, const L: usize> RowSums<NX, NU, L> {
             wl: [self.wl.iter().sum()],
             fwd: [self.fwd.iter().sum()],
             x: core::array::from_fn(|c| [self.x[c].iter().sum()]),
-            u: core::array::from_fn(|c| [self.u[c].iter().sum()]),
+            e: core::array::from_fn(|c| [self.e[c].iter().sum()]),
         }
     }
 }

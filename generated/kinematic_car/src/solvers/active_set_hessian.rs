@@ -265,7 +265,8 @@ impl<
         out
     }
 
-    /// The Gramians G_1 … G_N of the factor, unless they are those of the current one: with
+    /// The Gramians G_1 … G_N of the factor and the closed loops A_cl, unless they are those
+    /// of the current one: with
     /// G_0 = 0, G_{k+1} = A_cl G_k A_clᵀ + B R̃_k⁻¹Bᵀ (A_cl = A_k + B_k K_k, the closed loop).
     /// A gradient held at stage k alone has costate s_{t−1} = A_clᵀs_t below k, so its
     /// response's forward pass x_{t+1} = A_cl x_t + B R̃⁻¹Bᵀs_{t+1} from x_0 = 0 is x_t = G_t s_t
@@ -314,48 +315,50 @@ impl<
                 }
             }
             self.gram[k] = next;
+            self.acl[k] = acl;
             g = next;
         }
         self.gram_ready = true;
     }
 
     /// The response H⁻¹n of a constraint at stage `k` (its row's gradient `gx` on x_k, `gu`
-    /// on u_k, signed; `gu` unused at the terminal stage) at that stage: (x_k, u_k), by the
-    /// Gramians ([`Self::gramian`]: they must be current). u_N is left zero.
+    /// on u_k, signed; `gu` unused at the terminal stage) at that stage, by the Gramians
+    /// ([`Self::gramian`]: they must be current): its costate s_k = gx + K_kᵀgu there (gx at
+    /// the terminal stage), which is also the row on a state followed by the closed loop
+    /// (nᵀ(x, Kx) = sᵀx); its state x_k = G_k s_k; and its input's part e = u_k − K_k x_k =
+    /// R̃_k⁻¹gu that is not the closed loop's (zero at the terminal stage).
     pub(crate) fn own_response(
         &self,
         k: usize,
         gx: &[f64; NX],
         gu: &[f64; NU],
-    ) -> ([f64; NX], [f64; NU]) {
+    ) -> ([f64; NX], [f64; NX], [f64; NU]) {
         let mut x = [0.0; NX];
-        let mut u = [0.0; NU];
+        let mut e = [0.0; NU];
         if k == N {
             let g = &self.gram[N - 1];
             for i in 0..NX {
                 x[i] = dot(&g[i], gx);
             }
-            return (x, u);
+            return (*gx, x, e);
         }
         let (gain, rinv) = (&self.gain[k], &self.rinv[k]);
-        if k > 0 {
-            // s_k = gx + K_kᵀgu, x_k = G_k s_k.
-            let mut s = *gx;
-            for m in 0..NU {
-                for i in 0..NX {
-                    s[i] += gain[m][i] * gu[m];
-                }
+        let mut s = *gx;
+        for m in 0..NU {
+            for i in 0..NX {
+                s[i] += gain[m][i] * gu[m];
             }
+        }
+        if k > 0 {
             let g = &self.gram[k - 1];
             for i in 0..NX {
                 x[i] = dot(&g[i], &s);
             }
         }
-        // u_k = K_k x_k + R̃_k⁻¹gu.
         for i in 0..NU {
-            u[i] = dot(&gain[i], &x) + dot(&rinv[i], gu);
+            e[i] = dot(&rinv[i], gu);
         }
-        (x, u)
+        (s, x, e)
     }
 
     /// The unconstrained minimiser z0 = −H⁻¹f, with f the condensed gradient at z = 0 (the

@@ -79,12 +79,17 @@ pub struct ActiveSet<
     /// has its response at its own stage in O(nx²) ([`super::active_set_hessian`]). Formed from
     /// the Hessian's factor when a hot start first needs it (`gram_ready`).
     pub(crate) gram: [[[f64; NX]; NX]; N],
+    /// The closed loop A_cl = A_k + B_k K_k of every stage, formed with the Gramians.
+    pub(crate) acl: [[[f64; NX]; NX]; N],
     pub(crate) gram_ready: bool,
-    /// At a hot start, each working constraint's response at the stage the joins have reached
-    /// (the state there, and the input: its own at its stage, the closed loop's after).
-    /// By component: `front_x[i][p]` is component i of working constraint p's state.
+    /// At a hot start, each working constraint's response at the stage the joins have reached:
+    /// the state there, and the input's part e = u − K x that is not the closed loop's (its
+    /// own input at its stage less the closed loop's; zero after). By component:
+    /// `front_x[i][p]` is component i of working constraint p's state. Only the responses from
+    /// position `fresh` on (those that joined at the stage reached) have a nonzero `front_e`.
     pub(crate) front_x: [[f64; NW]; NX],
-    pub(crate) front_u: [[f64; NW]; NU],
+    pub(crate) front_e: [[f64; NW]; NU],
+    pub(crate) fresh: usize,
     /// Whether `target` holds the dual minimiser on the working set the start left (the first
     /// step need not solve for it again).
     pub(crate) face_ready: bool,
