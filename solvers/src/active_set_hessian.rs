@@ -264,9 +264,9 @@ impl<
         out
     }
 
-    /// The Gramians G_1 … G_N of the factor and the closed loops A_cl, unless they are those
-    /// of the current one: with
-    /// G_0 = 0, G_{k+1} = A_cl G_k A_clᵀ + B R̃_k⁻¹Bᵀ (A_cl = A_k + B_k K_k, the closed loop).
+    /// The Gramians G_1 … G_N of the factor and its closed loops, unless they are those of the
+    /// current one: with G_0 = 0, G_{k+1} = A_cl G_k A_clᵀ + B R̃_k⁻¹Bᵀ (A_cl = A_k + B_k K_k,
+    /// the closed loop).
     /// A gradient held at stage k alone has costate s_{t−1} = A_clᵀs_t below k, so its
     /// response's forward pass x_{t+1} = A_cl x_t + B R̃⁻¹Bᵀs_{t+1} from x_0 = 0 is x_t = G_t s_t
     /// up to stage k: the response there without either pass.

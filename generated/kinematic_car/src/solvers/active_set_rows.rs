@@ -63,9 +63,9 @@ pub(crate) struct Constraint {
     pub(crate) tol: f64,
     /// Whether it is in the certificate of primal infeasibility.
     pub(crate) certificate: bool,
-    /// The start (by its count, `ActiveSet::starts`) that last held it as the shift carried it:
-    /// a constraint working at the end of a solve that its start did not hold so joined during
-    /// the solve, or was held at its own stage ([`ActiveSet::look_back`]).
+    /// The last start (by its count, `ActiveSet::starts`) that held it, other than as an
+    /// anchor: a constraint that ends a solve working with an older stamp joined during the
+    /// solve's iteration, or was held as an anchor ([`ActiveSet::keep_anchors`]).
     pub(crate) started: u32,
 }
 
@@ -423,9 +423,9 @@ impl<
     /// How many constraints the last solve held at stage `k` (those a shift carries to one
     /// stage): with `NU` of them, the stage takes no constraint that the last plan only
     /// violates (with one input per stage, a second row held at a stage is most often
-    /// linearly dependent on the first and those before it). Out of line: asked only of the
-    /// few constraints the last plan violates, it kept the renewal's pass over every
-    /// constraint from its registers.
+    /// linearly dependent on the first and those before it: it was skipped at the join, and
+    /// joined by a dual ray of its own that removed the other). Out of line: it is asked only
+    /// of the few constraints the last plan violates.
     #[inline(never)]
     fn carried_at(&self, k: usize) -> usize {
         let stage = 4 * NC * k;
