@@ -79,12 +79,17 @@ pub struct ActiveSet<
     /// has its response at its own stage in O(nx²) ([`super::active_set_hessian`]). Formed from
     /// the Hessian's factor when a hot start first needs it (`gram_ready`).
     pub(crate) gram: [[[f64; NX]; NX]; N],
+    /// The closed loop A_cl = A_k + B_k K_k of every stage, formed with the Gramians.
+    pub(crate) acl: [[[f64; NX]; NX]; N],
     pub(crate) gram_ready: bool,
-    /// At a hot start, each working constraint's response at the stage the joins have reached
-    /// (the state there, and the input: its own at its stage, the closed loop's after).
-    /// By component: `front_x[i][p]` is component i of working constraint p's state.
+    /// At a hot start, each working constraint's response at the stage the joins have reached:
+    /// the state there, and the input's part e = u − K x that is not the closed loop's (its
+    /// own input at its stage less the closed loop's; zero after). By component:
+    /// `front_x[i][p]` is component i of working constraint p's state. Only the responses from
+    /// position `fresh` on (those that joined at the stage reached) have a nonzero `front_e`.
     pub(crate) front_x: [[f64; NW]; NX],
-    pub(crate) front_u: [[f64; NW]; NU],
+    pub(crate) front_e: [[f64; NW]; NU],
+    pub(crate) fresh: usize,
     /// Whether `target` holds the dual minimiser on the working set the start left (the first
     /// step need not solve for it again).
     pub(crate) face_ready: bool,
@@ -118,6 +123,13 @@ pub struct ActiveSet<
     pub(crate) target: [f64; NW],
     /// The state of each constraint slot at the end of the last solve, for a hot start.
     pub(crate) previous: [State; MC],
+    /// The anchors a hot start holds at their own stage (indices into `rows`, the first
+    /// `anchored`: [`Self::keep_anchors`]).
+    pub(crate) anchors: [usize; NW],
+    pub(crate) anchored: usize,
+    /// How many starts there have been (wrapping): a constraint's `started` is the last that
+    /// held it as carried by the shift.
+    pub(crate) starts: u32,
     /// Whether any slot of `previous` is not inactive (else a hot start is a cold one).
     pub(crate) remembered: bool,
     /// The soft sides' penalties l1·s + l2·s² at the last solve's returned inputs and states.
@@ -394,12 +406,33 @@ impl<
         }
         self.remembered = remembered;
         self.penalty = penalty;
+        self.keep_anchors();
         broken
+    }
+
+    /// Keeps the anchors for the next hot start: the working constraints of the latest stage
+    /// of the working set that the start did not hold as the shift carried them (they joined
+    /// during the iteration, or the start held them as anchors).
+    fn keep_anchors(&mut self) {
+        let (mut latest, mut anchored) = (0, 0);
+        for &j in &self.work[..self.nw.min(NW)] {
+            let c = &self.rows[j];
+            if c.k > latest {
+                latest = c.k;
+                anchored = 0;
+            }
+            if c.k == latest && c.started != self.starts {
+                self.anchors[anchored] = j;
+                anchored += 1;
+            }
+        }
+        self.anchored = anchored;
     }
 
     /// Keeps nothing for a hot start (after a failed solve).
     fn forget(&mut self) {
         self.previous = [State::Inactive; MC];
+        self.anchored = 0;
         self.remembered = false;
     }
 

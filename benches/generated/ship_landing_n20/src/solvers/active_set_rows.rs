@@ -63,6 +63,10 @@ pub(crate) struct Constraint {
     pub(crate) tol: f64,
     /// Whether it is in the certificate of primal infeasibility.
     pub(crate) certificate: bool,
+    /// The last start (by its count, `ActiveSet::starts`) that held it, other than as an
+    /// anchor: a constraint that ends a solve working with an older stamp joined during the
+    /// solve's iteration, or was held as an anchor ([`ActiveSet::keep_anchors`]).
+    pub(crate) started: u32,
 }
 
 impl Constraint {
@@ -113,23 +117,6 @@ impl Constraint {
         } else {
             dot(&qp.cx[self.k][self.r], &y.x[self.k - 1])
                 + dot(&qp.cu[self.k][self.r], &y.u[self.k])
-        };
-        self.sign * row
-    }
-
-    /// nᵀy from a response's state `x` and input `u` at the constraint's stage (u unused at
-    /// the terminal stage; x is zero at stage 0).
-    #[inline]
-    pub(crate) fn linear_at<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
-        &self,
-        qp: &StageQp<NX, NU, NC, N>,
-        x: &[f64; NX],
-        u: &[f64; NU],
-    ) -> f64 {
-        let row = if self.k == N {
-            dot(&qp.cxn[self.r], x)
-        } else {
-            dot(&qp.cx[self.k][self.r], x) + dot(&qp.cu[self.k][self.r], u)
         };
         self.sign * row
     }
@@ -295,8 +282,13 @@ impl<
         self.marked = [0; 3];
         if self.collected && self.layout.holds(qp) {
             self.renew(qp, tolerance, carry);
+            if carry {
+                self.anchor();
+            }
             return;
         }
+        // The anchors are indices into the last layout's constraints.
+        self.anchored = 0;
         self.layout.keep(qp);
         self.collected = true;
         self.count = 0;
@@ -323,25 +315,35 @@ impl<
     /// bound and tolerance renewed, and its state as `collect` gives it (a pass over the
     /// constraints that builds none).
     fn renew(&mut self, qp: &StageQp<NX, NU, NC, N>, tolerance: f64, carry: bool) {
-        // Field by field in place: a copy of each constraint out and back cost more than the
-        // renewal itself.
-        for j in 0..self.count.min(MC) {
-            let c = &mut self.rows[j];
-            let (lo, hi) = if c.k < N {
-                qp.bounds[c.k][c.r]
-            } else {
-                qp.bounds_n[c.r]
-            };
-            c.bound = if c.sign > 0.0 { hi } else { lo };
-            c.tol = tolerance * (1.0 + c.bound.abs());
-            c.certificate = false;
-            c.state = State::Inactive;
-            if carry {
+        // One loop for each case (the compiler kept the test of `carry` inside the loop).
+        if carry {
+            for j in 0..self.count.min(MC) {
+                Self::renew_bound(&mut self.rows[j], qp, tolerance);
                 let state = self.carried_state(&self.rows[j]);
                 self.rows[j].state = state;
                 self.marked[state as usize] += 1;
             }
+        } else {
+            for c in &mut self.rows[..self.count.min(MC)] {
+                Self::renew_bound(c, qp, tolerance);
+            }
         }
+    }
+
+    /// Constraint `c`'s bound and tolerance renewed from `qp`, and its state inactive: field by
+    /// field in place (a copy of each constraint out and back cost more than the renewal
+    /// itself).
+    #[inline(always)]
+    fn renew_bound(c: &mut Constraint, qp: &StageQp<NX, NU, NC, N>, tolerance: f64) {
+        let (lo, hi) = if c.k < N {
+            qp.bounds[c.k][c.r]
+        } else {
+            qp.bounds_n[c.r]
+        };
+        c.bound = if c.sign > 0.0 { hi } else { lo };
+        c.tol = tolerance * (1.0 + c.bound.abs());
+        c.certificate = false;
+        c.state = State::Inactive;
     }
 
     /// The constraints of one finite side: one if hard, its L1 and L2 parts if soft.
@@ -380,6 +382,7 @@ impl<
                     row: k * NC + r,
                     tol: tolerance * (1.0 + bound.abs()),
                     certificate: false,
+                    started: 0,
                 };
                 if carry {
                     c.state = self.carried_state(&c);
@@ -401,14 +404,50 @@ impl<
     /// instead of one per iteration. The plan's row values are taken from the last solve's
     /// (`rv`, at its returned inputs and states) a stage on, against this QP's bounds: a guess
     /// (the rows' data shifted with the horizon), which the start's drops and the iteration
-    /// correct.
+    /// correct. (While the layout holds, the anchors are working too: [`Self::anchor`].)
     #[inline(always)]
     fn carried_state(&self, c: &Constraint) -> State {
         let k = (c.k + self.shift).min(N);
         match self.previous[slot::<NC>(k, c.r, c.sign, c.slot % 2)] {
             State::Saturated if !c.ub.is_finite() => State::Inactive,
-            State::Inactive if c.sign * (self.rv[k * NC + c.r] - c.bound) > c.tol => State::Working,
+            State::Inactive
+                if c.sign * (self.rv[k * NC + c.r] - c.bound) > c.tol
+                    && self.carried_at(k) < NU =>
+            {
+                State::Working
+            }
             state => state,
+        }
+    }
+
+    /// How many constraints the last solve held at stage `k` (those a shift carries to one
+    /// stage): with `NU` of them, the stage takes no constraint that the last plan only
+    /// violates (with one input per stage, a second row held at a stage is most often
+    /// linearly dependent on the first and those before it: it was skipped at the join, and
+    /// joined by a dual ray of its own that removed the other). Out of line: it is asked only
+    /// of the few constraints the last plan violates.
+    #[inline(never)]
+    fn carried_at(&self, k: usize) -> usize {
+        let stage = 4 * NC * k;
+        self.previous.get(stage..stage + 4 * NC).map_or(0, |slots| {
+            slots.iter().filter(|&&s| s == State::Working).count()
+        })
+    }
+
+    /// The anchors of the last solve ([`ActiveSet::keep_anchors`]: the working constraints of
+    /// its latest working stage that joined during its iteration, the shift having not brought
+    /// them, or that its start held there) are working at their own stage too, unshifted:
+    /// where the end of a run of held rows is tied to the horizon's (at the same stage from
+    /// solve to solve, as the touchdown's sink rate near the horizon's end), it is held from
+    /// the start instead of joining again.
+    fn anchor(&mut self) {
+        for &j in &self.anchors[..self.anchored.min(NW)] {
+            if let Some(c) = self.rows[..self.count].get_mut(j)
+                && c.state == State::Inactive
+            {
+                c.state = State::Working;
+                self.marked[State::Working as usize] += 1;
+            }
         }
     }
 
