@@ -5,14 +5,15 @@
 //! instruction, no fused multiply–add. Nearly every x86-64 CPU since 2013 also has AVX2 and
 //! FMA: four doubles, and a·b + c in one instruction rounded once. So on x86-64 the
 //! recursions that dominate a solve (the Riccati factorisation and solve, the adjoint
-//! recursion of the dual residual, the RK4 sensitivities) are compiled twice, for the
+//! recursion of the dual residual, the cost gradient at the iterate, the forward simulation,
+//! the RK4 sensitivities) are compiled twice, for the
 //! baseline and for AVX2 with FMA, and each call takes the AVX2 clone where [`avx2`] says the
 //! CPU has both: one cached load and a branch.
 //!
 //! The clones run the same operations in the same order (the fixed-length row updates and
 //! the dot products with their fixed accumulators run four lanes side by side instead of
-//! two), but the AVX2 clones of the Riccati recursion and of the adjoint fuse their
-//! multiply–adds (`kernels::fused_in`): 16 % fewer instructions in the factorisation and
+//! two), but the AVX2 clones of the Riccati recursion, the adjoint, the cost gradient and
+//! the simulation fuse their multiply–adds (`kernels::fused_in`): 16 % fewer instructions in the factorisation and
 //! 24 % in its solve, and answers that differ from the baseline clones' in the last digits
 //! (one rounding where there were two). `solvers/tests/vector_unit.rs` holds the clones to
 //! the same statuses and to solutions within 1e-8 of scale of each other, a hundredth of what
