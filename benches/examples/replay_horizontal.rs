@@ -88,10 +88,23 @@ macro_rules! replay {
     }};
 }
 
+/// The command line's shape, printed with a non-zero exit on anything else.
+const USAGE: &str = "usage: replay_horizontal [N = 10|20|40|80] [PASSES] [list]";
+
+/// Prints `USAGE` and exits with status 2.
+fn usage() -> ! {
+    eprintln!("{USAGE}");
+    std::process::exit(2)
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
-    let n: usize = args.next().map_or(40, |a| a.parse().expect("a horizon"));
-    let passes: usize = args.next().map_or(1, |a| a.parse().expect("a pass count"));
+    let n: usize = args
+        .next()
+        .map_or(40, |a| a.parse().unwrap_or_else(|_| usage()));
+    let passes: usize = args
+        .next()
+        .map_or(1, |a| a.parse().unwrap_or_else(|_| usage()));
     let list = args.next().is_some_and(|a| a == "list");
     let recordings = Recording::shipped("horizontal");
     match n {
@@ -99,6 +112,6 @@ fn main() {
         20 => replay!(ship_landing_n20, &recordings, passes, list),
         40 => replay!(ship_landing, &recordings, passes, list),
         80 => replay!(ship_landing_n80, &recordings, passes, list),
-        _ => panic!("horizons: 10, 20, 40, 80"),
+        _ => usage(),
     }
 }

@@ -95,24 +95,36 @@ macro_rules! replay {
     }};
 }
 
+/// The command line's shape, printed with a non-zero exit on anything else.
+const USAGE: &str = "usage: vertical_replay N active_set|ipm hot|cold [PASSES]";
+
+/// Prints `USAGE` and exits with status 2.
+fn usage() -> ! {
+    eprintln!("{USAGE}");
+    std::process::exit(2)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: vertical_replay N active_set|ipm hot|cold [PASSES]";
     let (n, method, hot, passes) = match args.as_slice() {
         [_, n, m, h] => (n.as_str(), m.as_str(), h == "hot", 0),
         [_, n, m, h, p] => (
             n.as_str(),
             m.as_str(),
             h == "hot",
-            p.parse::<usize>().expect(usage),
+            p.parse::<usize>().unwrap_or_else(|_| usage()),
         ),
-        _ => panic!("{usage}"),
+        _ => usage(),
     };
+    let start_given = hot || args.get(3).is_some_and(|h| h == "cold");
+    if !matches!(method, "active_set" | "ipm") || !start_given {
+        usage();
+    }
     match n {
         "10" => replay!(ship_landing_n10, method, hot, passes),
         "20" => replay!(ship_landing_n20, method, hot, passes),
         "40" => replay!(ship_landing, method, hot, passes),
         "80" => replay!(ship_landing_n80, method, hot, passes),
-        _ => panic!("{usage}"),
+        _ => usage(),
     }
 }
