@@ -117,6 +117,64 @@ const UNRESOLVED_FACTOR: f64 = 10.0;
 /// at the cap.
 const STALLED_STEP: f64 = 1e-3;
 
+/// What the tests of one iteration read off the residuals at its iterate
+/// ([`Ipm::measures`]).
+struct Measures {
+    /// The largest primal residual.
+    rp_max: f64,
+    /// The largest dual residual (and soft-violation residual r_s), and the scale it is
+    /// measured against.
+    rd_max: f64,
+    scale_d: f64,
+    /// The average complementarity over `pairs` pairs.
+    mu: f64,
+    pairs: usize,
+    /// The largest min(t, λ) over the pairs.
+    unresolved: f64,
+    /// The largest multiplier of a hard side.
+    hard_lambda_max: f64,
+    /// Whether the residuals, the iterate and μ are finite.
+    finite: bool,
+}
+
+impl Measures {
+    /// The primal and dual residuals within the tolerance.
+    fn residuals_met(&self, tol: f64) -> bool {
+        self.rp_max <= tol && self.rd_max <= tol * self.scale_d
+    }
+
+    /// The tolerance met with the plain complementarity test μ ≤ tol: an iterate to accept
+    /// where the method cannot go on.
+    fn acceptable(&self, tol: f64) -> bool {
+        self.residuals_met(tol) && self.mu <= tol
+    }
+
+    /// [`QpStatus::Solved`] if the iterate is [acceptable](Self::acceptable), else a numerical
+    /// failure.
+    fn accepted_or_failed(&self, tol: f64) -> QpStatus {
+        if self.acceptable(tol) {
+            QpStatus::Solved
+        } else {
+            QpStatus::NumericalFailure
+        }
+    }
+
+    /// The residuals met and every pair resolved ([`COMPLEMENTARITY_FACTOR`],
+    /// [`UNRESOLVED_FACTOR`]); the solve is done if the gap is within the tolerance of the
+    /// objective too ([`Ipm::verdict`]).
+    fn converged(&self, tol: f64) -> bool {
+        self.residuals_met(tol)
+            && (self.unresolved <= tol
+                || (self.mu <= COMPLEMENTARITY_FACTOR * tol
+                    && self.unresolved <= UNRESOLVED_FACTOR * tol))
+    }
+
+    /// The duality gap μ · pairs.
+    fn gap(&self) -> f64 {
+        self.mu * self.pairs as f64
+    }
+}
+
 impl<
     const NX: usize,
     const NU: usize,
@@ -160,94 +218,110 @@ impl<
     }
 
     /// The interior-point iteration from the inputs in `self.u`, until the tolerance, a
-    /// certificate, a numerical failure or the iteration cap.
+    /// certificate, a numerical failure or the iteration cap: at every iterate its measures,
+    /// the tests that may end the solve before a step ([`Self::verdict`]), the direction, the
+    /// tests on it ([`Self::verdict_on_direction`]), the step.
     fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
         self.initialise(qp);
         self.dynamics_structure(qp);
-        let tol = settings.tolerance;
         let gradient_scale = 1.0 + max_abs_gradient(qp);
-        let mut status = QpStatus::MaxIterations;
         self.iterations = 0;
         for it in 0..settings.max_iterations {
-            // Residuals at the iterate (whose states `initialise` and `take_step` keep).
-            let sides = self.residuals(qp);
-            let (rp_max, mu, m_total) = (sides.rp_max, sides.mu, sides.pairs);
-            // The dual residual ∇f + Gᵀλ, and in the soft violations r_s, is measured against
-            // the size of its terms.
-            let scale_d = gradient_scale + sides.lambda_max * self.coefficient_scale;
-            let rd_max = self
-                .rd
-                .iter()
-                .flatten()
-                .fold(sides.rs_max, |a, v| larger(a, v.abs()));
-            // Sums propagate NaN, where maxima would skip it.
-            let rd_sum: f64 = self.rd.iter().flatten().map(|v| v.abs()).sum();
-            let x_sum: f64 = self.x.iter().flatten().chain(self.u.iter().flatten()).sum();
-            if !(rp_max.is_finite() && rd_sum.is_finite() && x_sum.is_finite() && mu.is_finite()) {
-                status = QpStatus::NumericalFailure;
-                break;
-            }
-            let gap = mu * m_total as f64;
-            if rp_max <= tol
-                && rd_max <= tol * scale_d
-                && (sides.unresolved <= tol
-                    || (mu <= COMPLEMENTARITY_FACTOR * tol
-                        && sides.unresolved <= UNRESOLVED_FACTOR * tol))
-                && gap <= tol * (1.0 + self.objective(qp).abs())
-            {
-                status = QpStatus::Solved;
+            let m = self.measures(qp, gradient_scale);
+            let verdict = self.verdict(qp, settings, &m).or_else(|| {
+                let (primal, dual) = self.predictor_corrector(qp, m.mu, m.pairs);
+                let verdict = self.verdict_on_direction(&m, settings.tolerance, primal, dual);
+                if verdict.is_none() {
+                    self.take_step(primal, dual);
+                }
+                verdict
+            });
+            if let Some(status) = verdict {
                 self.iterations = it;
-                break;
+                return status;
             }
-            if self.primal_infeasible(qp, sides.hard_lambda_max) {
-                status = QpStatus::PrimalInfeasible;
-                self.iterations = it;
-                break;
-            }
-            if self.u.iter().flatten().any(|v| v.abs() > 1e12) {
-                status = QpStatus::DualInfeasible;
-                self.iterations = it;
-                break;
-            }
-            if !self.factor(qp, settings) {
-                // The iterate is untouched: if it already meets the tolerance with the plain
-                // complementarity test (μ ≤ tol), it is the answer.
-                let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
-                status = if acceptable {
-                    QpStatus::Solved
-                } else {
-                    QpStatus::NumericalFailure
-                };
-                self.iterations = it;
-                break;
-            }
-            let acceptable_plain = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
-            let (primal, dual) = self.predictor_corrector(qp, mu, m_total);
-            let finite = primal.is_finite() && dual.is_finite();
-            if !finite || !all_finite(self.du.as_flattened()) {
-                // A direction the factorisation could not resolve: keep the iterate, and
-                // accept it if it meets the tolerance with the plain complementarity test.
-                let acceptable = rp_max <= tol && rd_max <= tol * scale_d && mu <= tol;
-                status = if acceptable {
-                    QpStatus::Solved
-                } else {
-                    QpStatus::NumericalFailure
-                };
-                self.iterations = it;
-                break;
-            }
-            if primal.max(dual) < STALLED_STEP && acceptable_plain {
-                // Rounding has taken over the direction (the barrier weights near 1e15 at
-                // μ ≈ 1e-13): no further iteration can tighten the iterate, which meets the
-                // tolerance with the plain complementarity test.
-                status = QpStatus::Solved;
-                self.iterations = it;
-                break;
-            }
-            self.take_step(primal, dual);
             self.iterations = it + 1;
         }
-        status
+        QpStatus::MaxIterations
+    }
+
+    /// The residuals at the iterate (whose states `initialise` and `take_step` keep) and what
+    /// the iteration's tests read off them; the dual residual ∇f + Gᵀλ (and r_s in the soft
+    /// violations) measured against the size of its terms, 1 + max |∇f| (`gradient_scale`)
+    /// plus the largest multiplier times the largest coefficient.
+    fn measures(&mut self, qp: &StageQp<NX, NU, NC, N>, gradient_scale: f64) -> Measures {
+        let sides = self.residuals(qp);
+        let rd_max = self
+            .rd
+            .iter()
+            .flatten()
+            .fold(sides.rs_max, |a, v| larger(a, v.abs()));
+        // Sums propagate NaN, where maxima would skip it.
+        let rd_sum: f64 = self.rd.iter().flatten().map(|v| v.abs()).sum();
+        let x_sum: f64 = self.x.iter().flatten().chain(self.u.iter().flatten()).sum();
+        Measures {
+            rp_max: sides.rp_max,
+            rd_max,
+            scale_d: gradient_scale + sides.lambda_max * self.coefficient_scale,
+            mu: sides.mu,
+            pairs: sides.pairs,
+            unresolved: sides.unresolved,
+            hard_lambda_max: sides.hard_lambda_max,
+            finite: sides.rp_max.is_finite()
+                && rd_sum.is_finite()
+                && x_sum.is_finite()
+                && sides.mu.is_finite(),
+        }
+    }
+
+    /// The status a solve ends with at an iterate measured by `m`, before a step: a
+    /// numerical failure (a residual not finite), solved, a certificate of primal or dual
+    /// infeasibility, or a factorisation that failed (the iterate, untouched, is the answer if
+    /// it meets the plain test, [`Measures::acceptable`]). `None` to go on, the Newton system
+    /// factorised.
+    fn verdict(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        settings: &QpSettings,
+        m: &Measures,
+    ) -> Option<QpStatus> {
+        let tol = settings.tolerance;
+        if !m.finite {
+            Some(QpStatus::NumericalFailure)
+        } else if m.converged(tol) && m.gap() <= tol * (1.0 + self.objective(qp).abs()) {
+            Some(QpStatus::Solved)
+        } else if self.primal_infeasible(qp, m.hard_lambda_max) {
+            Some(QpStatus::PrimalInfeasible)
+        } else if self.u.iter().flatten().any(|v| v.abs() > 1e12) {
+            Some(QpStatus::DualInfeasible)
+        } else if !self.factor(qp, settings) {
+            Some(m.accepted_or_failed(tol))
+        } else {
+            None
+        }
+    }
+
+    /// The status a solve ends with on the direction of lengths (`primal`, `dual`) from an
+    /// iterate measured by `m`: one the factorisation could not resolve (not finite) keeps the
+    /// iterate, accepted if it meets the plain test; a step shorter than [`STALLED_STEP`] from
+    /// an iterate that meets it ends the solve there (rounding has taken over the direction:
+    /// the barrier weights near 1e15 at μ ≈ 1e-13, and no further iteration can tighten the
+    /// iterate). `None` to take the step.
+    fn verdict_on_direction(
+        &self,
+        m: &Measures,
+        tol: f64,
+        primal: f64,
+        dual: f64,
+    ) -> Option<QpStatus> {
+        let finite = primal.is_finite() && dual.is_finite();
+        if !finite || !all_finite(self.du.as_flattened()) {
+            Some(m.accepted_or_failed(tol))
+        } else if primal.max(dual) < STALLED_STEP && m.acceptable(tol) {
+            Some(QpStatus::Solved)
+        } else {
+            None
+        }
     }
 
     /// Mehrotra's predictor–corrector on the factorised Newton system, at complementarity `mu`
