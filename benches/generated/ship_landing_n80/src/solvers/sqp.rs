@@ -412,36 +412,8 @@ impl<
             weight = weight.max(MERIT_COSTATE_FACTOR * self.largest_costate());
             let before = Self::merit(&xs, &us, x0, &self.online, weight);
             // The full step is in (self.xs, self.us); back off along it while the merit rises.
-            let (full_x, full_u) = (self.xs, self.us);
-            let mut alpha = 1.0;
-            let mut step_norm = 0.0f64;
-            for k in 0..N {
-                for i in 0..NU {
-                    step_norm = step_norm.max((full_u[k][i] - us[k][i]).abs());
-                }
-            }
-            for k in 0..=N {
-                for i in 0..NX {
-                    step_norm = step_norm.max((full_x[k][i] - xs[k][i]).abs());
-                }
-            }
-            loop {
-                let after = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
-                if after <= before + 1e-12 * before.abs() || alpha < 1e-3 {
-                    break;
-                }
-                alpha *= 0.5;
-                for k in 0..=N {
-                    for i in 0..NX {
-                        self.xs[k][i] = xs[k][i] + alpha * (full_x[k][i] - xs[k][i]);
-                    }
-                }
-                for k in 0..N {
-                    for i in 0..NU {
-                        self.us[k][i] = us[k][i] + alpha * (full_u[k][i] - us[k][i]);
-                    }
-                }
-            }
+            let step_norm = Self::step_norm((&xs, &us), (&self.xs, &self.us));
+            let alpha = self.back_off(x0, (&xs, &us), before, weight);
             self.clamp_inputs();
             iterations = it + 1;
             let scale = 1.0
@@ -465,6 +437,58 @@ impl<
         self.shift_pending = false;
         self.prepared = false;
         Ok((status, iterations))
+    }
+
+    /// The largest change of a state or an input from the plan `from` to the plan `to`.
+    #[allow(clippy::type_complexity)]
+    fn step_norm(
+        (xs, us): (&[[f64; NX]; N1], &[[f64; NU]; N]),
+        (full_x, full_u): (&[[f64; NX]; N1], &[[f64; NU]; N]),
+    ) -> f64 {
+        let mut step_norm = 0.0f64;
+        for k in 0..N {
+            for i in 0..NU {
+                step_norm = step_norm.max((full_u[k][i] - us[k][i]).abs());
+            }
+        }
+        for k in 0..=N {
+            for i in 0..NX {
+                step_norm = step_norm.max((full_x[k][i] - xs[k][i]).abs());
+            }
+        }
+        step_norm
+    }
+
+    /// Backs off from the full step in (`self.xs`, `self.us`) towards the plan it started
+    /// from, (`xs`, `us`), halving the step while the merit (of `weight`) rises above
+    /// `before`, down to a step of 1e-3; leaves the plan there and returns the step's length.
+    #[allow(clippy::type_complexity)]
+    fn back_off(
+        &mut self,
+        x0: &[f64; NX],
+        (xs, us): (&[[f64; NX]; N1], &[[f64; NU]; N]),
+        before: f64,
+        weight: f64,
+    ) -> f64 {
+        let (full_x, full_u) = (self.xs, self.us);
+        let mut alpha = 1.0;
+        loop {
+            let after = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
+            if after <= before + 1e-12 * before.abs() || alpha < 1e-3 {
+                return alpha;
+            }
+            alpha *= 0.5;
+            for k in 0..=N {
+                for i in 0..NX {
+                    self.xs[k][i] = xs[k][i] + alpha * (full_x[k][i] - xs[k][i]);
+                }
+            }
+            for k in 0..N {
+                for i in 0..NU {
+                    self.us[k][i] = us[k][i] + alpha * (full_u[k][i] - us[k][i]);
+                }
+            }
+        }
     }
 
     /// The largest costate (in magnitude) of the last QP's solution: the multipliers of its
