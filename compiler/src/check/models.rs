@@ -94,6 +94,9 @@ pub fn declare(
     }
 }
 
+/// Checks one model: its variables declared (names unique across states, inputs and online
+/// parameters), a dynamics equation for every state and for states only, each a valid
+/// expression; `None` if any of it was in error (the diagnostics say what).
 fn check_model(
     c: &mut Checker<'_>,
     params: &ParamTable,
@@ -102,46 +105,7 @@ fn check_model(
     decl: &ModelDecl,
 ) -> Option<CheckedModel> {
     let before = c.diags.errors.len();
-    let mut seen = BTreeMap::new();
-    let mut entries = Vec::new();
-    declare(
-        c,
-        params,
-        &mut seen,
-        &mut entries,
-        Some(name),
-        VarKind::State,
-        &decl.states,
-    );
-    declare(
-        c,
-        params,
-        &mut seen,
-        &mut entries,
-        Some(name),
-        VarKind::Input,
-        &decl.inputs,
-    );
-    declare(
-        c,
-        params,
-        &mut seen,
-        &mut entries,
-        Some(name),
-        VarKind::Online,
-        &decl.online,
-    );
-    if decl.states.is_empty() {
-        c.diags.push(
-            SpecError::new(
-                ErrorCode::Range,
-                span,
-                format!("model `{name}` has no states"),
-            )
-            .label("this model")
-            .help("declare at least one state under `states:`"),
-        );
-    }
+    let entries = declare_variables(c, params, name, span, decl);
     let scope = Scope {
         vars: entries.clone(),
         params,
@@ -150,65 +114,7 @@ fn check_model(
     let states = variables(c, &scope, &decl.states, VarKind::State, Some(name));
     let inputs = variables(c, &scope, &decl.inputs, VarKind::Input, Some(name));
     let online = variables(c, &scope, &decl.online, VarKind::Online, Some(name));
-
-    let dyn_span = span_of(&decl.dynamics);
-    let (time, eqs) = match &decl.dynamics.value {
-        DynamicsDecl::Continuous(m) => (TimeKind::Continuous, m),
-        DynamicsDecl::Discrete(m) => (TimeKind::Discrete, m),
-    };
-    let mut rhs: Vec<Option<Located>> = vec![None; decl.states.len()];
-    for (state, sspan, value) in eqs.iter() {
-        let Some(i) = decl.states.iter().position(|(n, _, _)| n == state) else {
-            let what = entries
-                .iter()
-                .find(|e| e.name == state)
-                .map(|e| e.kind.noun());
-            let msg = match what {
-                Some(k) => format!(
-                    "`{state}` is an {k}, not a state of model `{name}`: only states have dynamics"
-                ),
-                None => format!("`{state}` is not a state of model `{name}`"),
-            };
-            let states: Vec<&str> = decl.states.iter().map(|(n, _, _)| n).collect();
-            c.diags.push(
-                SpecError::new(ErrorCode::Dynamics, sspan, msg)
-                    .label("no such state")
-                    .help(format!("the states are: {}", states.join(", "))),
-            );
-            continue;
-        };
-        if let Some(e) = expression(c, &scope, value, Allow::Everything, "dynamics") {
-            rhs[i] = Some(e);
-        }
-    }
-    let missing: Vec<&str> = decl
-        .states
-        .iter()
-        .filter(|(n, _, _)| !eqs.iter().any(|(s, _, _)| s == *n))
-        .map(|(n, _, _)| n)
-        .collect();
-    if !missing.is_empty() {
-        let kw = if time == TimeKind::Continuous {
-            "continuous"
-        } else {
-            "discrete"
-        };
-        c.diags.push(
-            SpecError::new(
-                ErrorCode::Dynamics,
-                dyn_span,
-                format!(
-                    "model `{name}` has no dynamics for {}",
-                    quote_list(&missing)
-                ),
-            )
-            .label("dynamics incomplete")
-            .help(format!(
-                "add an equation for each state under `{kw}:`, for example `{}: 0`",
-                missing[0]
-            )),
-        );
-    }
+    let (time, dynamics) = dynamics_of(c, &scope, name, decl, &entries);
     if c.diags.errors.len() > before {
         return None;
     }
@@ -220,11 +126,133 @@ fn check_model(
             inputs,
             online,
             time,
-            dynamics: rhs.into_iter().flatten().collect(),
+            dynamics,
         },
         span,
         entries,
     })
+}
+
+/// The model's states, inputs and online parameters declared in that order (a name declared
+/// twice is an error), and an error if it has no states.
+fn declare_variables(
+    c: &mut Checker<'_>,
+    params: &ParamTable,
+    name: &str,
+    span: Span,
+    decl: &ModelDecl,
+) -> Vec<VarEntry> {
+    let mut seen = BTreeMap::new();
+    let mut entries = Vec::new();
+    for (kind, vars) in [
+        (VarKind::State, &decl.states),
+        (VarKind::Input, &decl.inputs),
+        (VarKind::Online, &decl.online),
+    ] {
+        declare(c, params, &mut seen, &mut entries, Some(name), kind, vars);
+    }
+    if decl.states.is_empty() {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                span,
+                format!("model `{name}` has no states"),
+            )
+            .label("this model")
+            .help("declare at least one state under `states:`"),
+        );
+    }
+    entries
+}
+
+/// The model's time kind and its right-hand sides in the order of its states: an equation
+/// for a name that is not a state is an error (naming what it is), as is a state without
+/// one.
+fn dynamics_of(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    name: &str,
+    decl: &ModelDecl,
+    entries: &[VarEntry],
+) -> (TimeKind, Vec<Located>) {
+    let (time, eqs) = match &decl.dynamics.value {
+        DynamicsDecl::Continuous(m) => (TimeKind::Continuous, m),
+        DynamicsDecl::Discrete(m) => (TimeKind::Discrete, m),
+    };
+    let mut rhs: Vec<Option<Located>> = vec![None; decl.states.len()];
+    for (state, sspan, value) in eqs.iter() {
+        let Some(i) = decl.states.iter().position(|(n, _, _)| n == state) else {
+            not_a_state(c, name, decl, entries, state, sspan);
+            continue;
+        };
+        if let Some(e) = expression(c, scope, value, Allow::Everything, "dynamics") {
+            rhs[i] = Some(e);
+        }
+    }
+    let missing: Vec<&str> = decl
+        .states
+        .iter()
+        .filter(|(n, _, _)| !eqs.iter().any(|(s, _, _)| s == *n))
+        .map(|(n, _, _)| n)
+        .collect();
+    if !missing.is_empty() {
+        missing_dynamics(c, name, span_of(&decl.dynamics), time, &missing);
+    }
+    (time, rhs.into_iter().flatten().collect())
+}
+
+/// The error for a dynamics equation of `state`, which is not a state of model `name`.
+fn not_a_state(
+    c: &mut Checker<'_>,
+    name: &str,
+    decl: &ModelDecl,
+    entries: &[VarEntry],
+    state: &str,
+    sspan: Span,
+) {
+    let what = entries
+        .iter()
+        .find(|e| e.name == state)
+        .map(|e| e.kind.noun());
+    let msg = match what {
+        Some(k) => {
+            format!("`{state}` is an {k}, not a state of model `{name}`: only states have dynamics")
+        }
+        None => format!("`{state}` is not a state of model `{name}`"),
+    };
+    let states: Vec<&str> = decl.states.iter().map(|(n, _, _)| n).collect();
+    c.diags.push(
+        SpecError::new(ErrorCode::Dynamics, sspan, msg)
+            .label("no such state")
+            .help(format!("the states are: {}", states.join(", "))),
+    );
+}
+
+/// The error for the states of model `name` without a dynamics equation (`missing`).
+fn missing_dynamics(
+    c: &mut Checker<'_>,
+    name: &str,
+    dyn_span: Span,
+    time: TimeKind,
+    missing: &[&str],
+) {
+    let kw = if time == TimeKind::Continuous {
+        "continuous"
+    } else {
+        "discrete"
+    };
+    c.diags.push(
+        SpecError::new(
+            ErrorCode::Dynamics,
+            dyn_span,
+            format!("model `{name}` has no dynamics for {}", quote_list(missing)),
+        )
+        .label("dynamics incomplete")
+        .help(format!(
+            "add an equation for each state under `{kw}:`, for example `{}: 0`",
+            missing[0]
+        )),
+    );
 }
 
 /// `a`, `b` and `c` for messages.
