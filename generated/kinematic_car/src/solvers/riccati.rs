@@ -143,16 +143,17 @@ impl<
         for k in (0..N).rev() {
             self.stage_products::<FMA>(qp, k, &p, reg, &mut w);
             // Cholesky of R̃ (NU × NU); a pivot at the floor means R̃ is not positive definite.
-            let mut diag = [0.0; NU];
+            let mut inv = [0.0; NU];
             let factored = if NU <= SMALL_FACTOR {
-                cholesky_small_in::<FMA, NU>(&mut w.re, &mut diag)
+                cholesky_small_in::<FMA, NU>(&mut w.re, &mut inv)
             } else {
-                cholesky_in::<FMA, NU>(&mut w.re, &mut diag)
+                let factored = cholesky_in::<FMA, NU>(&mut w.re, &mut [0.0; NU]);
+                inv = core::array::from_fn(|c| 1.0 / w.re[c][c]);
+                factored
             };
             if factored != Some(false) {
                 return false;
             }
-            let inv = core::array::from_fn(|c| 1.0 / w.re[c][c]);
             forward_rows::<FMA, NX, NU>(&w.re, &inv, &mut w.se);
             self.ric_x[k] = w.se;
             self.ric_l[k] = w.re;

@@ -60,21 +60,21 @@ pub(crate) fn cholesky_in<const FMA: bool, const NZ: usize>(
 }
 
 /// [`cholesky_in`] for a small matrix (the R̃_k of the Riccati recursion, NU × NU): the same
-/// factor, pivot floor and result, its sums taken term by term in loops of fixed length that
-/// the compiler unrolls completely (the general factorisation's dot products over slices cost
-/// more in loop control than in arithmetic on rows of a few entries: ~520 instructions for a
-/// 5 × 5 matrix).
+/// factor, pivot floor and result (without the copy of the diagonal, which only the
+/// refinement of the condensed normal matrix reads), its sums taken term by term in loops of
+/// fixed length that the compiler unrolls completely (the general factorisation's dot products
+/// over slices cost more in loop control than in arithmetic on rows of a few entries: ~520
+/// instructions for a 5 × 5 matrix). The reciprocals of the factor's diagonal, which it computes on the way,
+/// go to `inv` (the Riccati solve multiplies by them).
 #[inline(always)]
 pub(crate) fn cholesky_small_in<const FMA: bool, const M: usize>(
     h: &mut [[f64; M]; M],
-    diag: &mut [f64; M],
+    inv: &mut [f64; M],
 ) -> Option<bool> {
     let mut floored = false;
     for j in 0..M {
-        diag[j] = h[j][j];
-    }
-    for j in 0..M {
-        let floor = PIVOT_FLOOR * diag[j].abs().max(f64::MIN_POSITIVE);
+        // h[j][j] is still the matrix's own diagonal entry here (the floor's reference).
+        let floor = PIVOT_FLOOR * h[j][j].abs().max(f64::MIN_POSITIVE);
         let mut d = h[j][j];
         for c in 0..j {
             d = fused_in::<FMA>(-h[j][c], h[j][c], d);
@@ -85,13 +85,13 @@ pub(crate) fn cholesky_small_in<const FMA: bool, const M: usize>(
         floored |= d < floor;
         let d = d.max(floor).sqrt();
         h[j][j] = d;
-        let inv = 1.0 / d;
+        inv[j] = 1.0 / d;
         for i in j + 1..M {
             let mut v = h[i][j];
             for c in 0..j {
                 v = fused_in::<FMA>(-h[i][c], h[j][c], v);
             }
-            h[i][j] = v * inv;
+            h[i][j] = v * inv[j];
         }
     }
     Some(floored)
