@@ -6,8 +6,10 @@
 //! written as row operations: every product of a dense matrix (P, Y, X) runs along its
 //! contiguous rows of length NX as an update `y ← y + α·x` of fixed length, which the compiler
 //! unrolls and vectorises, accumulated in a local row that it keeps in registers. The sparse
-//! factors A_k and B_k only ever supply the scalars α, from lists of their nonzeros found once
-//! per solve ([`Sparsity`]): a zero of A_k or B_k costs nothing, and no test runs in an inner
+//! factors A_k and B_k only ever supply the scalars α, at their nonzeros ([`DynamicsPattern`]):
+//! for a generated nonlinear crate flat code the compiler emitted over the structural
+//! nonzeros of its step's Jacobian, otherwise lists of the nonzeros found once per solve
+//! ([`FoundNonzeros`]). A zero of A_k or B_k costs nothing, and no test runs in an inner
 //! loop. Per stage:
 //!
 //! - Z = AᵀP (row j of Z sums the rows of P where column j of A is nonzero), Y = Zᵀ = P·A;
@@ -28,10 +30,79 @@ use super::vector_unit::dispatch;
 /// general factorisation, whose dot products vectorise.
 const SMALL_FACTOR: usize = 8;
 
-/// The nonzeros of every A_k and B_k by column, found once per solve: the recursion's products
-/// with them visit only those.
+/// Where the nonzeros of the dynamics' A_k and B_k are, for the recursion's products with
+/// them: a pattern the compiler knew at generation time (a generated crate emits one, flat
+/// code over the structural nonzeros of its step's Jacobian, the zeros never visited and no
+/// list read), or [`FoundNonzeros`], the nonzeros found in every solve's data. Both give the
+/// same sums in the same order (a structural nonzero that happens to be zero adds an exact
+/// zero).
+///
+/// # Safety
+/// The all-zero bit pattern must be a valid value of an implementing type: the interior
+/// point's workspace, which holds one, is allocated zeroed.
+pub unsafe trait DynamicsPattern<const NX: usize, const NU: usize, const N: usize> {
+    /// Finds the nonzeros of `qp`'s A_k and B_k, once per solve, where they are found at run
+    /// time (a pattern fixed at generation does nothing).
+    fn find<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>);
+
+    /// `acc += Σ_l a[l][j]·v[l]` (the first `W` entries of each row `v[l]`, `W ≤ NX`) over
+    /// the nonzeros of column `j` of `a` = A_k: row j of AᵀV.
+    fn a_column_times<const FMA: bool, const W: usize>(
+        &self,
+        k: usize,
+        j: usize,
+        a: &[[f64; NX]; NX],
+        v: &[[f64; NX]; NX],
+        acc: &mut [f64; W],
+    );
+
+    /// `acc += Σ_l b[l][c]·v[l]` over the nonzeros of column `c` of `b` = B_k: row c of BᵀV.
+    fn b_column_times<const FMA: bool>(
+        &self,
+        k: usize,
+        c: usize,
+        b: &[[f64; NU]; NX],
+        v: &[[f64; NX]; NX],
+        acc: &mut [f64; NX],
+    );
+
+    /// `init + Σ_l row[l]·b[l][d]` over the nonzeros of column `d` of `b` = B_k, summed in
+    /// the order of the rows.
+    fn b_column_dot<const FMA: bool>(
+        &self,
+        k: usize,
+        d: usize,
+        b: &[[f64; NU]; NX],
+        row: &[f64; NX],
+        init: f64,
+    ) -> f64;
+}
+
+/// `acc += alpha·v[..W]`: one term of a column product ([`DynamicsPattern`]), for the flat code
+/// of a pattern fixed at generation.
+#[inline(always)]
+pub fn column_term<const FMA: bool, const NX: usize, const W: usize>(
+    acc: &mut [f64; W],
+    alpha: f64,
+    v: &[f64; NX],
+) {
+    if let Some(head) = v.first_chunk::<W>() {
+        axpy_in::<FMA, W>(acc, alpha, head);
+    }
+}
+
+/// `s + a·b`, fused where `FMA` says: one term of [`DynamicsPattern::b_column_dot`], for the
+/// flat code of a pattern fixed at generation.
+#[inline(always)]
+pub fn dot_term<const FMA: bool>(s: f64, a: f64, b: f64) -> f64 {
+    fused_in::<FMA>(a, b, s)
+}
+
+/// The nonzeros of every A_k and B_k by column, found once per solve: the pattern of a QP
+/// whose dynamics' structure the compiler did not know (the linear problems' interior point,
+/// hand-written problems).
 #[derive(Clone)]
-pub(crate) struct Sparsity<const NX: usize, const NU: usize, const N: usize> {
+pub struct FoundNonzeros<const NX: usize, const NU: usize, const N: usize> {
     /// Rows l with A_k[l][j] ≠ 0, for every stage k and column j: the first
     /// `a_count[k][j]` entries.
     a_rows: [[[u16; NX]; NX]; N],
@@ -41,11 +112,27 @@ pub(crate) struct Sparsity<const NX: usize, const NU: usize, const N: usize> {
     b_count: [[u16; NU]; N],
 }
 
-impl<const NX: usize, const NU: usize, const N: usize> Sparsity<NX, NU, N> {
+impl<const NX: usize, const NU: usize, const N: usize> FoundNonzeros<NX, NU, N> {
     const ROWS_FIT: () = assert!(NX <= u16::MAX as usize, "NX must fit a u16");
 
-    /// Finds the nonzeros of the dynamics of `qp`.
-    pub(crate) fn find<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    /// The rows where column `j` of A_k is nonzero.
+    #[inline(always)]
+    fn a_column(&self, k: usize, j: usize) -> &[u16] {
+        &self.a_rows[k][j][..usize::from(self.a_count[k][j])]
+    }
+
+    /// The rows where column `c` of B_k is nonzero.
+    #[inline(always)]
+    fn b_column(&self, k: usize, c: usize) -> &[u16] {
+        &self.b_rows[k][c][..usize::from(self.b_count[k][c])]
+    }
+}
+
+// SAFETY: arrays of `u16`, for which all zeros is a valid value (no nonzeros found).
+unsafe impl<const NX: usize, const NU: usize, const N: usize> DynamicsPattern<NX, NU, N>
+    for FoundNonzeros<NX, NU, N>
+{
+    fn find<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         let () = Self::ROWS_FIT;
         for k in 0..N {
             self.a_count[k] = [0; NX];
@@ -69,34 +156,51 @@ impl<const NX: usize, const NU: usize, const N: usize> Sparsity<NX, NU, N> {
         }
     }
 
-    /// The rows where column `j` of A_k is nonzero.
     #[inline(always)]
-    fn a_column(&self, k: usize, j: usize) -> &[u16] {
-        &self.a_rows[k][j][..usize::from(self.a_count[k][j])]
-    }
-
-    /// The rows where column `c` of B_k is nonzero.
-    #[inline(always)]
-    fn b_column(&self, k: usize, c: usize) -> &[u16] {
-        &self.b_rows[k][c][..usize::from(self.b_count[k][c])]
-    }
-
-    /// `init` plus row `j` of MᵀV = Σ_l M_lj·V_l over the nonzeros of column j of M (M = A_k
-    /// or B_k, given by `column`), accumulated in a local row.
-    #[inline(always)]
-    fn column_times<const FMA: bool, const M: usize>(
-        column: &[u16],
-        m: &[[f64; M]; NX],
+    fn a_column_times<const FMA: bool, const W: usize>(
+        &self,
+        k: usize,
         j: usize,
+        a: &[[f64; NX]; NX],
         v: &[[f64; NX]; NX],
-        init: [f64; NX],
-    ) -> [f64; NX] {
-        let mut acc = init;
-        for &l in column {
+        acc: &mut [f64; W],
+    ) {
+        for &l in self.a_column(k, j) {
             let l = usize::from(l);
-            axpy_in::<FMA, _>(&mut acc, m[l][j], &v[l]);
+            column_term::<FMA, NX, W>(acc, a[l][j], &v[l]);
         }
-        acc
+    }
+
+    #[inline(always)]
+    fn b_column_times<const FMA: bool>(
+        &self,
+        k: usize,
+        c: usize,
+        b: &[[f64; NU]; NX],
+        v: &[[f64; NX]; NX],
+        acc: &mut [f64; NX],
+    ) {
+        for &l in self.b_column(k, c) {
+            let l = usize::from(l);
+            axpy_in::<FMA, _>(acc, b[l][c], &v[l]);
+        }
+    }
+
+    #[inline(always)]
+    fn b_column_dot<const FMA: bool>(
+        &self,
+        k: usize,
+        d: usize,
+        b: &[[f64; NU]; NX],
+        row: &[f64; NX],
+        init: f64,
+    ) -> f64 {
+        let mut s = init;
+        for &l in self.b_column(k, d) {
+            let l = usize::from(l);
+            s = fused_in::<FMA>(row[l], b[l][d], s);
+        }
+        s
     }
 }
 
@@ -116,7 +220,8 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-> Ipm<NX, NU, NC, N, NZ, MS>
+    P: DynamicsPattern<NX, NU, N>,
+> Ipm<NX, NU, NC, N, NZ, MS, P>
 {
     dispatch! {
         /// Factorises the Newton system by the Riccati recursion over the stage weights W_k,
@@ -177,35 +282,28 @@ impl<
         reg: f64,
         w: &mut StageProducts<NX, NU>,
     ) {
-        let (sp, a, b) = (&self.sparsity, &qp.a[k], &qp.b[k]);
+        let (pattern, a, b) = (&self.pattern, &qp.a[k], &qp.b[k]);
         for j in 0..NX {
-            let z = Sparsity::<NX, NU, N>::column_times::<FMA, NX>(
-                sp.a_column(k, j),
-                a,
-                j,
-                p,
-                [0.0; NX],
-            );
+            let mut z = [0.0; NX];
+            pattern.a_column_times::<FMA, NX>(k, j, a, p, &mut z);
             for i in 0..NX {
                 w.y[i][j] = z[i];
             }
         }
         for c in 0..NU {
-            let column = sp.b_column(k, c);
-            w.btp[c] = Sparsity::<NX, NU, N>::column_times::<FMA, NU>(column, b, c, p, [0.0; NX]);
-            w.se[c] =
-                Sparsity::<NX, NU, N>::column_times::<FMA, NU>(column, b, c, &w.y, qp.qux[k][c]);
+            let mut btp = [0.0; NX];
+            pattern.b_column_times::<FMA>(k, c, b, p, &mut btp);
+            w.btp[c] = btp;
+            let mut se = qp.qux[k][c];
+            pattern.b_column_times::<FMA>(k, c, b, &w.y, &mut se);
+            w.se[c] = se;
         }
         // R̃_cd = R_cd + Σ_l (BᵀP)_cl·B_ld over the nonzeros of column d of B, the lower
         // triangle, mirrored.
         w.re = qp.quu[k];
         for d in 0..NU {
-            for &l in sp.b_column(k, d) {
-                let l = usize::from(l);
-                let bld = b[l][d];
-                for c in d..NU {
-                    w.re[c][d] = fused_in::<FMA>(w.btp[c][l], bld, w.re[c][d]);
-                }
+            for c in d..NU {
+                w.re[c][d] = pattern.b_column_dot::<FMA>(k, d, b, &w.btp[c], w.re[c][d]);
             }
             w.re[d][d] += reg;
         }
@@ -231,19 +329,18 @@ impl<
         x: &[[f64; NX]; NU],
         p: &mut [[f64; NX]; NX],
     ) {
-        let (sp, a, q) = (&self.sparsity, &qp.a[k], &qp.qxx[k]);
+        let (pattern, a, q) = (&self.pattern, &qp.a[k], &qp.qxx[k]);
         for i in 0..NX {
-            let column = sp.a_column(k, i);
             let row = &mut p[i];
             let done = match i / 4 {
-                0 => cost_to_go_row::<FMA, NX, NU, 4>(column, a, i, y, x, q, row),
-                1 => cost_to_go_row::<FMA, NX, NU, 8>(column, a, i, y, x, q, row),
-                2 => cost_to_go_row::<FMA, NX, NU, 12>(column, a, i, y, x, q, row),
-                3 => cost_to_go_row::<FMA, NX, NU, 16>(column, a, i, y, x, q, row),
+                0 => cost_to_go_row::<FMA, NX, NU, 4, P, N>(pattern, k, a, i, y, x, q, row),
+                1 => cost_to_go_row::<FMA, NX, NU, 8, P, N>(pattern, k, a, i, y, x, q, row),
+                2 => cost_to_go_row::<FMA, NX, NU, 12, P, N>(pattern, k, a, i, y, x, q, row),
+                3 => cost_to_go_row::<FMA, NX, NU, 16, P, N>(pattern, k, a, i, y, x, q, row),
                 _ => false,
             };
             if !done {
-                cost_to_go_row::<FMA, NX, NU, NX>(column, a, i, y, x, q, row);
+                cost_to_go_row::<FMA, NX, NU, NX, P, N>(pattern, k, a, i, y, x, q, row);
             }
         }
         self.add_state_weights(qp, k, p);
@@ -356,11 +453,19 @@ fn backward_solve_negated<const NU: usize>(
 
 /// The first `W` columns of row i of Q + AᵀY − XᵀX into `row` (the rest untouched): a local
 /// row of fixed width that the compiler keeps in registers, summed from the rows of Y where
-/// column i of A is nonzero (`column`) and the rows of X. False (and nothing written) if the
+/// column i of A_k is nonzero (`pattern`) and the rows of X. False (and nothing written) if the
 /// rows are shorter than `W`, for the caller to take full rows instead.
 #[inline(always)]
-fn cost_to_go_row<const FMA: bool, const NX: usize, const NU: usize, const W: usize>(
-    column: &[u16],
+fn cost_to_go_row<
+    const FMA: bool,
+    const NX: usize,
+    const NU: usize,
+    const W: usize,
+    P: DynamicsPattern<NX, NU, N>,
+    const N: usize,
+>(
+    pattern: &P,
+    k: usize,
     a: &[[f64; NX]; NX],
     i: usize,
     y: &[[f64; NX]; NX],
@@ -372,16 +477,9 @@ fn cost_to_go_row<const FMA: bool, const NX: usize, const NU: usize, const W: us
         return false;
     };
     let mut acc = init;
-    for &l in column {
-        let l = usize::from(l);
-        if let Some(yl) = y[l].first_chunk::<W>() {
-            axpy_in::<FMA, _>(&mut acc, a[l][i], yl);
-        }
-    }
+    pattern.a_column_times::<FMA, W>(k, i, a, y, &mut acc);
     for xc in x {
-        if let Some(head) = xc.first_chunk::<W>() {
-            axpy_in::<FMA, _>(&mut acc, -xc[i], head);
-        }
+        column_term::<FMA, NX, W>(&mut acc, -xc[i], xc);
     }
     if let Some(out) = row.first_chunk_mut::<W>() {
         *out = acc;
