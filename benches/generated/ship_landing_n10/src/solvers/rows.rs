@@ -319,8 +319,9 @@ impl<
     }
 
     /// Adds the state block of stage k's rows (k = N: the terminal rows), the diagonal
-    /// increments and Σ d·cx·cxᵀ, to `p` (NX × NX).
-    #[inline]
+    /// increments and Σ d·cx·cxᵀ, to `p` (NX × NX). Inlined: the Riccati factorisation calls
+    /// it at every stage, in its AVX2 clone.
+    #[inline(always)]
     pub(crate) fn add_state_weights(
         &self,
         qp: &StageQp<NX, NU, NC, N>,
