@@ -85,8 +85,18 @@ pub fn column_term<const FMA: bool, const NX: usize, const W: usize>(
     alpha: f64,
     v: &[f64; NX],
 ) {
-    if let Some(head) = v.first_chunk::<W>() {
-        axpy_in::<FMA, W>(acc, alpha, head);
+    let Some(head) = v.first_chunk::<W>() else {
+        return;
+    };
+    // In groups of four lanes, each one vector instruction: on a plain loop over W lanes the
+    // compiler splits the last group of a row into single and paired lanes.
+    let (groups, rest) = acc.as_chunks_mut::<4>();
+    let (v_groups, v_rest) = head.as_chunks::<4>();
+    for (g, x) in groups.iter_mut().zip(v_groups) {
+        axpy_in::<FMA, 4>(g, alpha, x);
+    }
+    for (a, x) in rest.iter_mut().zip(v_rest) {
+        *a = fused_in::<FMA>(alpha, *x, *a);
     }
 }
 
@@ -329,18 +339,16 @@ impl<
         p: &mut [[f64; NX]; NX],
     ) {
         let (pattern, a, q) = (&self.pattern, &qp.a[k], &qp.qxx[k]);
-        for i in 0..NX {
-            let row = &mut p[i];
-            let done = match i / 4 {
-                0 => cost_to_go_row::<FMA, NX, NU, 4, P, N>(pattern, k, a, i, y, x, q, row),
-                1 => cost_to_go_row::<FMA, NX, NU, 8, P, N>(pattern, k, a, i, y, x, q, row),
-                2 => cost_to_go_row::<FMA, NX, NU, 12, P, N>(pattern, k, a, i, y, x, q, row),
-                3 => cost_to_go_row::<FMA, NX, NU, 16, P, N>(pattern, k, a, i, y, x, q, row),
-                _ => false,
-            };
-            if !done {
-                cost_to_go_row::<FMA, NX, NU, NX, P, N>(pattern, k, a, i, y, x, q, row);
-            }
+        // Rows 4b … 4b + 3 take the first 4(b + 1) columns, each group of rows a loop of its
+        // own (in one loop the compiler merges the groups' stores and splits their last
+        // vector into single lanes); rows past 16, or past a row shorter than its group's
+        // width, take full rows.
+        let mut from = cost_to_go_rows::<FMA, NX, NU, 4, P, N>(pattern, k, a, 0, y, x, q, p);
+        from = cost_to_go_rows::<FMA, NX, NU, 8, P, N>(pattern, k, a, from, y, x, q, p);
+        from = cost_to_go_rows::<FMA, NX, NU, 12, P, N>(pattern, k, a, from, y, x, q, p);
+        from = cost_to_go_rows::<FMA, NX, NU, 16, P, N>(pattern, k, a, from, y, x, q, p);
+        for i in from..NX {
+            cost_to_go_row::<FMA, NX, NU, NX, P, N>(pattern, k, a, i, y, x, q, &mut p[i]);
         }
         self.add_state_weights(qp, k, p);
         // Mirror the lower triangle: P is exactly symmetric, and the columns a row left out
@@ -448,6 +456,37 @@ fn backward_solve_negated<const NU: usize>(
         }
         z[i] = -v * inv[i];
     }
+}
+
+/// Rows `from` … `W − 1` of Q + AᵀY − XᵀX, their first `W` columns, into `p`
+/// ([`cost_to_go_row`]), if `from` is below `W` and the rows are as long: returns the row
+/// after the last one written (`from` if none was).
+#[inline(always)]
+fn cost_to_go_rows<
+    const FMA: bool,
+    const NX: usize,
+    const NU: usize,
+    const W: usize,
+    P: DynamicsPattern<NX, NU, N>,
+    const N: usize,
+>(
+    pattern: &P,
+    k: usize,
+    a: &[[f64; NX]; NX],
+    from: usize,
+    y: &[[f64; NX]; NX],
+    x: &[[f64; NX]; NU],
+    q: &[[f64; NX]; NX],
+    p: &mut [[f64; NX]; NX],
+) -> usize {
+    if W > NX {
+        return from;
+    }
+    let to = W.min(NX);
+    for i in from..to {
+        cost_to_go_row::<FMA, NX, NU, W, P, N>(pattern, k, a, i, y, x, q, &mut p[i]);
+    }
+    to.max(from)
 }
 
 /// The first `W` columns of row i of Q + AᵀY − XᵀX into `row` (the rest untouched): a local
