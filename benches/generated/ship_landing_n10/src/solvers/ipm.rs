@@ -80,6 +80,8 @@ pub struct Ipm<
     /// them instead of dividing (a division's latency on its critical path).
     pub(crate) ric_l_inv: [[f64; NU]; N],
     pub(crate) ric_x: [[[f64; NX]; NU]; N],
+    /// Xᵀ of every stage: the solve's forward pass forms X·Δx as a sum of its rows.
+    pub(crate) ric_xt: [[[f64; NU]; NX]; N],
     /// Multipliers of the last solve by slot (stage, row, side), for a warm start.
     pub(crate) prev_lambda: [f64; MS],
     /// Whether the next solve starts its hard sides from `prev_lambda`.

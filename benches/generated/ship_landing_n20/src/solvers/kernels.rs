@@ -128,8 +128,18 @@ pub(crate) fn axpy<const M: usize>(y: &mut [f64; M], alpha: f64, x: &[f64; M]) {
 /// [`axpy`] with its multiply–adds fused where `FMA` says ([`fused_in`]).
 #[inline(always)]
 pub(crate) fn axpy_in<const FMA: bool, const M: usize>(y: &mut [f64; M], alpha: f64, x: &[f64; M]) {
-    for i in 0..M {
-        y[i] = fused_in::<FMA>(alpha, x[i], y[i]);
+    // In groups of four lanes, each one vector instruction, then the lanes left one by one: on
+    // one loop over M lanes the compiler may split a group into single lanes (rows of an odd
+    // width, or the last group of a row whose store it merges with another's).
+    let (groups, rest) = y.as_chunks_mut::<4>();
+    let (x_groups, x_rest) = x.as_chunks::<4>();
+    for (g, xg) in groups.iter_mut().zip(x_groups) {
+        for i in 0..4 {
+            g[i] = fused_in::<FMA>(alpha, xg[i], g[i]);
+        }
+    }
+    for (v, xv) in rest.iter_mut().zip(x_rest) {
+        *v = fused_in::<FMA>(alpha, *xv, *v);
     }
 }
 

@@ -23,7 +23,7 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::{axpy_in, cholesky_in, cholesky_small_in, dot_in, fused_in};
+use super::kernels::{axpy_in, cholesky_in, cholesky_small_in, fused_in};
 use super::vector_unit::dispatch;
 
 /// The largest R̃_k factorised by [`cholesky_small_in`] (completely unrolled); larger ones by the
@@ -86,18 +86,8 @@ pub fn column_term<const FMA: bool, const NX: usize, const W: usize>(
     alpha: f64,
     v: &[f64; NX],
 ) {
-    let Some(head) = v.first_chunk::<W>() else {
-        return;
-    };
-    // In groups of four lanes, each one vector instruction: on a plain loop over W lanes the
-    // compiler splits the last group of a row into single and paired lanes.
-    let (groups, rest) = acc.as_chunks_mut::<4>();
-    let (v_groups, v_rest) = head.as_chunks::<4>();
-    for (g, x) in groups.iter_mut().zip(v_groups) {
-        axpy_in::<FMA, 4>(g, alpha, x);
-    }
-    for (a, x) in rest.iter_mut().zip(v_rest) {
-        *a = fused_in::<FMA>(alpha, *x, *a);
+    if let Some(head) = v.first_chunk::<W>() {
+        axpy_in::<FMA, W>(acc, alpha, head);
     }
 }
 
@@ -271,6 +261,9 @@ impl<
             }
             forward_rows::<FMA, NX, NU>(&w.re, &inv, &mut w.se);
             self.ric_x[k] = w.se;
+            for (i, row) in self.ric_xt[k].iter_mut().enumerate() {
+                *row = core::array::from_fn(|c| w.se[c][i]);
+            }
             self.ric_l[k] = w.re;
             self.ric_l_inv[k] = inv;
             if k == 0 {
@@ -387,10 +380,11 @@ impl<
         let mut pv = *gn;
         let mut h = [[0.0; NU]; N];
         for k in (0..N).rev() {
-            // s̃ = g_u + Bᵀp, by the rows of Bᵀ, then h = L⁻¹s̃.
+            // s̃ = g_u + Bᵀp as a sum of the rows of B (NU wide: as dot products of the rows of
+            // Bᵀ, the compiler ran them across the inputs, one lane at a time), then h = L⁻¹s̃.
             let mut hk = gu[k];
-            for c in 0..NU {
-                hk[c] += dot_in::<FMA, _>(&self.bt[k][c], &pv);
+            for l in 0..NX {
+                axpy_in::<FMA, _>(&mut hk, pv[l], &qp.b[k][l]);
             }
             forward_solve(&self.ric_l[k], &self.ric_l_inv[k], &mut hk);
             h[k] = hk;
@@ -408,9 +402,10 @@ impl<
         }
         let mut x = [0.0; NX];
         for k in 0..N {
+            // u = h + X·Δx as a sum of the rows of Xᵀ.
             let mut u = h[k];
-            for c in 0..NU {
-                u[c] += dot_in::<FMA, _>(&self.ric_x[k][c], &x);
+            for i in 0..NX {
+                axpy_in::<FMA, _>(&mut u, x[i], &self.ric_xt[k][i]);
             }
             backward_solve_negated(&self.ric_l[k], &self.ric_l_inv[k], &mut u);
             self.du[k] = u;
