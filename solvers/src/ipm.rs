@@ -4,7 +4,7 @@ use super::data::{StageQp, max_abs_gradient};
 use super::iterate::Side;
 use super::kernels::{all_finite, larger};
 use super::residuals::CostRows;
-use super::riccati::{DynamicsPattern, FoundNonzeros};
+use super::riccati::Sparsity;
 use super::rows::BarrierWeights;
 use super::settings::QpSettings;
 use super::status::QpStatus;
@@ -12,9 +12,7 @@ use super::step::{MAX_STEP_FRACTION, STEP_FRACTION};
 use super::workspace::zeroed_box;
 
 /// Workspace and iterate of the interior-point method, allocated once. `NZ` must equal `N · NU`
-/// and `MS` (the capacity for inequality sides) `2 · NC · (N + 1)`. `P` says where the
-/// dynamics' nonzeros are ([`DynamicsPattern`]): by default they are found in every solve's
-/// data; a generated nonlinear crate names the pattern its compiler emitted.
+/// and `MS` (the capacity for inequality sides) `2 · NC · (N + 1)`.
 #[derive(Clone)]
 pub struct Ipm<
     const NX: usize,
@@ -23,7 +21,6 @@ pub struct Ipm<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P = FoundNonzeros<NX, NU, N>,
 > {
     /// Inputs (the primal iterate).
     pub u: [[f64; NU]; N],
@@ -62,10 +59,10 @@ pub struct Ipm<
     pub(crate) p: [[[f64; NX]; NX]; N],
     pub(crate) at: [[[f64; NX]; NX]; N],
     pub(crate) bt: [[[f64; NX]; NU]; N],
-    /// Where the nonzeros of every A_k and B_k are (fixed at generation, or found once per
-    /// solve): the Riccati recursion visits only those, which skips the zero blocks of
-    /// decoupled models (the drone's states never move the boat's).
-    pub(crate) pattern: P,
+    /// The nonzeros of every A_k and B_k, found once per solve: the Riccati recursion visits
+    /// only those, which skips the zero blocks of decoupled models (the drone's states never
+    /// move the boat's).
+    pub(crate) sparsity: Sparsity<NX, NU, N>,
     /// The nonzero rows of every stage's cost Hessian blocks, found once per solve: the dual
     /// residual skips the zero ones.
     pub(crate) cost_rows: CostRows<NX, NU, N>,
@@ -186,8 +183,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     const SIZES_AGREE: () = assert!(
         NZ == N * NU && MS == 2 * NC * (N + 1),
@@ -198,9 +194,9 @@ impl<
     /// in the first solve: [`super::workspace`]).
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
-        // SAFETY: every field is an array of `f64`, of `usize`, of `Side` (a struct of `f64`,
-        // `usize` and `bool`), a struct of such arrays, a `bool`, a `usize` or the pattern `P`;
-        // the all-zero bit pattern is valid for each (for `P`, as its unsafe trait requires).
+        // SAFETY: every field is an array of `f64`, of `usize`, of `u16`, of `Side` (a struct of
+        // `f64`, `usize` and `bool`), a struct of such arrays, a `bool` or a `usize`; the
+        // all-zero bit pattern is valid for each.
         unsafe { zeroed_box() }
     }
 

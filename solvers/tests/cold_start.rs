@@ -48,8 +48,6 @@ impl Cart {
 }
 
 impl Shooting<NX, NU, NP, NC, N> for Cart {
-    type Pattern = mpcgen_solvers::riccati::FoundNonzeros<NX, NU, N>;
-
     fn step(x: &[f64; NX], u: &[f64; NU], _p: &[f64; NP]) -> [f64; NX] {
         [x[0] + DT * x[1] + 0.5 * DT * DT * u[0], x[1] + DT * u[0]]
     }

@@ -57,8 +57,6 @@ impl Pendulum {
 }
 
 impl Shooting<NX, NU, NP, NC, N> for Pendulum {
-    type Pattern = mpcgen_solvers::riccati::FoundNonzeros<NX, NU, N>;
-
     fn step(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> [f64; NX] {
         Self::step_jacobian(x, u, p).0
     }

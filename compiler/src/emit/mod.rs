@@ -6,7 +6,6 @@
 pub mod capi;
 pub mod derivative;
 pub mod discretise;
-pub mod dynamics_pattern;
 pub mod rust_expr;
 pub mod sparsity;
 pub mod views;

@@ -318,9 +318,6 @@ pub struct SparsityView {
     /// The dynamics' value and Jacobian at its structural non-zeros as flat `f64` code
     /// derived at generation time (`dynamics_jacobian`, see [`super::derivative`]).
     pub dynamics_jacobian: String,
-    /// The Riccati recursion's products with the step's Jacobians as flat code over their
-    /// structural non-zeros (`StepPattern`, see [`super::dynamics_pattern`]).
-    pub step_pattern: String,
     /// The non-zeros of a stage's stacked rows (`STAGE_ROWS_NONZEROS`): cost residuals, path
     /// constraints, region coordinates, touchdown rows.
     pub stage: String,
@@ -397,7 +394,6 @@ pub fn sparsity_view(p: &Problem) -> SparsityView {
         },
         propagation: propagation(&f, &colour_columns(&step), nx),
         dynamics_jacobian: dynamics_jacobian(p, &f),
-        step_pattern: super::dynamics_pattern::step_pattern_code(&step, nx),
         stage: nonzeros_declaration("STAGE_ROWS", "a stage's stacked rows", &stage),
         terminal: nonzeros_declaration(
             "TERMINAL_ROWS",

@@ -8,7 +8,6 @@ use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::{cholesky, dot};
-use super::riccati::DynamicsPattern;
 use super::settings::QpSettings;
 use super::step::StepLimits;
 
@@ -25,8 +24,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The structure found once per solve: the nonzeros of every A_k and B_k (for the Riccati
     /// factorisation), the nonzero rows of the cost Hessians (for the dual residual), the
@@ -34,7 +32,7 @@ impl<
     /// of every stage, for the contiguous row updates of the Riccati solve and the dot products
     /// of the condensed normal matrix.
     pub(crate) fn dynamics_structure(&mut self, qp: &StageQp<NX, NU, NC, N>) {
-        self.pattern.find(qp);
+        self.sparsity.find(qp);
         self.cost_rows.find(qp);
         self.group_general_sides();
         for k in 0..N {

@@ -23,8 +23,7 @@ use super::linearise::{self, MS, NC, Qp};
 use super::*;
 use crate::solvers::sensitivity::{DynamicsJacobian, Colouring, Compressed, rk4_jacobian};
 use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
-use crate::solvers::riccati::{DynamicsPattern, column_term, dot_term};
-use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus, StageQp};
+use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
 /// Number of condensed QP variables (the input steps over the horizon).
 pub const NZ: usize = N * NU;
@@ -158,8 +157,6 @@ pub struct Solution {
 pub struct Model;
 
 impl Shooting<NX, NU, NP, NC, N> for Model {
-    type Pattern = StepPattern;
-
     #[inline]
     fn step(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> [f64; NX] {
         super::step(x, u, p)
@@ -219,7 +216,7 @@ impl Default for Solver {
 /// A failure of the method as this module reports it.
 /// A failure of the method as this module reports it, with the certificate's rows (read off
 /// `ipm`) when the QP was infeasible.
-fn failure(f: SqpFailure, ipm: &Ipm<NX, NU, NC, N, NZ, MS, StepPattern>) -> Failure {
+fn failure(f: SqpFailure, ipm: &Ipm<NX, NU, NC, N, NZ, MS>) -> Failure {
     let status = f.status.map_or(Status::InvalidInput, Status::from);
     let mut out = Failure::new(status, f.iterations);
     if status == Status::PrimalInfeasible {
@@ -412,81 +409,6 @@ fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], _p: &[f64; NP], f: &mut [f64;
     jf.0[2][3] = v18;
     jf.1[2][1] = v20;
     jf.1[3][0] = 1.0;
-}
-
-/// The QP's A_k = ∂x⁺/∂x and B_k = ∂x⁺/∂u have the structural non-zeros of
-/// [`STEP_NONZEROS`]: the Riccati recursion's products with them
-/// (`crate::solvers::riccati::DynamicsPattern`) as flat code, a term per non-zero and
-/// the zeros never visited, instead of lists found in every solve.
-pub struct StepPattern;
-
-// SAFETY: a type without fields, whose one value is the empty (all-zero) bit pattern.
-#[allow(clippy::single_match, clippy::match_single_binding)]
-unsafe impl DynamicsPattern<NX, NU, N> for StepPattern {
-    #[inline(always)]
-    fn find<const ROWS: usize>(&mut self, _qp: &StageQp<NX, NU, ROWS, N>) {}
-
-    #[inline(always)]
-    fn a_column_times<const FMA: bool, const W: usize>(&self, _k: usize, j: usize, a: &[[f64; NX]; NX], v: &[[f64; NX]; NX], acc: &mut [f64; W]) {
-        match j {
-            0 => {
-                column_term::<FMA, NX, W>(acc, a[0][0], &v[0]);
-            }
-            1 => {
-                column_term::<FMA, NX, W>(acc, a[1][1], &v[1]);
-            }
-            2 => {
-                column_term::<FMA, NX, W>(acc, a[0][2], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][2], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][2], &v[2]);
-            }
-            3 => {
-                column_term::<FMA, NX, W>(acc, a[0][3], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][3], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][3], &v[2]);
-                column_term::<FMA, NX, W>(acc, a[3][3], &v[3]);
-            }
-            _ => {}
-        }
-    }
-
-    #[inline(always)]
-    fn b_column_times<const FMA: bool>(&self, _k: usize, c: usize, b: &[[f64; NU]; NX], v: &[[f64; NX]; NX], acc: &mut [f64; NX]) {
-        match c {
-            0 => {
-                column_term::<FMA, NX, NX>(acc, b[0][0], &v[0]);
-                column_term::<FMA, NX, NX>(acc, b[1][0], &v[1]);
-                column_term::<FMA, NX, NX>(acc, b[2][0], &v[2]);
-                column_term::<FMA, NX, NX>(acc, b[3][0], &v[3]);
-            }
-            1 => {
-                column_term::<FMA, NX, NX>(acc, b[0][1], &v[0]);
-                column_term::<FMA, NX, NX>(acc, b[1][1], &v[1]);
-                column_term::<FMA, NX, NX>(acc, b[2][1], &v[2]);
-            }
-            _ => {}
-        }
-    }
-
-    #[inline(always)]
-    fn b_column_dot<const FMA: bool>(&self, _k: usize, d: usize, b: &[[f64; NU]; NX], row: &[f64; NX], init: f64) -> f64 {
-        let mut s = init;
-        match d {
-            0 => {
-                s = dot_term::<FMA>(s, row[0], b[0][0]);
-                s = dot_term::<FMA>(s, row[1], b[1][0]);
-                s = dot_term::<FMA>(s, row[2], b[2][0]);
-                s = dot_term::<FMA>(s, row[3], b[3][0]);
-            }
-            1 => {
-                s = dot_term::<FMA>(s, row[0], b[0][1]);
-                s = dot_term::<FMA>(s, row[1], b[1][1]);
-                s = dot_term::<FMA>(s, row[2], b[2][1]);
-            }
-            _ => {}
-        }
-        s
-    }
 }
 
 /// The state after one interval and its exact Jacobians ∂x⁺/∂x, ∂x⁺/∂u, over the structure

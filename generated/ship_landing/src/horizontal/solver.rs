@@ -23,8 +23,7 @@ use super::linearise::{self, MS, NC, Qp};
 use super::*;
 use crate::solvers::sensitivity::{DynamicsJacobian, Colouring, Compressed, rk4_jacobian};
 use crate::solvers::sqp::{Shooting, Sqp, SqpFailure, SqpOptions};
-use crate::solvers::riccati::{DynamicsPattern, column_term, dot_term};
-use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus, StageQp};
+use crate::solvers::{Conflicts, Ipm, QpSettings, QpStatus};
 
 /// Number of condensed QP variables (the input steps over the horizon).
 pub const NZ: usize = N * NU;
@@ -158,8 +157,6 @@ pub struct Solution {
 pub struct Model;
 
 impl Shooting<NX, NU, NP, NC, N> for Model {
-    type Pattern = StepPattern;
-
     #[inline]
     fn step(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> [f64; NX] {
         super::step(x, u, p)
@@ -219,7 +216,7 @@ impl Default for Solver {
 /// A failure of the method as this module reports it.
 /// A failure of the method as this module reports it, with the certificate's rows (read off
 /// `ipm`) when the QP was infeasible.
-fn failure(f: SqpFailure, ipm: &Ipm<NX, NU, NC, N, NZ, MS, StepPattern>) -> Failure {
+fn failure(f: SqpFailure, ipm: &Ipm<NX, NU, NC, N, NZ, MS>) -> Failure {
     let status = f.status.map_or(Status::InvalidInput, Status::from);
     let mut out = Failure::new(status, f.iterations);
     if status == Status::PrimalInfeasible {
@@ -551,208 +548,6 @@ fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP], f: &mut [f64; 
     jf.0[14][15] = 1.0;
     jf.0[15][15] = v131;
     jf.1[15][4] = v132;
-}
-
-/// The QP's A_k = ∂x⁺/∂x and B_k = ∂x⁺/∂u have the structural non-zeros of
-/// [`STEP_NONZEROS`]: the Riccati recursion's products with them
-/// (`crate::solvers::riccati::DynamicsPattern`) as flat code, a term per non-zero and
-/// the zeros never visited, instead of lists found in every solve.
-pub struct StepPattern;
-
-// SAFETY: a type without fields, whose one value is the empty (all-zero) bit pattern.
-#[allow(clippy::single_match, clippy::match_single_binding)]
-unsafe impl DynamicsPattern<NX, NU, N> for StepPattern {
-    #[inline(always)]
-    fn find<const ROWS: usize>(&mut self, _qp: &StageQp<NX, NU, ROWS, N>) {}
-
-    #[inline(always)]
-    fn a_column_times<const FMA: bool, const W: usize>(&self, _k: usize, j: usize, a: &[[f64; NX]; NX], v: &[[f64; NX]; NX], acc: &mut [f64; W]) {
-        match j {
-            0 => {
-                column_term::<FMA, NX, W>(acc, a[0][0], &v[0]);
-            }
-            1 => {
-                column_term::<FMA, NX, W>(acc, a[1][1], &v[1]);
-            }
-            2 => {
-                column_term::<FMA, NX, W>(acc, a[0][2], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[2][2], &v[2]);
-            }
-            3 => {
-                column_term::<FMA, NX, W>(acc, a[1][3], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[3][3], &v[3]);
-            }
-            4 => {
-                column_term::<FMA, NX, W>(acc, a[0][4], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][4], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][4], &v[2]);
-                column_term::<FMA, NX, W>(acc, a[3][4], &v[3]);
-                column_term::<FMA, NX, W>(acc, a[4][4], &v[4]);
-                column_term::<FMA, NX, W>(acc, a[5][4], &v[5]);
-            }
-            5 => {
-                column_term::<FMA, NX, W>(acc, a[0][5], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][5], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][5], &v[2]);
-                column_term::<FMA, NX, W>(acc, a[3][5], &v[3]);
-                column_term::<FMA, NX, W>(acc, a[4][5], &v[4]);
-                column_term::<FMA, NX, W>(acc, a[5][5], &v[5]);
-            }
-            6 => {
-                column_term::<FMA, NX, W>(acc, a[0][6], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][6], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][6], &v[2]);
-                column_term::<FMA, NX, W>(acc, a[3][6], &v[3]);
-                column_term::<FMA, NX, W>(acc, a[6][6], &v[6]);
-                column_term::<FMA, NX, W>(acc, a[7][6], &v[7]);
-            }
-            7 => {
-                column_term::<FMA, NX, W>(acc, a[0][7], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][7], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][7], &v[2]);
-                column_term::<FMA, NX, W>(acc, a[3][7], &v[3]);
-                column_term::<FMA, NX, W>(acc, a[6][7], &v[6]);
-                column_term::<FMA, NX, W>(acc, a[7][7], &v[7]);
-            }
-            8 => {
-                column_term::<FMA, NX, W>(acc, a[0][8], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][8], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][8], &v[2]);
-                column_term::<FMA, NX, W>(acc, a[3][8], &v[3]);
-                column_term::<FMA, NX, W>(acc, a[8][8], &v[8]);
-            }
-            9 => {
-                column_term::<FMA, NX, W>(acc, a[0][9], &v[0]);
-                column_term::<FMA, NX, W>(acc, a[1][9], &v[1]);
-                column_term::<FMA, NX, W>(acc, a[2][9], &v[2]);
-                column_term::<FMA, NX, W>(acc, a[3][9], &v[3]);
-                column_term::<FMA, NX, W>(acc, a[8][9], &v[8]);
-                column_term::<FMA, NX, W>(acc, a[9][9], &v[9]);
-            }
-            10 => {
-                column_term::<FMA, NX, W>(acc, a[10][10], &v[10]);
-            }
-            11 => {
-                column_term::<FMA, NX, W>(acc, a[11][11], &v[11]);
-            }
-            12 => {
-                column_term::<FMA, NX, W>(acc, a[10][12], &v[10]);
-                column_term::<FMA, NX, W>(acc, a[12][12], &v[12]);
-            }
-            13 => {
-                column_term::<FMA, NX, W>(acc, a[11][13], &v[11]);
-                column_term::<FMA, NX, W>(acc, a[13][13], &v[13]);
-            }
-            14 => {
-                column_term::<FMA, NX, W>(acc, a[10][14], &v[10]);
-                column_term::<FMA, NX, W>(acc, a[11][14], &v[11]);
-                column_term::<FMA, NX, W>(acc, a[12][14], &v[12]);
-                column_term::<FMA, NX, W>(acc, a[13][14], &v[13]);
-                column_term::<FMA, NX, W>(acc, a[14][14], &v[14]);
-            }
-            15 => {
-                column_term::<FMA, NX, W>(acc, a[10][15], &v[10]);
-                column_term::<FMA, NX, W>(acc, a[11][15], &v[11]);
-                column_term::<FMA, NX, W>(acc, a[12][15], &v[12]);
-                column_term::<FMA, NX, W>(acc, a[13][15], &v[13]);
-                column_term::<FMA, NX, W>(acc, a[14][15], &v[14]);
-                column_term::<FMA, NX, W>(acc, a[15][15], &v[15]);
-            }
-            _ => {}
-        }
-    }
-
-    #[inline(always)]
-    fn b_column_times<const FMA: bool>(&self, _k: usize, c: usize, b: &[[f64; NU]; NX], v: &[[f64; NX]; NX], acc: &mut [f64; NX]) {
-        match c {
-            0 => {
-                column_term::<FMA, NX, NX>(acc, b[0][0], &v[0]);
-                column_term::<FMA, NX, NX>(acc, b[1][0], &v[1]);
-                column_term::<FMA, NX, NX>(acc, b[2][0], &v[2]);
-                column_term::<FMA, NX, NX>(acc, b[3][0], &v[3]);
-                column_term::<FMA, NX, NX>(acc, b[4][0], &v[4]);
-                column_term::<FMA, NX, NX>(acc, b[5][0], &v[5]);
-            }
-            1 => {
-                column_term::<FMA, NX, NX>(acc, b[0][1], &v[0]);
-                column_term::<FMA, NX, NX>(acc, b[1][1], &v[1]);
-                column_term::<FMA, NX, NX>(acc, b[2][1], &v[2]);
-                column_term::<FMA, NX, NX>(acc, b[3][1], &v[3]);
-                column_term::<FMA, NX, NX>(acc, b[6][1], &v[6]);
-                column_term::<FMA, NX, NX>(acc, b[7][1], &v[7]);
-            }
-            2 => {
-                column_term::<FMA, NX, NX>(acc, b[0][2], &v[0]);
-                column_term::<FMA, NX, NX>(acc, b[1][2], &v[1]);
-                column_term::<FMA, NX, NX>(acc, b[2][2], &v[2]);
-                column_term::<FMA, NX, NX>(acc, b[3][2], &v[3]);
-                column_term::<FMA, NX, NX>(acc, b[8][2], &v[8]);
-                column_term::<FMA, NX, NX>(acc, b[9][2], &v[9]);
-            }
-            3 => {
-                column_term::<FMA, NX, NX>(acc, b[10][3], &v[10]);
-                column_term::<FMA, NX, NX>(acc, b[11][3], &v[11]);
-                column_term::<FMA, NX, NX>(acc, b[12][3], &v[12]);
-                column_term::<FMA, NX, NX>(acc, b[13][3], &v[13]);
-            }
-            4 => {
-                column_term::<FMA, NX, NX>(acc, b[10][4], &v[10]);
-                column_term::<FMA, NX, NX>(acc, b[11][4], &v[11]);
-                column_term::<FMA, NX, NX>(acc, b[12][4], &v[12]);
-                column_term::<FMA, NX, NX>(acc, b[13][4], &v[13]);
-                column_term::<FMA, NX, NX>(acc, b[14][4], &v[14]);
-                column_term::<FMA, NX, NX>(acc, b[15][4], &v[15]);
-            }
-            _ => {}
-        }
-    }
-
-    #[inline(always)]
-    fn b_column_dot<const FMA: bool>(&self, _k: usize, d: usize, b: &[[f64; NU]; NX], row: &[f64; NX], init: f64) -> f64 {
-        let mut s = init;
-        match d {
-            0 => {
-                s = dot_term::<FMA>(s, row[0], b[0][0]);
-                s = dot_term::<FMA>(s, row[1], b[1][0]);
-                s = dot_term::<FMA>(s, row[2], b[2][0]);
-                s = dot_term::<FMA>(s, row[3], b[3][0]);
-                s = dot_term::<FMA>(s, row[4], b[4][0]);
-                s = dot_term::<FMA>(s, row[5], b[5][0]);
-            }
-            1 => {
-                s = dot_term::<FMA>(s, row[0], b[0][1]);
-                s = dot_term::<FMA>(s, row[1], b[1][1]);
-                s = dot_term::<FMA>(s, row[2], b[2][1]);
-                s = dot_term::<FMA>(s, row[3], b[3][1]);
-                s = dot_term::<FMA>(s, row[6], b[6][1]);
-                s = dot_term::<FMA>(s, row[7], b[7][1]);
-            }
-            2 => {
-                s = dot_term::<FMA>(s, row[0], b[0][2]);
-                s = dot_term::<FMA>(s, row[1], b[1][2]);
-                s = dot_term::<FMA>(s, row[2], b[2][2]);
-                s = dot_term::<FMA>(s, row[3], b[3][2]);
-                s = dot_term::<FMA>(s, row[8], b[8][2]);
-                s = dot_term::<FMA>(s, row[9], b[9][2]);
-            }
-            3 => {
-                s = dot_term::<FMA>(s, row[10], b[10][3]);
-                s = dot_term::<FMA>(s, row[11], b[11][3]);
-                s = dot_term::<FMA>(s, row[12], b[12][3]);
-                s = dot_term::<FMA>(s, row[13], b[13][3]);
-            }
-            4 => {
-                s = dot_term::<FMA>(s, row[10], b[10][4]);
-                s = dot_term::<FMA>(s, row[11], b[11][4]);
-                s = dot_term::<FMA>(s, row[12], b[12][4]);
-                s = dot_term::<FMA>(s, row[13], b[13][4]);
-                s = dot_term::<FMA>(s, row[14], b[14][4]);
-                s = dot_term::<FMA>(s, row[15], b[15][4]);
-            }
-            _ => {}
-        }
-        s
-    }
 }
 
 /// The state after one interval and its exact Jacobians ∂x⁺/∂x, ∂x⁺/∂u, over the structure

@@ -6,7 +6,6 @@
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
 use super::kernels::{cholesky_solve, dot};
-use super::riccati::DynamicsPattern;
 
 impl<
     const NX: usize,
@@ -15,8 +14,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The condensed normal matrix Σ Γᵀ W Γ by the backward recursion over the dynamics. All
     /// products are dot products of contiguous rows: A_k and B_k are kept transposed

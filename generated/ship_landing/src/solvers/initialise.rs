@@ -6,7 +6,6 @@ use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::larger;
-use super::riccati::DynamicsPattern;
 use super::rows::GENERAL;
 use super::simple_bounds::Lane;
 
@@ -46,8 +45,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// Starts the next solve's hard sides from the multipliers of the last solve, shifted by
     /// `shift` stages (1 for a real-time iteration on a shifted trajectory); `None` for a cold

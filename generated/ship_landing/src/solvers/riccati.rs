@@ -6,11 +6,11 @@
 //! written as row operations: every product of a dense matrix (P, Y, X) runs along its
 //! contiguous rows of length NX as an update `y ← y + α·x` of fixed length, which the compiler
 //! unrolls and vectorises, accumulated in a local row that it keeps in registers. The sparse
-//! factors A_k and B_k only ever supply the scalars α, at their nonzeros ([`DynamicsPattern`]):
-//! for a generated nonlinear crate flat code the compiler emitted over the structural
-//! nonzeros of its step's Jacobian, otherwise lists of the nonzeros found once per solve
-//! ([`FoundNonzeros`]). A zero of A_k or B_k costs nothing, and no test runs in an inner
-//! loop. Per stage:
+//! factors A_k and B_k only ever supply the scalars α, from lists of their nonzeros found once
+//! per solve ([`Sparsity`]): a zero of A_k or B_k costs nothing, and no test runs in an inner
+//! loop. (Flat code emitted over the step's structural nonzeros instead of the lists took 18 %
+//! fewer instructions but ran 5 % slower on the flagship: 2.6 times the code, which the
+//! front end could not keep up with.) Per stage:
 //!
 //! - Z = AᵀP (row j of Z sums the rows of P where column j of A is nonzero), Y = Zᵀ = P·A;
 //! - R̃ = R + BᵀPB and S̃ = S + BᵀY, with the barrier weights of the stage;
@@ -30,79 +30,10 @@ use super::vector_unit::dispatch;
 /// general factorisation, whose dot products vectorise.
 const SMALL_FACTOR: usize = 8;
 
-/// Where the nonzeros of the dynamics' A_k and B_k are, for the recursion's products with
-/// them: a pattern the compiler knew at generation time (a generated crate emits one, flat
-/// code over the structural nonzeros of its step's Jacobian, the zeros never visited and no
-/// list read), or [`FoundNonzeros`], the nonzeros found in every solve's data. Both give the
-/// same sums in the same order (a structural nonzero that happens to be zero adds an exact
-/// zero).
-///
-/// # Safety
-/// The all-zero bit pattern must be a valid value of an implementing type: the interior
-/// point's workspace, which holds one, is allocated zeroed.
-pub unsafe trait DynamicsPattern<const NX: usize, const NU: usize, const N: usize> {
-    /// Finds the nonzeros of `qp`'s A_k and B_k, once per solve, where they are found at run
-    /// time (a pattern fixed at generation does nothing).
-    fn find<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>);
-
-    /// `acc += Σ_l a[l][j]·v[l]` (the first `W` entries of each row `v[l]`, `W ≤ NX`) over
-    /// the nonzeros of column `j` of `a` = A_k: row j of AᵀV.
-    fn a_column_times<const FMA: bool, const W: usize>(
-        &self,
-        k: usize,
-        j: usize,
-        a: &[[f64; NX]; NX],
-        v: &[[f64; NX]; NX],
-        acc: &mut [f64; W],
-    );
-
-    /// `acc += Σ_l b[l][c]·v[l]` over the nonzeros of column `c` of `b` = B_k: row c of BᵀV.
-    fn b_column_times<const FMA: bool>(
-        &self,
-        k: usize,
-        c: usize,
-        b: &[[f64; NU]; NX],
-        v: &[[f64; NX]; NX],
-        acc: &mut [f64; NX],
-    );
-
-    /// `init + Σ_l row[l]·b[l][d]` over the nonzeros of column `d` of `b` = B_k, summed in
-    /// the order of the rows.
-    fn b_column_dot<const FMA: bool>(
-        &self,
-        k: usize,
-        d: usize,
-        b: &[[f64; NU]; NX],
-        row: &[f64; NX],
-        init: f64,
-    ) -> f64;
-}
-
-/// `acc += alpha·v[..W]`: one term of a column product ([`DynamicsPattern`]), for the flat code
-/// of a pattern fixed at generation.
-#[inline(always)]
-pub fn column_term<const FMA: bool, const NX: usize, const W: usize>(
-    acc: &mut [f64; W],
-    alpha: f64,
-    v: &[f64; NX],
-) {
-    if let Some(head) = v.first_chunk::<W>() {
-        axpy_in::<FMA, W>(acc, alpha, head);
-    }
-}
-
-/// `s + a·b`, fused where `FMA` says: one term of [`DynamicsPattern::b_column_dot`], for the
-/// flat code of a pattern fixed at generation.
-#[inline(always)]
-pub fn dot_term<const FMA: bool>(s: f64, a: f64, b: f64) -> f64 {
-    fused_in::<FMA>(a, b, s)
-}
-
-/// The nonzeros of every A_k and B_k by column, found once per solve: the pattern of a QP
-/// whose dynamics' structure the compiler did not know (the linear problems' interior point,
-/// hand-written problems).
+/// The nonzeros of every A_k and B_k by column, found once per solve: the recursion's products
+/// with them visit only those.
 #[derive(Clone)]
-pub struct FoundNonzeros<const NX: usize, const NU: usize, const N: usize> {
+pub(crate) struct Sparsity<const NX: usize, const NU: usize, const N: usize> {
     /// Rows l with A_k[l][j] ≠ 0, for every stage k and column j: the first
     /// `a_count[k][j]` entries.
     a_rows: [[[u16; NX]; NX]; N],
@@ -112,7 +43,7 @@ pub struct FoundNonzeros<const NX: usize, const NU: usize, const N: usize> {
     b_count: [[u16; NU]; N],
 }
 
-impl<const NX: usize, const NU: usize, const N: usize> FoundNonzeros<NX, NU, N> {
+impl<const NX: usize, const NU: usize, const N: usize> Sparsity<NX, NU, N> {
     const ROWS_FIT: () = assert!(NX <= u16::MAX as usize, "NX must fit a u16");
 
     /// The rows where column `j` of A_k is nonzero.
@@ -126,13 +57,9 @@ impl<const NX: usize, const NU: usize, const N: usize> FoundNonzeros<NX, NU, N> 
     fn b_column(&self, k: usize, c: usize) -> &[u16] {
         &self.b_rows[k][c][..usize::from(self.b_count[k][c])]
     }
-}
 
-// SAFETY: arrays of `u16`, for which all zeros is a valid value (no nonzeros found).
-unsafe impl<const NX: usize, const NU: usize, const N: usize> DynamicsPattern<NX, NU, N>
-    for FoundNonzeros<NX, NU, N>
-{
-    fn find<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
+    /// Finds the nonzeros of `qp`'s A_k and B_k.
+    pub(crate) fn find<const NC: usize>(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         let () = Self::ROWS_FIT;
         for k in 0..N {
             self.a_count[k] = [0; NX];
@@ -156,6 +83,8 @@ unsafe impl<const NX: usize, const NU: usize, const N: usize> DynamicsPattern<NX
         }
     }
 
+    /// `acc += Σ_l a[l][j]·v[l]` (the first `W` entries of each row `v[l]`, `W ≤ NX`) over
+    /// the nonzeros of column `j` of `a` = A_k: row j of AᵀV.
     #[inline(always)]
     fn a_column_times<const FMA: bool, const W: usize>(
         &self,
@@ -171,6 +100,7 @@ unsafe impl<const NX: usize, const NU: usize, const N: usize> DynamicsPattern<NX
         }
     }
 
+    /// `acc += Σ_l b[l][c]·v[l]` over the nonzeros of column `c` of `b` = B_k: row c of BᵀV.
     #[inline(always)]
     fn b_column_times<const FMA: bool>(
         &self,
@@ -186,6 +116,8 @@ unsafe impl<const NX: usize, const NU: usize, const N: usize> DynamicsPattern<NX
         }
     }
 
+    /// `init + Σ_l row[l]·b[l][d]` over the nonzeros of column `d` of `b` = B_k, summed in
+    /// the order of the rows.
     #[inline(always)]
     fn b_column_dot<const FMA: bool>(
         &self,
@@ -201,6 +133,18 @@ unsafe impl<const NX: usize, const NU: usize, const N: usize> DynamicsPattern<NX
             s = fused_in::<FMA>(row[l], b[l][d], s);
         }
         s
+    }
+}
+
+/// `acc += alpha·v[..W]`: one term of a column product.
+#[inline(always)]
+fn column_term<const FMA: bool, const NX: usize, const W: usize>(
+    acc: &mut [f64; W],
+    alpha: f64,
+    v: &[f64; NX],
+) {
+    if let Some(head) = v.first_chunk::<W>() {
+        axpy_in::<FMA, W>(acc, alpha, head);
     }
 }
 
@@ -220,8 +164,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     dispatch! {
         /// Factorises the Newton system by the Riccati recursion over the stage weights W_k,
@@ -285,20 +228,20 @@ impl<
         reg: f64,
         w: &mut StageProducts<NX, NU>,
     ) {
-        let (pattern, a, b) = (&self.pattern, &qp.a[k], &qp.b[k]);
+        let (sparsity, a, b) = (&self.sparsity, &qp.a[k], &qp.b[k]);
         for j in 0..NX {
             let mut z = [0.0; NX];
-            pattern.a_column_times::<FMA, NX>(k, j, a, p, &mut z);
+            sparsity.a_column_times::<FMA, NX>(k, j, a, p, &mut z);
             for i in 0..NX {
                 w.y[i][j] = z[i];
             }
         }
         for c in 0..NU {
             let mut btp = [0.0; NX];
-            pattern.b_column_times::<FMA>(k, c, b, p, &mut btp);
+            sparsity.b_column_times::<FMA>(k, c, b, p, &mut btp);
             w.btp[c] = btp;
             let mut se = qp.qux[k][c];
-            pattern.b_column_times::<FMA>(k, c, b, &w.y, &mut se);
+            sparsity.b_column_times::<FMA>(k, c, b, &w.y, &mut se);
             w.se[c] = se;
         }
         // R̃_cd = R_cd + Σ_l (BᵀP)_cl·B_ld over the nonzeros of column d of B, the lower
@@ -306,7 +249,7 @@ impl<
         w.re = qp.quu[k];
         for d in 0..NU {
             for c in d..NU {
-                w.re[c][d] = pattern.b_column_dot::<FMA>(k, d, b, &w.btp[c], w.re[c][d]);
+                w.re[c][d] = sparsity.b_column_dot::<FMA>(k, d, b, &w.btp[c], w.re[c][d]);
             }
             w.re[d][d] += reg;
         }
@@ -332,17 +275,17 @@ impl<
         x: &[[f64; NX]; NU],
         p: &mut [[f64; NX]; NX],
     ) {
-        let (pattern, a, q) = (&self.pattern, &qp.a[k], &qp.qxx[k]);
+        let (sparsity, a, q) = (&self.sparsity, &qp.a[k], &qp.qxx[k]);
         // Rows 4b … 4b + 3 take the first 4(b + 1) columns, each group of rows a loop of its
         // own (in one loop the compiler merges the groups' stores and splits their last
         // vector into single lanes); rows past 16, or past a row shorter than its group's
         // width, take full rows.
-        let mut from = cost_to_go_rows::<FMA, NX, NU, 4, P, N>(pattern, k, a, 0, y, x, q, p);
-        from = cost_to_go_rows::<FMA, NX, NU, 8, P, N>(pattern, k, a, from, y, x, q, p);
-        from = cost_to_go_rows::<FMA, NX, NU, 12, P, N>(pattern, k, a, from, y, x, q, p);
-        from = cost_to_go_rows::<FMA, NX, NU, 16, P, N>(pattern, k, a, from, y, x, q, p);
+        let mut from = cost_to_go_rows::<FMA, NX, NU, 4, N>(sparsity, k, a, 0, y, x, q, p);
+        from = cost_to_go_rows::<FMA, NX, NU, 8, N>(sparsity, k, a, from, y, x, q, p);
+        from = cost_to_go_rows::<FMA, NX, NU, 12, N>(sparsity, k, a, from, y, x, q, p);
+        from = cost_to_go_rows::<FMA, NX, NU, 16, N>(sparsity, k, a, from, y, x, q, p);
         for i in from..NX {
-            cost_to_go_row::<FMA, NX, NU, NX, P, N>(pattern, k, a, i, y, x, q, &mut p[i]);
+            cost_to_go_row::<FMA, NX, NU, NX, N>(sparsity, k, a, i, y, x, q, &mut p[i]);
         }
         self.add_state_weights(qp, k, p);
         // Mirror the lower triangle: P is exactly symmetric, and the columns a row left out
@@ -463,10 +406,9 @@ fn cost_to_go_rows<
     const NX: usize,
     const NU: usize,
     const W: usize,
-    P: DynamicsPattern<NX, NU, N>,
     const N: usize,
 >(
-    pattern: &P,
+    sparsity: &Sparsity<NX, NU, N>,
     k: usize,
     a: &[[f64; NX]; NX],
     from: usize,
@@ -480,14 +422,14 @@ fn cost_to_go_rows<
     }
     let to = W.min(NX);
     for i in from..to {
-        cost_to_go_row::<FMA, NX, NU, W, P, N>(pattern, k, a, i, y, x, q, &mut p[i]);
+        cost_to_go_row::<FMA, NX, NU, W, N>(sparsity, k, a, i, y, x, q, &mut p[i]);
     }
     to.max(from)
 }
 
 /// The first `W` columns of row i of Q + AᵀY − XᵀX into `row` (the rest untouched): a local
 /// row of fixed width that the compiler keeps in registers, summed from the rows of Y where
-/// column i of A_k is nonzero (`pattern`) and the rows of X. False (and nothing written) if the
+/// column i of A_k is nonzero (`sparsity`) and the rows of X. False (and nothing written) if the
 /// rows are shorter than `W`, for the caller to take full rows instead.
 #[inline(always)]
 fn cost_to_go_row<
@@ -495,10 +437,9 @@ fn cost_to_go_row<
     const NX: usize,
     const NU: usize,
     const W: usize,
-    P: DynamicsPattern<NX, NU, N>,
     const N: usize,
 >(
-    pattern: &P,
+    sparsity: &Sparsity<NX, NU, N>,
     k: usize,
     a: &[[f64; NX]; NX],
     i: usize,
@@ -511,7 +452,7 @@ fn cost_to_go_row<
         return false;
     };
     let mut acc = init;
-    pattern.a_column_times::<FMA, W>(k, i, a, y, &mut acc);
+    sparsity.a_column_times::<FMA, W>(k, i, a, y, &mut acc);
     for xc in x {
         column_term::<FMA, NX, W>(&mut acc, -xc[i], xc);
     }

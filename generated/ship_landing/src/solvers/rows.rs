@@ -6,7 +6,6 @@ use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::{axpy, dot, larger};
-use super::riccati::DynamicsPattern;
 
 /// `Side::unit` of a row that is not a simple bound.
 pub(crate) const GENERAL: usize = usize::MAX;
@@ -18,8 +17,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// Row `r` of stage `k` (k = N: terminal) at states `x` (x_1 … x_N) and inputs `u`, with
     /// x_0 given.
@@ -237,8 +235,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// Groups the sides of general rows by stage (a counting sort, once per solve), for the
     /// rank-one terms of the stage weights.

@@ -8,7 +8,6 @@
 //! row, so that a generated crate can name them with its spec's names, and without a heap.
 
 use super::ipm::Ipm;
-use super::riccati::DynamicsPattern;
 
 /// How many conflicting sides a [`Conflicts`] keeps (the heaviest); `total` counts them all.
 pub const MAX_CONFLICTS: usize = 8;
@@ -108,8 +107,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The hard sides of the certificate at the iterate: meaningful after a solve that ended
     /// `PrimalInfeasible` (after any other, the multipliers are no certificate and the list

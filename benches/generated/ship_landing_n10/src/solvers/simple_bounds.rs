@@ -14,7 +14,6 @@ use super::iterate::Side;
 use super::kernels::larger;
 use super::newton::{hard_recover, hard_weight, pair_rhs};
 use super::residuals::{SideResiduals, hard_residual};
-use super::riccati::DynamicsPattern;
 use super::rows::GENERAL;
 use super::step::StepLimits;
 
@@ -113,8 +112,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The residual pass of the simple lanes (see `residuals::side_pass`): each side's
     /// residual, its term σλ of Gᵀλ in the stage gradients, its barrier weight on the diagonal

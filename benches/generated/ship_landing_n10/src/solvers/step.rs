@@ -6,7 +6,6 @@ use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::smaller;
-use super::riccati::DynamicsPattern;
 
 /// Largest fraction of the way to the boundary a step may go, near the solution.
 pub(crate) const MAX_STEP_FRACTION: f64 = 0.9999;
@@ -73,8 +72,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// Σ tλ after a step of `primal` along the slacks and `dual` along the multipliers.
     #[inline]
@@ -163,8 +161,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// Gondzio's multiple centrality correctors on the direction just computed, whose steps
     /// to the boundary are (`primal`, `dual`): while the shorter step is short, the pairs whose

@@ -4,7 +4,6 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::riccati::DynamicsPattern;
 
 /// One inequality side `σ·(row − bound) ≤ s` (s = 0 for a hard row) in the interior-point
 /// method: where it is, its data, its slack t ≥ 0 and multiplier λ ≥ 0, for soft rows the
@@ -62,8 +61,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The active sides.
     #[inline]

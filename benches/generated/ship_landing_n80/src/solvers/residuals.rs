@@ -7,7 +7,6 @@ use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::{axpy_in, dot_in, larger, smaller};
 use super::newton::barrier_weight;
-use super::riccati::DynamicsPattern;
 use super::vector_unit::dispatch;
 
 /// The nonzero rows of every stage's cost Hessian blocks Q_k and S_k, found once per solve:
@@ -115,8 +114,7 @@ impl<
     const N: usize,
     const NZ: usize,
     const MS: usize,
-    P: DynamicsPattern<NX, NU, N>,
-> Ipm<NX, NU, NC, N, NZ, MS, P>
+> Ipm<NX, NU, NC, N, NZ, MS>
 {
     /// The residuals at the iterate: the cost's part of the stage gradients, then one pass
     /// over the sides (their residuals, their multipliers' part Gᵀλ of the gradients and their

@@ -15,7 +15,6 @@ use core::marker::PhantomData;
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::kernels::{all_finite, dot, larger};
-use super::riccati::DynamicsPattern;
 use super::settings::QpSettings;
 use super::status::QpStatus;
 
@@ -29,11 +28,6 @@ pub trait Shooting<
     const N: usize,
 >
 {
-    /// Where the nonzeros of the step's Jacobians A_k = ∂x⁺/∂x and B_k = ∂x⁺/∂u are, for
-    /// the QP's Riccati recursion: the flat code a generated crate's compiler emitted over
-    /// their structural nonzeros, or [`super::riccati::FoundNonzeros`] (found in every solve).
-    type Pattern: DynamicsPattern<NX, NU, N>;
-
     /// The state after one sample interval from `x` under input `u`.
     fn step(x: &[f64; NX], u: &[f64; NU], p: &[f64; NP]) -> [f64; NX];
 
@@ -111,7 +105,7 @@ const MERIT_GAP_WEIGHT_MIN: f64 = 1.0;
 /// The method's state: the QP and its solver, allocated once, and the trajectory it
 /// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters).
 pub struct Sqp<
-    M: Shooting<NX, NU, NP, NC, N>,
+    M,
     const NX: usize,
     const NU: usize,
     const NP: usize,
@@ -124,7 +118,7 @@ pub struct Sqp<
     /// The QP formed by the last preparation.
     pub qp: Box<StageQp<NX, NU, NC, N>>,
     /// The interior-point method and its iterate.
-    pub ipm: Box<Ipm<NX, NU, NC, N, NZ, MS, M::Pattern>>,
+    pub ipm: Box<Ipm<NX, NU, NC, N, NZ, MS>>,
     /// The QP settings.
     pub settings: QpSettings,
     /// The spec's options.
