@@ -100,10 +100,20 @@ impl<
     /// whose multipliers its earlier rows completed), does the same operations on every entry
     /// in the same order, with no second pass over the trailing block and its running
     /// quantity held in a register.
+    ///
+    /// The face's kept forward substitution f = L⁻¹b is updated with it as far as it was
+    /// valid: r = D⁻¹f is the row below the last in the factor of M_W bordered by b, which the
+    /// update carries as it carries every row ([`Self::carry_forward`]), in O(nw) (the face
+    /// solve after a removal substituted the tail from p again, in O(nw²)).
     pub(crate) fn remove(&mut self, p: usize) {
         let nw = self.nw.min(NW);
         if p >= nw {
             return;
+        }
+        let valid = self.fwd_valid.min(nw);
+        let mut r = [0.0; NW];
+        for i in p..valid {
+            r[i] = self.fwd[i] * self.fdi[i];
         }
         let mut alpha = self.fd[p];
         // By column of the trailing block (from p): the update's multiplier and coefficient.
@@ -112,7 +122,11 @@ impl<
         for i in p + 1..nw {
             let (above, below) = self.fl.split_at_mut(i);
             let (from, to) = (&below[0], &mut above[i - 1]);
-            to[..p].copy_from_slice(&from[..p]);
+            // (A call of memcpy per row, even for nothing: the first position, the start's
+            // most frequent removal, has no prefix.)
+            if p > 0 {
+                to[..p].copy_from_slice(&from[..p]);
+            }
             let mut y = from[p];
             let done = i - 1 - p;
             for (((to, from), m), b) in to[p..i - 1]
@@ -136,8 +150,36 @@ impl<
             self.target[i - 1] = self.target[i];
         }
         self.nw = nw - 1;
-        // The kept forward substitution holds only before p (the rows after it changed).
-        self.fwd_valid = self.fwd_valid.min(p);
+        // Before p the kept forward substitution holds as it was; from p, as carried.
+        if valid > p {
+            self.carry_forward(p, valid, &r, (&mult, &beta));
+            self.fwd_valid = valid - 1;
+        } else {
+            self.fwd_valid = valid;
+        }
+    }
+
+    /// The kept forward substitution after the removal at position `p`, from r = D⁻¹f of
+    /// its valid entries before (up to `valid`) and the update's multipliers and coefficients
+    /// by column: r moved up and updated as a row of the factor, and f = D r with the new D.
+    fn carry_forward(
+        &mut self,
+        p: usize,
+        valid: usize,
+        r: &[f64; NW],
+        (mult, beta): (&[f64; NW], &[f64; NW]),
+    ) {
+        let mut y = r[p];
+        let done = valid - 1 - p;
+        for (((f, (from, d)), m), b) in self.fwd[p..valid - 1]
+            .iter_mut()
+            .zip(r[p + 1..valid].iter().zip(&self.fd[p..valid - 1]))
+            .zip(&mult[..done])
+            .zip(&beta[..done])
+        {
+            y -= m * from;
+            *f = (from + b * y) * d;
+        }
     }
 
     /// Solves M_W λ = b for b = g_W(zs) (the working constraints at the saturated minimiser),
