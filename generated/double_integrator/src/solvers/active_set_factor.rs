@@ -111,10 +111,11 @@ impl<
         if p >= nw {
             return;
         }
+        // Whether there is a tail after p to carry (at the last position there is none).
         let valid = self.fwd_valid.min(nw);
-        let mut r = [0.0; NW];
-        for i in p..valid {
-            r[i] = self.fwd[i] * self.fdi[i];
+        let carry = valid > p + 1;
+        if carry {
+            self.forward_as_row(p, valid);
         }
         let mut alpha = self.fd[p];
         // By column of the trailing block (from p): the update's multiplier and coefficient.
@@ -152,42 +153,45 @@ impl<
         }
         self.nw = nw - 1;
         // Before p the kept forward substitution holds as it was; from p, as carried.
-        if valid > p {
-            self.carry_forward(p, valid, &r, (&mult, &beta));
+        if carry {
+            self.carry_forward(p, valid, (&mult, &beta));
             self.fwd_valid = valid - 1;
         } else {
-            self.fwd_valid = valid;
+            self.fwd_valid = valid.min(p);
+        }
+    }
+
+    /// r = D⁻¹f in place of the kept forward substitution f on `p..valid`, with the pivots
+    /// before a removal's update ([`Self::carry_forward`] takes it from there).
+    #[inline(always)]
+    fn forward_as_row(&mut self, p: usize, valid: usize) {
+        for (f, di) in self.fwd[p..valid].iter_mut().zip(&self.fdi[p..]) {
+            *f *= di;
         }
     }
 
     /// The kept forward substitution after the removal at position `p`, from r = D⁻¹f of
-    /// its valid entries before (up to `valid`) and the update's multipliers and coefficients
-    /// by column: r moved up and updated as a row of the factor, and f = D r with the new D.
-    fn carry_forward(
-        &mut self,
-        p: usize,
-        valid: usize,
-        r: &[f64; NW],
-        (mult, beta): (&[f64; NW], &[f64; NW]),
-    ) {
-        let mut y = r[p];
-        let done = valid - 1 - p;
-        for (((f, (from, d)), m), b) in self.fwd[p..valid - 1]
-            .iter_mut()
-            .zip(r[p + 1..valid].iter().zip(&self.fd[p..valid - 1]))
-            .zip(&mult[..done])
-            .zip(&beta[..done])
-        {
-            y -= m * from;
-            *f = (from + b * y) * d;
+    /// its valid entries before (up to `valid`, in place of f from p:
+    /// [`Self::forward_as_row`]) and the update's multipliers and coefficients by column: r
+    /// moved up and updated as a row of the factor, and f = D r with the new D (in place:
+    /// entry c + 1 is read before entry c is written).
+    fn carry_forward(&mut self, p: usize, valid: usize, (mult, beta): (&[f64; NW], &[f64; NW])) {
+        let r = &mut self.fwd[p..valid];
+        let done = r.len() - 1;
+        let (d, mult, beta) = (&self.fd[p..p + done], &mult[..done], &beta[..done]);
+        let mut y = r[0];
+        for c in 0..done {
+            let from = r[c + 1];
+            y -= mult[c] * from;
+            r[c] = (from + beta[c] * y) * d[c];
         }
     }
 
     /// Solves M_W λ = b for b = g_W(zs) (the working constraints at the saturated minimiser),
     /// into `self.target`. The forward substitution L⁻¹b is kept (`fwd`, valid on its first
     /// `fwd_valid` entries) and only its invalid tail is formed: a join adds one entry (O(nw)
-    /// instead of O(nw²)), a removal at position p keeps the entries before p, and a new zs
-    /// (new row values) invalidates it all.
+    /// instead of O(nw²)), a removal carries it with the factor ([`Self::remove`]), and a new
+    /// zs (new row values) invalidates it all.
     pub(crate) fn solve_working(&mut self) {
         let nw = self.nw.min(NW);
         for i in self.fwd_valid.min(nw)..nw {
