@@ -101,10 +101,21 @@ impl<
     /// whose multipliers its earlier rows completed), does the same operations on every entry
     /// in the same order, with no second pass over the trailing block and its running
     /// quantity held in a register.
+    ///
+    /// The face's kept forward substitution f = L⁻¹b is updated with it as far as it was
+    /// valid: r = D⁻¹f is the row below the last in the factor of M_W bordered by b, which the
+    /// update carries as it carries every row ([`Self::carry_forward`]), in O(nw) (the face
+    /// solve after a removal substituted the tail from p again, in O(nw²)).
     pub(crate) fn remove(&mut self, p: usize) {
         let nw = self.nw.min(NW);
         if p >= nw {
             return;
+        }
+        // Whether there is a tail after p to carry (at the last position there is none).
+        let valid = self.fwd_valid.min(nw);
+        let carry = valid > p + 1;
+        if carry {
+            self.forward_as_row(p, valid);
         }
         let mut alpha = self.fd[p];
         // By column of the trailing block (from p): the update's multiplier and coefficient.
@@ -113,7 +124,11 @@ impl<
         for i in p + 1..nw {
             let (above, below) = self.fl.split_at_mut(i);
             let (from, to) = (&below[0], &mut above[i - 1]);
-            to[..p].copy_from_slice(&from[..p]);
+            // (A call of memcpy per row, even for nothing: the first position, the start's
+            // most frequent removal, has no prefix.)
+            if p > 0 {
+                to[..p].copy_from_slice(&from[..p]);
+            }
             let mut y = from[p];
             let done = i - 1 - p;
             for (((to, from), m), b) in to[p..i - 1]
@@ -137,15 +152,46 @@ impl<
             self.target[i - 1] = self.target[i];
         }
         self.nw = nw - 1;
-        // The kept forward substitution holds only before p (the rows after it changed).
-        self.fwd_valid = self.fwd_valid.min(p);
+        // Before p the kept forward substitution holds as it was; from p, as carried.
+        if carry {
+            self.carry_forward(p, valid, (&mult, &beta));
+            self.fwd_valid = valid - 1;
+        } else {
+            self.fwd_valid = valid.min(p);
+        }
+    }
+
+    /// r = D⁻¹f in place of the kept forward substitution f on `p..valid`, with the pivots
+    /// before a removal's update ([`Self::carry_forward`] takes it from there).
+    #[inline(always)]
+    fn forward_as_row(&mut self, p: usize, valid: usize) {
+        for (f, di) in self.fwd[p..valid].iter_mut().zip(&self.fdi[p..]) {
+            *f *= di;
+        }
+    }
+
+    /// The kept forward substitution after the removal at position `p`, from r = D⁻¹f of
+    /// its valid entries before (up to `valid`, in place of f from p:
+    /// [`Self::forward_as_row`]) and the update's multipliers and coefficients by column: r
+    /// moved up and updated as a row of the factor, and f = D r with the new D (in place:
+    /// entry c + 1 is read before entry c is written).
+    fn carry_forward(&mut self, p: usize, valid: usize, (mult, beta): (&[f64; NW], &[f64; NW])) {
+        let r = &mut self.fwd[p..valid];
+        let done = r.len() - 1;
+        let (d, mult, beta) = (&self.fd[p..p + done], &mult[..done], &beta[..done]);
+        let mut y = r[0];
+        for c in 0..done {
+            let from = r[c + 1];
+            y -= mult[c] * from;
+            r[c] = (from + beta[c] * y) * d[c];
+        }
     }
 
     /// Solves M_W λ = b for b = g_W(zs) (the working constraints at the saturated minimiser),
     /// into `self.target`. The forward substitution L⁻¹b is kept (`fwd`, valid on its first
     /// `fwd_valid` entries) and only its invalid tail is formed: a join adds one entry (O(nw)
-    /// instead of O(nw²)), a removal at position p keeps the entries before p, and a new zs
-    /// (new row values) invalidates it all.
+    /// instead of O(nw²)), a removal carries it with the factor ([`Self::remove`]), and a new
+    /// zs (new row values) invalidates it all.
     pub(crate) fn solve_working(&mut self) {
         let nw = self.nw.min(NW);
         for i in self.fwd_valid.min(nw)..nw {
