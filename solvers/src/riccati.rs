@@ -7,9 +7,10 @@
 //! unrolls and vectorises, accumulated in a local row that it keeps in registers. The sparse
 //! factors A_k and B_k only ever supply the scalars α, from lists of their nonzeros found once
 //! per solve ([`Sparsity`]): a zero of A_k or B_k costs nothing, and no test runs in an inner
-//! loop. (Flat code emitted over the step's structural nonzeros instead of the lists took 18 %
-//! fewer instructions but ran 5 % slower on the flagship: 2.6 times the code, which the
-//! front end could not keep up with.) Per stage:
+//! loop. (Flat code emitted over the step's structural nonzeros instead of the lists was
+//! tried: 18 % fewer instructions, but 2.6 times the code, and 5 % slower on the flagship's
+//! replay, likely held back by instruction fetch. Judge a change here by wall-clock time,
+//! not instruction counts.) Per stage:
 //!
 //! - Z = AᵀP (row j of Z sums the rows of P where column j of A is nonzero), Y = Zᵀ = P·A;
 //! - R̃ = R + BᵀPB and S̃ = S + BᵀY, with the barrier weights of the stage;
@@ -428,8 +429,8 @@ fn cost_to_go_rows<
 
 /// The first `W` columns of row i of Q + AᵀY − XᵀX into `row` (the rest untouched): a local
 /// row of fixed width that the compiler keeps in registers, summed from the rows of Y where
-/// column i of A_k is nonzero (`sparsity`) and the rows of X. False (and nothing written) if the
-/// rows are shorter than `W`, for the caller to take full rows instead.
+/// column i of A_k is nonzero (`sparsity`) and the rows of X. Nothing is written if the rows
+/// are shorter than `W` ([`cost_to_go_rows`] takes `W ≤ NX` only).
 #[inline(always)]
 fn cost_to_go_row<
     const FMA: bool,
@@ -446,9 +447,9 @@ fn cost_to_go_row<
     x: &[[f64; NX]; NU],
     q: &[[f64; NX]; NX],
     row: &mut [f64; NX],
-) -> bool {
+) {
     let Some(&init) = q[i].first_chunk::<W>() else {
-        return false;
+        return;
     };
     let mut acc = init;
     sparsity.a_column_times::<FMA, W>(k, i, a, y, &mut acc);
@@ -458,7 +459,6 @@ fn cost_to_go_row<
     if let Some(out) = row.first_chunk_mut::<W>() {
         *out = acc;
     }
-    true
 }
 
 /// X = L⁻¹S̃ in place by forward substitution on whole rows (L lower triangular, NU × NU, `inv`
