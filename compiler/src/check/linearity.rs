@@ -7,7 +7,7 @@
 use super::Checker;
 use crate::diagnostic::{ErrorCode, SpecError};
 use crate::expr::eval::{Point, gradient_xu};
-use crate::ir::{Located, Problem, Variable};
+use crate::ir::{Expr, Located, Problem, Variable};
 
 /// Number of sample points compared with the first.
 const SAMPLES: usize = 5;
@@ -48,31 +48,73 @@ fn sample(rng: &mut SplitMix, v: &Variable) -> f64 {
     rng.uniform(lo, hi)
 }
 
-/// Records a `NotLinear` error for every expression of `p` that is not affine in states and inputs.
+/// The sample points of the check: states and inputs at each point, and the online parameters
+/// they are taken with (`online2`: a second set of online parameters, for the dynamics'
+/// coefficients).
+struct Samples {
+    points: Vec<(Vec<f64>, Vec<f64>)>,
+    online: Vec<f64>,
+    online2: Vec<f64>,
+}
+
+impl Samples {
+    /// The points, drawn from every variable's bounds by a generator of fixed seed.
+    fn of(p: &Problem) -> Samples {
+        let mut rng = SplitMix(0x5EED_1234_ABCD_0001);
+        let online: Vec<f64> = p.online.iter().map(|v| sample(&mut rng, v)).collect();
+        let points: Vec<(Vec<f64>, Vec<f64>)> = (0..=SAMPLES)
+            .map(|_| {
+                (
+                    p.states.iter().map(|v| sample(&mut rng, v)).collect(),
+                    p.inputs.iter().map(|v| sample(&mut rng, v)).collect(),
+                )
+            })
+            .collect();
+        let online2: Vec<f64> = p.online.iter().map(|v| sample(&mut rng, v)).collect();
+        Samples {
+            points,
+            online,
+            online2,
+        }
+    }
+
+    /// The gradient of `e` in the states and inputs at point `k`, with online parameters `o`.
+    fn gradient(&self, e: &Expr, k: usize, o: &[f64]) -> Vec<f64> {
+        gradient_xu(
+            e,
+            Point {
+                x: &self.points[k].0,
+                u: &self.points[k].1,
+                p: o,
+            },
+        )
+    }
+}
+
+/// Records a `NotLinear` error for every expression of `p` that is not affine in states and
+/// inputs, and for every coefficient of the dynamics that depends on online parameters.
 pub fn check_linear(c: &mut Checker<'_>, p: &Problem) {
-    let mut rng = SplitMix(0x5EED_1234_ABCD_0001);
-    let online: Vec<f64> = p.online.iter().map(|v| sample(&mut rng, v)).collect();
-    let points: Vec<(Vec<f64>, Vec<f64>)> = (0..=SAMPLES)
-        .map(|_| {
-            (
-                p.states.iter().map(|v| sample(&mut rng, v)).collect(),
-                p.inputs.iter().map(|v| sample(&mut rng, v)).collect(),
-            )
-        })
+    let samples = Samples::of(p);
+    check_fixed_coefficients(c, p, &samples);
+    let names: Vec<&str> = p
+        .states
+        .iter()
+        .chain(&p.inputs)
+        .map(|v| v.name.as_str())
         .collect();
-    let online2: Vec<f64> = p.online.iter().map(|v| sample(&mut rng, v)).collect();
+    for (e, what) in linear_expressions(p) {
+        check_affine(c, p, &samples, &names, e, &what);
+    }
+}
+
+/// A `NotLinear` error for every equation of the dynamics whose coefficients (A and B) change
+/// with the online parameters: a linear problem's are discretised at generation time.
+fn check_fixed_coefficients(c: &mut Checker<'_>, p: &Problem, samples: &Samples) {
     for (i, d) in p.dynamics.iter().enumerate() {
-        let at = |o: &[f64]| {
-            gradient_xu(
-                &d.expr,
-                Point {
-                    x: &points[0].0,
-                    u: &points[0].1,
-                    p: o,
-                },
-            )
-        };
-        let (g1, g2) = (at(&online), at(&online2));
+        let (g1, g2) = (
+            samples.gradient(&d.expr, 0, &samples.online),
+            samples.gradient(&d.expr, 0, &samples.online2),
+        );
         if let Some(j) = (0..g1.len())
             .find(|&j| (g1[j] - g2[j]).abs() > 1e-9 * (1.0 + g1[j].abs().max(g2[j].abs())))
         {
@@ -96,6 +138,11 @@ pub fn check_linear(c: &mut Checker<'_>, p: &Problem) {
             );
         }
     }
+}
+
+/// Every expression a linear problem needs affine, with what to call it in an error: the
+/// dynamics, cost residuals, constraints, region coordinates and touchdown rows.
+fn linear_expressions(p: &Problem) -> Vec<(&Located, String)> {
     let mut exprs: Vec<(&Located, String)> = Vec::new();
     for (i, d) in p.dynamics.iter().enumerate() {
         exprs.push((d, format!("the dynamics of `{}`", p.states[i].name)));
@@ -117,46 +164,41 @@ pub fn check_linear(c: &mut Checker<'_>, p: &Problem) {
         exprs.push((&t.height, "the touchdown height".into()));
         exprs.push((&t.velocity, "the touchdown velocity".into()));
     }
-    let names: Vec<&str> = p
-        .states
-        .iter()
-        .chain(&p.inputs)
-        .map(|v| v.name.as_str())
-        .collect();
-    for (e, what) in exprs {
-        let grad = |k: usize| {
-            gradient_xu(
-                &e.expr,
-                Point {
-                    x: &points[k].0,
-                    u: &points[k].1,
-                    p: &online,
-                },
-            )
-        };
-        let g0 = grad(0);
-        let mut bad = None;
-        'points: for k in 1..=SAMPLES {
-            let g = grad(k);
-            for (j, (a, b)) in g0.iter().zip(&g).enumerate() {
-                let tol = 1e-7 * (1.0 + a.abs().max(b.abs()));
-                if !(a - b).abs().le(&tol) {
-                    bad = Some((j, *a, *b));
-                    break 'points;
-                }
+    exprs
+}
+
+/// A `NotLinear` error for `e` (called `what`) if its gradient at some sample point differs
+/// from the first point's: the first such variable (`names`: states, then inputs) is named.
+fn check_affine(
+    c: &mut Checker<'_>,
+    p: &Problem,
+    samples: &Samples,
+    names: &[&str],
+    e: &Located,
+    what: &str,
+) {
+    let g0 = samples.gradient(&e.expr, 0, &samples.online);
+    let mut bad = None;
+    'points: for k in 1..=SAMPLES {
+        let g = samples.gradient(&e.expr, k, &samples.online);
+        for (j, (a, b)) in g0.iter().zip(&g).enumerate() {
+            let tol = 1e-7 * (1.0 + a.abs().max(b.abs()));
+            if !(a - b).abs().le(&tol) {
+                bad = Some((j, *a, *b));
+                break 'points;
             }
         }
-        if let Some((j, a, b)) = bad {
-            let var = names.get(j).copied().unwrap_or("?");
-            c.diags.push(
-                SpecError::new(
-                    ErrorCode::NotLinear,
-                    e.span,
-                    format!("problem `{}` is declared linear, but {what} is not linear in its states and inputs", p.name),
-                )
-                .label(format!("∂/∂{var} changes from {a:.4} to {b:.4} between sample points"))
-                .help("make the expression affine in states and inputs (online parameters may enter nonlinearly), or declare the problem `kind: nonlinear`"),
-            );
-        }
+    }
+    if let Some((j, a, b)) = bad {
+        let var = names.get(j).copied().unwrap_or("?");
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::NotLinear,
+                e.span,
+                format!("problem `{}` is declared linear, but {what} is not linear in its states and inputs", p.name),
+            )
+            .label(format!("∂/∂{var} changes from {a:.4} to {b:.4} between sample points"))
+            .help("make the expression affine in states and inputs (online parameters may enter nonlinearly), or declare the problem `kind: nonlinear`"),
+        );
     }
 }
