@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::ir::{Integrator, ProblemKind, Spec};
+use crate::ir::{Integrator, Problem, ProblemKind, Spec};
 
 /// A human-readable summary: each problem's sizes, horizon, sample time and constraint counts.
 pub fn summary(spec: &Spec, source_name: &str) -> String {
@@ -16,97 +16,114 @@ pub fn summary(spec: &Spec, source_name: &str) -> String {
         spec.problems.len()
     );
     for p in &spec.problems {
-        let kind = match p.kind {
-            ProblemKind::Linear => "linear",
-            ProblemKind::Nonlinear => "nonlinear",
+        sizes(&mut s, p);
+        qp_methods(&mut s, p);
+        cost(&mut s, p);
+        relaxation(&mut s, p);
+    }
+    s
+}
+
+/// The problem's line, its sizes, horizon, sample time and integrator, and its constraint
+/// counts.
+fn sizes(s: &mut String, p: &Problem) {
+    let kind = match p.kind {
+        ProblemKind::Linear => "linear",
+        ProblemKind::Nonlinear => "nonlinear",
+    };
+    let integ = match p.integrator {
+        Integrator::Rk4 { substeps } => format!("rk4 × {substeps}"),
+        Integrator::Zoh => "exact zoh".into(),
+        Integrator::Discrete => "discrete".into(),
+    };
+    let _ = writeln!(
+        s,
+        "  problem `{}` ({kind}, models: {})",
+        p.name,
+        p.models.join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "    nx = {}, nu = {}, online parameters = {}, N = {}, dt = {} s, integrator: {integ}",
+        p.nx(),
+        p.nu(),
+        p.np(),
+        p.horizon,
+        p.dt
+    );
+    let c = p.constraint_counts();
+    let _ = writeln!(
+        s,
+        "    constraints per stage: {} state bounds, {} input bounds, {} path, {} region rows, {} touchdown rows; {} terminal; {} soft",
+        c.state_bounds, c.input_bounds, c.path, c.region_rows, c.touchdown_rows, c.terminal, c.soft
+    );
+}
+
+/// The condensed QP's sizes, the QP method a linear problem gets and why, and how the
+/// interior point solves its Newton systems and why.
+fn qp_methods(s: &mut String, p: &Problem) {
+    let (n_var, n_rows, n_soft) = condensed_sizes(p);
+    let what = if p.kind == ProblemKind::Linear {
+        "condensed QP"
+    } else {
+        "condensed QP per iteration"
+    };
+    let _ = writeln!(
+        s,
+        "    {what}: {n_var} variables (the inputs), {n_rows} inequality rows ({n_soft} soft)"
+    );
+    if p.kind == ProblemKind::Linear {
+        let choice = crate::method::choose(p);
+        let method = match choice.method {
+            crate::method::Method::Ipm => "interior point",
+            crate::method::Method::ActiveSet => "dual active set",
         };
-        let integ = match p.integrator {
-            Integrator::Rk4 { substeps } => format!("rk4 × {substeps}"),
-            Integrator::Zoh => "exact zoh".into(),
-            Integrator::Discrete => "discrete".into(),
-        };
-        let _ = writeln!(
-            s,
-            "  problem `{}` ({kind}, models: {})",
-            p.name,
-            p.models.join(", ")
-        );
-        let _ = writeln!(
-            s,
-            "    nx = {}, nu = {}, online parameters = {}, N = {}, dt = {} s, integrator: {integ}",
-            p.nx(),
-            p.nu(),
-            p.np(),
-            p.horizon,
-            p.dt
-        );
-        let c = p.constraint_counts();
-        let _ = writeln!(
-            s,
-            "    constraints per stage: {} state bounds, {} input bounds, {} path, {} region rows, {} touchdown rows; {} terminal; {} soft",
-            c.state_bounds,
-            c.input_bounds,
-            c.path,
-            c.region_rows,
-            c.touchdown_rows,
-            c.terminal,
-            c.soft
-        );
-        let (n_var, n_rows, n_soft) = condensed_sizes(p);
-        let what = if p.kind == ProblemKind::Linear {
-            "condensed QP"
-        } else {
-            "condensed QP per iteration"
-        };
-        let _ = writeln!(
-            s,
-            "    {what}: {n_var} variables (the inputs), {n_rows} inequality rows ({n_soft} soft)"
-        );
-        if p.kind == ProblemKind::Linear {
-            let choice = crate::method::choose(p);
-            let method = match choice.method {
-                crate::method::Method::Ipm => "interior point",
-                crate::method::Method::ActiveSet => "dual active set",
-            };
-            let _ = writeln!(s, "    QP method: {method} ({})", choice.reason);
+        let _ = writeln!(s, "    QP method: {method} ({})", choice.reason);
+    }
+    let newton = crate::method::condensing(p);
+    let how = match newton.condensing {
+        crate::ir::Condensing::None => "Riccati recursion",
+        crate::ir::Condensing::Full => "condensed normal matrix",
+    };
+    let _ = writeln!(
+        s,
+        "    interior point's Newton systems: {how} ({})",
+        newton.reason
+    );
+}
+
+/// The cost's terms and residuals, stage and terminal.
+fn cost(s: &mut String, p: &Problem) {
+    let _ = writeln!(
+        s,
+        "    cost: {} stage terms ({} residuals), {} terminal terms ({} residuals)",
+        p.stage_cost.len(),
+        p.stage_cost.iter().map(|t| t.residual.len()).sum::<usize>(),
+        p.terminal_cost.len(),
+        p.terminal_cost
+            .iter()
+            .map(|t| t.residual.len())
+            .sum::<usize>()
+    );
+}
+
+/// How an infeasible QP's hard rows on states are relaxed, or the warnings about hard state
+/// bounds when they are not.
+fn relaxation(s: &mut String, p: &Problem) {
+    match p.solver.relax_state_rows {
+        Some(w) => {
+            let _ = writeln!(
+                s,
+                "    hard rows on states are relaxed (l1 {}, l2 {}) when a QP is infeasible with them",
+                w.l1, w.l2
+            );
         }
-        let newton = crate::method::condensing(p);
-        let how = match newton.condensing {
-            crate::ir::Condensing::None => "Riccati recursion",
-            crate::ir::Condensing::Full => "condensed normal matrix",
-        };
-        let _ = writeln!(
-            s,
-            "    interior point's Newton systems: {how} ({})",
-            newton.reason
-        );
-        let _ = writeln!(
-            s,
-            "    cost: {} stage terms ({} residuals), {} terminal terms ({} residuals)",
-            p.stage_cost.len(),
-            p.stage_cost.iter().map(|t| t.residual.len()).sum::<usize>(),
-            p.terminal_cost.len(),
-            p.terminal_cost
-                .iter()
-                .map(|t| t.residual.len())
-                .sum::<usize>()
-        );
-        match p.solver.relax_state_rows {
-            Some(w) => {
-                let _ = writeln!(
-                    s,
-                    "    hard rows on states are relaxed (l1 {}, l2 {}) when a QP is infeasible with them",
-                    w.l1, w.l2
-                );
-            }
-            None => {
-                for w in hard_state_bounds(p) {
-                    let _ = writeln!(s, "    warning: {w}");
-                }
+        None => {
+            for w in hard_state_bounds(p) {
+                let _ = writeln!(s, "    warning: {w}");
             }
         }
     }
-    s
 }
 
 /// The warnings `check` gives for `p`: [`hard_state_bounds`], unless the problem relaxes its
