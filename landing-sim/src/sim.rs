@@ -437,56 +437,98 @@ struct ClosedLoop<'s, H: HorizontalPlanner, V: VerticalPlanner> {
     crashed: bool,
 }
 
-impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
-    /// Sets up the run: the world, the sensors, the link, the estimators, the controller and
-    /// the boat's agent, all seeded from the scenario's seed.
-    fn new(scenario: &'s Scenario, horizontal: H, vertical: V) -> Result<Self, RunError> {
-        let wall = std::time::Instant::now();
+/// The run's sensors, each seeded from the scenario's seed, and the boat's and the deck's
+/// sensor settings the estimators are built for.
+struct Sensors {
+    relative: RelativeSensors,
+    drone: DroneSensors,
+    boat: BoatSensors,
+    boat_config: BoatSensorConfig,
+    deck_config: DeckSensorConfig,
+}
+
+impl Sensors {
+    /// The scenario's relative sensing, the drone's sensors, and the boat's GNSS (RTK or
+    /// standard) with the deck as the boat senses it.
+    fn new(scenario: &Scenario) -> Result<Self, RunError> {
         let seed = scenario.seed;
-        let config = scenario.landing_config();
-        let controller = LandingController::new(config, horizontal, vertical)?;
-        let (n_v, dt_c) = controller.grid();
-        let world = build_world(scenario)?;
-        let drag = world.config().drone.drag;
         let relative = RelativeSensors::new(&scenario.sensing, seed)?;
-        let boat_sensor_cfg = BoatSensorConfig {
+        let boat_config = BoatSensorConfig {
             relative_rate_hz: relative.rate_hz(),
             ..match scenario.boat.gnss {
                 Gnss::Rtk => BoatSensorConfig::rtk(),
                 Gnss::Standard => BoatSensorConfig::default(),
             }
         };
-        let drone_sensors = DroneSensors::new(
+        let drone = DroneSensors::new(
             DroneSensorConfig::default(),
             derive_seed(seed, streams::DRONE_SENSORS),
         )?;
         // the deck as the boat senses it: heights from its GNSS, the deck accelerometer at 20 Hz
-        let deck_sensor_cfg = DeckSensorConfig::from_boat_gnss(&boat_sensor_cfg);
-        let boat_sensors = BoatSensors::new(
-            boat_sensor_cfg,
-            deck_sensor_cfg,
+        let deck_config = DeckSensorConfig::from_boat_gnss(&boat_config);
+        let boat = BoatSensors::new(
+            boat_config,
+            deck_config,
             derive_seed(seed, streams::BOAT_SENSORS),
         )?;
-        let link_cfg = link_config(scenario);
-        let to_drone = Link::new(
-            link_cfg.clone(),
-            derive_seed(seed, streams::LINK_BOAT_TO_DRONE),
-        )?;
-        let to_boat = Link::new(link_cfg, derive_seed(seed, streams::LINK_DRONE_TO_BOAT))?;
-        let est_cfg = EstimatorConfig {
-            drone_model: DroneModel::new(
-                compiled_drone_model(),
-                DroneProcessNoise::for_uncertain_vertical_loop(),
-                DroneSensorConfig::default(),
-            )?,
-            boat_model: BoatModel::new(compiled_boat_model(), Default::default(), boat_sensor_cfg)?,
-            heave: HeaveConfig {
-                sigma_height: deck_sensor_cfg.sigma_height,
-                sigma_accel: deck_sensor_cfg.sigma_accel,
-                ..HeaveConfig::default()
-            },
-            ..EstimatorConfig::default()
-        };
+        Ok(Self {
+            relative,
+            drone,
+            boat,
+            boat_config,
+            deck_config,
+        })
+    }
+}
+
+/// The radio link both ways (boat to drone, drone to boat), each seeded from the scenario's
+/// seed.
+fn links(scenario: &Scenario) -> Result<(Link<ToDrone>, Link<ToBoat>), RunError> {
+    let seed = scenario.seed;
+    let link_cfg = link_config(scenario);
+    let to_drone = Link::new(
+        link_cfg.clone(),
+        derive_seed(seed, streams::LINK_BOAT_TO_DRONE),
+    )?;
+    let to_boat = Link::new(link_cfg, derive_seed(seed, streams::LINK_DRONE_TO_BOAT))?;
+    Ok((to_drone, to_boat))
+}
+
+/// The estimators' settings: the compiled drone and boat models with their noise, and the
+/// heave filter tuned to the deck sensors.
+fn estimator_config(
+    boat_sensor_cfg: &BoatSensorConfig,
+    deck_sensor_cfg: &DeckSensorConfig,
+) -> Result<EstimatorConfig, RunError> {
+    Ok(EstimatorConfig {
+        drone_model: DroneModel::new(
+            compiled_drone_model(),
+            DroneProcessNoise::for_uncertain_vertical_loop(),
+            DroneSensorConfig::default(),
+        )?,
+        boat_model: BoatModel::new(compiled_boat_model(), Default::default(), *boat_sensor_cfg)?,
+        heave: HeaveConfig {
+            sigma_height: deck_sensor_cfg.sigma_height,
+            sigma_accel: deck_sensor_cfg.sigma_accel,
+            ..HeaveConfig::default()
+        },
+        ..EstimatorConfig::default()
+    })
+}
+
+impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
+    /// Sets up the run: the world, the sensors, the link, the estimators, the controller and
+    /// the boat's agent, all seeded from the scenario's seed.
+    fn new(scenario: &'s Scenario, horizontal: H, vertical: V) -> Result<Self, RunError> {
+        let wall = std::time::Instant::now();
+        let config = scenario.landing_config();
+        let controller = LandingController::new(config, horizontal, vertical)?;
+        let (n_v, dt_c) = controller.grid();
+        let world = build_world(scenario)?;
+        let drag = world.config().drone.drag;
+        let sensors = Sensors::new(scenario)?;
+        let (to_drone, to_boat) = links(scenario)?;
+        let est_cfg = estimator_config(&sensors.boat_config, &sensors.deck_config)?;
         let refit_every = est_cfg.heave.refit_interval_s;
         let (est_drone, est_boat) = build_estimators(est_cfg, world.truth())?;
         let mission = BoatMission {
@@ -516,9 +558,9 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             total_steps,
             world,
             drag,
-            drone_sensors,
-            boat_sensors,
-            relative,
+            drone_sensors: sensors.drone,
+            boat_sensors: sensors.boat,
+            relative: sensors.relative,
             to_drone,
             to_boat,
             est_drone,
