@@ -712,32 +712,21 @@ impl HeaveEstimator {
         Ok((best as f64 + delta) * df)
     }
 
-    /// Re-estimates frequency, amplitude and phase from the buffered samples.
+    /// Re-estimates frequency, amplitude and phase from the buffered samples: the window
+    /// loaded, then per component its frequency (the spectrum's peak, refined), its fit and
+    /// uncertainty, and the signals deflated by it for the next.
     pub fn update(&mut self) -> Result<&HeaveEstimate, HeaveError> {
         let n = self.len;
+        let not_enough = HeaveError::NotEnoughData {
+            have: n,
+            need: self.config.min_samples,
+        };
         if n < self.config.min_samples {
-            return Err(HeaveError::NotEnoughData {
-                have: n,
-                need: self.config.min_samples,
-            });
+            return Err(not_enough);
         }
-        let m = self.config.capacity;
-        let start = (self.head + m - n) % m;
-        let t_ref = self.times[(self.head + m - 1) % m];
-        for i in 0..n {
-            let j = (start + i) % m;
-            self.work_tau[i] = self.times[j] - t_ref;
-            self.work_z[i] = self.heights[j];
-            self.work_a[i] = self.accels[j];
-        }
-        self.load_fixes(self.times[start], t_ref);
-        let span = -self.work_tau[0];
-        let h = span / (n - 1) as f64;
+        let (t_ref, h) = self.load_window(n);
         if h.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
-            return Err(HeaveError::NotEnoughData {
-                have: n,
-                need: self.config.min_samples,
-            });
+            return Err(not_enough);
         }
         let mut est = HeaveEstimate {
             t_ref,
@@ -749,37 +738,13 @@ impl HeaveEstimator {
             fixes_used: self.work_fix.len(),
             mean_height_variance: 0.0,
         };
-        let f_lo = self.config.min_frequency_hz;
-        let f_hi = self.config.max_frequency_hz;
         for c in 0..self.config.components {
             let f_fft = self.fft_peak(n, h)?;
             if c == 0 {
                 est.fft_frequency_hz = f_fft;
             }
             let f = if self.config.refine_iterations > 0 {
-                let half = 0.6 / (n as f64 * h);
-                let (mut a, mut b) = ((f_fft - half).max(f_lo), (f_fft + half).min(f_hi));
-                let g = 0.5 * (5f64.sqrt() - 1.0);
-                let mut x1 = b - g * (b - a);
-                let mut x2 = a + g * (b - a);
-                let mut j1 = self.fit_at(TAU * x1, n)?.cost;
-                let mut j2 = self.fit_at(TAU * x2, n)?.cost;
-                for _ in 0..self.config.refine_iterations {
-                    if j1 < j2 {
-                        b = x2;
-                        x2 = x1;
-                        j2 = j1;
-                        x1 = b - g * (b - a);
-                        j1 = self.fit_at(TAU * x1, n)?.cost;
-                    } else {
-                        a = x1;
-                        x1 = x2;
-                        j1 = j2;
-                        x2 = a + g * (b - a);
-                        j2 = self.fit_at(TAU * x2, n)?.cost;
-                    }
-                }
-                0.5 * (a + b)
+                self.refined_frequency(f_fft, n, h)?
             } else {
                 f_fft
             };
@@ -790,17 +755,8 @@ impl HeaveEstimator {
             est.mean_height_variance += offset_variance;
             let (offset, ca, sb, bias) = (fit.theta[0], fit.theta[1], fit.theta[2], fit.theta[3]);
             // ca cos + sb sin = A sin(w τ + ξ) with A cos ξ = sb, A sin ξ = ca.
-            let mut amplitude = ca.hypot(sb);
+            let amplitude = self.amplitude(ca.hypot(sb), n);
             let phase = ca.atan2(sb);
-            let heights = || self.work_z[..n].iter().filter(|z| !z.is_nan());
-            let n_heights = heights().count();
-            if self.config.amplitude_method == AmplitudeMethod::SignalPower && n_heights >= 2 {
-                let mean = heights().sum::<f64>() / n_heights as f64;
-                let power = heights().map(|z| (z - mean) * (z - mean)).sum::<f64>() * 2.0
-                    / n_heights as f64;
-                let noise = 2.0 * self.config.sigma_height * self.config.sigma_height;
-                amplitude = (power - noise).max(0.0).sqrt();
-            }
             est.mean_height += offset;
             est.components[c] = HeaveComponent {
                 frequency_hz: f,
@@ -810,20 +766,87 @@ impl HeaveEstimator {
                 frequency_variance,
             };
             est.n_components = c + 1;
-            // Deflate: remove this component (and the offsets) from the working signals.
-            for i in 0..n {
-                let (s, co) = (w * self.work_tau[i]).sin_cos();
-                let zc = ca * co + sb * s;
-                self.work_z[i] -= offset + zc;
-                self.work_a[i] -= bias - w * w * zc;
-            }
-            for r in self.work_fix.iter_mut() {
-                let (s, co) = (w * r[0]).sin_cos();
-                r[1] -= offset + ca * co + sb * s;
-            }
+            self.deflate(w, [offset, ca, sb, bias], n);
         }
         self.estimate = Some(est);
         Ok(self.estimate.as_ref().expect("just set"))
+    }
+
+    /// The last `n` samples into the working signals, times relative to the newest (`t_ref`),
+    /// and the fixes in the window; returns `t_ref` and the mean sample spacing.
+    fn load_window(&mut self, n: usize) -> (f64, f64) {
+        let m = self.config.capacity;
+        let start = (self.head + m - n) % m;
+        let t_ref = self.times[(self.head + m - 1) % m];
+        for i in 0..n {
+            let j = (start + i) % m;
+            self.work_tau[i] = self.times[j] - t_ref;
+            self.work_z[i] = self.heights[j];
+            self.work_a[i] = self.accels[j];
+        }
+        self.load_fixes(self.times[start], t_ref);
+        let span = -self.work_tau[0];
+        (t_ref, span / (n - 1) as f64)
+    }
+
+    /// The frequency of least fit cost near the spectrum's peak `f_fft`, by golden-section
+    /// search over half a bin either side (within the configured band).
+    fn refined_frequency(&mut self, f_fft: f64, n: usize, h: f64) -> Result<f64, HeaveError> {
+        let (f_lo, f_hi) = (self.config.min_frequency_hz, self.config.max_frequency_hz);
+        let half = 0.6 / (n as f64 * h);
+        let (mut a, mut b) = ((f_fft - half).max(f_lo), (f_fft + half).min(f_hi));
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let mut x1 = b - g * (b - a);
+        let mut x2 = a + g * (b - a);
+        let mut j1 = self.fit_at(TAU * x1, n)?.cost;
+        let mut j2 = self.fit_at(TAU * x2, n)?.cost;
+        for _ in 0..self.config.refine_iterations {
+            if j1 < j2 {
+                b = x2;
+                x2 = x1;
+                j2 = j1;
+                x1 = b - g * (b - a);
+                j1 = self.fit_at(TAU * x1, n)?.cost;
+            } else {
+                a = x1;
+                x1 = x2;
+                j1 = j2;
+                x2 = a + g * (b - a);
+                j2 = self.fit_at(TAU * x2, n)?.cost;
+            }
+        }
+        Ok(0.5 * (a + b))
+    }
+
+    /// A component's amplitude: the fit's (`fitted`), or with
+    /// [`AmplitudeMethod::SignalPower`] the one the working heights' power implies, less
+    /// the sensor noise's.
+    fn amplitude(&self, fitted: f64, n: usize) -> f64 {
+        let heights = || self.work_z[..n].iter().filter(|z| !z.is_nan());
+        let n_heights = heights().count();
+        if self.config.amplitude_method != AmplitudeMethod::SignalPower || n_heights < 2 {
+            return fitted;
+        }
+        let mean = heights().sum::<f64>() / n_heights as f64;
+        let power =
+            heights().map(|z| (z - mean) * (z - mean)).sum::<f64>() * 2.0 / n_heights as f64;
+        let noise = 2.0 * self.config.sigma_height * self.config.sigma_height;
+        (power - noise).max(0.0).sqrt()
+    }
+
+    /// Removes a fitted component (`[offset, ca, sb, bias]` at angular frequency `w`) and the
+    /// offsets from the working signals and fixes, for the next component's fit.
+    fn deflate(&mut self, w: f64, [offset, ca, sb, bias]: [f64; 4], n: usize) {
+        for i in 0..n {
+            let (s, co) = (w * self.work_tau[i]).sin_cos();
+            let zc = ca * co + sb * s;
+            self.work_z[i] -= offset + zc;
+            self.work_a[i] -= bias - w * w * zc;
+        }
+        for r in self.work_fix.iter_mut() {
+            let (s, co) = (w * r[0]).sin_cos();
+            r[1] -= offset + ca * co + sb * s;
+        }
     }
 
     /// Fills `out[i]` with the predicted deck height and vertical velocity at `t0 + i·dt`,
