@@ -63,8 +63,8 @@ pub(crate) fn cholesky_in<const FMA: bool, const NZ: usize>(
 /// refinement of the condensed normal matrix reads), its sums taken term by term in loops of
 /// fixed length that the compiler unrolls completely (the general factorisation's dot products
 /// over slices cost more in loop control than in arithmetic on rows of a few entries: ~520
-/// instructions for a 5 × 5 matrix). The reciprocals of the factor's diagonal, which it computes on the way,
-/// go to `inv` (the Riccati solve multiplies by them).
+/// instructions for a 5 × 5 matrix). The reciprocals of the factor's diagonal, which it
+/// computes on the way, go to `inv` (the Riccati solve multiplies by them).
 #[inline(always)]
 pub(crate) fn cholesky_small_in<const FMA: bool, const M: usize>(
     h: &mut [[f64; M]; M],

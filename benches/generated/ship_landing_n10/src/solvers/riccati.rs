@@ -421,11 +421,10 @@ fn cost_to_go_rows<
     if W > NX {
         return from;
     }
-    let to = W.min(NX);
-    for i in from..to {
+    for i in from..W {
         cost_to_go_row::<FMA, NX, NU, W, N>(sparsity, k, a, i, y, x, q, &mut p[i]);
     }
-    to.max(from)
+    W.max(from)
 }
 
 /// The first `W` columns of row i of Q + AᵀY − XᵀX into `row` (the rest untouched): a local
