@@ -2,7 +2,7 @@
 //! The interior-point method: its workspace and the Mehrotra predictor–corrector iteration.
 
 use super::data::{StageQp, max_abs_gradient};
-use super::iterate::Side;
+use super::iterate::{Side, SoftPart};
 use super::kernels::{all_finite, larger};
 use super::residuals::CostRows;
 use super::riccati::Sparsity;
@@ -28,6 +28,8 @@ pub struct Ipm<
     /// States x_1 … x_N of the iterate.
     pub x: [[f64; NX]; N],
     pub(crate) sides: [Side; MS],
+    /// The soft quantities of the side at the same index (zero for a hard side).
+    pub(crate) soft: [SoftPart; MS],
     pub(crate) count: usize,
     /// Where the input lane and the state lane of the sides end (the general lane follows to
     /// `count`: [`super::simple_bounds`]).
@@ -196,7 +198,7 @@ impl<
     pub fn boxed() -> Box<Self> {
         let () = Self::SIZES_AGREE;
         // SAFETY: every field is an array of `f64`, of `usize`, of `u16`, of `Side` (a struct of
-        // `f64`, `usize` and `bool`), a struct of such arrays, a `bool` or a `usize`; the
+        // `f64`, `usize` and `bool`), of `SoftPart` (of `f64`), a struct of such arrays, a `bool` or a `usize`; the
         // all-zero bit pattern is valid for each.
         unsafe { zeroed_box() }
     }
@@ -355,7 +357,7 @@ impl<
         m_total: usize,
     ) -> (f64, f64) {
         // Predictor (affine scaling).
-        let (primal, dual) = self.direction(qp, false, |s| s.lambda * s.t, |s| s.lambda2 * s.t2);
+        let (primal, dual) = self.direction(qp, false, |s| s.lambda * s.t, |p| p.lambda2 * p.t2);
         let mu_aff = if m_total > 0 {
             self.mu_after(primal.min(1.0), dual.min(1.0)) / m_total as f64
         } else {
@@ -372,7 +374,7 @@ impl<
             qp,
             true,
             |s| s.lambda * s.t + s.dl * s.dt - target,
-            |s| s.lambda2 * s.t2 + s.dl2 * s.dt2 - target,
+            |p| p.lambda2 * p.t2 + p.dl2 * p.dt2 - target,
         );
         let (primal, dual) = self.centrality_correctors(qp, target, primal, dual);
         let fraction = larger(STEP_FRACTION, (1.0 - mu).min(MAX_STEP_FRACTION));

@@ -6,6 +6,7 @@ use super::data::StageQp;
 use super::ipm::Ipm;
 use super::iterate::Side;
 use super::kernels::{axpy, dot, larger};
+use super::newton::effective_weight;
 
 /// `Side::unit` of a row that is not a simple bound.
 pub(crate) const GENERAL: usize = usize::MAX;
@@ -288,6 +289,13 @@ impl<
         &w.general[lo..hi]
     }
 
+    /// Side `i` of a general row and its effective barrier weight, for its rank-one term.
+    #[inline(always)]
+    fn general_weight(&self, i: usize) -> (&Side, f64) {
+        let s = &self.sides[i];
+        (s, effective_weight(s, &self.soft[i]))
+    }
+
     /// Adds the input blocks of stage k's general rows, Σ d·cu·cuᵀ and Σ d·cu·cxᵀ, and the
     /// diagonal increments on the inputs to `re` (NU × NU) and `se` (NU × NX).
     #[inline]
@@ -302,13 +310,13 @@ impl<
             re[c][c] += self.barrier.du[k][c];
         }
         for &i in self.general_sides(k) {
-            let s = &self.sides[i];
+            let (s, d) = self.general_weight(i);
             let (cx, cu) = (&qp.cx[k][s.r], &qp.cu[k][s.r]);
             for a in 0..NU {
                 if cu[a] == 0.0 {
                     continue;
                 }
-                let w = s.d_eff * cu[a];
+                let w = d * cu[a];
                 axpy(&mut se[a], w, cx);
                 axpy(&mut re[a], w, cu);
             }
@@ -334,11 +342,11 @@ impl<
             p[i][i] += diagonal[i];
         }
         for &i in self.general_sides(k) {
-            let s = &self.sides[i];
+            let (s, d) = self.general_weight(i);
             let cx = if k < N { &qp.cx[k][s.r] } else { &qp.cxn[s.r] };
             for a in 0..NX {
                 if cx[a] != 0.0 {
-                    axpy(&mut p[a], s.d_eff * cx[a], cx);
+                    axpy(&mut p[a], d * cx[a], cx);
                 }
             }
         }
@@ -364,9 +372,9 @@ impl<
             gu[c] = sx[c] + dot(&qp.quu[k][c], u) + self.barrier.du[k][c] * u[c];
         }
         for &i in self.general_sides(k) {
-            let s = &self.sides[i];
+            let (s, d) = self.general_weight(i);
             let (cx, cu) = (&qp.cx[k][s.r], &qp.cu[k][s.r]);
-            let v = s.d_eff * (dot(cx, x) + dot(cu, u));
+            let v = d * (dot(cx, x) + dot(cu, u));
             axpy(&mut gx, v, cx);
             axpy(&mut gu, v, cu);
         }
@@ -385,8 +393,9 @@ impl<
             g[i] = dot(&qp.qnn[i], x) + self.barrier.dn[i] * x[i];
         }
         for &i in self.general_sides(N) {
-            let cx = &qp.cxn[self.sides[i].r];
-            axpy(&mut g, self.sides[i].d_eff * dot(cx, x), cx);
+            let (s, d) = self.general_weight(i);
+            let cx = &qp.cxn[s.r];
+            axpy(&mut g, d * dot(cx, x), cx);
         }
         g
     }

@@ -6,9 +6,14 @@ use super::data::StageQp;
 use super::ipm::Ipm;
 
 /// One inequality side `σ·(row − bound) ≤ s` (s = 0 for a hard row) in the interior-point
-/// method: where it is, its data, its slack t ≥ 0 and multiplier λ ≥ 0, for soft rows the
-/// violation s ≥ 0 with its own slack t₂ and multiplier λ₂, and the Newton quantities. Only
+/// method: where it is, its bound, its slack t ≥ 0 and multiplier λ ≥ 0 and their Newton
+/// quantities: all that a hard side has. A soft side's violation s ≥ 0, with its own slack t₂
+/// and multiplier λ₂, is its [`SoftPart`], kept apart at the same index (`Ipm::soft`). Only
 /// sides with a finite bound are stored, contiguously, so each pass touches only those.
+///
+/// Kept small for the passes over every side (most of them hard simple bounds), which stream
+/// the whole array several times an iteration: with the soft quantities in it, a side took 224
+/// bytes, and 128 more bytes of padding made the flagship's replayed closed loops 6 % slower.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Side {
     /// Stage (N for the terminal rows) and row.
@@ -24,9 +29,7 @@ pub(crate) struct Side {
     pub(crate) sign: f64,
     /// The bound.
     pub(crate) bound: f64,
-    /// Slack weights (both zero for a hard side).
-    pub(crate) l1: f64,
-    pub(crate) l2: f64,
+    /// Whether it is soft (slack weights in its [`SoftPart`]).
     pub(crate) soft: bool,
     /// Whether a soft side's violation has its own bound s ≥ 0 (with the pair t₂, λ₂): only
     /// with an L1 weight. With l2 alone the bound is redundant (stationarity in s gives
@@ -37,18 +40,30 @@ pub(crate) struct Side {
     pub(crate) floor: bool,
     pub(crate) t: f64,
     pub(crate) lambda: f64,
+    pub(crate) rp: f64,
+    /// The barrier weight λ/t.
+    pub(crate) d: f64,
+    pub(crate) dt: f64,
+    pub(crate) dl: f64,
+}
+
+/// What a soft side has beyond a hard one ([`Side`]): its slack weights, its violation s with
+/// the pair (t₂, λ₂) of the bound s ≥ 0, their residuals, the Newton quantities of the
+/// violation's elimination, and their steps. Zero (and unused) for a hard side.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct SoftPart {
+    /// Slack weights.
+    pub(crate) l1: f64,
+    pub(crate) l2: f64,
     pub(crate) s: f64,
     pub(crate) t2: f64,
     pub(crate) lambda2: f64,
-    pub(crate) rp: f64,
     pub(crate) rp2: f64,
     pub(crate) rs: f64,
-    pub(crate) d: f64,
     pub(crate) d2: f64,
     pub(crate) m: f64,
+    /// The effective barrier weight of the row, the violation eliminated.
     pub(crate) d_eff: f64,
-    pub(crate) dt: f64,
-    pub(crate) dl: f64,
     pub(crate) ds: f64,
     pub(crate) dt2: f64,
     pub(crate) dl2: f64,
@@ -73,10 +88,10 @@ impl<
     /// soft rows' violations s = max(0, lo − row, row − hi) at the iterate's inputs and states.
     pub fn objective(&self, qp: &StageQp<NX, NU, NC, N>) -> f64 {
         let mut f = qp.cost(&self.u, &self.x);
-        for s in self.active().iter().filter(|s| s.soft) {
+        for (s, p) in self.active().iter().zip(&self.soft).filter(|(s, _)| s.soft) {
             let v = Self::row_at(qp, s.k, s.r, &qp.x0, &self.x, &self.u);
             let g = (s.sign * (v - s.bound)).max(0.0);
-            f += s.l1 * g + s.l2 * g * g;
+            f += p.l1 * g + p.l2 * g * g;
         }
         f
     }
@@ -85,13 +100,14 @@ impl<
     /// `k` (`k == N` for the terminal rows); zero for hard or absent sides.
     pub fn violation(&self, k: usize, r: usize) -> [f64; 2] {
         let mut out = [0.0; 2];
-        for s in self
+        for (s, p) in self
             .active()
             .iter()
-            .filter(|s| s.k == k && s.r == r && s.soft)
+            .zip(&self.soft)
+            .filter(|(s, _)| s.k == k && s.r == r && s.soft)
         {
             // Without the bound s ≥ 0 (l2 alone), an iterate's violation can be below zero.
-            out[usize::from(s.sign > 0.0)] = s.s.max(0.0);
+            out[usize::from(s.sign > 0.0)] = p.s.max(0.0);
         }
         out
     }

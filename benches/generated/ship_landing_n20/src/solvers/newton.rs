@@ -6,7 +6,7 @@
 use super::condensed::solve_refined;
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
-use super::iterate::Side;
+use super::iterate::{Side, SoftPart};
 use super::kernels::{cholesky, dot};
 use super::settings::QpSettings;
 use super::step::StepLimits;
@@ -81,7 +81,7 @@ impl<
         qp: &StageQp<NX, NU, NC, N>,
         accurate: bool,
         rc: impl Fn(&Side) -> f64,
-        rc2: impl Fn(&Side) -> f64,
+        rc2: impl Fn(&SoftPart) -> f64,
     ) -> (f64, f64) {
         // The Riccati recursion solves for the stage-wise linear terms whose condensed
         // gradient is r_d + Gᵀ(σ·e): they start from those of r_d; the condensed normal
@@ -92,9 +92,13 @@ impl<
             ([[0.0; NX]; N], [[0.0; NU]; N], [0.0; NX])
         };
         self.simple_rhs(&rc, &mut gx, &mut gu);
-        for s in &mut self.sides[self.lanes[1]..self.count] {
-            let (c1, c2) = (rc(s), rc2(s));
-            let e = rhs_eff(s, c1, c2);
+        let general = self.lanes[1]..self.count;
+        for (s, p) in self.sides[general.clone()]
+            .iter_mut()
+            .zip(&mut self.soft[general])
+        {
+            let (c1, c2) = (rc(s), rc2(p));
+            let e = rhs_eff(s, p, c1, c2);
             let w = s.sign * e;
             Self::add_side(qp, s, w, &mut gx, &mut gu, &mut gn);
         }
@@ -172,39 +176,49 @@ impl<
         let zero = [0.0; NX];
         let mut limits = StepLimits::new();
         self.simple_recover(&mut limits);
-        for s in &mut self.sides[self.lanes[1]..self.count] {
+        let general = self.lanes[1]..self.count;
+        for (s, p) in self.sides[general.clone()]
+            .iter_mut()
+            .zip(&mut self.soft[general])
+        {
             let dv = Self::side_value(qp, s, &zero, &self.dx, &self.du);
             let l = s.sign * dv;
-            recover(s, l);
-            limits.add(s);
+            recover(s, p, l);
+            limits.add(s, p);
         }
         limits.lengths()
     }
 }
 
-/// The barrier weight of side `s` at the iterate, d = λ/t, and of a soft side with its slack
-/// eliminated the effective weight d·(2·l2 + d₂)/m, m = 2·l2 + d + d₂ (d₂ = λ₂/t₂): stored
-/// in the side, and the effective one returned. A simple bound's weight is a diagonal
+/// The barrier weight of side `s` at the iterate, d = λ/t, and of a soft side (with its soft
+/// part `p`) with its slack eliminated the effective weight d·(2·l2 + d₂)/m, m = 2·l2 + d + d₂
+/// (d₂ = λ₂/t₂): stored, and the effective one returned. A simple bound's weight is a diagonal
 /// increment of its stage weight; a general row adds its rank-one term where the stages are
 /// processed (`rows::BarrierWeights`), so no Hessian is copied per iteration.
 #[inline(always)]
-pub(crate) fn barrier_weight(s: &mut Side) -> f64 {
+pub(crate) fn barrier_weight(s: &mut Side, p: &mut SoftPart) -> f64 {
     if !s.soft {
         return hard_weight(s);
     }
     s.d = s.lambda / s.t;
-    s.d2 = if s.floor { s.lambda2 / s.t2 } else { 0.0 };
-    s.m = 2.0 * s.l2 + s.d + s.d2;
-    s.d_eff = s.d * ((2.0 * s.l2 + s.d2) / s.m);
-    s.d_eff
+    p.d2 = if s.floor { p.lambda2 / p.t2 } else { 0.0 };
+    p.m = 2.0 * p.l2 + s.d + p.d2;
+    p.d_eff = s.d * ((2.0 * p.l2 + p.d2) / p.m);
+    p.d_eff
 }
 
-/// A hard side's barrier weight d = λ/t, stored as its weight and its effective weight.
+/// A hard side's barrier weight d = λ/t, stored (its effective weight as well:
+/// [`effective_weight`]).
 #[inline(always)]
 pub(crate) fn hard_weight(s: &mut Side) -> f64 {
     s.d = s.lambda / s.t;
-    s.d_eff = s.d;
     s.d
+}
+
+/// The effective barrier weight of side `s` with soft part `p` ([`barrier_weight`]).
+#[inline(always)]
+pub(crate) fn effective_weight(s: &Side, p: &SoftPart) -> f64 {
+    if s.soft { p.d_eff } else { s.d }
 }
 
 /// m − d = 2·l2 + d₂ of a soft side, summed from its terms: the difference `m − d` of the
@@ -212,26 +226,27 @@ pub(crate) fn hard_weight(s: &mut Side) -> f64 {
 /// side: d ≈ 1e15 against 2·l2 = 20 in the double integrator's soft speed limit), which left
 /// the dual residual stuck near 1e-6 while μ fell.
 #[inline]
-fn m_minus_d(s: &Side) -> f64 {
-    2.0 * s.l2 + s.d2
+fn m_minus_d(p: &SoftPart) -> f64 {
+    2.0 * p.l2 + p.d2
 }
 
-/// The right-hand side term of a side for complementarity targets rc, rc2; stores e1, e2.
+/// The right-hand side term of a side (soft part `p`) for complementarity targets rc, rc2;
+/// stores e1, e2.
 ///
 /// Written so that no term is a difference of large numbers when the barrier weight d = λ/t is
 /// large (an active row): d/m ≤ 1 and (m − d) = 2·l2 + d₂ are used instead of 1 − d/m.
-fn rhs_eff(s: &mut Side, rc: f64, rc2: f64) -> f64 {
+fn rhs_eff(s: &mut Side, p: &mut SoftPart, rc: f64, rc2: f64) -> f64 {
     let e1 = pair_rhs(s, rc);
     if s.soft {
         // Without the bound s ≥ 0 there is no second pair (d₂ = 0, and Δλ₂ = 0 follows).
         let e2 = if s.floor {
-            (s.lambda2 * s.rp2 - rc2) / s.t2
+            (p.lambda2 * p.rp2 - rc2) / p.t2
         } else {
             0.0
         };
         // Keep e2 in its step field until the recovery, as e1 is.
-        s.dl2 = e2;
-        (e1 * m_minus_d(s) - s.d * (e2 - s.rs)) / s.m
+        p.dl2 = e2;
+        (e1 * m_minus_d(p) - s.d * (e2 - p.rs)) / p.m
     } else {
         e1
     }
@@ -246,26 +261,26 @@ pub(crate) fn pair_rhs(s: &mut Side, rc: f64) -> f64 {
     e1
 }
 
-/// Recovers the side's step from ℓΔu (the change of its row function g).
-fn recover(s: &mut Side, l: f64) {
+/// Recovers the side's step (soft part `p`) from ℓΔu (the change of its row function g).
+fn recover(s: &mut Side, p: &mut SoftPart, l: f64) {
     let e1 = s.dl;
     if s.soft {
-        let e2 = s.dl2;
+        let e2 = p.dl2;
         // ℓ − Δs without cancellation: ((m − d)·ℓ − e1 − e2 + r_s) / m.
-        let l_minus_ds = (m_minus_d(s) * l - e1 - e2 + s.rs) / s.m;
-        s.ds = l - l_minus_ds;
+        let l_minus_ds = (m_minus_d(p) * l - e1 - e2 + p.rs) / p.m;
+        p.ds = l - l_minus_ds;
         s.dt = -s.rp - l_minus_ds;
-        s.dt2 = -s.rp2 + s.ds;
+        p.dt2 = -p.rp2 + p.ds;
         // The multiplier with the smaller barrier weight comes from its complementarity
         // equation, the other from stationarity in s (2·l2·Δs − Δλ − Δλ₂ = −r_s), which keeps
         // r_s exact however large the other weight grows.
-        let l2x2 = 2.0 * s.l2;
-        if s.d > s.d2 {
-            s.dl2 = -s.d2 * s.ds + e2;
-            s.dl = l2x2 * s.ds - s.dl2 + s.rs;
+        let l2x2 = 2.0 * p.l2;
+        if s.d > p.d2 {
+            p.dl2 = -p.d2 * p.ds + e2;
+            s.dl = l2x2 * p.ds - p.dl2 + p.rs;
         } else {
             s.dl = s.d * l_minus_ds + e1;
-            s.dl2 = l2x2 * s.ds - s.dl + s.rs;
+            p.dl2 = l2x2 * p.ds - s.dl + p.rs;
         }
     } else {
         hard_recover(s, l);

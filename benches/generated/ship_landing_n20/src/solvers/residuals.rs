@@ -4,7 +4,7 @@
 
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
-use super::iterate::Side;
+use super::iterate::{Side, SoftPart};
 use super::kernels::{axpy_in, dot_in, larger, smaller};
 use super::newton::barrier_weight;
 use super::vector_unit::dispatch;
@@ -176,6 +176,7 @@ impl<
         let mut dmax = self.simple_side_pass(&mut r, &mut gap);
         let Self {
             sides,
+            soft,
             count,
             x,
             u,
@@ -186,10 +187,11 @@ impl<
             lanes,
             ..
         } = self;
-        for s in &mut sides[lanes[1]..*count] {
+        let general = lanes[1]..*count;
+        for (s, p) in sides[general.clone()].iter_mut().zip(&mut soft[general]) {
             let v = Self::side_value(qp, s, &qp.x0, x, u);
-            side_residual(s, v, &mut r, &mut gap);
-            let d = barrier_weight(s);
+            side_residual(s, p, v, &mut r, &mut gap);
+            let d = barrier_weight(s, p);
             dmax = larger(dmax, d);
             Self::add_side_and_weight(qp, s, s.sign * s.lambda, d, gx, gu, gn, barrier);
         }
@@ -230,26 +232,27 @@ impl<
     }
 }
 
-/// The residuals of side `s` whose row has value `v`, into the side (r_p; of a soft side also
-/// r_p2 and r_s), and what they say into `r`; adds its complementarity to `gap`.
+/// The residuals of side `s` (soft part `p`) whose row has value `v`, into the side (r_p; of
+/// a soft side also r_p2 and r_s), and what they say into `r`; adds its complementarity to
+/// `gap`.
 #[inline(always)]
-fn side_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &mut f64) {
+fn side_residual(s: &mut Side, p: &mut SoftPart, v: f64, r: &mut SideResiduals, gap: &mut f64) {
     if !s.soft {
         hard_residual(s, v, r, gap);
         return;
     }
     let g = s.sign * (v - s.bound);
     r.lambda_max = larger(r.lambda_max, s.lambda);
-    s.rp = g - s.s + s.t;
+    s.rp = g - p.s + s.t;
     // λ₂ is 0 without the bound s ≥ 0 (`Side::floor`): its pair only counts with it.
-    s.rs = 2.0 * s.l2 * s.s + s.l1 - s.lambda - s.lambda2;
-    s.rp2 = if s.floor { -s.s + s.t2 } else { 0.0 };
-    r.rp_max = larger(larger(r.rp_max, s.rp.abs()), s.rp2.abs());
-    r.rs_max = larger(r.rs_max, s.rs.abs());
+    p.rs = 2.0 * p.l2 * p.s + p.l1 - s.lambda - p.lambda2;
+    p.rp2 = if s.floor { -p.s + p.t2 } else { 0.0 };
+    r.rp_max = larger(larger(r.rp_max, s.rp.abs()), p.rp2.abs());
+    r.rs_max = larger(r.rs_max, p.rs.abs());
     let (mut products, mut least) = (s.t * s.lambda, smaller(s.t, s.lambda));
     if s.floor {
-        products += s.t2 * s.lambda2;
-        least = larger(least, smaller(s.t2, s.lambda2));
+        products += p.t2 * p.lambda2;
+        least = larger(least, smaller(p.t2, p.lambda2));
     }
     *gap += products;
     r.unresolved = larger(r.unresolved, least);

@@ -4,7 +4,7 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::iterate::Side;
+use super::iterate::{Side, SoftPart};
 use super::kernels::smaller;
 
 /// Largest fraction of the way to the boundary a step may go, near the solution.
@@ -41,13 +41,14 @@ impl StepLimits {
         }
     }
 
-    /// Limits the steps by side `s`'s slacks and multipliers and their steps.
+    /// Limits the steps by side `s`'s slacks and multipliers (with its soft part `p`) and their
+    /// steps.
     #[inline(always)]
-    pub(crate) fn add(&mut self, s: &Side) {
+    pub(crate) fn add(&mut self, s: &Side, p: &SoftPart) {
         self.add_hard(s);
         if s.floor {
-            self.primal = smaller(self.primal, ratio(s.t2, s.dt2));
-            self.dual = smaller(self.dual, ratio(s.lambda2, s.dl2));
+            self.primal = smaller(self.primal, ratio(p.t2, p.dt2));
+            self.dual = smaller(self.dual, ratio(p.lambda2, p.dl2));
         }
     }
 
@@ -78,10 +79,10 @@ impl<
     #[inline]
     pub(crate) fn mu_after(&self, primal: f64, dual: f64) -> f64 {
         let mut gap = 0.0;
-        for s in self.active() {
+        for (s, p) in self.active().iter().zip(&self.soft) {
             gap += (s.t + primal * s.dt) * (s.lambda + dual * s.dl);
             if s.floor {
-                gap += (s.t2 + primal * s.dt2) * (s.lambda2 + dual * s.dl2);
+                gap += (p.t2 + primal * p.dt2) * (p.lambda2 + dual * p.dl2);
             }
         }
         gap
@@ -99,13 +100,13 @@ impl<
                 self.x[k][i] += primal * self.dx[k][i];
             }
         }
-        for s in &mut self.sides[..self.count] {
+        for (s, p) in self.sides[..self.count].iter_mut().zip(&mut self.soft) {
             s.t += primal * s.dt;
             s.lambda += dual * s.dl;
             if s.soft {
-                s.s += primal * s.ds;
-                s.t2 += primal * s.dt2;
-                s.lambda2 += dual * s.dl2;
+                p.s += primal * p.ds;
+                p.t2 += primal * p.dt2;
+                p.lambda2 += dual * p.dl2;
             }
         }
     }
@@ -197,7 +198,7 @@ impl<
                 qp,
                 true,
                 |s| amended(s.t, s.dt, s.lambda, s.dl, trial, bounds),
-                |s| amended(s.t2, s.dt2, s.lambda2, s.dl2, trial, bounds),
+                |p| amended(p.t2, p.dt2, p.lambda2, p.dl2, trial, bounds),
             );
             if p2.min(1.0) + d2.min(1.0) < p + d + ACCEPT_GAIN * TRIAL_LENGTHEN {
                 self.restore_direction();
@@ -212,8 +213,14 @@ impl<
     fn keep_direction(&mut self) {
         self.kept_du = self.du;
         self.kept_dx = self.dx;
-        for (s, kept) in self.sides[..self.count].iter().zip(&mut self.kept_sides) {
-            *kept = [s.dt, s.dl, s.ds, s.dt2, s.dl2];
+        let sides = self.sides[..self.count].iter().zip(&self.soft);
+        for ((s, p), kept) in sides.zip(&mut self.kept_sides) {
+            // A hard side's soft part is not read: its steps stay where they are.
+            *kept = if s.soft {
+                [s.dt, s.dl, p.ds, p.dt2, p.dl2]
+            } else {
+                [s.dt, s.dl, 0.0, 0.0, 0.0]
+            };
         }
     }
 
@@ -221,8 +228,12 @@ impl<
     fn restore_direction(&mut self) {
         self.du = self.kept_du;
         self.dx = self.kept_dx;
-        for (s, kept) in self.sides[..self.count].iter_mut().zip(&self.kept_sides) {
-            [s.dt, s.dl, s.ds, s.dt2, s.dl2] = *kept;
+        let sides = self.sides[..self.count].iter_mut().zip(&mut self.soft);
+        for ((s, p), kept) in sides.zip(&self.kept_sides) {
+            [s.dt, s.dl] = [kept[0], kept[1]];
+            if s.soft {
+                [p.ds, p.dt2, p.dl2] = [kept[2], kept[3], kept[4]];
+            }
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::iterate::Side;
+use super::iterate::{Side, SoftPart};
 use super::kernels::larger;
 use super::rows::GENERAL;
 use super::simple_bounds::Lane;
@@ -155,11 +155,14 @@ impl<
                 at,
                 sign,
                 bound,
-                l1,
-                l2,
                 soft: l1 > 0.0 || l2 > 0.0,
                 floor: l1 > 0.0,
                 ..Side::default()
+            };
+            self.soft[self.count] = SoftPart {
+                l1,
+                l2,
+                ..SoftPart::default()
             };
             self.count += 1;
         }
@@ -173,24 +176,24 @@ impl<
     fn start_sides(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         for i in 0..self.count {
             let v = Self::side_value(qp, &self.sides[i], &qp.x0, &self.x, &self.u);
-            let s = &mut self.sides[i];
+            let (s, p) = (&mut self.sides[i], &mut self.soft[i]);
             let g = s.sign * (v - s.bound);
             s.lambda = 1.0;
             if s.soft {
                 // Multipliers that balance the slack's price, λ + λ₂ = l1 + 2·l2·s (so r_s =
                 // 0): split so that both complementarity products are equal, or all of it in
                 // λ without the bound s ≥ 0 (l2 alone: no pair t₂, λ₂).
-                s.s = g.max(0.0) + 1.0;
-                s.t = s.s - g;
-                let price = (s.l1 + 2.0 * s.l2 * s.s).max(2.0);
+                p.s = g.max(0.0) + 1.0;
+                s.t = p.s - g;
+                let price = (p.l1 + 2.0 * p.l2 * p.s).max(2.0);
                 if s.floor {
-                    s.t2 = s.s;
-                    s.lambda = price * s.t2 / (s.t + s.t2);
-                    s.lambda2 = price * s.t / (s.t + s.t2);
+                    p.t2 = p.s;
+                    s.lambda = price * p.t2 / (s.t + p.t2);
+                    p.lambda2 = price * s.t / (s.t + p.t2);
                 } else {
-                    s.t2 = 1.0;
+                    p.t2 = 1.0;
                     s.lambda = price;
-                    s.lambda2 = 0.0;
+                    p.lambda2 = 0.0;
                 }
             } else if self.warm_duals {
                 // The previous QP's multiplier (shifted by `warm_shift` stages), kept away
@@ -228,11 +231,15 @@ impl<
     /// flagship's horizontal) starts as before.
     fn centre_hard_sides(&mut self, warm: bool) {
         let (mut gap, mut pairs) = (0.0, 0usize);
-        for s in self.sides[..self.count].iter().filter(|s| s.soft) {
+        for (s, p) in self.sides[..self.count]
+            .iter()
+            .zip(&self.soft)
+            .filter(|(s, _)| s.soft)
+        {
             gap += s.t * s.lambda;
             pairs += 1;
             if s.floor {
-                gap += s.t2 * s.lambda2;
+                gap += p.t2 * p.lambda2;
                 pairs += 1;
             }
         }
