@@ -19,7 +19,14 @@ impl<
     /// products are dot products of contiguous rows: A_k and B_k are kept transposed
     /// (`self.at`, `self.bt`), P_k is symmetric, and G is carried transposed.
     pub(crate) fn normal_matrix(&mut self, qp: &StageQp<NX, NU, NC, N>, reg: f64) {
-        // P_k = W_k + A_kᵀ P_{k+1} A_k, P_N = W_N; stored as p[k-1] = P_k for k = 1 … N.
+        self.state_weights_to_go(qp);
+        for j in 0..N {
+            self.input_column(qp, j, reg);
+        }
+    }
+
+    /// P_k = W_k + A_kᵀ P_{k+1} A_k from P_N = W_N, stored as p[k-1] = P_k for k = 1 … N.
+    fn state_weights_to_go(&mut self, qp: &StageQp<NX, NU, NC, N>) {
         let mut wnn = qp.qnn;
         self.add_state_weights(qp, N, &mut wnn);
         self.p[N - 1] = wnn;
@@ -42,56 +49,65 @@ impl<
             }
             self.p[k - 1] = pk;
         }
-        for j in 0..N {
-            // The input blocks of W_j.
-            let (mut wuu, mut wux) = (qp.quu[j], qp.qux[j]);
-            self.add_input_weights(qp, j, &mut wuu, &mut wux);
-            let pn = &self.p[j];
-            let bt = &self.bt[j];
-            // (P_{j+1} B_j)ᵀ
-            let mut pbt = [[0.0; NX]; NU];
-            for c in 0..NU {
-                for i in 0..NX {
-                    pbt[c][i] = dot(&pn[i], &bt[c]);
-                }
+    }
+
+    /// The blocks of the normal matrix in the inputs of stage j: the diagonal block
+    /// R_j + B_jᵀ P_{j+1} B_j (+ `reg`), and the blocks H_ij = H_jiᵀ with the earlier stages
+    /// i < j, from Gᵀ = (A_jᵀ P_{j+1} B_j + S_jᵀ)ᵀ carried back through the dynamics.
+    fn input_column(&mut self, qp: &StageQp<NX, NU, NC, N>, j: usize, reg: f64) {
+        // The input blocks of W_j.
+        let (mut wuu, mut wux) = (qp.quu[j], qp.qux[j]);
+        self.add_input_weights(qp, j, &mut wuu, &mut wux);
+        let pn = &self.p[j];
+        let bt = &self.bt[j];
+        // (P_{j+1} B_j)ᵀ
+        let mut pbt = [[0.0; NX]; NU];
+        for c in 0..NU {
+            for i in 0..NX {
+                pbt[c][i] = dot(&pn[i], &bt[c]);
             }
-            // Diagonal block R_j + B_jᵀ P_{j+1} B_j.
-            for r in 0..NU {
+        }
+        for r in 0..NU {
+            for c in 0..NU {
+                self.h[j * NU + r][j * NU + c] = wuu[r][c] + dot(&bt[r], &pbt[c]);
+            }
+            self.h[j * NU + r][j * NU + r] += reg;
+        }
+        if j == 0 {
+            return;
+        }
+        let at = &self.at[j];
+        let mut gt = [[0.0; NX]; NU];
+        for c in 0..NU {
+            for i in 0..NX {
+                gt[c][i] = wux[c][i] + dot(&pbt[c], &at[i]);
+            }
+        }
+        for i in (0..j).rev() {
+            self.coupling_block(i, j, &gt);
+            if i > 0 {
+                let ati = &self.at[i];
+                let mut next = [[0.0; NX]; NU];
                 for c in 0..NU {
-                    self.h[j * NU + r][j * NU + c] = wuu[r][c] + dot(&bt[r], &pbt[c]);
+                    for l in 0..NX {
+                        next[c][l] = dot(&ati[l], &gt[c]);
+                    }
                 }
-                self.h[j * NU + r][j * NU + r] += reg;
+                gt = next;
             }
-            if j == 0 {
-                continue;
-            }
-            // Gᵀ = (A_jᵀ P_{j+1} B_j + S_jᵀ)ᵀ, then H_ij = B_iᵀ (A_{i+1}ᵀ … A_{j-1}ᵀ) G_j.
-            let at = &self.at[j];
-            let mut gt = [[0.0; NX]; NU];
+        }
+    }
+
+    /// H_ij = B_iᵀ (A_{i+1}ᵀ … A_{j-1}ᵀ) G_j and its mirror H_ji, from that product's
+    /// transpose `gt` carried back to stage i.
+    #[inline(always)]
+    fn coupling_block(&mut self, i: usize, j: usize, gt: &[[f64; NX]; NU]) {
+        let bti = &self.bt[i];
+        for r in 0..NU {
             for c in 0..NU {
-                for i in 0..NX {
-                    gt[c][i] = wux[c][i] + dot(&pbt[c], &at[i]);
-                }
-            }
-            for i in (0..j).rev() {
-                let bti = &self.bt[i];
-                for r in 0..NU {
-                    for c in 0..NU {
-                        let v = dot(&bti[r], &gt[c]);
-                        self.h[i * NU + r][j * NU + c] = v;
-                        self.h[j * NU + c][i * NU + r] = v;
-                    }
-                }
-                if i > 0 {
-                    let ati = &self.at[i];
-                    let mut next = [[0.0; NX]; NU];
-                    for c in 0..NU {
-                        for l in 0..NX {
-                            next[c][l] = dot(&ati[l], &gt[c]);
-                        }
-                    }
-                    gt = next;
-                }
+                let v = dot(&bti[r], &gt[c]);
+                self.h[i * NU + r][j * NU + c] = v;
+                self.h[j * NU + c][i * NU + r] = v;
             }
         }
     }

@@ -82,9 +82,30 @@ impl<
         rc: impl Fn(&Side) -> f64,
         rc2: impl Fn(&SoftPart) -> f64,
     ) -> (f64, f64) {
-        // The Riccati recursion solves for the stage-wise linear terms whose condensed
-        // gradient is r_d + Gᵀ(σ·e): they start from those of r_d; the condensed normal
-        // matrix takes r_d itself, and the terms of Gᵀ(σ·e) alone.
+        let (gx, gu, gn) = self.linear_terms(qp, rc, rc2);
+        if self.riccati {
+            self.riccati_solve(qp, &gx, &gu, &gn);
+            // (Refined unless the weights are known to be at most the threshold: a NaN too.)
+            let small_weights = self.dmax <= REFINE_ABOVE_WEIGHT;
+            if accurate && !small_weights {
+                self.refine_riccati(qp, &gx, &gu, &gn);
+            }
+        } else {
+            self.condensed_solve(qp, &gx, &gu, &gn);
+        }
+        self.recover_sides(qp)
+    }
+
+    /// The stage-wise linear terms of the Newton system for the complementarity residuals
+    /// `rc`, `rc2`: the Riccati recursion solves for those whose condensed gradient is
+    /// r_d + Gᵀ(σ·e), so they start from those of r_d; the condensed normal matrix takes r_d
+    /// itself, and the terms of Gᵀ(σ·e) alone.
+    fn linear_terms(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        rc: impl Fn(&Side) -> f64,
+        rc2: impl Fn(&SoftPart) -> f64,
+    ) -> ([[f64; NX]; N], [[f64; NU]; N], [f64; NX]) {
         let (mut gx, mut gu, mut gn) = if self.riccati {
             (self.gx, self.gu, self.gn)
         } else {
@@ -101,58 +122,73 @@ impl<
             let w = s.sign * e;
             Self::add_side(qp, s, w, &mut gx, &mut gu, &mut gn);
         }
-        if self.riccati {
-            self.riccati_solve(qp, &gx, &gu, &gn);
-            if !accurate || self.dmax <= REFINE_ABOVE_WEIGHT {
-                return self.recover_sides(qp);
+        (gx, gu, gn)
+    }
+
+    /// One step of iterative refinement of the Riccati solve for the linear terms (gx, gu,
+    /// gn) against the condensed system H·Δu = rhs (H applied stage by stage), once the
+    /// barrier weights are so large that the recursion loses digits: the residual's solve
+    /// added to the step in `self.du`, `self.dx`.
+    fn refine_riccati(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        gx: &[[f64; NX]; N],
+        gu: &[[f64; NU]; N],
+        gn: &[f64; NX],
+    ) {
+        let mut cg = [[0.0; NU]; N];
+        adjoint(qp, gx, gu, gn, &mut cg);
+        for k in 0..N {
+            for i in 0..NU {
+                self.rhs[k][i] = -cg[k][i];
             }
-            // One step of iterative refinement against the condensed system H·Δu = rhs (H
-            // applied stage by stage), once the barrier weights are so large that the
-            // recursion loses digits.
-            let mut cg = [[0.0; NU]; N];
-            adjoint(qp, &gx, &gu, &gn, &mut cg);
-            for k in 0..N {
-                for i in 0..NU {
-                    self.rhs[k][i] = -cg[k][i];
-                }
-            }
-            let hdu = self.hessian_times(qp, &self.du, self.reg);
-            let (first, first_x) = (self.du, self.dx);
-            let mut res_u = [[0.0; NU]; N];
-            for k in 0..N {
-                for i in 0..NU {
-                    res_u[k][i] = -(self.rhs[k][i] - hdu[k][i]);
-                }
-            }
-            self.riccati_solve(qp, &[[0.0; NX]; N], &res_u, &[0.0; NX]);
-            for k in 0..N {
-                for i in 0..NU {
-                    self.du[k][i] += first[k][i];
-                }
-                for i in 0..NX {
-                    self.dx[k][i] += first_x[k][i];
-                }
-            }
-        } else {
-            let mut cg = [[0.0; NU]; N];
-            adjoint(qp, &gx, &gu, &gn, &mut cg);
-            for k in 0..N {
-                for i in 0..NU {
-                    self.rhs[k][i] = -self.rd[k][i] - cg[k][i];
-                }
-            }
-            let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
-            solve_refined(
-                &self.h,
-                &self.hdiag,
-                &self.rhs,
-                &mut self.du,
-                &mut self.scratch,
-                steps,
-            );
-            self.state_steps(qp);
         }
-        self.recover_sides(qp)
+        let hdu = self.hessian_times(qp, &self.du, self.reg);
+        let (first, first_x) = (self.du, self.dx);
+        let mut res_u = [[0.0; NU]; N];
+        for k in 0..N {
+            for i in 0..NU {
+                res_u[k][i] = -(self.rhs[k][i] - hdu[k][i]);
+            }
+        }
+        self.riccati_solve(qp, &[[0.0; NX]; N], &res_u, &[0.0; NX]);
+        for k in 0..N {
+            for i in 0..NU {
+                self.du[k][i] += first[k][i];
+            }
+            for i in 0..NX {
+                self.dx[k][i] += first_x[k][i];
+            }
+        }
+    }
+
+    /// The input steps by the condensed normal matrix's factor for the linear terms of
+    /// Gᵀ(σ·e) (gx, gu, gn) and the dual residual r_d, refined where the factor's pivots were
+    /// raised; the state steps from them.
+    fn condensed_solve(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        gx: &[[f64; NX]; N],
+        gu: &[[f64; NU]; N],
+        gn: &[f64; NX],
+    ) {
+        let mut cg = [[0.0; NU]; N];
+        adjoint(qp, gx, gu, gn, &mut cg);
+        for k in 0..N {
+            for i in 0..NU {
+                self.rhs[k][i] = -self.rd[k][i] - cg[k][i];
+            }
+        }
+        let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
+        solve_refined(
+            &self.h,
+            &self.hdiag,
+            &self.rhs,
+            &mut self.du,
+            &mut self.scratch,
+            steps,
+        );
+        self.state_steps(qp);
     }
 
     /// Δx by the linear part of the dynamics from `self.du` (the Riccati solve produces them

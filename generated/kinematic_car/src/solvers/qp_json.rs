@@ -119,6 +119,43 @@ fn stage_maps<const NX: usize, const NU: usize, const NC: usize, const N: usize>
     StageMaps { offset, map }
 }
 
+/// The Hessian and gradient of stage k's cost in its (x_k, u_k) (the terminal stage's in x_N,
+/// its input part zero).
+fn stage_objective<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+    k: usize,
+) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let nv = NX + NU;
+    let mut hess = vec![vec![0.0; nv]; nv];
+    let mut grad = vec![0.0; nv];
+    if k < N {
+        for i in 0..NX {
+            for l in 0..NX {
+                hess[i][l] = qp.qxx[k][i][l];
+            }
+            grad[i] = qp.qx[k][i];
+        }
+        for i in 0..NU {
+            for l in 0..NX {
+                hess[NX + i][l] = qp.qux[k][i][l];
+                hess[l][NX + i] = qp.qux[k][i][l];
+            }
+            for l in 0..NU {
+                hess[NX + i][NX + l] = qp.quu[k][i][l];
+            }
+            grad[NX + i] = qp.qu[k][i];
+        }
+    } else {
+        for i in 0..NX {
+            for l in 0..NX {
+                hess[i][l] = qp.qnn[i][l];
+            }
+            grad[i] = qp.qn[i];
+        }
+    }
+    (hess, grad)
+}
+
 /// The objective in z: P, q and the constant.
 fn objective<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
     qp: &StageQp<NX, NU, NC, N>,
@@ -131,33 +168,7 @@ fn objective<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
     let mut q = vec![0.0; nz];
     let mut constant = qp.constant;
     for k in 0..=N {
-        let mut hess = vec![vec![0.0; nv]; nv];
-        let mut grad = vec![0.0; nv];
-        if k < N {
-            for i in 0..NX {
-                for l in 0..NX {
-                    hess[i][l] = qp.qxx[k][i][l];
-                }
-                grad[i] = qp.qx[k][i];
-            }
-            for i in 0..NU {
-                for l in 0..NX {
-                    hess[NX + i][l] = qp.qux[k][i][l];
-                    hess[l][NX + i] = qp.qux[k][i][l];
-                }
-                for l in 0..NU {
-                    hess[NX + i][NX + l] = qp.quu[k][i][l];
-                }
-                grad[NX + i] = qp.qu[k][i];
-            }
-        } else {
-            for i in 0..NX {
-                for l in 0..NX {
-                    hess[i][l] = qp.qnn[i][l];
-                }
-                grad[i] = qp.qn[i];
-            }
-        }
+        let (hess, grad) = stage_objective(qp, k);
         let o = &offset[k];
         let m = &map[k];
         // g = H o + grad; constant += ½ oᵀHo + gradᵀo
