@@ -264,42 +264,9 @@ impl Tape {
                 let n = self.sub(da, q);
                 self.div(n, b)
             }
-            Node::PowI(a, n) => {
-                let da = self.derivative(a, v);
-                let local = match n {
-                    0 => zero,
-                    1 => self.literal(1.0),
-                    2 => {
-                        let two = self.literal(2.0);
-                        self.mul(two, a)
-                    }
-                    _ => {
-                        let (c, p) = (self.literal(f64::from(n)), self.node(Node::PowI(a, n - 1)));
-                        self.mul(c, p)
-                    }
-                };
-                self.mul(local, da)
-            }
-            Node::PowF(a, f) => {
-                let da = self.derivative(a, v);
-                let f = f64::from_bits(f);
-                let (c, p) = (
-                    self.literal(f),
-                    self.node(Node::PowF(a, (f - 1.0).to_bits())),
-                );
-                let local = self.mul(c, p);
-                self.mul(local, da)
-            }
-            Node::PowD(a, b) => {
-                // (a^b)' = a^b·(b'·ln a + b·a'/a).
-                let (da, db) = (self.derivative(a, v), self.derivative(b, v));
-                let ln = self.call(Func::Ln, vec![a]);
-                let t1 = self.mul(db, ln);
-                let ba = self.mul(b, da);
-                let t2 = self.div(ba, a);
-                let s = self.add(t1, t2);
-                self.mul(id, s)
-            }
+            Node::PowI(a, n) => self.differentiate_powi(a, n, zero, v),
+            Node::PowF(a, f) => self.differentiate_powf(a, f64::from_bits(f), v),
+            Node::PowD(a, b) => self.differentiate_powd(id, a, b, v),
             Node::Call(f, args) => self.differentiate_call(id, f, &args, v),
             Node::Signum(_) => zero,
             Node::Select {
@@ -308,21 +275,66 @@ impl Tape {
                 less,
                 then,
                 other,
-            } => {
-                let (dt, d_o) = (self.derivative(then, v), self.derivative(other, v));
-                if dt == d_o {
-                    dt
-                } else {
-                    self.node(Node::Select {
-                        a,
-                        b,
-                        less,
-                        then: dt,
-                        other: d_o,
-                    })
-                }
-            }
+            } => self.differentiate_select((a, b, less), then, other, v),
         }
+    }
+
+    /// (aⁿ)' = n·aⁿ⁻¹·a' for an integer power n (`zero`: the tape's literal 0).
+    fn differentiate_powi(&mut self, a: Id, n: i32, zero: Id, v: Var) -> Id {
+        let da = self.derivative(a, v);
+        let local = match n {
+            0 => zero,
+            1 => self.literal(1.0),
+            2 => {
+                let two = self.literal(2.0);
+                self.mul(two, a)
+            }
+            _ => {
+                let (c, p) = (self.literal(f64::from(n)), self.node(Node::PowI(a, n - 1)));
+                self.mul(c, p)
+            }
+        };
+        self.mul(local, da)
+    }
+
+    /// (aᶠ)' = f·aᶠ⁻¹·a' for a constant real power f.
+    fn differentiate_powf(&mut self, a: Id, f: f64, v: Var) -> Id {
+        let da = self.derivative(a, v);
+        let (c, p) = (
+            self.literal(f),
+            self.node(Node::PowF(a, (f - 1.0).to_bits())),
+        );
+        let local = self.mul(c, p);
+        self.mul(local, da)
+    }
+
+    /// (a^b)' = a^b·(b'·ln a + b·a'/a) at node `id` = a^b.
+    fn differentiate_powd(&mut self, id: Id, a: Id, b: Id, v: Var) -> Id {
+        let (da, db) = (self.derivative(a, v), self.derivative(b, v));
+        let ln = self.call(Func::Ln, vec![a]);
+        let t1 = self.mul(db, ln);
+        let ba = self.mul(b, da);
+        let t2 = self.div(ba, a);
+        let s = self.add(t1, t2);
+        self.mul(id, s)
+    }
+
+    /// The derivative of a selection (`then` where b < a, or b > a without `less`, else
+    /// `other`): the same selection of the branches' derivatives, or their one derivative if
+    /// they agree.
+    fn differentiate_select(&mut self, test: (Id, Id, bool), then: Id, other: Id, v: Var) -> Id {
+        let (dt, d_o) = (self.derivative(then, v), self.derivative(other, v));
+        if dt == d_o {
+            return dt;
+        }
+        let (a, b, less) = test;
+        self.node(Node::Select {
+            a,
+            b,
+            less,
+            then: dt,
+            other: d_o,
+        })
     }
 
     /// The chain rule at a call of `f` (node `id`) with arguments `args`.
