@@ -654,13 +654,13 @@ fn constraints(p: &ir::Problem, out: &mut Parts) {
 /// The big-M regions: rows A·c >= k - M·b stacked over regions, their coordinates c, and the
 /// cap on active binaries.
 fn regions(p: &ir::Problem, out: &mut Parts) {
-    let rows: usize = p.regions.iter().map(|r| r.k.len()).sum();
     let coords: Vec<&Located> = p.regions.iter().flat_map(|r| &r.coordinates).collect();
+    let table = RegionTable::of(p, coords.len());
     out.push(
         "Number of big-M region rows A·c >= k - M·b (all regions).",
         "NREGION",
         "usize",
-        rows.to_string(),
+        table.a.len().to_string(),
     );
     out.push(
         "Number of region coordinates c (all regions).",
@@ -668,55 +668,7 @@ fn regions(p: &ir::Problem, out: &mut Parts) {
         "usize",
         coords.len().to_string(),
     );
-    let mut a = vec![vec![0.0; coords.len()]; rows];
-    let (mut k, mut m, mut b, mut soft) = (vec![], vec![], vec![], vec![]);
-    let mut names = vec![];
-    let (mut r0, mut c0) = (0, 0);
-    for r in &p.regions {
-        for (i, row) in r.a.iter().enumerate() {
-            names.push(format!("{:?}", format!("{}[{i}]", r.name)));
-            for (j, v) in row.iter().enumerate() {
-                a[r0 + i][c0 + j] = *v;
-            }
-            k.push(f64_literal(r.k[i]));
-            m.push(f64_literal(r.big_m));
-            b.push(r.binaries[i].to_string());
-            soft.push(soft_literal(r.soft));
-        }
-        r0 += r.k.len();
-        c0 += r.coordinates.len();
-    }
-    out.push(
-        "Region matrix A (block diagonal over regions).",
-        "REGION_A",
-        "[[f64; NCOORD]; NREGION]",
-        matrix_literal(&a),
-    );
-    out.push("Region vector k.", "REGION_K", "[f64; NREGION]", list(k));
-    out.push(
-        "Name of each region row: the region's name and the row within it.",
-        "REGION_ROW_NAMES",
-        "[&str; NREGION]",
-        list(names),
-    );
-    out.push(
-        "Big-M constant of each row.",
-        "REGION_M",
-        "[f64; NREGION]",
-        list(m),
-    );
-    out.push(
-        "Online parameter index of each row's binary b.",
-        "REGION_BINARY",
-        "[usize; NREGION]",
-        list(b),
-    );
-    out.push(
-        "Soft region rows: (L1, L2) slack weights, zero where hard.",
-        "REGION_SOFT",
-        "[(f64, f64); NREGION]",
-        list(soft),
-    );
+    table.push_into(out);
     let max_active = p.regions.iter().map(|r| {
         r.max_active
             .map_or("None".to_string(), |m| format!("Some({m})"))
@@ -734,6 +686,90 @@ fn regions(p: &ir::Problem, out: &mut Parts) {
         &coords,
         true,
     ));
+}
+
+/// The region rows of all regions stacked, as the literals of their constants: A block
+/// diagonal over the regions (each region's rows on its own coordinates), and per row k, M,
+/// the binary's parameter index, the slack weights and a name.
+struct RegionTable {
+    a: Vec<Vec<f64>>,
+    k: Vec<String>,
+    m: Vec<String>,
+    binary: Vec<String>,
+    soft: Vec<String>,
+    names: Vec<String>,
+}
+
+impl RegionTable {
+    /// The rows of `p`'s regions over `coords` coordinates in all.
+    fn of(p: &ir::Problem, coords: usize) -> RegionTable {
+        let rows: usize = p.regions.iter().map(|r| r.k.len()).sum();
+        let mut t = RegionTable {
+            a: vec![vec![0.0; coords]; rows],
+            k: vec![],
+            m: vec![],
+            binary: vec![],
+            soft: vec![],
+            names: vec![],
+        };
+        let (mut r0, mut c0) = (0, 0);
+        for r in &p.regions {
+            for (i, row) in r.a.iter().enumerate() {
+                t.names.push(format!("{:?}", format!("{}[{i}]", r.name)));
+                for (j, v) in row.iter().enumerate() {
+                    t.a[r0 + i][c0 + j] = *v;
+                }
+                t.k.push(f64_literal(r.k[i]));
+                t.m.push(f64_literal(r.big_m));
+                t.binary.push(r.binaries[i].to_string());
+                t.soft.push(soft_literal(r.soft));
+            }
+            r0 += r.k.len();
+            c0 += r.coordinates.len();
+        }
+        t
+    }
+
+    /// Its constants: `REGION_A`, `REGION_K`, the row names, `REGION_M`, `REGION_BINARY`,
+    /// `REGION_SOFT`.
+    fn push_into(self, out: &mut Parts) {
+        out.push(
+            "Region matrix A (block diagonal over regions).",
+            "REGION_A",
+            "[[f64; NCOORD]; NREGION]",
+            matrix_literal(&self.a),
+        );
+        out.push(
+            "Region vector k.",
+            "REGION_K",
+            "[f64; NREGION]",
+            list(self.k),
+        );
+        out.push(
+            "Name of each region row: the region's name and the row within it.",
+            "REGION_ROW_NAMES",
+            "[&str; NREGION]",
+            list(self.names),
+        );
+        out.push(
+            "Big-M constant of each row.",
+            "REGION_M",
+            "[f64; NREGION]",
+            list(self.m),
+        );
+        out.push(
+            "Online parameter index of each row's binary b.",
+            "REGION_BINARY",
+            "[usize; NREGION]",
+            list(self.binary),
+        );
+        out.push(
+            "Soft region rows: (L1, L2) slack weights, zero where hard.",
+            "REGION_SOFT",
+            "[(f64, f64); NREGION]",
+            list(self.soft),
+        );
+    }
 }
 
 /// The touchdown rows: w_rel >= w_min and w_rel - k1·Δh >= -w_min_land (none without a
