@@ -370,6 +370,9 @@ pub fn bound_order(
     }
 }
 
+/// The variables of one kind declared in `decls` (of `model`, if any), checked: their
+/// bounds (online expressions, in order), soft bounds (states only) and defaults (online
+/// parameters only).
 fn variables(
     c: &mut Checker<'_>,
     scope: &Scope<'_>,
@@ -391,62 +394,8 @@ fn variables(
             .as_ref()
             .and_then(|v| expression(c, scope, v, Allow::OnlineOnly, &what));
         bound_order(c, &lower, &upper, &format!("{} `{name}`", kind.noun()));
-        let soft = match &d.soft {
-            Some(s) if kind != VarKind::State => {
-                let sp = s.l1.as_ref().or(s.l2.as_ref()).map_or(span, span_of);
-                c.diags.push(
-                    SpecError::new(
-                        ErrorCode::WrongKind,
-                        sp,
-                        format!(
-                            "only state bounds can be soft, and `{name}` is an {}",
-                            kind.noun()
-                        ),
-                    )
-                    .label("soft bound on a non-state")
-                    .help("remove `soft:`; input bounds are always hard"),
-                );
-                None
-            }
-            Some(s) if d.lower.is_none() && d.upper.is_none() => {
-                c.diags.push(
-                    SpecError::new(
-                        ErrorCode::Range,
-                        span,
-                        format!("state `{name}` is soft but has no bound"),
-                    )
-                    .label("soft without bounds")
-                    .help("add `lower:` or `upper:`, or remove `soft:`"),
-                );
-                let _ = s;
-                None
-            }
-            Some(s) => soft(c, scope, s, span),
-            None => None,
-        };
-        let default = match &d.default {
-            Some(v) if kind != VarKind::Online => {
-                c.diags.push(
-                    SpecError::new(
-                        ErrorCode::WrongKind,
-                        span_of(v),
-                        format!(
-                            "only online parameters have defaults, and `{name}` is a {}",
-                            kind.noun()
-                        ),
-                    )
-                    .label("default on a non-online variable")
-                    .help("remove `default:`"),
-                );
-                0.0
-            }
-            Some(v) => {
-                let value = constant(c, scope, v, "a default value").unwrap_or(0.0);
-                default_in_range(c, name, value, span_of(v), (&lower, &upper));
-                value
-            }
-            None => 0.0,
-        };
+        let soft = soft_bound(c, scope, d, kind, (name, span));
+        let default = default_value(c, scope, d, kind, name, (&lower, &upper));
         out.push(Variable {
             name: name.to_string(),
             model: model.map(str::to_string),
@@ -459,6 +408,84 @@ fn variables(
         });
     }
     out
+}
+
+/// The soft bound of variable `name` (declared at `span`) of `kind`: only a state with a
+/// bound can have one.
+fn soft_bound(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    d: &VariableDecl,
+    kind: VarKind,
+    (name, span): (&str, Span),
+) -> Option<Soft> {
+    match &d.soft {
+        Some(s) if kind != VarKind::State => {
+            let sp = s.l1.as_ref().or(s.l2.as_ref()).map_or(span, span_of);
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::WrongKind,
+                    sp,
+                    format!(
+                        "only state bounds can be soft, and `{name}` is an {}",
+                        kind.noun()
+                    ),
+                )
+                .label("soft bound on a non-state")
+                .help("remove `soft:`; input bounds are always hard"),
+            );
+            None
+        }
+        Some(_) if d.lower.is_none() && d.upper.is_none() => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    span,
+                    format!("state `{name}` is soft but has no bound"),
+                )
+                .label("soft without bounds")
+                .help("add `lower:` or `upper:`, or remove `soft:`"),
+            );
+            None
+        }
+        Some(s) => soft(c, scope, s, span),
+        None => None,
+    }
+}
+
+/// The default of variable `name` of `kind`: only an online parameter can have one, a
+/// constant inside its range `bounds` (0 where it has none, or it is wrong).
+fn default_value(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    d: &VariableDecl,
+    kind: VarKind,
+    name: &str,
+    bounds: (&Option<Located>, &Option<Located>),
+) -> f64 {
+    match &d.default {
+        Some(v) if kind != VarKind::Online => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::WrongKind,
+                    span_of(v),
+                    format!(
+                        "only online parameters have defaults, and `{name}` is a {}",
+                        kind.noun()
+                    ),
+                )
+                .label("default on a non-online variable")
+                .help("remove `default:`"),
+            );
+            0.0
+        }
+        Some(v) => {
+            let value = constant(c, scope, v, "a default value").unwrap_or(0.0);
+            default_in_range(c, name, value, span_of(v), bounds);
+            value
+        }
+        None => 0.0,
+    }
 }
 
 /// An online parameter's default must lie in its declared range (where the range's ends are
