@@ -131,89 +131,11 @@ impl Campaign {
         let c: CampaignFile = serde_saphyr::from_str_with_options(text, options).map_err(|e| {
             Box::new(ScenarioError::from_yaml(file, text, &e).with_help(CAMPAIGN_HELP))
         })?;
-        let err = |path: &[&str], msg: String| {
-            Box::new(ScenarioError::at_key(file, text, path, msg).with_help(CAMPAIGN_HELP))
-        };
-        if c.count == 0 || c.count > MAX_COUNT {
-            return Err(err(
-                &["count"],
-                format!("must be in [1, {MAX_COUNT}], got {}", c.count),
-            ));
-        }
-        if c.name.is_empty()
-            || !c
-                .name
-                .chars()
-                .all(|ch| ch.is_ascii_alphanumeric() || "_-".contains(ch))
-        {
-            return Err(err(
-                &["name"],
-                "must be a non-empty word of letters, digits, `_` and `-`".into(),
-            ));
-        }
-        let mut base = match &c.base {
-            Value::String(p) => {
-                let p = PathBuf::from(p);
-                let p = if p.is_relative() { dir.join(p) } else { p };
-                Scenario::load(&p).map_err(|e| {
-                    err(&["base"], format!("is not a valid scenario: {}", e.short()))
-                })?
-            }
-            Value::Object(_) => {
-                let text = crate::yaml::to_yaml(&c.base);
-                Scenario::parse("base", &text).map_err(|e| {
-                    err(&["base"], format!("is not a valid scenario: {}", e.message))
-                })?
-            }
-            _ => {
-                return Err(err(
-                    &["base"],
-                    "must be a scenario file's path or an inline scenario mapping".into(),
-                ));
-            }
-        };
-        base.plant = base.plant.resolved();
-        let mut base = serde_json::to_value(&base).map_err(|e| err(&["base"], e.to_string()))?;
-        for (key, value) in &c.set {
-            if key.is_empty() || key.split('.').any(str::is_empty) || key == "name" {
-                return Err(err(
-                    &["set", key.as_str()],
-                    "is not a key path like `wind.speed` (or is `name`)".into(),
-                ));
-            }
-            set(&mut base, key, value.clone());
-        }
-        if !c.set.is_empty() {
-            let text = crate::yaml::to_yaml(&base);
-            Scenario::parse("base", &text).map_err(|e| {
-                let key = c.set.keys().find(|k| {
-                    e.message.contains(&format!("`{k}`"))
-                        || k.rsplit('.')
-                            .next()
-                            .is_some_and(|l| e.message.contains(&format!("field `{l}`")))
-                });
-                match key {
-                    Some(k) => err(
-                        &["set", k.as_str()],
-                        format!("makes the base invalid: {}", e.message),
-                    ),
-                    None => err(&["set"], format!("makes the base invalid: {}", e.message)),
-                }
-            })?;
-        }
-        for (key, d) in &c.vary {
-            let here = ["vary", key.as_str()];
-            if key.is_empty() || key.split('.').any(str::is_empty) {
-                return Err(err(&here, "is not a key path like `wind.speed`".into()));
-            }
-            if matches!(key.as_str(), "name") {
-                return Err(err(
-                    &here,
-                    "cannot be varied (runs are named by their index)".into(),
-                ));
-            }
-            check_distribution(d, &base, key, &c.vary).map_err(|m| err(&here, m))?;
-        }
+        let at = Located { file, text };
+        check_count_and_name(&c, &at)?;
+        let mut base = base_tree(&c.base, dir, &at)?;
+        apply_set(&mut base, &c.set, &at)?;
+        check_vary(&c.vary, &base, &at)?;
         let campaign = Self {
             name: c.name,
             description: c.description,
@@ -295,15 +217,7 @@ impl Campaign {
             Ok(s) => Ok((s.to_yaml(), s)),
             Err(e) => {
                 // at the varied key the message names, else at `vary`
-                let key = self
-                    .vary
-                    .keys()
-                    .find(|k| {
-                        e.message.contains(&format!("`{k}`"))
-                            || k.rsplit('.')
-                                .next()
-                                .is_some_and(|last| e.message.contains(&format!("field `{last}`")))
-                    })
+                let key = key_named(self.vary.keys(), &e.message)
                     .map(|k| vec!["vary", k.as_str()])
                     .unwrap_or_else(|| vec!["vary"]);
                 Err(Box::new(
@@ -358,6 +272,129 @@ impl Campaign {
 }
 
 const CAMPAIGN_HELP: &str = "see the campaign files in specs/campaigns/ and docs/campaigns.md";
+
+/// The campaign file being parsed, to locate its errors at a key.
+struct Located<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Located<'_> {
+    /// The error `msg` at the value of the key `path`, with the campaign help.
+    fn at(&self, path: &[&str], msg: String) -> Box<ScenarioError> {
+        Box::new(ScenarioError::at_key(self.file, self.text, path, msg).with_help(CAMPAIGN_HELP))
+    }
+}
+
+/// Checks the campaign's `count` (in `[1, MAX_COUNT]`) and `name` (a word).
+fn check_count_and_name(c: &CampaignFile, at: &Located) -> Result<(), Box<ScenarioError>> {
+    if c.count == 0 || c.count > MAX_COUNT {
+        return Err(at.at(
+            &["count"],
+            format!("must be in [1, {MAX_COUNT}], got {}", c.count),
+        ));
+    }
+    if c.name.is_empty()
+        || !c
+            .name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || "_-".contains(ch))
+    {
+        return Err(at.at(
+            &["name"],
+            "must be a non-empty word of letters, digits, `_` and `-`".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The base scenario (a path relative to `dir`, or inline) with its plant resolved, as a
+/// tree.
+fn base_tree(base: &Value, dir: &Path, at: &Located) -> Result<Value, Box<ScenarioError>> {
+    let mut base = match base {
+        Value::String(p) => {
+            let p = PathBuf::from(p);
+            let p = if p.is_relative() { dir.join(p) } else { p };
+            Scenario::load(&p)
+                .map_err(|e| at.at(&["base"], format!("is not a valid scenario: {}", e.short())))?
+        }
+        Value::Object(_) => {
+            let text = crate::yaml::to_yaml(base);
+            Scenario::parse("base", &text)
+                .map_err(|e| at.at(&["base"], format!("is not a valid scenario: {}", e.message)))?
+        }
+        _ => {
+            return Err(at.at(
+                &["base"],
+                "must be a scenario file's path or an inline scenario mapping".into(),
+            ));
+        }
+    };
+    base.plant = base.plant.resolved();
+    serde_json::to_value(&base).map_err(|e| at.at(&["base"], e.to_string()))
+}
+
+/// Sets the `set:` values on `base`, each at a key path, and checks that the base is still a
+/// valid scenario (the error at the key it names, else at `set`).
+fn apply_set(
+    base: &mut Value,
+    values: &BTreeMap<String, Value>,
+    at: &Located,
+) -> Result<(), Box<ScenarioError>> {
+    for (key, value) in values {
+        if key.is_empty() || key.split('.').any(str::is_empty) || key == "name" {
+            return Err(at.at(
+                &["set", key.as_str()],
+                "is not a key path like `wind.speed` (or is `name`)".into(),
+            ));
+        }
+        set(base, key, value.clone());
+    }
+    if !values.is_empty() {
+        let text = crate::yaml::to_yaml(base);
+        Scenario::parse("base", &text).map_err(|e| {
+            let msg = format!("makes the base invalid: {}", e.message);
+            match key_named(values.keys(), &e.message) {
+                Some(k) => at.at(&["set", k.as_str()], msg),
+                None => at.at(&["set"], msg),
+            }
+        })?;
+    }
+    Ok(())
+}
+
+/// Checks every `vary:` key path and its distribution's parameters.
+fn check_vary(
+    vary: &BTreeMap<String, Distribution>,
+    base: &Value,
+    at: &Located,
+) -> Result<(), Box<ScenarioError>> {
+    for (key, d) in vary {
+        let here = ["vary", key.as_str()];
+        if key.is_empty() || key.split('.').any(str::is_empty) {
+            return Err(at.at(&here, "is not a key path like `wind.speed`".into()));
+        }
+        if matches!(key.as_str(), "name") {
+            return Err(at.at(
+                &here,
+                "cannot be varied (runs are named by their index)".into(),
+            ));
+        }
+        check_distribution(d, base, key, vary).map_err(|m| at.at(&here, m))?;
+    }
+    Ok(())
+}
+
+/// The first of `keys` that a scenario error `message` names (as `` `a.b` `` or by its last
+/// part as ``field `b` ``).
+fn key_named<'k>(mut keys: impl Iterator<Item = &'k String>, message: &str) -> Option<&'k String> {
+    keys.find(|k| {
+        message.contains(&format!("`{k}`"))
+            || k.rsplit('.')
+                .next()
+                .is_some_and(|last| message.contains(&format!("field `{last}`")))
+    })
+}
 
 /// Parameter checks of a distribution at `key`.
 fn check_distribution(
