@@ -3,7 +3,7 @@
 //! flight binary or a scenario file sets them (the defaults are those of
 //! `shared/notes/landing-problem.md` and the flagship spec).
 
-use crate::estimation::error::ConfigError;
+use crate::estimation::error::{ConfigError, check_non_negative, check_positive};
 
 /// The safety region of Eq. 10–11 in the horizontal distance `d ≥ 0` and the height above the
 /// deck `Δh`: outside the landing set the drone stays above `h_safe` (the floor); inside it,
@@ -216,24 +216,35 @@ impl Default for LandingConfig {
     }
 }
 
-fn positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
-    if !v.is_finite() {
-        Err(ConfigError::NonFinite { field })
-    } else if v <= 0.0 {
-        Err(ConfigError::NotPositive { field, value: v })
+/// `Inconsistent { field, reason }` when `broken`.
+fn inconsistent_if(
+    broken: bool,
+    field: &'static str,
+    reason: &'static str,
+) -> Result<(), ConfigError> {
+    if broken {
+        Err(ConfigError::Inconsistent { field, reason })
     } else {
         Ok(())
     }
 }
 
-fn non_negative(field: &'static str, v: f64) -> Result<(), ConfigError> {
-    if !v.is_finite() {
-        Err(ConfigError::NonFinite { field })
-    } else if v < 0.0 {
-        Err(ConfigError::Negative { field, value: v })
-    } else {
-        Ok(())
-    }
+/// Checks that `v` is finite and negative (a lowest velocity or command).
+fn finite_negative(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    inconsistent_if(
+        !v.is_finite() || v >= 0.0,
+        field,
+        "must be finite and negative",
+    )
+}
+
+/// Checks that `v` is finite and not positive (a slope or a braking limit).
+fn finite_not_positive(field: &'static str, v: f64) -> Result<(), ConfigError> {
+    inconsistent_if(
+        !v.is_finite() || v > 0.0,
+        field,
+        "must be finite and not positive",
+    )
 }
 
 impl LandingConfig {
@@ -244,102 +255,98 @@ impl LandingConfig {
 
     /// Checks every field and their relations.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_region()?;
+        self.validate_touchdown()?;
+        self.validate_landing()?;
+        self.validate_go_around()?;
+        self.validate_limits()
+    }
+
+    /// The safety region: a cone from `d_land` to `d_safe`, up to `h_safe`.
+    fn validate_region(&self) -> Result<(), ConfigError> {
         let r = &self.region;
-        non_negative("region.d_land", r.d_land)?;
-        positive("region.d_safe", r.d_safe)?;
-        positive("region.h_safe", r.h_safe)?;
-        if r.d_safe <= r.d_land {
-            return Err(ConfigError::Inconsistent {
-                field: "region.d_safe",
-                reason: "must exceed d_land",
-            });
-        }
+        check_non_negative("region.d_land", r.d_land)?;
+        check_positive("region.d_safe", r.d_safe)?;
+        check_positive("region.h_safe", r.h_safe)?;
+        inconsistent_if(r.d_safe <= r.d_land, "region.d_safe", "must exceed d_land")
+    }
+
+    /// The touchdown constraint's velocities and slope.
+    fn validate_touchdown(&self) -> Result<(), ConfigError> {
         let td = &self.touchdown;
-        if !td.w_min.is_finite() || td.w_min >= 0.0 {
-            return Err(ConfigError::Inconsistent {
-                field: "touchdown.w_min",
-                reason: "must be finite and negative",
-            });
-        }
-        if !td.k1.is_finite() || td.k1 > 0.0 {
-            return Err(ConfigError::Inconsistent {
-                field: "touchdown.k1",
-                reason: "must be finite and not positive",
-            });
-        }
-        non_negative("touchdown.w_min_land", td.w_min_land)?;
-        positive("bin_factor", self.bin_factor)?;
-        if self.bin_factor > 1.0 {
-            return Err(ConfigError::Inconsistent {
-                field: "bin_factor",
-                reason: "d_bin must not exceed d_safe",
-            });
-        }
-        positive("cut_height", self.cut_height)?;
-        non_negative("touchdown_margin_mps", self.touchdown_margin_mps)?;
-        non_negative("region_margin_m", self.region_margin_m)?;
-        non_negative("uncertainty_factor", self.uncertainty_factor)?;
-        positive("start_distance", self.start_distance)?;
-        positive("start_relative_speed", self.start_relative_speed)?;
-        positive("abort_distance", self.abort_distance)?;
-        positive("abort_relative_speed", self.abort_relative_speed)?;
-        non_negative("abort_height_margin", self.abort_height_margin)?;
-        if self.abort_distance < self.start_distance {
-            return Err(ConfigError::Inconsistent {
-                field: "abort_distance",
-                reason: "must be at least start_distance",
-            });
-        }
-        if self.abort_relative_speed < self.start_relative_speed {
-            return Err(ConfigError::Inconsistent {
-                field: "abort_relative_speed",
-                reason: "must be at least start_relative_speed",
-            });
-        }
-        positive("go_around_height", self.go_around_height)?;
-        if self.go_around_height < r.h_safe {
-            return Err(ConfigError::Inconsistent {
-                field: "go_around_height",
-                reason: "must be at least h_safe",
-            });
-        }
-        positive("go_around_climb_rate", self.go_around_climb_rate)?;
-        positive("go_around_gain", self.go_around_gain)?;
-        non_negative("retry_delay_s", self.retry_delay_s)?;
-        positive("relative_lock_timeout_s", self.relative_lock_timeout_s)?;
-        non_negative("relative_lock_hold_s", self.relative_lock_hold_s)?;
-        non_negative("lost_lock_margin_m", self.lost_lock_margin_m)?;
-        non_negative("lost_lock_margin_mps", self.lost_lock_margin_mps)?;
+        finite_negative("touchdown.w_min", td.w_min)?;
+        finite_not_positive("touchdown.k1", td.k1)?;
+        check_non_negative("touchdown.w_min_land", td.w_min_land)
+    }
+
+    /// The landing set's bin, the cut height, the plan's back-offs, and the thresholds to
+    /// enter and leave the feasible landing set.
+    fn validate_landing(&self) -> Result<(), ConfigError> {
+        check_positive("bin_factor", self.bin_factor)?;
+        inconsistent_if(
+            self.bin_factor > 1.0,
+            "bin_factor",
+            "d_bin must not exceed d_safe",
+        )?;
+        check_positive("cut_height", self.cut_height)?;
+        check_non_negative("touchdown_margin_mps", self.touchdown_margin_mps)?;
+        check_non_negative("region_margin_m", self.region_margin_m)?;
+        check_non_negative("uncertainty_factor", self.uncertainty_factor)?;
+        check_positive("start_distance", self.start_distance)?;
+        check_positive("start_relative_speed", self.start_relative_speed)?;
+        check_positive("abort_distance", self.abort_distance)?;
+        check_positive("abort_relative_speed", self.abort_relative_speed)?;
+        check_non_negative("abort_height_margin", self.abort_height_margin)?;
+        inconsistent_if(
+            self.abort_distance < self.start_distance,
+            "abort_distance",
+            "must be at least start_distance",
+        )?;
+        inconsistent_if(
+            self.abort_relative_speed < self.start_relative_speed,
+            "abort_relative_speed",
+            "must be at least start_relative_speed",
+        )
+    }
+
+    /// The go-around, the relative sensor's lock, and the nominal deck height.
+    fn validate_go_around(&self) -> Result<(), ConfigError> {
+        check_positive("go_around_height", self.go_around_height)?;
+        inconsistent_if(
+            self.go_around_height < self.region.h_safe,
+            "go_around_height",
+            "must be at least h_safe",
+        )?;
+        check_positive("go_around_climb_rate", self.go_around_climb_rate)?;
+        check_positive("go_around_gain", self.go_around_gain)?;
+        check_non_negative("retry_delay_s", self.retry_delay_s)?;
+        check_positive("relative_lock_timeout_s", self.relative_lock_timeout_s)?;
+        check_non_negative("relative_lock_hold_s", self.relative_lock_hold_s)?;
+        check_non_negative("lost_lock_margin_m", self.lost_lock_margin_m)?;
+        check_non_negative("lost_lock_margin_mps", self.lost_lock_margin_mps)?;
         if !self.nominal_deck_height.is_finite() {
             return Err(ConfigError::NonFinite {
                 field: "nominal_deck_height",
             });
         }
-        let l = &self.limits;
-        positive("limits.tilt_max", l.tilt_max)?;
-        positive("limits.yaw_rate_max", l.yaw_rate_max)?;
-        positive("limits.w_cmd_max", l.w_cmd_max)?;
-        positive("limits.boat_thrust_max", l.boat_thrust_max)?;
-        positive("limits.boat_yaw_rate_max", l.boat_yaw_rate_max)?;
-        if !l.w_cmd_min.is_finite() || l.w_cmd_min >= 0.0 {
-            return Err(ConfigError::Inconsistent {
-                field: "limits.w_cmd_min",
-                reason: "must be finite and negative",
-            });
-        }
-        if !l.boat_thrust_min.is_finite() || l.boat_thrust_min > 0.0 {
-            return Err(ConfigError::Inconsistent {
-                field: "limits.boat_thrust_min",
-                reason: "must be finite and not positive",
-            });
-        }
-        if self.go_around_climb_rate > l.w_cmd_max {
-            return Err(ConfigError::Inconsistent {
-                field: "go_around_climb_rate",
-                reason: "must not exceed limits.w_cmd_max",
-            });
-        }
         Ok(())
+    }
+
+    /// The command limits, and the go-around's climb within them.
+    fn validate_limits(&self) -> Result<(), ConfigError> {
+        let l = &self.limits;
+        check_positive("limits.tilt_max", l.tilt_max)?;
+        check_positive("limits.yaw_rate_max", l.yaw_rate_max)?;
+        check_positive("limits.w_cmd_max", l.w_cmd_max)?;
+        check_positive("limits.boat_thrust_max", l.boat_thrust_max)?;
+        check_positive("limits.boat_yaw_rate_max", l.boat_yaw_rate_max)?;
+        finite_negative("limits.w_cmd_min", l.w_cmd_min)?;
+        finite_not_positive("limits.boat_thrust_min", l.boat_thrust_min)?;
+        inconsistent_if(
+            self.go_around_climb_rate > l.w_cmd_max,
+            "go_around_climb_rate",
+            "must not exceed limits.w_cmd_max",
+        )
     }
 }
 
@@ -396,5 +403,210 @@ mod tests {
             ..Default::default()
         };
         assert!(c.validate().is_err());
+    }
+
+    /// A way to break one check, and the error it must give.
+    type Fault = (fn(&mut LandingConfig), ConfigError);
+
+    /// Every check of [`LandingConfig::validate`], one fault each, in the order they are made.
+    fn faults_in_check_order() -> Vec<Fault> {
+        use ConfigError::{Inconsistent, Negative, NonFinite, NotPositive};
+        let neg = |field, value| Negative { field, value };
+        let nonpos = |field, value| NotPositive { field, value };
+        let bad = |field, reason| Inconsistent { field, reason };
+        let (negative, not_positive) = (
+            "must be finite and negative",
+            "must be finite and not positive",
+        );
+        vec![
+            (|c| c.region.d_land = -1.0, neg("region.d_land", -1.0)),
+            (|c| c.region.d_safe = 0.0, nonpos("region.d_safe", 0.0)),
+            (
+                |c| c.region.h_safe = f64::NAN,
+                NonFinite {
+                    field: "region.h_safe",
+                },
+            ),
+            (
+                |c| c.region.d_safe = 0.2,
+                bad("region.d_safe", "must exceed d_land"),
+            ),
+            (
+                |c| c.touchdown.w_min = 0.0,
+                bad("touchdown.w_min", negative),
+            ),
+            (
+                |c| c.touchdown.w_min = f64::NEG_INFINITY,
+                bad("touchdown.w_min", negative),
+            ),
+            (|c| c.touchdown.k1 = 0.1, bad("touchdown.k1", not_positive)),
+            (
+                |c| c.touchdown.k1 = f64::NAN,
+                bad("touchdown.k1", not_positive),
+            ),
+            (
+                |c| c.touchdown.w_min_land = -0.1,
+                neg("touchdown.w_min_land", -0.1),
+            ),
+            (|c| c.bin_factor = 0.0, nonpos("bin_factor", 0.0)),
+            (
+                |c| c.bin_factor = 1.5,
+                bad("bin_factor", "d_bin must not exceed d_safe"),
+            ),
+            (
+                |c| c.cut_height = f64::NAN,
+                NonFinite {
+                    field: "cut_height",
+                },
+            ),
+            (
+                |c| c.touchdown_margin_mps = -1.0,
+                neg("touchdown_margin_mps", -1.0),
+            ),
+            (|c| c.region_margin_m = -1.0, neg("region_margin_m", -1.0)),
+            (
+                |c| c.uncertainty_factor = f64::INFINITY,
+                NonFinite {
+                    field: "uncertainty_factor",
+                },
+            ),
+            (|c| c.start_distance = 0.0, nonpos("start_distance", 0.0)),
+            (
+                |c| c.start_relative_speed = -1.0,
+                nonpos("start_relative_speed", -1.0),
+            ),
+            (|c| c.abort_distance = 0.0, nonpos("abort_distance", 0.0)),
+            (
+                |c| c.abort_relative_speed = 0.0,
+                nonpos("abort_relative_speed", 0.0),
+            ),
+            (
+                |c| c.abort_height_margin = -1.0,
+                neg("abort_height_margin", -1.0),
+            ),
+            (
+                |c| c.abort_distance = 2.0,
+                bad("abort_distance", "must be at least start_distance"),
+            ),
+            (
+                |c| c.abort_relative_speed = 1.0,
+                bad(
+                    "abort_relative_speed",
+                    "must be at least start_relative_speed",
+                ),
+            ),
+            (
+                |c| c.go_around_height = 0.0,
+                nonpos("go_around_height", 0.0),
+            ),
+            (
+                |c| c.go_around_height = 1.0,
+                bad("go_around_height", "must be at least h_safe"),
+            ),
+            (
+                |c| c.go_around_climb_rate = 0.0,
+                nonpos("go_around_climb_rate", 0.0),
+            ),
+            (
+                |c| c.go_around_gain = f64::NAN,
+                NonFinite {
+                    field: "go_around_gain",
+                },
+            ),
+            (|c| c.retry_delay_s = -1.0, neg("retry_delay_s", -1.0)),
+            (
+                |c| c.relative_lock_timeout_s = 0.0,
+                nonpos("relative_lock_timeout_s", 0.0),
+            ),
+            (
+                |c| c.relative_lock_hold_s = -1.0,
+                neg("relative_lock_hold_s", -1.0),
+            ),
+            (
+                |c| c.lost_lock_margin_m = -1.0,
+                neg("lost_lock_margin_m", -1.0),
+            ),
+            (
+                |c| c.lost_lock_margin_mps = -1.0,
+                neg("lost_lock_margin_mps", -1.0),
+            ),
+            (
+                |c| c.nominal_deck_height = f64::INFINITY,
+                NonFinite {
+                    field: "nominal_deck_height",
+                },
+            ),
+            (|c| c.limits.tilt_max = 0.0, nonpos("limits.tilt_max", 0.0)),
+            (
+                |c| c.limits.yaw_rate_max = 0.0,
+                nonpos("limits.yaw_rate_max", 0.0),
+            ),
+            (
+                |c| c.limits.w_cmd_max = 0.0,
+                nonpos("limits.w_cmd_max", 0.0),
+            ),
+            (
+                |c| c.limits.boat_thrust_max = 0.0,
+                nonpos("limits.boat_thrust_max", 0.0),
+            ),
+            (
+                |c| c.limits.boat_yaw_rate_max = 0.0,
+                nonpos("limits.boat_yaw_rate_max", 0.0),
+            ),
+            (
+                |c| c.limits.w_cmd_min = 0.0,
+                bad("limits.w_cmd_min", negative),
+            ),
+            (
+                |c| c.limits.boat_thrust_min = 0.5,
+                bad("limits.boat_thrust_min", not_positive),
+            ),
+            (
+                |c| c.go_around_climb_rate = 6.0,
+                bad("go_around_climb_rate", "must not exceed limits.w_cmd_max"),
+            ),
+        ]
+    }
+
+    #[test]
+    fn every_check_names_its_field_and_the_first_broken_one_is_reported() {
+        // each fault alone
+        for (i, (break_it, expected)) in faults_in_check_order().into_iter().enumerate() {
+            let mut c = LandingConfig::default();
+            break_it(&mut c);
+            assert_eq!(c.validate(), Err(expected), "fault {i}");
+        }
+        // the faults added from the last check to the first: each time the one just added,
+        // the earliest, is the one reported
+        let mut c = LandingConfig::default();
+        for (i, (break_it, expected)) in faults_in_check_order().into_iter().enumerate().rev() {
+            break_it(&mut c);
+            assert_eq!(c.validate(), Err(expected), "fault {i} with the later ones");
+        }
+        let c = LandingConfig {
+            bin_factor: 1.5,
+            ..Default::default()
+        };
+        assert_eq!(
+            c.validate().unwrap_err().to_string(),
+            "configuration field `bin_factor` is inconsistent: d_bin must not exceed d_safe"
+        );
+    }
+
+    #[test]
+    fn the_limits_of_the_relations_are_allowed() {
+        let mut c = LandingConfig::default();
+        c.region.d_land = 0.0;
+        c.touchdown.k1 = 0.0;
+        c.touchdown.w_min_land = 0.0;
+        c.bin_factor = 1.0;
+        c.abort_distance = c.start_distance;
+        c.abort_relative_speed = c.start_relative_speed;
+        c.go_around_height = c.region.h_safe;
+        c.retry_delay_s = 0.0;
+        c.limits.boat_thrust_min = 0.0;
+        c.go_around_climb_rate = c.limits.w_cmd_max;
+        c.nominal_deck_height = -3.0;
+        assert_eq!(c.validate(), Ok(()));
     }
 }
