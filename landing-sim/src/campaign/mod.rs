@@ -403,86 +403,112 @@ fn check_distribution(
     key: &str,
     vary: &BTreeMap<String, Distribution>,
 ) -> Result<(), String> {
-    let finite = |v: f64| v.is_finite();
     match d {
-        Distribution::Uniform([lo, hi]) => {
-            if !(finite(*lo) && finite(*hi) && lo <= hi) {
-                return Err(format!(
-                    "uniform needs finite low <= high, got [{lo}, {hi}]"
-                ));
-            }
-        }
-        Distribution::LogUniform([lo, hi]) => {
-            if !(finite(*lo) && finite(*hi) && *lo > 0.0 && lo <= hi) {
-                return Err(format!(
-                    "log_uniform needs 0 < low <= high, got [{lo}, {hi}]"
-                ));
-            }
-        }
-        Distribution::Normal(n) => {
-            if !(finite(n.mean) && finite(n.std) && n.std >= 0.0) {
-                return Err(format!(
-                    "normal needs a finite mean and std >= 0, got mean {} std {}",
-                    n.mean, n.std
-                ));
-            }
-            let (lo, hi) = (
-                n.min.unwrap_or(f64::NEG_INFINITY),
-                n.max.unwrap_or(f64::INFINITY),
-            );
-            if lo.is_nan() || hi.is_nan() || lo >= hi {
-                return Err(format!("normal needs min < max, got [{lo}, {hi}]"));
-            }
-            // the rejection must be able to succeed: the bounds within 6 std of the mean
-            let z = |b: f64| {
-                if n.std > 0.0 {
-                    (b - n.mean) / n.std
-                } else {
-                    (b - n.mean).signum() * f64::INFINITY
-                }
-            };
-            if z(lo) > 6.0 || z(hi) < -6.0 || (n.std == 0.0 && !(lo..=hi).contains(&n.mean)) {
-                return Err("normal's [min, max] is out of reach of its mean and std".into());
-            }
-        }
-        Distribution::Choice(v) => {
-            if v.is_empty() {
-                return Err("choice needs at least one value".into());
-            }
-        }
-        Distribution::Scale(inner) => {
-            if matches!(
-                **inner,
-                Distribution::Scale(_) | Distribution::SameAs(_) | Distribution::Choice(_)
-            ) {
-                return Err("scale takes uniform, normal or log_uniform".into());
-            }
-            check_distribution(inner, base, key, vary)?;
-            if !get(base, key).is_some_and(Value::is_number) {
-                return Err(format!(
-                    "scale needs a number at `{key}` in the base scenario"
-                ));
-            }
-        }
-        Distribution::SameAs(other) => {
-            if other == key {
-                return Err("same_as names its own key".into());
-            }
-            match vary.get(other) {
-                Some(Distribution::SameAs(_)) => {
-                    return Err(format!("same_as `{other}`, which is itself a same_as"));
-                }
-                Some(_) => {}
-                None if get(base, other).is_some() => {}
-                None => {
-                    return Err(format!(
-                        "same_as `{other}`, which is neither varied nor in the base scenario"
-                    ));
-                }
-            }
-        }
+        Distribution::Uniform([lo, hi]) => check_uniform(*lo, *hi),
+        Distribution::LogUniform([lo, hi]) => check_log_uniform(*lo, *hi),
+        Distribution::Normal(n) => check_normal(n),
+        Distribution::Choice(v) if v.is_empty() => Err("choice needs at least one value".into()),
+        Distribution::Choice(_) => Ok(()),
+        Distribution::Scale(inner) => check_scale(inner, base, key, vary),
+        Distribution::SameAs(other) => check_same_as(other, base, key, vary),
+    }
+}
+
+/// `uniform: [lo, hi]` needs finite bounds in order.
+fn check_uniform(lo: f64, hi: f64) -> Result<(), String> {
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return Err(format!(
+            "uniform needs finite low <= high, got [{lo}, {hi}]"
+        ));
     }
     Ok(())
+}
+
+/// `log_uniform: [lo, hi]` needs finite positive bounds in order.
+fn check_log_uniform(lo: f64, hi: f64) -> Result<(), String> {
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
+        return Err(format!(
+            "log_uniform needs 0 < low <= high, got [{lo}, {hi}]"
+        ));
+    }
+    Ok(())
+}
+
+/// `normal` needs a finite mean and std ≥ 0, and truncation bounds its rejection can meet.
+fn check_normal(n: &NormalSpec) -> Result<(), String> {
+    if !(n.mean.is_finite() && n.std.is_finite() && n.std >= 0.0) {
+        return Err(format!(
+            "normal needs a finite mean and std >= 0, got mean {} std {}",
+            n.mean, n.std
+        ));
+    }
+    let (lo, hi) = (
+        n.min.unwrap_or(f64::NEG_INFINITY),
+        n.max.unwrap_or(f64::INFINITY),
+    );
+    if lo.is_nan() || hi.is_nan() || lo >= hi {
+        return Err(format!("normal needs min < max, got [{lo}, {hi}]"));
+    }
+    if !normal_reaches(n, lo, hi) {
+        return Err("normal's [min, max] is out of reach of its mean and std".into());
+    }
+    Ok(())
+}
+
+/// Whether the rejection can succeed: the bounds `[lo, hi]` within 6 std of the mean.
+fn normal_reaches(n: &NormalSpec, lo: f64, hi: f64) -> bool {
+    let z = |b: f64| {
+        if n.std > 0.0 {
+            (b - n.mean) / n.std
+        } else {
+            (b - n.mean).signum() * f64::INFINITY
+        }
+    };
+    !(z(lo) > 6.0 || z(hi) < -6.0 || (n.std == 0.0 && !(lo..=hi).contains(&n.mean)))
+}
+
+/// `scale` takes a continuous distribution and a number at `key` in the base.
+fn check_scale(
+    inner: &Distribution,
+    base: &Value,
+    key: &str,
+    vary: &BTreeMap<String, Distribution>,
+) -> Result<(), String> {
+    if matches!(
+        inner,
+        Distribution::Scale(_) | Distribution::SameAs(_) | Distribution::Choice(_)
+    ) {
+        return Err("scale takes uniform, normal or log_uniform".into());
+    }
+    check_distribution(inner, base, key, vary)?;
+    if !get(base, key).is_some_and(Value::is_number) {
+        return Err(format!(
+            "scale needs a number at `{key}` in the base scenario"
+        ));
+    }
+    Ok(())
+}
+
+/// `same_as: other` names another key, varied (not by `same_as`) or in the base.
+fn check_same_as(
+    other: &str,
+    base: &Value,
+    key: &str,
+    vary: &BTreeMap<String, Distribution>,
+) -> Result<(), String> {
+    if other == key {
+        return Err("same_as names its own key".into());
+    }
+    match vary.get(other) {
+        Some(Distribution::SameAs(_)) => {
+            Err(format!("same_as `{other}`, which is itself a same_as"))
+        }
+        Some(_) => Ok(()),
+        None if get(base, other).is_some() => Ok(()),
+        None => Err(format!(
+            "same_as `{other}`, which is neither varied nor in the base scenario"
+        )),
+    }
 }
 
 /// A draw of `d` (not `same_as`); `base` is the base scenario's value at the key.
