@@ -68,56 +68,18 @@ pub fn write(
     plots: bool,
 ) -> Result<CampaignSummary, String> {
     check_out_dir(dir)?;
-    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     // the marker first, so a folder half-written is still recognised as a campaign's
-    let mpath = dir.join(MANIFEST);
-    let json = serde_json::to_string_pretty(manifest).map_err(|e| e.to_string())? + "\n";
-    std::fs::write(&mpath, json).map_err(|e| io(&mpath, e))?;
+    write_json(&dir.join(MANIFEST), manifest)?;
     let fdir = dir.join("failures");
-    if fdir.is_dir() {
-        for e in std::fs::read_dir(&fdir)
-            .map_err(|e| io(&fdir, e))?
-            .flatten()
-        {
-            let name = e.file_name().to_string_lossy().to_string();
-            if name.starts_with("run_") && name.ends_with(".yaml") {
-                std::fs::remove_file(e.path()).map_err(|er| io(&e.path(), er))?;
-            }
-        }
-    }
+    remove_old_failures(&fdir)?;
     let mut sorted: Vec<&RunRecord> = records.iter().collect();
     sorted.sort_by_key(|r| r.index);
     let failures: Vec<&RunRecord> = sorted.iter().copied().filter(|r| !r.success()).collect();
     if !failures.is_empty() {
         std::fs::create_dir_all(&fdir).map_err(|e| io(&fdir, e))?;
     }
-    let mut csv = stats::csv_header(keys) + "\n";
-    for r in &sorted {
-        let file = if r.success() {
-            String::new()
-        } else {
-            let name = format!("failures/run_{}.yaml", label(r.index));
-            if !r.scenario_yaml.is_empty() {
-                let p = dir.join(&name);
-                let text = format!(
-                    "# run {} of campaign `{}` ({}): {}; replay with `landing-sim {}`\n{}",
-                    r.index,
-                    manifest.campaign,
-                    manifest.fingerprint,
-                    r.outcome.name(),
-                    p.display(),
-                    r.scenario_yaml
-                );
-                std::fs::write(&p, text).map_err(|e| io(&p, e))?;
-            }
-            name
-        };
-        csv.push_str(&stats::csv_row(r, &file));
-        csv.push('\n');
-    }
-    let p = dir.join("runs.csv");
-    std::fs::write(&p, csv).map_err(|e| io(&p, e))?;
+    write_runs(dir, manifest, keys, &sorted, label)?;
     let summary = CampaignSummary::of(
         &manifest.campaign,
         &manifest.fingerprint,
@@ -126,15 +88,88 @@ pub fn write(
         manifest.step_budget_us,
         records,
     );
-    let p = dir.join("summary.json");
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
-    std::fs::write(&p, json).map_err(|e| io(&p, e))?;
-    let p = dir.join("report.md");
-    std::fs::write(&p, summary.report(&failures, wall_s)).map_err(|e| io(&p, e))?;
+    write_json(&dir.join("summary.json"), &summary)?;
+    write_file(&dir.join("report.md"), summary.report(&failures, wall_s))?;
     if plots {
         super::plots::write_plots(records, dir)?;
     }
     Ok(summary)
+}
+
+/// An I/O error on `p`, as the commands report it.
+fn io(p: &Path, e: std::io::Error) -> String {
+    format!("{}: {e}", p.display())
+}
+
+/// Writes `contents` to the file `p`.
+fn write_file(p: &Path, contents: impl AsRef<[u8]>) -> Result<(), String> {
+    std::fs::write(p, contents).map_err(|e| io(p, e))
+}
+
+/// Writes `value` to the file `p` as pretty JSON with a final newline.
+fn write_json(p: &Path, value: &impl Serialize) -> Result<(), String> {
+    let json = serde_json::to_string_pretty(value).map_err(|e| e.to_string())? + "\n";
+    write_file(p, json)
+}
+
+/// Removes the `run_*.yaml` failure files an earlier campaign left in `fdir` (and nothing
+/// else).
+fn remove_old_failures(fdir: &Path) -> Result<(), String> {
+    if fdir.is_dir() {
+        for e in std::fs::read_dir(fdir).map_err(|e| io(fdir, e))?.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.starts_with("run_") && name.ends_with(".yaml") {
+                std::fs::remove_file(e.path()).map_err(|er| io(&e.path(), er))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes `runs.csv` for the `sorted` records, and each failed run's replayable scenario.
+fn write_runs(
+    dir: &Path,
+    manifest: &Manifest,
+    keys: &[String],
+    sorted: &[&RunRecord],
+    label: &dyn Fn(u64) -> String,
+) -> Result<(), String> {
+    let mut csv = stats::csv_header(keys) + "\n";
+    for r in sorted {
+        let file = if r.success() {
+            String::new()
+        } else {
+            write_failure(dir, manifest, r, label)?
+        };
+        csv.push_str(&stats::csv_row(r, &file));
+        csv.push('\n');
+    }
+    write_file(&dir.join("runs.csv"), csv)
+}
+
+/// Writes failed run `r`'s scenario (if it has one) to `failures/run_NNNN.yaml` under a
+/// comment saying how to replay it; returns that file's name relative to `dir`.
+fn write_failure(
+    dir: &Path,
+    manifest: &Manifest,
+    r: &RunRecord,
+    label: &dyn Fn(u64) -> String,
+) -> Result<String, String> {
+    let name = format!("failures/run_{}.yaml", label(r.index));
+    if !r.scenario_yaml.is_empty() {
+        let p = dir.join(&name);
+        let text = format!(
+            "# run {} of campaign `{}` ({}): {}; replay with `landing-sim {}`\n{}",
+            r.index,
+            manifest.campaign,
+            manifest.fingerprint,
+            r.outcome.name(),
+            p.display(),
+            r.scenario_yaml
+        );
+        write_file(&p, text)?;
+    }
+    Ok(name)
 }
 
 /// The manifest of `campaign`'s `shard`.
