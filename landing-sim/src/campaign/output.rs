@@ -194,62 +194,108 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<CampaignSummar
     if dirs.is_empty() {
         return Err("merge needs at least one shard folder".into());
     }
+    let (mut m, keys, mut records) = read_shards(dirs)?;
+    records.sort_by_key(|r| r.index);
+    check_every_run_once(&records, m.count)?;
+    m.runs = [0, m.count];
+    m.shard = [0, 1];
+    m.merged_from = dirs.iter().map(|d| d.display().to_string()).collect();
+    let count = m.count;
+    write(
+        out,
+        &m,
+        &keys,
+        &records,
+        &|i| index_label(count, i),
+        None,
+        plots,
+    )
+}
+
+/// Reads the shard folders `dirs` (at least one) of one campaign: the first one's manifest,
+/// the drawn keys they share, and all their records with their failure files' scenarios.
+fn read_shards(dirs: &[PathBuf]) -> Result<(Manifest, Vec<String>, Vec<RunRecord>), String> {
     let mut manifest: Option<Manifest> = None;
     let mut keys: Option<Vec<String>> = None;
     let mut records: Vec<RunRecord> = Vec::new();
     for d in dirs {
-        let read = |name: &str| {
-            let p = d.join(name);
-            std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
-        };
-        if !d.join(MANIFEST).is_file() {
-            return Err(format!(
-                "{} is not a campaign's folder (no {MANIFEST})",
-                d.display()
-            ));
+        let m = read_manifest(d)?;
+        if let Some(first) = &manifest {
+            check_same_campaign(first, &m, d, &dirs[0])?;
         }
-        let m: Manifest = serde_json::from_str(&read(MANIFEST)?)
-            .map_err(|e| format!("{}: {e}", d.join(MANIFEST).display()))?;
-        if let Some(first) = &manifest
-            && (first.fingerprint != m.fingerprint || first.count != m.count)
-        {
-            return Err(format!(
-                "{} is campaign `{}` ({}), not `{}` ({}) like {}",
-                d.display(),
-                m.campaign,
-                m.fingerprint,
-                first.campaign,
-                first.fingerprint,
-                dirs[0].display()
-            ));
-        }
-        let (k, mut r) =
-            stats::parse_csv(&read("runs.csv")?).map_err(|e| format!("{}: {e}", d.display()))?;
+        let (k, mut r) = stats::parse_csv(&read_in(d, "runs.csv")?)
+            .map_err(|e| format!("{}: {e}", d.display()))?;
         if keys.as_ref().is_some_and(|prev| *prev != k) {
             return Err(format!("{}: runs.csv has other columns", d.display()));
         }
-        // the failure files come along
-        for rec in &mut r {
-            if !rec.success() {
-                let label = index_label(m.count, rec.index);
-                let p = d.join(format!("failures/run_{label}.yaml"));
-                rec.scenario_yaml = std::fs::read_to_string(&p)
-                    .map_err(|e| format!("{}: {e}", p.display()))?
-                    .lines()
-                    .filter(|l| !l.starts_with("# run "))
-                    .map(|l| format!("{l}\n"))
-                    .collect();
-            }
-        }
+        read_failures(d, m.count, &mut r)?;
         keys = Some(k);
         records.extend(r);
         if manifest.is_none() {
             manifest = Some(m);
         }
     }
-    let mut m = manifest.expect("one shard at least");
-    records.sort_by_key(|r| r.index);
-    for (expected, r) in (0..m.count).zip(&records) {
+    let manifest = manifest.expect("one shard at least");
+    Ok((manifest, keys.unwrap_or_default(), records))
+}
+
+/// The text of the file `name` in the folder `d`.
+fn read_in(d: &Path, name: &str) -> Result<String, String> {
+    let p = d.join(name);
+    std::fs::read_to_string(&p).map_err(|e| io(&p, e))
+}
+
+/// The manifest of the campaign folder `d`.
+fn read_manifest(d: &Path) -> Result<Manifest, String> {
+    if !d.join(MANIFEST).is_file() {
+        return Err(format!(
+            "{} is not a campaign's folder (no {MANIFEST})",
+            d.display()
+        ));
+    }
+    serde_json::from_str(&read_in(d, MANIFEST)?)
+        .map_err(|e| format!("{}: {e}", d.join(MANIFEST).display()))
+}
+
+/// Checks that shard `d`'s manifest `m` is of the same campaign as the `first` shard's
+/// (`first_dir`).
+fn check_same_campaign(
+    first: &Manifest,
+    m: &Manifest,
+    d: &Path,
+    first_dir: &Path,
+) -> Result<(), String> {
+    if first.fingerprint != m.fingerprint || first.count != m.count {
+        return Err(format!(
+            "{} is campaign `{}` ({}), not `{}` ({}) like {}",
+            d.display(),
+            m.campaign,
+            m.fingerprint,
+            first.campaign,
+            first.fingerprint,
+            first_dir.display()
+        ));
+    }
+    Ok(())
+}
+
+/// Reads the failed records' scenarios from shard `d`'s failure files (of a campaign of
+/// `count`), without their comment line.
+fn read_failures(d: &Path, count: u64, records: &mut [RunRecord]) -> Result<(), String> {
+    for rec in records.iter_mut().filter(|r| !r.success()) {
+        let label = index_label(count, rec.index);
+        rec.scenario_yaml = read_in(d, &format!("failures/run_{label}.yaml"))?
+            .lines()
+            .filter(|l| !l.starts_with("# run "))
+            .map(|l| format!("{l}\n"))
+            .collect();
+    }
+    Ok(())
+}
+
+/// Checks that the `sorted` records hold every run of a campaign of `count` exactly once.
+fn check_every_run_once(sorted: &[RunRecord], count: u64) -> Result<(), String> {
+    for (expected, r) in (0..count).zip(sorted) {
         if r.index != expected {
             return Err(if r.index < expected {
                 format!("run {} is in two shards", r.index)
@@ -258,26 +304,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path, plots: bool) -> Result<CampaignSummar
             });
         }
     }
-    if records.len() as u64 != m.count {
-        return Err(if (records.len() as u64) < m.count {
-            format!("run {} is in no shard given", records.len())
+    if sorted.len() as u64 != count {
+        return Err(if (sorted.len() as u64) < count {
+            format!("run {} is in no shard given", sorted.len())
         } else {
-            format!("{} runs for a campaign of {}", records.len(), m.count)
+            format!("{} runs for a campaign of {}", sorted.len(), count)
         });
     }
-    m.runs = [0, m.count];
-    m.shard = [0, 1];
-    m.merged_from = dirs.iter().map(|d| d.display().to_string()).collect();
-    let count = m.count;
-    write(
-        out,
-        &m,
-        keys.as_deref().unwrap_or(&[]),
-        &records,
-        &|i| index_label(count, i),
-        None,
-        plots,
-    )
+    Ok(())
 }
 
 /// Run `index` of a campaign of `count` zero-padded (at least four digits).
