@@ -269,6 +269,27 @@ pub fn split_csv(line: &str) -> Vec<String> {
 pub fn parse_csv(text: &str) -> Result<(Vec<String>, Vec<RunRecord>), String> {
     let mut lines = text.lines();
     let header = split_csv(lines.next().ok_or("runs.csv is empty")?);
+    let keys = drawn_keys(&header)?;
+    let mut records = Vec::new();
+    for (ln, line) in lines.enumerate() {
+        let row = Row {
+            fields: split_csv(line),
+            line: ln + 2,
+        };
+        if row.fields.len() != header.len() {
+            return Err(row.error(format!(
+                "{} fields, the header has {}",
+                row.fields.len(),
+                header.len()
+            )));
+        }
+        records.push(row.record(&keys)?);
+    }
+    Ok((keys, records))
+}
+
+/// The drawn keys of a `runs.csv` header (`run`, `seed`, the keys, then [`COLUMNS`]).
+fn drawn_keys(header: &[String]) -> Result<Vec<String>, String> {
     let n = header.len();
     if n < 2 + COLUMNS.len()
         || header[0] != "run"
@@ -277,76 +298,97 @@ pub fn parse_csv(text: &str) -> Result<(Vec<String>, Vec<RunRecord>), String> {
     {
         return Err("runs.csv does not have a campaign's columns".into());
     }
-    let keys: Vec<String> = header[2..n - COLUMNS.len()].to_vec();
-    let mut records = Vec::new();
-    for (ln, line) in lines.enumerate() {
-        let at = |m: String| format!("runs.csv:{}: {m}", ln + 2);
-        let f = split_csv(line);
-        if f.len() != n {
-            return Err(at(format!("{} fields, the header has {n}", f.len())));
-        }
-        let num = |i: usize| -> Result<f64, String> {
-            f[i].parse::<f64>()
-                .map_err(|_| at(format!("`{}` is not a number", f[i])))
-        };
-        let int = |i: usize| -> Result<u64, String> {
-            f[i].parse::<u64>()
-                .map_err(|_| at(format!("`{}` is not an integer", f[i])))
-        };
-        let onum = |i: usize| -> Result<Option<f64>, String> {
-            if f[i].is_empty() {
-                Ok(None)
-            } else {
-                num(i).map(Some)
-            }
-        };
-        let b = |i: usize| -> Result<bool, String> {
-            f[i].parse::<bool>()
-                .map_err(|_| at(format!("`{}` is not true/false", f[i])))
-        };
+    Ok(header[2..n - COLUMNS.len()].to_vec())
+}
+
+/// One data line of `runs.csv`, split into its fields, with its 1-based line number.
+struct Row {
+    fields: Vec<String>,
+    line: usize,
+}
+
+impl Row {
+    /// The record of this line, whose drawn values are those of `keys`.
+    fn record(&self, keys: &[String]) -> Result<RunRecord, String> {
+        let f = &self.fields;
         let c = 2 + keys.len();
-        let sampled = keys
-            .iter()
-            .zip(&f[2..c])
-            .map(|(k, v)| {
-                let value = if let Ok(x) = v.parse::<u64>() {
-                    Value::from(x)
-                } else if let Ok(x) = v.parse::<f64>() {
-                    Value::from(x)
-                } else {
-                    serde_json::from_str(v).unwrap_or_else(|_| Value::String(v.clone()))
-                };
-                (k.clone(), value)
-            })
-            .collect();
-        records.push(RunRecord {
-            index: int(0)?,
-            seed: int(1)?,
-            sampled,
+        Ok(RunRecord {
+            index: self.int(0)?,
+            seed: self.int(1)?,
+            sampled: keys
+                .iter()
+                .cloned()
+                .zip(f[2..c].iter().map(|v| drawn_value(v)))
+                .collect(),
             outcome: Outcome::from_name(&f[c])
-                .ok_or_else(|| at(format!("unknown outcome `{}`", f[c])))?,
-            landed: b(c + 1)?,
-            crashed: b(c + 2)?,
-            touchdown_time_s: onum(c + 3)?,
-            touchdown_error_m: onum(c + 4)?,
-            touchdown_fwd_m: onum(c + 5)?,
-            touchdown_left_m: onum(c + 6)?,
-            impact_speed_mps: onum(c + 7)?,
-            cut_w_rel_mps: onum(c + 8)?,
-            cut_limit_mps: onum(c + 9)?,
-            violations: int(c + 10)?,
-            aborts: int(c + 11)?,
-            solver_failures: int(c + 12)?,
-            simulated_s: num(c + 13)?,
-            max_command_delay_ms: num(c + 14)?,
-            max_horizontal_us: num(c + 15)?,
-            max_vertical_us: num(c + 16)?,
-            max_step_us: num(c + 17)?,
-            wall_s: num(c + 18)?,
+                .ok_or_else(|| self.error(format!("unknown outcome `{}`", f[c])))?,
+            landed: self.bool(c + 1)?,
+            crashed: self.bool(c + 2)?,
+            touchdown_time_s: self.opt_num(c + 3)?,
+            touchdown_error_m: self.opt_num(c + 4)?,
+            touchdown_fwd_m: self.opt_num(c + 5)?,
+            touchdown_left_m: self.opt_num(c + 6)?,
+            impact_speed_mps: self.opt_num(c + 7)?,
+            cut_w_rel_mps: self.opt_num(c + 8)?,
+            cut_limit_mps: self.opt_num(c + 9)?,
+            violations: self.int(c + 10)?,
+            aborts: self.int(c + 11)?,
+            solver_failures: self.int(c + 12)?,
+            simulated_s: self.num(c + 13)?,
+            max_command_delay_ms: self.num(c + 14)?,
+            max_horizontal_us: self.num(c + 15)?,
+            max_vertical_us: self.num(c + 16)?,
+            max_step_us: self.num(c + 17)?,
+            wall_s: self.num(c + 18)?,
             scenario_yaml: String::new(),
-        });
+        })
     }
-    Ok((keys, records))
+
+    /// The error `m`, located at this line.
+    fn error(&self, m: String) -> String {
+        format!("runs.csv:{}: {m}", self.line)
+    }
+
+    /// Field `i` as a number.
+    fn num(&self, i: usize) -> Result<f64, String> {
+        let f = &self.fields[i];
+        f.parse::<f64>()
+            .map_err(|_| self.error(format!("`{f}` is not a number")))
+    }
+
+    /// Field `i` as a number, or `None` if empty.
+    fn opt_num(&self, i: usize) -> Result<Option<f64>, String> {
+        if self.fields[i].is_empty() {
+            Ok(None)
+        } else {
+            self.num(i).map(Some)
+        }
+    }
+
+    /// Field `i` as a count or an index.
+    fn int(&self, i: usize) -> Result<u64, String> {
+        let f = &self.fields[i];
+        f.parse::<u64>()
+            .map_err(|_| self.error(format!("`{f}` is not an integer")))
+    }
+
+    /// Field `i` as `true` or `false`.
+    fn bool(&self, i: usize) -> Result<bool, String> {
+        let f = &self.fields[i];
+        f.parse::<bool>()
+            .map_err(|_| self.error(format!("`{f}` is not true/false")))
+    }
+}
+
+/// A drawn value as [`csv_row`] wrote it: an integer, a float, JSON, else a string.
+fn drawn_value(v: &str) -> Value {
+    if let Ok(x) = v.parse::<u64>() {
+        Value::from(x)
+    } else if let Ok(x) = v.parse::<f64>() {
+        Value::from(x)
+    } else {
+        serde_json::from_str(v).unwrap_or_else(|_| Value::String(v.to_string()))
+    }
 }
 
 /// Percentiles of a sample (linear interpolation between order statistics).
