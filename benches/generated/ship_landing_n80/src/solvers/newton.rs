@@ -137,13 +137,7 @@ impl<
         gu: &[[f64; NU]; N],
         gn: &[f64; NX],
     ) {
-        let mut cg = [[0.0; NU]; N];
-        adjoint(qp, gx, gu, gn, &mut cg);
-        for k in 0..N {
-            for i in 0..NU {
-                self.rhs[k][i] = -cg[k][i];
-            }
-        }
+        self.condensed_rhs(qp, (gx, gu, gn), false);
         let hdu = self.hessian_times(qp, &self.du, self.reg);
         let (first, first_x) = (self.du, self.dx);
         let mut res_u = [[0.0; NU]; N];
@@ -163,6 +157,28 @@ impl<
         }
     }
 
+    /// The right-hand side of the condensed system into `self.rhs`: minus the condensed
+    /// gradient of the linear terms (gx, gu, gn) by the adjoint recursion, and minus the dual
+    /// residual r_d too where `with_rd`.
+    fn condensed_rhs(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        (gx, gu, gn): (&[[f64; NX]; N], &[[f64; NU]; N], &[f64; NX]),
+        with_rd: bool,
+    ) {
+        let mut cg = [[0.0; NU]; N];
+        adjoint(qp, gx, gu, gn, &mut cg);
+        for k in 0..N {
+            for i in 0..NU {
+                self.rhs[k][i] = if with_rd {
+                    -self.rd[k][i] - cg[k][i]
+                } else {
+                    -cg[k][i]
+                };
+            }
+        }
+    }
+
     /// The input steps by the condensed normal matrix's factor for the linear terms of
     /// Gᵀ(σ·e) (gx, gu, gn) and the dual residual r_d, refined where the factor's pivots were
     /// raised; the state steps from them.
@@ -173,13 +189,7 @@ impl<
         gu: &[[f64; NU]; N],
         gn: &[f64; NX],
     ) {
-        let mut cg = [[0.0; NU]; N];
-        adjoint(qp, gx, gu, gn, &mut cg);
-        for k in 0..N {
-            for i in 0..NU {
-                self.rhs[k][i] = -self.rd[k][i] - cg[k][i];
-            }
-        }
+        self.condensed_rhs(qp, (gx, gu, gn), true);
         let steps = if self.refine { REFINEMENT_STEPS } else { 0 };
         solve_refined(
             &self.h,
