@@ -8,6 +8,7 @@ use super::Checker;
 use crate::diagnostic::{ErrorCode, SpecError};
 use crate::expr::eval::{Point, gradient_xu};
 use crate::ir::{Expr, Located, Problem, Variable};
+use crate::source::Span;
 
 /// Number of sample points compared with the first.
 const SAMPLES: usize = 5;
@@ -201,4 +202,29 @@ fn check_affine(
             .help("make the expression affine in states and inputs (online parameters may enter nonlinearly), or declare the problem `kind: nonlinear`"),
         );
     }
+}
+
+/// A `NonFinite` error at `dt` when the discrete-time matrices of a linear problem, computed at
+/// generation time (the exact zero-order hold: a matrix exponential), overflow: a fast unstable
+/// mode over a long sample time (`exp(1000 · 10)`) has no finite A_d.
+pub fn check_discretisation(c: &mut Checker<'_>, p: &Problem, dt_span: Span) {
+    let Some(d) = crate::emit::discretise::discretise(p) else {
+        return;
+    };
+    let finite = |m: &[Vec<f64>]| m.iter().flatten().all(|v| v.is_finite());
+    if finite(&d.a) && finite(&d.b) && finite(&d.e) {
+        return;
+    }
+    c.diags.push(
+        SpecError::new(
+            ErrorCode::NonFinite,
+            dt_span,
+            format!(
+                "the discrete-time dynamics of problem `{}` are not finite: the exact zero-order hold over dt = {} overflows",
+                p.name, p.dt
+            ),
+        )
+        .label("A_d = exp(A·dt) overflows")
+        .help("the dynamics have a mode too fast or too unstable for this sample time: shorten `dt`, or check the model's coefficients"),
+    );
 }

@@ -64,6 +64,11 @@ pub fn check(src: &SourceFile, decl: &SpecDecl) -> Result<ir::Spec, Diagnostics>
             }
         }
     }
+    if c.diags.is_empty() {
+        for (p, (_, _, d)) in problems.iter().zip(decl.problems.iter()) {
+            linearity::check_discretisation(&mut c, p, span_of(&d.dt));
+        }
+    }
     if !c.diags.is_empty() {
         return Err(c.diags.finish(src));
     }
