@@ -28,6 +28,10 @@ const RUST_KEYWORDS: [&str; 51] = [
     "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
 ];
 
+/// Names a spec cannot have: its crate (`name` with `-` for `_`) depends on these, or would
+/// shadow them.
+pub const RESERVED_CRATES: [&str; 3] = ["num_dual", "clarabel", "criterion"];
+
 /// State of one check run: the file and the errors found so far.
 pub struct Checker<'a> {
     /// The spec file.
@@ -45,6 +49,23 @@ pub fn check(src: &SourceFile, decl: &SpecDecl) -> Result<ir::Spec, Diagnostics>
     let name_span = span_of(&decl.name);
     if let Some(e) = c.identifier_error(&decl.name.value, name_span, "spec name") {
         c.diags.push(e);
+    } else if RESERVED_CRATES.contains(&decl.name.value.as_str()) {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                name_span,
+                format!(
+                    "`{}` cannot be a spec name: the generated crate of that name would clash with a crate it depends on",
+                    decl.name.value
+                ),
+            )
+            .label("reserved name")
+            .help(format!(
+                "rename the spec, for example `{}_mpc` (reserved: {})",
+                decl.name.value,
+                RESERVED_CRATES.map(|m| format!("`{m}`")).join(", ")
+            )),
+        );
     }
     let params = params::evaluate(&mut c, &decl.parameters);
     let models = models::check_models(&mut c, &params, &decl.models);

@@ -21,6 +21,12 @@ use crate::syntax::{
     ProblemDecl, ProblemKindDecl, SValue, Value, span_of,
 };
 
+/// Names a problem cannot have: every problem is the module `src/<problem>.rs` of the generated
+/// crate, beside the crate's own modules and files (and the crates its code names by path).
+pub const RESERVED_MODULES: [&str; 8] = [
+    "lib", "main", "params", "solvers", "capi", "std", "core", "num_dual",
+];
+
 /// The longest horizon accepted.
 pub const MAX_HORIZON: i64 = 10_000;
 
@@ -36,6 +42,21 @@ pub fn check_problems(
     for (name, span, decl) in decls.iter() {
         if let Some(e) = c.identifier_error(name, span, "problem name") {
             c.diags.push(e);
+            continue;
+        }
+        if RESERVED_MODULES.contains(&name) {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    span,
+                    format!("`{name}` cannot be a problem name: the generated crate has a module or file of that name"),
+                )
+                .label("reserved name")
+                .help(format!(
+                    "rename the problem, for example `{name}_mpc` (reserved: {})",
+                    RESERVED_MODULES.map(|m| format!("`{m}`")).join(", ")
+                )),
+            );
             continue;
         }
         let before = c.diags.errors.len();
@@ -73,6 +94,18 @@ fn check_problem(
         dynamics,
         entries,
     } = stack(&used);
+    if inputs.is_empty() {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Range,
+                span_of(&decl.models),
+                format!("problem `{name}` has no inputs: its models declare none, so there is nothing to optimise"),
+            )
+            .label("no model here has an input")
+            .help("declare the controlled inputs under `inputs:` of a model (a model without inputs, such as a disturbance, can be coupled with one that has them)"),
+        );
+        return None;
+    }
     let scope = problem_scope(c, params, &used, entries, &mut online, decl);
     let (dt, horizon) = sampling(c, &scope, decl);
     let integrator = integrator(c, decl, kind, time);
