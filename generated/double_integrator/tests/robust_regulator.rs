@@ -17,7 +17,7 @@
 #![allow(clippy::needless_range_loop)]
 use double_integrator::regulator::reference::{self, ReferenceStatus};
 use double_integrator::regulator::solver::{Input, Solver, Status};
-use double_integrator::regulator::{self as problem, N, NP, NU, NX};
+use double_integrator::regulator::{self as problem, N, NU, NX};
 
 /// A small deterministic generator (SplitMix64).
 struct Rng(u64);
@@ -93,9 +93,9 @@ fn instance(rng: &mut Rng, kind: Draw) -> Input {
     let mut input = Input::new([0.0; NX]);
     let stages = if rng.next() < 0.5 { 1 } else { N + 1 };
     for k in 0..stages {
-        for j in 0..NP {
+        for (j, v) in input.online[k].iter_mut().enumerate() {
             let d = pick(rng);
-            input.online[k][j] = value(
+            *v = value(
                 rng,
                 d,
                 problem::ONLINE_LOWER[j],

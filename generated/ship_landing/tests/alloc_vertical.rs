@@ -8,7 +8,7 @@ use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ship_landing::vertical::solver::{Input, Method, Solver};
-use ship_landing::vertical::{self as problem, N, NP, NX};
+use ship_landing::vertical::{self as problem, N, NX};
 
 struct Counting;
 
@@ -47,9 +47,9 @@ fn solve_does_not_allocate() {
             input.x0[i] = ((s * 7 + i * 3) % 11) as f64 / 11.0 - 0.5;
         }
         for k in 0..=N {
-            for j in 0..NP {
+            for (j, v) in input.online[k].iter_mut().enumerate() {
                 let (lo, hi) = (problem::ONLINE_LOWER[j], problem::ONLINE_UPPER[j]);
-                input.online[k][j] = if lo.is_finite() && hi.is_finite() {
+                *v = if lo.is_finite() && hi.is_finite() {
                     lo + (hi - lo) * (((s + k + j) % 5) as f64 / 4.0)
                 } else {
                     problem::ONLINE_DEFAULTS[j]

@@ -7,7 +7,7 @@ use std::hint::black_box;
 
 use ship_landing_n10::vertical::reference;
 use ship_landing_n10::vertical::solver::{Input, Solver};
-use ship_landing_n10::vertical::{self as problem, N, NP, NX};
+use ship_landing_n10::vertical::{self as problem, N, NX};
 
 fn instances(count: usize) -> Vec<Input> {
     let mut state = 0x0B5E_55EDu64;
@@ -21,7 +21,7 @@ fn instances(count: usize) -> Vec<Input> {
         .map(|_| {
             let mut input = Input::new([0.0; NX]);
             for k in 0..=N {
-                for j in 0..NP {
+                for (j, v) in input.online[k].iter_mut().enumerate() {
                     let (lo, hi) = (problem::ONLINE_LOWER[j], problem::ONLINE_UPPER[j]);
                     let (lo, hi) = if lo.is_finite() && hi.is_finite() {
                         (lo, hi)
@@ -31,7 +31,7 @@ fn instances(count: usize) -> Vec<Input> {
                             problem::ONLINE_DEFAULTS[j] + 1.0,
                         )
                     };
-                    input.online[k][j] = lo + (hi - lo) * next();
+                    *v = lo + (hi - lo) * next();
                 }
             }
             let bounds = problem::state_bounds(&input.online[0]);

@@ -9,7 +9,7 @@
 use ship_landing_n10::vertical::linearise::{self, RowName, row_name};
 use ship_landing_n10::vertical::reference::{self, ReferenceStatus};
 use ship_landing_n10::vertical::solver::{Failure, Input, Method, Solver, Status};
-use ship_landing_n10::vertical::{self as problem, N, NP, NU, NX};
+use ship_landing_n10::vertical::{self as problem, N, NU, NX};
 
 /// Random feasible instances per run.
 const INSTANCES: usize = 100;
@@ -39,8 +39,8 @@ impl Rng {
 fn instance(rng: &mut Rng) -> Input {
     let mut input = Input::new([0.0; NX]);
     for k in 0..=N {
-        for j in 0..NP {
-            input.online[k][j] = rng.within(
+        for (j, v) in input.online[k].iter_mut().enumerate() {
+            *v = rng.within(
                 problem::ONLINE_LOWER[j],
                 problem::ONLINE_UPPER[j],
                 problem::ONLINE_DEFAULTS[j],

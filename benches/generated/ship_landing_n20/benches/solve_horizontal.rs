@@ -48,7 +48,7 @@ impl Rng {
 /// that the instances are ones a Gauss–Newton method is meant for.
 fn online(rng: &mut Rng) -> [[f64; NP]; N + 1] {
     let mut p = [0.0; NP];
-    for j in 0..NP {
+    for (j, pj) in p.iter_mut().enumerate() {
         let (lo, hi) = (problem::ONLINE_LOWER[j], problem::ONLINE_UPPER[j]);
         let d = problem::ONLINE_DEFAULTS[j];
         let spread = if lo.is_finite() && hi.is_finite() {
@@ -56,7 +56,7 @@ fn online(rng: &mut Rng) -> [[f64; NP]; N + 1] {
         } else {
             1.0
         };
-        p[j] = rng.within((d - spread).max(lo), (d + spread).min(hi), d, spread);
+        *pj = rng.within((d - spread).max(lo), (d + spread).min(hi), d, spread);
     }
     [p; N + 1]
 }

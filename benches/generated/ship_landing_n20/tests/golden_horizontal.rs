@@ -35,7 +35,7 @@ impl Rng {
 /// that the instances are ones a Gauss–Newton method is meant for.
 fn online(rng: &mut Rng) -> [[f64; NP]; N + 1] {
     let mut p = [0.0; NP];
-    for j in 0..NP {
+    for (j, pj) in p.iter_mut().enumerate() {
         let (lo, hi) = (problem::ONLINE_LOWER[j], problem::ONLINE_UPPER[j]);
         let d = problem::ONLINE_DEFAULTS[j];
         let spread = if lo.is_finite() && hi.is_finite() {
@@ -43,7 +43,7 @@ fn online(rng: &mut Rng) -> [[f64; NP]; N + 1] {
         } else {
             1.0
         };
-        p[j] = rng.within((d - spread).max(lo), (d + spread).min(hi), d, spread);
+        *pj = rng.within((d - spread).max(lo), (d + spread).min(hi), d, spread);
     }
     [p; N + 1]
 }
@@ -160,24 +160,19 @@ fn step_is_rk4_of_the_dynamics_at_fourth_order() {
             let coarse = reference::integrate(&x, &u, &p, substeps);
             max_abs((0..NX).map(|i| (coarse[i] - fine[i]) / (1.0 + fine[i].abs())))
         };
-        let e: Vec<f64> = [1, 2, 4, 8]
+        let e: Vec<f64> = [1, 2, 4, 8, 16, 32]
             .iter()
             .map(|m| error(m * problem::SUBSTEPS))
             .collect();
-        // Far from the asymptote (fast modes, long substeps) the ratio can be above 16; it is
-        // never below (a wrong weight makes RK4 first or second order: ratios 2 or 4), and the
-        // finest one measured is close to 16.
+        // The ratio tends to 16 as the substep shrinks; far from the asymptote (fast or stiff
+        // modes, long substeps: `u - z³` at dt = 0.2 gives 4.4, 11.2, 13.8, …) it can be on
+        // either side, so only the finest one measured above rounding is judged (a wrong weight
+        // makes RK4 first or second order: ratios 2 or 4 there too).
         let measured: Vec<f64> = e
             .windows(2)
             .filter(|w| w[1] > 1e-11)
             .map(|w| w[0] / w[1])
             .collect();
-        for ratio in &measured {
-            assert!(
-                *ratio >= 11.0,
-                "case {case}: errors {e:?} as the substeps double: ratio {ratio}, below RK4's 16"
-            );
-        }
         if let Some(last) = measured.last() {
             assert!(
                 (11.0..=22.0).contains(last),

@@ -380,9 +380,10 @@ impl Solver {
     /// multipliers shifted by one stage.
     fn solve_ipm(&mut self) -> (QpStatus, usize) {
         if WARM_START && self.has_previous {
-            for k in 0..N {
-                self.ipm.u[k] = self.solution.u[(k + 1).min(N - 1)];
-            }
+            // u_{k+1} at stage k, the last stage's kept (written without `min(N - 1)`, which
+            // clippy rejects as a no-op when N = 1).
+            self.ipm.u[..N - 1].copy_from_slice(&self.solution.u[1..]);
+            self.ipm.u[N - 1] = self.solution.u[N - 1];
             self.ipm.warm_start_duals(Some(1));
         } else {
             self.ipm.u = [[0.0; NU]; N];
