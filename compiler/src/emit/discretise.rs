@@ -11,7 +11,9 @@
 //! ```
 //!
 //! so that `x_{k+1} = A_d x_k + B_d u_k + E_d f₀(p_k)` exactly for inputs and offsets held over
-//! the interval.
+//! the interval. With `integrator: rk4` the matrices are those of the spec's RK4 steps instead
+//! (the problem's `step`, which integrates the dynamics the same way): RK4 of linear dynamics is
+//! linear, and its matrices are polynomials in A·h.
 
 use nalgebra::DMatrix;
 
@@ -67,7 +69,7 @@ pub fn discretise(problem: &Problem) -> Option<Discrete> {
             b: rows(&b),
             e: rows(&DMatrix::identity(nx, nx)),
         }),
-        Integrator::Zoh | Integrator::Rk4 { .. } => {
+        Integrator::Zoh => {
             let n = nx + nu + nx;
             let mut m = DMatrix::zeros(n, n);
             for i in 0..nx {
@@ -86,7 +88,38 @@ pub fn discretise(problem: &Problem) -> Option<Discrete> {
                 e: rows(&e.view((0, nx + nu), (nx, nx)).into_owned()),
             })
         }
+        Integrator::Rk4 { substeps } => {
+            let (ad, ed) = rk4(&a, problem.dt, substeps);
+            Some(Discrete {
+                a: rows(&ad),
+                b: rows(&(&ed * &b)),
+                e: rows(&ed),
+            })
+        }
     }
+}
+
+/// The spec's RK4 (`substeps` steps of h = dt / substeps, inputs and offset held) of the affine
+/// dynamics `ẋ = A x + c`, which is linear: one step is `x⁺ = Φ x + Γ c` with
+/// Φ = I + hA + (hA)²/2 + (hA)³/6 + (hA)⁴/24 and Γ = h (I + hA/2 + (hA)²/6 + (hA)³/24), so
+/// `substeps` of them give A_d = Φ^S and E_d = (I + Φ + … + Φ^(S−1)) Γ (then B_d = E_d B).
+fn rk4(a: &DMatrix<f64>, dt: f64, substeps: usize) -> (DMatrix<f64>, DMatrix<f64>) {
+    let nx = a.nrows();
+    let h = dt / substeps as f64;
+    let id = DMatrix::<f64>::identity(nx, nx);
+    let ha = a * h;
+    let ha2 = &ha * &ha;
+    let ha3 = &ha2 * &ha;
+    let ha4 = &ha3 * &ha;
+    let phi = &id + &ha + &ha2 / 2.0 + &ha3 / 6.0 + &ha4 / 24.0;
+    let gamma = (&id + &ha / 2.0 + &ha2 / 6.0 + &ha3 / 24.0) * h;
+    let mut ad = id.clone();
+    let mut sum = DMatrix::<f64>::zeros(nx, nx);
+    for _ in 0..substeps {
+        sum += &ad;
+        ad = &phi * &ad;
+    }
+    (ad, sum * gamma)
 }
 
 #[cfg(test)]
@@ -131,6 +164,67 @@ mod tests {
             let forced: f64 = d.b[i].iter().zip(&u).map(|(b, u)| b * u).sum();
             let v = free + forced;
             assert!((v - xi).abs() < 1e-12, "state {i}: zoh {v} vs rk4 {xi}");
+        }
+    }
+
+    /// A linear problem with `integrator: rk4` is discretised as its `step` integrates: the
+    /// matrices of `substeps` RK4 steps, which differ from the exact zero-order hold by RK4's
+    /// error (visible here at ω·dt = 1), and agree with RK4 of the dynamics to rounding.
+    #[test]
+    fn rk4_of_a_linear_problem_is_its_step() {
+        let spec = |integrator: &str| {
+            format!(
+                "name: l\nmodels:\n  m:\n    states: {{ x: {{}}, v: {{}} }}\n    inputs: {{ u: {{ lower: -1, upper: 1 }} }}\n    online: {{ q: {{ default: 0.7 }} }}\n    dynamics: {{ continuous: {{ x: v, v: \"u - 0.5 * v - 4 * x + q\" }} }}\nproblems:\n  p:\n    kind: linear\n    models: [m]\n    dt: 0.5\n    horizon: 3\n{integrator}    cost: {{ stage: [{{ residual: [x, v, u], weight: 1 }}] }}\n"
+            )
+        };
+        let compile = |text: String| {
+            let src = crate::source::SourceFile::new("l.yaml", text);
+            crate::compile_source(src).unwrap()
+        };
+        let c = compile(spec("    integrator: { rk4: { substeps: 3 } }\n"));
+        let p = &c.ir.problems[0];
+        let d = discretise(p).unwrap();
+        let online = [0.7];
+        let f = |x: &[f64], u: &[f64]| -> Vec<f64> {
+            p.dynamics
+                .iter()
+                .map(|e| crate::expr::eval::eval(&e.expr, Point { x, u, p: &online }))
+                .collect()
+        };
+        let (x0, u) = (vec![0.8, -0.3], vec![0.4]);
+        let h = p.dt / 3.0;
+        let mut x = x0.clone();
+        let add = |x: &[f64], k: &[f64], a: f64| -> Vec<f64> {
+            x.iter().zip(k).map(|(x, k)| x + a * k).collect()
+        };
+        for _ in 0..3 {
+            let k1 = f(&x, &u);
+            let k2 = f(&add(&x, &k1, h / 2.0), &u);
+            let k3 = f(&add(&x, &k2, h / 2.0), &u);
+            let k4 = f(&add(&x, &k3, h), &u);
+            for i in 0..2 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        let f0 = f(&[0.0, 0.0], &[0.0]);
+        let zoh = discretise(&compile(spec("")).ir.problems[0]).unwrap();
+        let next = |d: &Discrete, i: usize| -> f64 {
+            (0..2)
+                .map(|j| d.a[i][j] * x0[j] + d.e[i][j] * f0[j])
+                .sum::<f64>()
+                + d.b[i][0] * u[0]
+        };
+        for (i, xi) in x.iter().enumerate() {
+            assert!(
+                (next(&d, i) - xi).abs() < 1e-14,
+                "state {i}: matrices {} vs rk4 {xi}",
+                next(&d, i)
+            );
+            assert!(
+                (next(&zoh, i) - xi).abs() > 1e-6,
+                "state {i}: zoh {} too close to rk4 {xi}",
+                next(&zoh, i)
+            );
         }
     }
 }

@@ -90,6 +90,12 @@ struct ReferenceRs<'a> {
 /// discrete map), independent of the solver's matrix exponential.
 const LINEAR_DYNAMICS_MAP: &str = include_str!("../../templates/reference/linear_dynamics.rs.txt");
 
+/// The line of [`LINEAR_DYNAMICS_MAP`] that sets its substeps, and what it becomes for a linear
+/// problem with `integrator: rk4`, whose solver steps as the spec's RK4 does (not the exact
+/// zero-order hold that the fine integration approximates).
+const LINEAR_FINE_SUBSTEPS: &str = "const FINE_SUBSTEPS: usize = 400;";
+const LINEAR_SPEC_SUBSTEPS: &str = "const FINE_SUBSTEPS: usize = SUBSTEPS;";
+
 /// The reference's dynamics for a nonlinear problem: the spec's integrator, differentiated here.
 const NONLINEAR_DYNAMICS_MAP: &str =
     include_str!("../../templates/reference/nonlinear_dynamics.rs.txt");
@@ -469,11 +475,23 @@ impl Emitter {
                     ed: &d.ed,
                 }
                 .render(),
-                ReferenceRs {
-                    name,
-                    dynamics_doc: "The dynamics come from the reference's own fine RK4 discretisation of the continuous model (or its discrete map).",
-                    dynamics_map: LINEAR_DYNAMICS_MAP,
-                    entry: LINEAR_ENTRY,
+                if p.rk4 {
+                    ReferenceRs {
+                        name,
+                        dynamics_doc: "The dynamics come from the reference's own RK4 integration of the continuous model, with the spec's substeps.",
+                        dynamics_map: &LINEAR_DYNAMICS_MAP
+                            .replace(LINEAR_FINE_SUBSTEPS, LINEAR_SPEC_SUBSTEPS),
+                        entry: LINEAR_ENTRY,
+                    }
+                    .render()
+                } else {
+                    ReferenceRs {
+                        name,
+                        dynamics_doc: "The dynamics come from the reference's own fine RK4 discretisation of the continuous model (or its discrete map).",
+                        dynamics_map: LINEAR_DYNAMICS_MAP,
+                        entry: LINEAR_ENTRY,
+                    }
+                    .render()
                 },
                 GoldenRs { name, krate }.render(),
             ),
@@ -498,7 +516,8 @@ impl Emitter {
                         NONLINEAR_DYNAMICS_MAP
                     },
                     entry: NONLINEAR_ENTRY,
-                },
+                }
+                .render(),
                 GoldenNlRs {
                     name,
                     krate,
@@ -509,7 +528,7 @@ impl Emitter {
         };
         Ok((
             Self::text(solver)?,
-            Self::text(reference.render())?,
+            Self::text(reference)?,
             Self::text(golden)?,
         ))
     }

@@ -796,10 +796,13 @@ fn discretisation(p: &ir::Problem) -> Option<DiscreteView> {
         ad: matrix_literal(&d.a),
         bd: matrix_literal(&d.b),
         ed: matrix_literal(&d.e),
-        how: if p.integrator == Integrator::Discrete {
-            "discrete-time model".into()
-        } else {
-            "exact zero-order hold by the matrix exponential".into()
+        how: match p.integrator {
+            Integrator::Discrete => "discrete-time model".into(),
+            Integrator::Zoh => "exact zero-order hold by the matrix exponential".into(),
+            Integrator::Rk4 { substeps } => format!(
+                "the spec's RK4, {substeps} substep{} per interval, as matrices",
+                if substeps == 1 { "" } else { "s" }
+            ),
         },
     })
 }
