@@ -162,21 +162,31 @@ fn var_doc(v: &Variable, kind: &str) -> String {
     s
 }
 
-/// Index constant names: the upper-cased name, model-prefixed where two models share it.
+/// Index constant names: the upper-cased name, model-prefixed where two models share it (every
+/// one of them: `A_X` and `B_X`), and numbered where that still leaves two alike.
 fn index_names(vars: &[Variable]) -> Vec<String> {
-    let mut names: Vec<String> = vars.iter().map(|v| const_name(&v.name)).collect();
-    for i in 0..vars.len() {
-        if names.iter().filter(|n| **n == names[i]).count() > 1 {
-            names[i] = format!(
-                "{}_{}",
-                const_name(vars[i].model.as_deref().unwrap_or("problem")),
-                const_name(&vars[i].name)
-            );
-        }
-    }
+    let plain: Vec<String> = vars.iter().map(|v| const_name(&v.name)).collect();
+    let mut names: Vec<String> = (0..vars.len())
+        .map(|i| {
+            if plain.iter().filter(|n| **n == plain[i]).count() > 1 {
+                format!(
+                    "{}_{}",
+                    const_name(vars[i].model.as_deref().unwrap_or("problem")),
+                    plain[i]
+                )
+            } else {
+                plain[i].clone()
+            }
+        })
+        .collect();
     for i in 0..names.len() {
         if names[..i].contains(&names[i]) {
-            names[i] = format!("{}_{i}", names[i]);
+            let base = names[i].clone();
+            let mut k = i;
+            while names.contains(&format!("{base}_{k}")) {
+                k += names.len();
+            }
+            names[i] = format!("{base}_{k}");
         }
     }
     names
@@ -894,5 +904,38 @@ pub fn crate_view(spec: &ir::Spec, prov: Provenance) -> CrateView {
         params: spec.parameters.iter().map(param_view).collect(),
         problems: spec.problems.iter().map(problem_view).collect(),
         prov,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn var(name: &str, model: &str) -> Variable {
+        Variable {
+            name: name.into(),
+            model: Some(model.into()),
+            lower: None,
+            upper: None,
+            soft: None,
+            default: 0.0,
+            unit: None,
+            description: None,
+        }
+    }
+
+    /// Two models' `x` are both qualified (the second one was left `X` while the first became
+    /// `A_X`), and names still alike after that are numbered apart from every other name.
+    #[test]
+    fn shared_index_names_are_qualified_on_every_model() {
+        let vars = [var("x", "a"), var("v", "a"), var("x", "b"), var("u", "b")];
+        assert_eq!(index_names(&vars), ["A_X", "V", "B_X", "U"]);
+        let vars = [var("v", "m"), var("V", "m"), var("m_v_1", "m")];
+        let names = index_names(&vars);
+        assert_eq!(names[0], "M_V");
+        let mut unique = names.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), 3, "{names:?}");
     }
 }
