@@ -144,8 +144,22 @@ pub struct CrateView {
     pub problems: Vec<ProblemView>,
 }
 
+/// The lines of a description, for `///` and `//!` comments; a lone carriage return, which Rust
+/// rejects in a doc comment, becomes a space.
 fn doc_lines(text: &str) -> Vec<String> {
-    text.lines().map(|l| l.trim_end().to_string()).collect()
+    text.lines()
+        .map(|l| l.replace('\r', " ").trim_end().to_string())
+        .collect()
+}
+
+/// Text for a doc comment of one line: the lines of a multi-line description or unit joined
+/// by spaces (a line break would end the comment and leave the rest as code).
+fn one_line(text: &str) -> String {
+    text.split(['\n', '\r'])
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn var_doc(v: &Variable, kind: &str) -> String {
@@ -154,10 +168,10 @@ fn var_doc(v: &Variable, kind: &str) -> String {
         s += &format!(" of model `{m}`");
     }
     if let Some(d) = &v.description {
-        s += &format!(": {d}");
+        s += &format!(": {}", one_line(d));
     }
     if let Some(u) = &v.unit {
-        s += &format!(" [{u}]");
+        s += &format!(" [{}]", one_line(u));
     }
     s
 }
@@ -855,7 +869,9 @@ fn param_view(p: &ir::Parameter) -> ParamView {
     let mut doc = vec![format!(
         "`{}`{}",
         p.name,
-        p.unit.as_ref().map_or(String::new(), |u| format!(" [{u}]"))
+        p.unit
+            .as_ref()
+            .map_or(String::new(), |u| format!(" [{}]", one_line(u)))
     )];
     if let Some(d) = &p.description {
         doc.push(String::new());
