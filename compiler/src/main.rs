@@ -6,6 +6,28 @@ use std::process::ExitCode;
 
 use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 
+/// `print!`, `println!` and `eprintln!` that end the output instead of panicking when the
+/// reader has gone (`mpcgen check spec.yaml | head -1`: the standard macros panic on the closed
+/// pipe and the exit code is 101); the exit code stays the command's own.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+macro_rules! errln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 /// Examples and pointers printed after `mpcgen --help`.
 const AFTER_HELP: &str = "\
 Examples:
@@ -83,10 +105,10 @@ fn render(e: &mpcgen::SpecError, handler: &miette::GraphicalReportHandler) -> St
 fn report(d: mpcgen::Diagnostics) -> ExitCode {
     let handler = miette::GraphicalReportHandler::new();
     for e in &d.errors {
-        eprintln!("{}", render(e, &handler));
+        errln!("{}", render(e, &handler));
     }
     let n = d.errors.len();
-    eprintln!(
+    errln!(
         "error: {n} problem{} found in the spec",
         if n == 1 { "" } else { "s" }
     );
@@ -98,7 +120,7 @@ fn report_json(command: &str, spec: &Path, d: mpcgen::Diagnostics) -> ExitCode {
         miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor());
     let spec = spec.display().to_string();
     for line in mpcgen::message::diagnostics_lines(command, &spec, &d, |e| render(e, &handler)) {
-        println!("{line}");
+        outln!("{line}");
     }
     ExitCode::from(1)
 }
@@ -106,7 +128,7 @@ fn report_json(command: &str, spec: &Path, d: mpcgen::Diagnostics) -> ExitCode {
 fn check(spec: &Path, format: MessageFormat) -> ExitCode {
     match (mpcgen::compile_file(spec), format) {
         (Ok(c), MessageFormat::Human) => {
-            print!("{}", mpcgen::summary::summary(&c.ir, &c.source.name));
+            out!("{}", mpcgen::summary::summary(&c.ir, &c.source.name));
             ExitCode::SUCCESS
         }
         (Ok(c), MessageFormat::Json) => {
@@ -115,12 +137,12 @@ fn check(spec: &Path, format: MessageFormat) -> ExitCode {
             for p in &c.ir.problems {
                 for w in mpcgen::summary::warnings(p) {
                     let line = mpcgen::message::warning_json("hard_state_bound", &w, &s, &p.name);
-                    println!("{line}");
+                    outln!("{line}");
                     warnings += 1;
                 }
             }
             let extra = serde_json::json!({ "warnings": warnings });
-            println!("{}", mpcgen::message::summary_json("check", &s, 0, extra));
+            outln!("{}", mpcgen::message::summary_json("check", &s, 0, extra));
             ExitCode::SUCCESS
         }
         (Err(d), MessageFormat::Human) => report(d),
@@ -131,13 +153,13 @@ fn check(spec: &Path, format: MessageFormat) -> ExitCode {
 fn generate(spec: &Path, out_dir: &Path, format: MessageFormat) -> ExitCode {
     match (mpcgen::generate_file(spec, out_dir), format) {
         (Ok(dir), MessageFormat::Human) => {
-            println!("generated {}", dir.display());
+            outln!("generated {}", dir.display());
             ExitCode::SUCCESS
         }
         (Ok(dir), MessageFormat::Json) => {
             let s = spec.display().to_string();
             let extra = serde_json::json!({ "generated": dir.display().to_string() });
-            println!(
+            outln!(
                 "{}",
                 mpcgen::message::summary_json("generate", &s, 0, extra)
             );
@@ -161,7 +183,7 @@ fn main() -> ExitCode {
             message_format,
         } => generate(&spec, &out_dir, message_format),
         Command::Schema => {
-            print!("{}", mpcgen::schema::spec_schema_text());
+            out!("{}", mpcgen::schema::spec_schema_text());
             ExitCode::SUCCESS
         }
         Command::Completions { shell } => {
@@ -181,12 +203,12 @@ fn explain(path: &std::path::Path) -> ExitCode {
     let qp = match dump {
         Ok(qp) => qp,
         Err(e) => {
-            eprintln!("error: {}: {e}", path.display());
+            errln!("error: {}: {e}", path.display());
             return ExitCode::from(1);
         }
     };
     let e = mpcgen::explain::explain(&qp);
-    print!("{}", mpcgen::explain::render(&qp, &e));
+    out!("{}", mpcgen::explain::render(&qp, &e));
     if matches!(e, mpcgen::explain::Explanation::Undecided(_)) {
         ExitCode::from(1)
     } else {

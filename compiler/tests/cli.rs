@@ -386,3 +386,26 @@ fn explain_names_the_hard_rows_that_conflict() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A reader that goes away (`mpcgen schema | head -1`) ends the output, not the process: the
+/// standard print macros panicked on the closed pipe (exit code 101, a panic message on
+/// stderr). The pipe is closed before the binary has started, so its first write fails.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    for args in [
+        &["schema"][..],
+        &["check", "specs/double_integrator.yaml"][..],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_mpcgen"))
+            .args(args)
+            .current_dir(root())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("the mpcgen binary runs");
+        drop(child.stdout.take());
+        let o = child.wait_with_output().expect("mpcgen ends");
+        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{args:?}: {}", stderr(&o));
+    }
+}
