@@ -494,6 +494,20 @@ fn touchdown(c: &mut Checker<'_>, scope: &Scope<'_>, decl: &ProblemDecl) -> Opti
     let w_min = constant(c, scope, &t.w_min, "w_min")?;
     let k1 = constant(c, scope, &t.k1, "k1")?;
     let w_min_land = constant(c, scope, &t.w_min_land, "w_min_land")?;
+    if w_min >= 0.0 {
+        c.diags.push(
+            SpecError::new(ErrorCode::Range, span_of(&t.w_min), format!("w_min is the lowest relative vertical velocity (a sink rate, downwards) and must be negative, found {w_min}"))
+                .label("not negative")
+                .help("write it with its sign, for example -3 (m/s): w_rel >= w_min"),
+        );
+    }
+    if k1 >= 0.0 {
+        c.diags.push(
+            SpecError::new(ErrorCode::Range, span_of(&t.k1), format!("k1 is the slope of the altitude-dependent sink-rate limit and must be negative, found {k1}"))
+                .label("not negative")
+                .help("write it with its sign, for example -0.5 (1/s): w_rel >= k1 · Δh - w_min_land"),
+        );
+    }
     if w_min_land < 0.0 {
         c.diags.push(
             SpecError::new(ErrorCode::Range, span_of(&t.w_min_land), format!("w_min_land is the allowed sink rate at the deck and must be >= 0, found {w_min_land}"))
