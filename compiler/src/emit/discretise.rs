@@ -227,4 +227,17 @@ mod tests {
             );
         }
     }
+
+    /// A linear rk4 problem's reference integrates with the spec's substeps by replacing the
+    /// template's line of substeps; were the line changed, that reference would silently
+    /// integrate finely again (and the golden tests of such a crate fail by RK4's error).
+    #[test]
+    fn the_linear_reference_template_has_its_substeps_line() {
+        assert_eq!(
+            super::super::LINEAR_DYNAMICS_MAP
+                .matches(super::super::LINEAR_FINE_SUBSTEPS)
+                .count(),
+            1
+        );
+    }
 }
