@@ -144,8 +144,22 @@ pub struct CrateView {
     pub problems: Vec<ProblemView>,
 }
 
+/// The lines of a description, for `///` and `//!` comments; a lone carriage return, which Rust
+/// rejects in a doc comment, becomes a space.
 fn doc_lines(text: &str) -> Vec<String> {
-    text.lines().map(|l| l.trim_end().to_string()).collect()
+    text.lines()
+        .map(|l| l.replace('\r', " ").trim_end().to_string())
+        .collect()
+}
+
+/// Text for a doc comment of one line: the lines of a multi-line description or unit joined
+/// by spaces (a line break would end the comment and leave the rest as code).
+fn one_line(text: &str) -> String {
+    text.split(['\n', '\r'])
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn var_doc(v: &Variable, kind: &str) -> String {
@@ -154,29 +168,39 @@ fn var_doc(v: &Variable, kind: &str) -> String {
         s += &format!(" of model `{m}`");
     }
     if let Some(d) = &v.description {
-        s += &format!(": {d}");
+        s += &format!(": {}", one_line(d));
     }
     if let Some(u) = &v.unit {
-        s += &format!(" [{u}]");
+        s += &format!(" [{}]", one_line(u));
     }
     s
 }
 
-/// Index constant names: the upper-cased name, model-prefixed where two models share it.
+/// Index constant names: the upper-cased name, model-prefixed where two models share it (every
+/// one of them: `A_X` and `B_X`), and numbered where that still leaves two alike.
 fn index_names(vars: &[Variable]) -> Vec<String> {
-    let mut names: Vec<String> = vars.iter().map(|v| const_name(&v.name)).collect();
-    for i in 0..vars.len() {
-        if names.iter().filter(|n| **n == names[i]).count() > 1 {
-            names[i] = format!(
-                "{}_{}",
-                const_name(vars[i].model.as_deref().unwrap_or("problem")),
-                const_name(&vars[i].name)
-            );
-        }
-    }
+    let plain: Vec<String> = vars.iter().map(|v| const_name(&v.name)).collect();
+    let mut names: Vec<String> = (0..vars.len())
+        .map(|i| {
+            if plain.iter().filter(|n| **n == plain[i]).count() > 1 {
+                format!(
+                    "{}_{}",
+                    const_name(vars[i].model.as_deref().unwrap_or("problem")),
+                    plain[i]
+                )
+            } else {
+                plain[i].clone()
+            }
+        })
+        .collect();
     for i in 0..names.len() {
         if names[..i].contains(&names[i]) {
-            names[i] = format!("{}_{i}", names[i]);
+            let base = names[i].clone();
+            let mut k = i;
+            while names.contains(&format!("{base}_{k}")) {
+                k += names.len();
+            }
+            names[i] = format!("{base}_{k}");
         }
     }
     names
@@ -832,10 +856,13 @@ fn discretisation(p: &ir::Problem) -> Option<DiscreteView> {
         ad: matrix_literal(&d.a),
         bd: matrix_literal(&d.b),
         ed: matrix_literal(&d.e),
-        how: if p.integrator == Integrator::Discrete {
-            "discrete-time model".into()
-        } else {
-            "exact zero-order hold by the matrix exponential".into()
+        how: match p.integrator {
+            Integrator::Discrete => "discrete-time model".into(),
+            Integrator::Zoh => "exact zero-order hold by the matrix exponential".into(),
+            Integrator::Rk4 { substeps } => format!(
+                "the spec's RK4, {substeps} substep{} per interval, as matrices",
+                if substeps == 1 { "" } else { "s" }
+            ),
         },
     })
 }
@@ -878,7 +905,9 @@ fn param_view(p: &ir::Parameter) -> ParamView {
     let mut doc = vec![format!(
         "`{}`{}",
         p.name,
-        p.unit.as_ref().map_or(String::new(), |u| format!(" [{u}]"))
+        p.unit
+            .as_ref()
+            .map_or(String::new(), |u| format!(" [{}]", one_line(u)))
     )];
     if let Some(d) = &p.description {
         doc.push(String::new());
@@ -927,5 +956,38 @@ pub fn crate_view(spec: &ir::Spec, prov: Provenance) -> CrateView {
         params: spec.parameters.iter().map(param_view).collect(),
         problems: spec.problems.iter().map(problem_view).collect(),
         prov,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn var(name: &str, model: &str) -> Variable {
+        Variable {
+            name: name.into(),
+            model: Some(model.into()),
+            lower: None,
+            upper: None,
+            soft: None,
+            default: 0.0,
+            unit: None,
+            description: None,
+        }
+    }
+
+    /// Two models' `x` are both qualified (the second one was left `X` while the first became
+    /// `A_X`), and names still alike after that are numbered apart from every other name.
+    #[test]
+    fn shared_index_names_are_qualified_on_every_model() {
+        let vars = [var("x", "a"), var("v", "a"), var("x", "b"), var("u", "b")];
+        assert_eq!(index_names(&vars), ["A_X", "V", "B_X", "U"]);
+        let vars = [var("v", "m"), var("V", "m"), var("m_v_1", "m")];
+        let names = index_names(&vars);
+        assert_eq!(names[0], "M_V");
+        let mut unique = names.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), 3, "{names:?}");
     }
 }
