@@ -354,6 +354,27 @@ fn rel_in_boat_frame(t: &Truth) -> [f64; 2] {
     [c * r.x + s * r.y, -s * r.x + c * r.y]
 }
 
+/// The drone's true position, velocity and attitude, as the log holds them.
+fn drone_columns(t: &Truth) -> [[f64; 3]; 3] {
+    let x = &t.drone;
+    [
+        [x[didx::X], x[didx::Y], x[didx::Z]],
+        [x[didx::VX], x[didx::VY], x[didx::W]],
+        [x[didx::PHI], x[didx::THETA], x[didx::PSI]],
+    ]
+}
+
+/// The log's code of the controller's event (0 for none).
+fn event_code(event: Option<Event>) -> u8 {
+    match event {
+        None => 0,
+        Some(Event::LandingStarted) => 1,
+        Some(Event::Aborted(_)) => 2,
+        Some(Event::Retry) => 3,
+        Some(Event::MotorsCut) => 4,
+    }
+}
+
 /// Runs `scenario` with the given planners: the closed loop of the module's documentation, one
 /// named step after the other.
 pub fn run_with<H: HorizontalPlanner, V: VerticalPlanner>(
@@ -820,58 +841,52 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
         violation
     }
 
-    /// Log: one row at the controller's rate.
+    /// Log: one row at the controller's rate, and the plan the controller flies.
     fn log(&mut self, truth: &Truth, out: &ControlOutput, cmd: DroneCommand, violation: bool) {
-        let snap = self.est_drone.snapshot();
-        if !snap.reliable {
+        let row = self.row(truth, out, cmd, violation);
+        if !row.reliable {
             self.summary.unreliable_steps += 1;
         }
-        let boat_snap = self.est_boat.snapshot();
-        let d = truth.horizontal_distance();
-        let dh = truth.height_above_deck();
+        self.keep_plan();
+        self.log.push(row);
+    }
+
+    /// Keeps the controller's planned relative positions (an empty plan if any is not finite).
+    fn keep_plan(&mut self) {
         let plan = self.controller.planned_relative();
         let flown = plan.iter().all(|p| p.iter().all(|v| v.is_finite()));
         self.plans
             .push(if flown { plan.to_vec() } else { Vec::new() });
-        self.log.push(LogRow {
-            t: truth.t,
+    }
+
+    /// The log's row of this step: the truth, the estimates, the commands, the solves and the
+    /// safety margins.
+    fn row(&self, t: &Truth, out: &ControlOutput, cmd: DroneCommand, violation: bool) -> LogRow {
+        let snap = self.est_drone.snapshot();
+        let d = t.horizontal_distance();
+        let dh = t.height_above_deck();
+        let [drone, drone_velocity, attitude] = drone_columns(t);
+        LogRow {
+            t: t.t,
             phase: if self.landed { 4 } else { out.phase.code() },
-            event: match out.event {
-                None => 0,
-                Some(Event::LandingStarted) => 1,
-                Some(Event::Aborted(_)) => 2,
-                Some(Event::Retry) => 3,
-                Some(Event::MotorsCut) => 4,
-            },
-            drone: [
-                truth.drone[didx::X],
-                truth.drone[didx::Y],
-                truth.drone[didx::Z],
-            ],
-            drone_velocity: [
-                truth.drone[didx::VX],
-                truth.drone[didx::VY],
-                truth.drone[didx::W],
-            ],
-            attitude: [
-                truth.drone[didx::PHI],
-                truth.drone[didx::THETA],
-                truth.drone[didx::PSI],
-            ],
-            boat: [truth.boat[0], truth.boat[1]],
-            boat_velocity: [truth.boat[2], truth.boat[3]],
-            boat_heading: truth.boat[4],
-            deck: [truth.deck.height, truth.deck.vertical_velocity],
-            rel_boat_frame: rel_in_boat_frame(truth),
+            event: event_code(out.event),
+            drone,
+            drone_velocity,
+            attitude,
+            boat: [t.boat[0], t.boat[1]],
+            boat_velocity: [t.boat[2], t.boat[3]],
+            boat_heading: t.boat[4],
+            deck: [t.deck.height, t.deck.vertical_velocity],
+            rel_boat_frame: rel_in_boat_frame(t),
             distance: d,
             height_above_deck: dh,
-            relative_vertical_velocity: truth.relative_vertical_velocity(),
+            relative_vertical_velocity: t.relative_vertical_velocity(),
             est_distance: out.distance,
             est_height_above_deck: out.height_above_deck,
             est_relative_vertical_velocity: out.relative_vertical_velocity,
             est_wind: [snap.drone_wind.x, snap.drone_wind.y],
-            true_wind: [truth.wind.x * self.drag.x, truth.wind.y * self.drag.y],
-            boat_est_distance: boat_snap.relative_position.norm(),
+            true_wind: [t.wind.x * self.drag.x, t.wind.y * self.drag.y],
+            boat_est_distance: self.est_boat.snapshot().relative_position.norm(),
             drone_cmd: [cmd.phi, cmd.theta, cmd.psi_rate, cmd.w],
             boat_cmd: [self.boat_cmd.thrust, self.boat_cmd.yaw_rate],
             boat_from_plan: self.boat_source == BoatCommandSource::Plan,
@@ -889,7 +904,7 @@ impl<'s, H: HorizontalPlanner, V: VerticalPlanner> ClosedLoop<'s, H, V> {
             safety_min_height: self.config.region.min_height(d),
             touchdown_min_velocity: self.config.touchdown.min_velocity(dh),
             violation,
-        });
+        }
     }
 
     /// Records the touchdown; whether the run is over (in the water, or the time after the
