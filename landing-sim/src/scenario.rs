@@ -815,29 +815,46 @@ pub fn compiled_landing_config() -> LandingConfig {
     }
 }
 
+/// A field of `waves` out of range: its key path (three keys, the unused ones empty) and what
+/// is wrong.
+type WavesError = ([&'static str; 3], String);
+
 /// Range checks of `waves`: the key path and the message of the first failure.
-fn check_waves(wv: &WavesSpec) -> Result<(), ([&'static str; 3], String)> {
-    let fail = |k: &'static str, msg: String| Err((["waves", k, ""], msg));
-    match (&wv.spectrum, wv.period_s, wv.amplitude_m) {
-        (Some(_), None, None) => {}
-        (None, Some(_), Some(_)) => {}
-        (Some(_), _, _) => {
-            return fail(
-                "spectrum",
-                "is an irregular sea: leave out `period_s` and `amplitude_m`".into(),
-            );
-        }
-        (None, _, _) => {
-            return fail(
-                "period_s",
-                "and `amplitude_m` describe the heave; give both, or a `spectrum`".into(),
-            );
-        }
+fn check_waves(wv: &WavesSpec) -> Result<(), WavesError> {
+    check_heave_kind(wv)?;
+    check_sinusoid(wv)?;
+    if let Some(s) = &wv.spectrum {
+        check_spectrum(s)?;
     }
+    check_phase_and_tilt(wv)
+}
+
+/// The error of the field `waves.k`.
+fn waves_bad(k: &'static str, msg: String) -> Result<(), WavesError> {
+    Err((["waves", k, ""], msg))
+}
+
+/// The heave is one of a sinusoid (`period_s` and `amplitude_m`) and a `spectrum`.
+fn check_heave_kind(wv: &WavesSpec) -> Result<(), WavesError> {
+    match (&wv.spectrum, wv.period_s, wv.amplitude_m) {
+        (Some(_), None, None) | (None, Some(_), Some(_)) => Ok(()),
+        (Some(_), _, _) => waves_bad(
+            "spectrum",
+            "is an irregular sea: leave out `period_s` and `amplitude_m`".into(),
+        ),
+        (None, _, _) => waves_bad(
+            "period_s",
+            "and `amplitude_m` describe the heave; give both, or a `spectrum`".into(),
+        ),
+    }
+}
+
+/// The sinusoid's period and amplitude, where given.
+fn check_sinusoid(wv: &WavesSpec) -> Result<(), WavesError> {
     if let Some(p) = wv.period_s
         && (!p.is_finite() || p < 2.0)
     {
-        return fail(
+        return waves_bad(
             "period_s",
             format!("must be at least 2 s (the heave estimator's band), got {p}"),
         );
@@ -845,43 +862,51 @@ fn check_waves(wv: &WavesSpec) -> Result<(), ([&'static str; 3], String)> {
     if let Some(a) = wv.amplitude_m
         && (!a.is_finite() || !(0.0..=1.0).contains(&a))
     {
-        return fail(
+        return waves_bad(
             "amplitude_m",
             format!("must be in [0, 1] m (the spec's bound on h_deck), got {a}"),
         );
     }
-    if let Some(s) = &wv.spectrum {
-        let spec = |k: &'static str, msg: String| Err((["waves", "spectrum", k], msg));
-        let hs = s.significant_height_m;
-        if !hs.is_finite() || !(0.0..=2.0).contains(&hs) || hs == 0.0 {
-            return spec(
-                "significant_height_m",
-                format!("must be in (0, 2] m (heave within the spec's ±1 m), got {hs}"),
-            );
-        }
-        let tp = s.peak_period_s;
-        if !tp.is_finite() || tp < 4.0 {
-            return spec(
-                "peak_period_s",
-                format!("must be at least 4 s (the heave estimator's band), got {tp}"),
-            );
-        }
-        if s.components == 0 || s.components > MAX_WAVE_COMPONENTS {
-            return spec(
-                "components",
-                format!(
-                    "must be between 1 and {MAX_WAVE_COMPONENTS}, got {}",
-                    s.components
-                ),
-            );
-        }
+    Ok(())
+}
+
+/// The irregular sea's significant height, peak period and number of components.
+fn check_spectrum(s: &SpectrumSpec) -> Result<(), WavesError> {
+    let bad = |k: &'static str, msg: String| Err((["waves", "spectrum", k], msg));
+    let hs = s.significant_height_m;
+    if !hs.is_finite() || !(0.0..=2.0).contains(&hs) || hs == 0.0 {
+        return bad(
+            "significant_height_m",
+            format!("must be in (0, 2] m (heave within the spec's ±1 m), got {hs}"),
+        );
     }
+    let tp = s.peak_period_s;
+    if !tp.is_finite() || tp < 4.0 {
+        return bad(
+            "peak_period_s",
+            format!("must be at least 4 s (the heave estimator's band), got {tp}"),
+        );
+    }
+    if s.components == 0 || s.components > MAX_WAVE_COMPONENTS {
+        return bad(
+            "components",
+            format!(
+                "must be between 1 and {MAX_WAVE_COMPONENTS}, got {}",
+                s.components
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// The heave's phase and the deck's roll and pitch amplitudes.
+fn check_phase_and_tilt(wv: &WavesSpec) -> Result<(), WavesError> {
     if !wv.phase_deg.is_finite() {
-        return fail("phase_deg", "must be finite".into());
+        return waves_bad("phase_deg", "must be finite".into());
     }
     for (k, v) in [("roll_deg", wv.roll_deg), ("pitch_deg", wv.pitch_deg)] {
         if !v.is_finite() || !(0.0..=10.0).contains(&v) {
-            return fail(k, format!("must be in [0, 10] deg, got {v}"));
+            return waves_bad(k, format!("must be in [0, 10] deg, got {v}"));
         }
     }
     Ok(())
