@@ -15,7 +15,7 @@ use mpcgen_runtime::landing::{
 };
 use ship_landing::horizontal::{
     self, N, ONLINE_LOWER, ONLINE_NAMES, ONLINE_UPPER, STATE_NAMES, input, online,
-    solver::{Input, Solver, Status},
+    solver::{Failure, Input, Solution, Solver, Status},
     state,
 };
 
@@ -90,6 +90,80 @@ fn clamp_online(i: usize, v: f64) -> f64 {
     v.clamp(ONLINE_LOWER[i], ONLINE_UPPER[i])
 }
 
+/// The solver's initial state: both vehicles' states, their positions from the origin `o`.
+fn set_initial_state(x: &mut [f64; horizontal::NX], r: &HorizontalRequest, o: [f64; 2]) {
+    x[state::X] = r.drone.position[0] - o[0];
+    x[state::Y] = r.drone.position[1] - o[1];
+    x[state::VX] = r.drone.velocity[0];
+    x[state::VY] = r.drone.velocity[1];
+    x[state::PHI] = r.drone.roll[0];
+    x[state::PHI_DOT] = r.drone.roll[1];
+    x[state::THETA] = r.drone.pitch[0];
+    x[state::THETA_DOT] = r.drone.pitch[1];
+    x[state::PSI] = r.drone.yaw[0];
+    x[state::PSI_DOT] = r.drone.yaw[1];
+    x[state::X_B] = r.boat.position[0] - o[0];
+    x[state::Y_B] = r.boat.position[1] - o[1];
+    x[state::VX_B] = r.boat.velocity[0];
+    x[state::VY_B] = r.boat.velocity[1];
+    x[state::PSI_B] = r.boat.heading[0];
+    x[state::PSI_DOT_B] = r.boat.heading[1];
+}
+
+/// The online parameters of every stage: the disturbance estimates and the boat's mission,
+/// clamped to the spec's bounds.
+fn set_online(params: &mut [[f64; horizontal::NP]; N + 1], r: &HorizontalRequest) {
+    for p in params.iter_mut() {
+        p[online::A_X] = clamp_online(online::A_X, r.drone_disturbance[0]);
+        p[online::A_Y] = clamp_online(online::A_Y, r.drone_disturbance[1]);
+        p[online::A_BX] = clamp_online(online::A_BX, r.boat_drift[0]);
+        p[online::A_BY] = clamp_online(online::A_BY, r.boat_drift[1]);
+        p[online::V_REF_B] = clamp_online(online::V_REF_B, r.mission.speed);
+        p[online::PSI_REF_B] = clamp_online(online::PSI_REF_B, wrap_angle(r.mission.heading));
+    }
+}
+
+/// One solve, recorded first if recording: the SQP to convergence, or one real-time iteration.
+fn solve<'s>(
+    solver: &'s mut Solver,
+    recorder: Option<&Recording>,
+    inp: &Input,
+    converge: bool,
+) -> Result<&'s Solution, Failure> {
+    if let Some(r) = recorder {
+        r.solve(converge, &inp.x0, &inp.online);
+    }
+    if converge {
+        solver.solve_to_convergence(inp)
+    } else {
+        solver.solve(inp)
+    }
+}
+
+/// A solution taken: the planned relative positions into `relative`, each stage's command
+/// kept in `plan` for the fallback; the command to apply now and the solve's report.
+fn adopt(
+    sol: &Solution,
+    relative: &mut [[f64; 2]],
+    plan: &mut [HorizontalCommand; N],
+) -> (HorizontalCommand, SolveReport) {
+    for (k, rel) in relative.iter_mut().enumerate() {
+        let s = &sol.x[k.min(N)];
+        *rel = [s[state::X] - s[state::X_B], s[state::Y] - s[state::Y_B]];
+    }
+    for (c, u) in plan.iter_mut().zip(&sol.u) {
+        *c = command(u);
+    }
+    (
+        command(&sol.u0),
+        SolveReport {
+            iterations: sol.iterations,
+            converged: sol.status == Status::Solved,
+            relaxed: sol.relaxed,
+        },
+    )
+}
+
 impl HorizontalPlanner for ShipLandingHorizontal {
     fn horizon(&self) -> usize {
         N
@@ -106,59 +180,17 @@ impl HorizontalPlanner for ShipLandingHorizontal {
     ) -> Result<(HorizontalCommand, SolveReport), PlannerFailure> {
         let cold = self.origin.is_none();
         let o = *self.origin.get_or_insert(r.boat.position);
-        let inp = &mut *self.input;
-        let x = &mut inp.x0;
-        x[state::X] = r.drone.position[0] - o[0];
-        x[state::Y] = r.drone.position[1] - o[1];
-        x[state::VX] = r.drone.velocity[0];
-        x[state::VY] = r.drone.velocity[1];
-        x[state::PHI] = r.drone.roll[0];
-        x[state::PHI_DOT] = r.drone.roll[1];
-        x[state::THETA] = r.drone.pitch[0];
-        x[state::THETA_DOT] = r.drone.pitch[1];
-        x[state::PSI] = r.drone.yaw[0];
-        x[state::PSI_DOT] = r.drone.yaw[1];
-        x[state::X_B] = r.boat.position[0] - o[0];
-        x[state::Y_B] = r.boat.position[1] - o[1];
-        x[state::VX_B] = r.boat.velocity[0];
-        x[state::VY_B] = r.boat.velocity[1];
-        x[state::PSI_B] = r.boat.heading[0];
-        x[state::PSI_DOT_B] = r.boat.heading[1];
-        for p in inp.online.iter_mut() {
-            p[online::A_X] = clamp_online(online::A_X, r.drone_disturbance[0]);
-            p[online::A_Y] = clamp_online(online::A_Y, r.drone_disturbance[1]);
-            p[online::A_BX] = clamp_online(online::A_BX, r.boat_drift[0]);
-            p[online::A_BY] = clamp_online(online::A_BY, r.boat_drift[1]);
-            p[online::V_REF_B] = clamp_online(online::V_REF_B, r.mission.speed);
-            p[online::PSI_REF_B] = clamp_online(online::PSI_REF_B, wrap_angle(r.mission.heading));
-        }
+        set_initial_state(&mut self.input.x0, r, o);
+        set_online(&mut self.input.online, r);
         let converge = (cold && self.converge_cold_start) || self.converge_every_step;
-        if let Some(r) = &self.recorder {
-            r.solve(converge, &inp.x0, &inp.online);
-        }
-        let result = if converge {
-            self.solver.solve_to_convergence(inp)
-        } else {
-            self.solver.solve(inp)
-        };
+        let result = solve(
+            &mut self.solver,
+            self.recorder.as_ref(),
+            &self.input,
+            converge,
+        );
         match result {
-            Ok(sol) => {
-                for (k, rel) in relative.iter_mut().enumerate() {
-                    let s = &sol.x[k.min(N)];
-                    *rel = [s[state::X] - s[state::X_B], s[state::Y] - s[state::Y_B]];
-                }
-                for (c, u) in self.plan.iter_mut().zip(&sol.u) {
-                    *c = command(u);
-                }
-                Ok((
-                    command(&sol.u0),
-                    SolveReport {
-                        iterations: sol.iterations,
-                        converged: sol.status == Status::Solved,
-                        relaxed: sol.relaxed,
-                    },
-                ))
-            }
+            Ok(sol) => Ok(adopt(sol, relative, &mut self.plan)),
             Err(f) => {
                 self.origin = None;
                 Err(PlannerFailure {
