@@ -217,6 +217,7 @@ fn run_scenario(
     Ok(())
 }
 
+/// `landing-sim campaign`: the campaign file checked, or this shard's runs made and written.
 fn run_campaign(
     path: &Path,
     out_dir: &Path,
@@ -243,38 +244,10 @@ fn run_campaign(
         );
         return Ok(());
     }
-    let dir = match shard {
-        Some(s) if s.count > 1 => out_dir.join(format!("shard-{}-of-{}", s.index, s.count)),
-        _ => out_dir.to_path_buf(),
-    };
+    let dir = shard_dir(out_dir, shard);
     campaign::output::check_out_dir(&dir)?;
     let shard = shard.unwrap_or(Shard::ALL);
-    let range = shard.range(campaign.count);
-    let n = range.end - range.start;
-    let bar = if std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(n)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} runs, {msg}, ETA {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    let done = AtomicU64::new(0);
-    let ok = AtomicU64::new(0);
-    let wall = std::time::Instant::now();
-    let progress = |success: bool| {
-        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-        let s = ok.fetch_add(success as u64, Ordering::Relaxed) + success as u64;
-        bar.set_message(format!("{s} clean ({:.1} %)", 100.0 * s as f64 / d as f64));
-        bar.inc(1);
-    };
-    let records = campaign::execute(&campaign, range, jobs, &progress)?;
-    bar.finish_and_clear();
-    let wall_s = wall.elapsed().as_secs_f64();
+    let (records, wall_s) = execute(&campaign, shard.range(campaign.count), jobs)?;
     let keys: Vec<String> = campaign.vary.keys().cloned().collect();
     let summary = campaign::output::write(
         &dir,
@@ -287,6 +260,53 @@ fn run_campaign(
     )?;
     print_summary(&summary, &dir, Some(wall_s));
     Ok(())
+}
+
+/// The folder a shard writes into: `out_dir/shard-I-of-N`, or `out_dir` itself for the whole
+/// campaign.
+fn shard_dir(out_dir: &Path, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        Some(s) if s.count > 1 => out_dir.join(format!("shard-{}-of-{}", s.index, s.count)),
+        _ => out_dir.to_path_buf(),
+    }
+}
+
+/// The runs of `range`, with a progress bar on a terminal: their records and the wall time.
+fn execute(
+    campaign: &Campaign,
+    range: std::ops::Range<u64>,
+    jobs: Option<usize>,
+) -> Result<(Vec<campaign::stats::RunRecord>, f64), Failure> {
+    let bar = progress_bar(range.end - range.start);
+    let done = AtomicU64::new(0);
+    let ok = AtomicU64::new(0);
+    let wall = std::time::Instant::now();
+    let progress = |success: bool| {
+        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+        let s = ok.fetch_add(success as u64, Ordering::Relaxed) + success as u64;
+        bar.set_message(format!("{s} clean ({:.1} %)", 100.0 * s as f64 / d as f64));
+        bar.inc(1);
+    };
+    let records = campaign::execute(campaign, range, jobs, &progress)?;
+    bar.finish_and_clear();
+    Ok((records, wall.elapsed().as_secs_f64()))
+}
+
+/// A bar of `n` runs on standard error if it is a terminal, else a hidden one.
+fn progress_bar(n: u64) -> indicatif::ProgressBar {
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(n)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} runs, {msg}, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
 }
 
 fn merge(shards: &[PathBuf], out_dir: &Path, plots: bool) -> Result<(), Failure> {
