@@ -1,0 +1,28 @@
+# Repro: RTI with an equality path constraint (lower = upper) ends NumericalFailure at every
+# closed-loop step from reset(), x0 = [1, 0] (IPM, 5 iterations).
+# A double integrator steered to rest at the origin by a hard terminal equality (lower = upper),
+# the textbook stabilising MPC, in the three QP methods; and an equality path constraint.
+name: ipm_equality_path_nl
+models:
+  di:
+    states: { p: {}, v: { lower: -2, upper: 2, soft: { l1: 100 } } }
+    inputs: { a: { lower: -1, upper: 1 } }
+    dynamics:
+      discrete: { p: "p + 0.1 * v + 0.005 * a", v: "v + 0.1 * a" }
+  di2:
+    states: { p: {}, v: {} }
+    inputs: { a: { lower: -1, upper: 1 }, b: { lower: -1, upper: 1 } }
+    dynamics:
+      continuous: { p: "v", v: "a + b" }
+problems:
+  split:
+    kind: nonlinear
+    models: [di2]
+    dt: 0.1
+    horizon: 10
+    cost:
+      stage: [{ residual: [p, v, a, b], weight: [1, 0.1, 0.1, 0.1] }]
+    constraints:
+      path:
+        - { name: balanced, expr: "a - b", lower: 0, upper: 0 }
+
