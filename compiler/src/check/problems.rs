@@ -682,6 +682,8 @@ fn array(c: &mut Checker<'_>, scope: &Scope<'_>, v: &SValue, what: &str) -> Opti
     }
 }
 
+/// A cost term: its residual (no inputs in a terminal term), its reference (zero if not
+/// given) and its weight matrix, of matching sizes and positive semidefinite.
 fn cost_term(
     c: &mut Checker<'_>,
     scope: &Scope<'_>,
@@ -696,52 +698,79 @@ fn cost_term(
     if terminal {
         no_inputs(c, scope, &residual, "a terminal cost")?;
     }
-    let n = residual.len();
-    let reference = match &t.reference {
-        Some(r) => {
-            let refs = expression_list(c, scope, r, Allow::OnlineOnly, "a cost reference")?;
-            if refs.len() != n {
-                c.diags.push(
-                    SpecError::new(
-                        ErrorCode::Shape,
-                        span_of(r),
-                        format!(
-                            "the reference has {} components but the residual has {n}",
-                            refs.len()
-                        ),
-                    )
-                    .label(format!("{} components", refs.len()))
-                    .help(
-                        "give one reference per residual component, or omit `reference` for zero",
-                    ),
-                );
-                return None;
-            }
-            refs
-        }
-        None => residual
-            .iter()
-            .map(|r| Located {
-                expr: Expr::Const(0.0),
-                span: r.span,
-            })
-            .collect(),
-    };
+    let reference = cost_reference(c, scope, t, &residual)?;
     let wspan = span_of(&t.weight);
-    let w = array(c, scope, &t.weight, "a weight")?;
-    let weight: Vec<Vec<f64>> = match w {
-        ParamValue::Scalar(s) => (0..n)
-            .map(|i| (0..n).map(|j| if i == j { s } else { 0.0 }).collect())
-            .collect(),
-        ParamValue::Vector(v) if v.len() == n => (0..n)
-            .map(|i| (0..n).map(|j| if i == j { v[i] } else { 0.0 }).collect())
-            .collect(),
-        ParamValue::Matrix(m) if m.len() == n && m[0].len() == n => m,
+    let weight = cost_weight(c, scope, t, residual.len())?;
+    psd(c, &weight, wspan)?;
+    Some(CostTerm {
+        name,
+        residual,
+        reference,
+        weight,
+    })
+}
+
+/// The reference of cost term `t`, one online expression per component of its `residual`,
+/// or zero for each where it has none.
+fn cost_reference(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    t: &CostTermDecl,
+    residual: &[Located],
+) -> Option<Vec<Located>> {
+    let n = residual.len();
+    let Some(r) = &t.reference else {
+        return Some(
+            residual
+                .iter()
+                .map(|r| Located {
+                    expr: Expr::Const(0.0),
+                    span: r.span,
+                })
+                .collect(),
+        );
+    };
+    let refs = expression_list(c, scope, r, Allow::OnlineOnly, "a cost reference")?;
+    if refs.len() != n {
+        c.diags.push(
+            SpecError::new(
+                ErrorCode::Shape,
+                span_of(r),
+                format!(
+                    "the reference has {} components but the residual has {n}",
+                    refs.len()
+                ),
+            )
+            .label(format!("{} components", refs.len()))
+            .help("give one reference per residual component, or omit `reference` for zero"),
+        );
+        return None;
+    }
+    Some(refs)
+}
+
+/// The weight matrix of cost term `t` over its `n` residual components: a scalar or a vector
+/// as a diagonal, or an n × n matrix.
+fn cost_weight(
+    c: &mut Checker<'_>,
+    scope: &Scope<'_>,
+    t: &CostTermDecl,
+    n: usize,
+) -> Option<Vec<Vec<f64>>> {
+    let diagonal = |d: &dyn Fn(usize) -> f64| -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|i| (0..n).map(|j| if i == j { d(i) } else { 0.0 }).collect())
+            .collect()
+    };
+    match array(c, scope, &t.weight, "a weight")? {
+        ParamValue::Scalar(s) => Some(diagonal(&|_| s)),
+        ParamValue::Vector(v) if v.len() == n => Some(diagonal(&|i| v[i])),
+        ParamValue::Matrix(m) if m.len() == n && m[0].len() == n => Some(m),
         other => {
             c.diags.push(
                 SpecError::new(
                     ErrorCode::Shape,
-                    wspan,
+                    span_of(&t.weight),
                     format!(
                         "the weight is {} but the residual has {n} component{}",
                         other.describe(),
@@ -753,16 +782,9 @@ fn cost_term(
                     "write a scalar, a vector of length {n} (diagonal) or a {n}×{n} matrix"
                 )),
             );
-            return None;
+            None
         }
-    };
-    psd(c, &weight, wspan)?;
-    Some(CostTerm {
-        name,
-        residual,
-        reference,
-        weight,
-    })
+    }
 }
 
 /// Checks that a weight matrix is symmetric positive semidefinite.
@@ -1082,6 +1104,9 @@ fn region_max_active(
     Some(max_active)
 }
 
+/// The problem's solver options, checked in the order of their keys: the iteration caps, the
+/// tolerance, the Levenberg–Marquardt term, the QP method, the relaxation of state rows; a
+/// wrong value is reported and replaced by its default.
 fn solver_options(
     c: &mut Checker<'_>,
     scope: &Scope<'_>,
@@ -1089,68 +1114,11 @@ fn solver_options(
     kind: ProblemKind,
 ) -> SolverOptions {
     let s = &decl.solver;
-    let mut int = |v: &Option<serde_saphyr::Spanned<i64>>, default: usize, key: &str| -> usize {
-        match v {
-            Some(x) if !(1..=100_000).contains(&x.value) => {
-                c.diags.push(
-                    SpecError::new(
-                        ErrorCode::Range,
-                        span_of(x),
-                        format!("`{key}` must be between 1 and 100000, found {}", x.value),
-                    )
-                    .label("out of range")
-                    .help("iteration caps bound the solve time; write for example 30"),
-                );
-                default
-            }
-            Some(x) => x.value as usize,
-            None => default,
-        }
-    };
-    let max_iterations = int(
-        &s.max_iterations,
-        if kind == ProblemKind::Linear { 30 } else { 50 },
-        "max_iterations",
-    );
-    let qp_max_iterations = int(&s.qp_max_iterations, 100, "qp_max_iterations");
-    let tolerance = match &s.tolerance {
-        Some(v) => match constant(c, scope, v, "the tolerance") {
-            Some(t) if t > 0.0 => t,
-            Some(t) => {
-                c.diags.push(
-                    SpecError::new(
-                        ErrorCode::Range,
-                        span_of(v),
-                        format!("the tolerance must be positive, found {t}"),
-                    )
-                    .label("tolerance <= 0")
-                    .help("write for example `tolerance: 1e-8`"),
-                );
-                1e-8
-            }
-            None => 1e-8,
-        },
-        None => 1e-8,
-    };
-    let levenberg_marquardt = match &s.levenberg_marquardt {
-        Some(v) => match constant(c, scope, v, "the Levenberg–Marquardt term") {
-            Some(t) if t >= 0.0 => t,
-            Some(t) => {
-                c.diags.push(
-                    SpecError::new(
-                        ErrorCode::Range,
-                        span_of(v),
-                        format!("levenberg_marquardt must be >= 0, found {t}"),
-                    )
-                    .label("negative")
-                    .help("write 0 to disable it"),
-                );
-                0.0
-            }
-            None => 0.0,
-        },
-        None => 0.0,
-    };
+    let default_cap = if kind == ProblemKind::Linear { 30 } else { 50 };
+    let max_iterations = iteration_cap(c, &s.max_iterations, default_cap, "max_iterations");
+    let qp_max_iterations = iteration_cap(c, &s.qp_max_iterations, 100, "qp_max_iterations");
+    let tolerance = tolerance(c, scope, s.tolerance.as_ref());
+    let levenberg_marquardt = levenberg_marquardt(c, scope, s.levenberg_marquardt.as_ref());
     let method = method_request(c, s.method.as_ref(), kind);
     SolverOptions {
         method,
@@ -1168,6 +1136,73 @@ fn solver_options(
             .relax_state_rows
             .as_ref()
             .and_then(|d| soft(c, scope, &d.value, span_of(d))),
+    }
+}
+
+/// An iteration cap `key` (1 … 100000), or `default` if it is not given (or wrong).
+fn iteration_cap(
+    c: &mut Checker<'_>,
+    v: &Option<serde_saphyr::Spanned<i64>>,
+    default: usize,
+    key: &str,
+) -> usize {
+    match v {
+        Some(x) if !(1..=100_000).contains(&x.value) => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    span_of(x),
+                    format!("`{key}` must be between 1 and 100000, found {}", x.value),
+                )
+                .label("out of range")
+                .help("iteration caps bound the solve time; write for example 30"),
+            );
+            default
+        }
+        Some(x) => x.value as usize,
+        None => default,
+    }
+}
+
+/// The tolerance (positive), 1e-8 if it is not given (or wrong).
+fn tolerance(c: &mut Checker<'_>, scope: &Scope<'_>, v: Option<&SValue>) -> f64 {
+    let Some(v) = v else { return 1e-8 };
+    match constant(c, scope, v, "the tolerance") {
+        Some(t) if t > 0.0 => t,
+        Some(t) => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    span_of(v),
+                    format!("the tolerance must be positive, found {t}"),
+                )
+                .label("tolerance <= 0")
+                .help("write for example `tolerance: 1e-8`"),
+            );
+            1e-8
+        }
+        None => 1e-8,
+    }
+}
+
+/// The Levenberg–Marquardt term (≥ 0), 0 if it is not given (or wrong).
+fn levenberg_marquardt(c: &mut Checker<'_>, scope: &Scope<'_>, v: Option<&SValue>) -> f64 {
+    let Some(v) = v else { return 0.0 };
+    match constant(c, scope, v, "the Levenberg–Marquardt term") {
+        Some(t) if t >= 0.0 => t,
+        Some(t) => {
+            c.diags.push(
+                SpecError::new(
+                    ErrorCode::Range,
+                    span_of(v),
+                    format!("levenberg_marquardt must be >= 0, found {t}"),
+                )
+                .label("negative")
+                .help("write 0 to disable it"),
+            );
+            0.0
+        }
+        None => 0.0,
     }
 }
 
