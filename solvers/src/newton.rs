@@ -16,6 +16,22 @@ const REFINE_ABOVE_WEIGHT: f64 = 1e10;
 /// Steps of iterative refinement after each solve with a factor whose pivots were raised.
 const REFINEMENT_STEPS: usize = 2;
 
+/// The weight 1/δ of a hard equality's row in the Newton system: its step solves
+/// Δg − δ·Δλ = −r_p, the equality's linearisation regularised by δ, so that its free
+/// multiplier takes the step Δλ = (Δg + r_p)/δ. A full step leaves r_p = δ·Δλ, which goes to
+/// zero with the multiplier's steps: the residual tests hold the equality to the tolerance.
+/// (As a pair of inequalities with slacks, an equality pins both slacks to zero, and their
+/// barrier weights grew past 1e12 within five iterations until the factorisation failed.)
+///
+/// On an infeasible QP the free multiplier grows by about r_p/δ an iteration, linearly, and
+/// the certificate of infeasibility needs it large (`primal_infeasible`): on 100 random
+/// instances of a double integrator steered to rest by hard terminal equalities, a weight of
+/// 1e8 left 7 infeasible instances at the iteration cap (the certificate's test would have
+/// held after about 75 iterations), 1e9 left 3 and 1e10 one. Larger weights approach the
+/// pivot floor of the Riccati factorisation (a weight of about 1e13 against input weights
+/// of 0.1 floored a pivot).
+pub(crate) const EQUALITY_WEIGHT: f64 = 1e10;
+
 impl<
     const NX: usize,
     const NU: usize,
@@ -229,7 +245,10 @@ impl<
             let dv = Self::side_value(qp, s, &zero, &self.dx, &self.du);
             let l = s.sign * dv;
             recover(s, p, l);
-            limits.add(s, p);
+            // A free multiplier and no slack: nothing to keep from crossing zero.
+            if !s.equality {
+                limits.add(s, p);
+            }
         }
         limits.lengths()
     }
@@ -242,6 +261,10 @@ impl<
 /// processed (`rows::BarrierWeights`), so no Hessian is copied per iteration.
 #[inline(always)]
 pub(crate) fn barrier_weight(s: &mut Side, p: &mut SoftPart) -> f64 {
+    if s.equality {
+        s.d = EQUALITY_WEIGHT;
+        return s.d;
+    }
     if !s.soft {
         return hard_weight(s);
     }
@@ -281,6 +304,11 @@ fn m_minus_d(p: &SoftPart) -> f64 {
 /// Written so that no term is a difference of large numbers when the barrier weight d = λ/t is
 /// large (an active row): d/m ≤ 1 and (m − d) = 2·l2 + d₂ are used instead of 1 − d/m.
 fn rhs_eff(s: &mut Side, p: &mut SoftPart, rc: f64, rc2: f64) -> f64 {
+    if s.equality {
+        // Δλ = d·(Δg + r_p): the term e₁ = d·r_p, kept in Δλ as a pair's is.
+        s.dl = s.d * s.rp;
+        return s.dl;
+    }
     let e1 = pair_rhs(s, rc);
     if s.soft {
         // Without the bound s ≥ 0 there is no second pair (d₂ = 0, and Δλ₂ = 0 follows).
@@ -309,6 +337,11 @@ pub(crate) fn pair_rhs(s: &mut Side, rc: f64) -> f64 {
 /// Recovers the side's step (soft part `p`) from ℓΔu (the change of its row function g).
 fn recover(s: &mut Side, p: &mut SoftPart, l: f64) {
     let e1 = s.dl;
+    if s.equality {
+        s.dt = 0.0;
+        s.dl = s.d * l + e1;
+        return;
+    }
     if s.soft {
         let e2 = p.dl2;
         // ℓ − Δs without cancellation: ((m − d)·ℓ − e1 − e2 + r_s) / m.

@@ -237,6 +237,10 @@ impl<
 /// `gap`.
 #[inline(always)]
 fn side_residual(s: &mut Side, p: &mut SoftPart, v: f64, r: &mut SideResiduals, gap: &mut f64) {
+    if s.equality {
+        equality_residual(s, v, r);
+        return;
+    }
     if !s.soft {
         hard_residual(s, v, r, gap);
         return;
@@ -257,6 +261,17 @@ fn side_residual(s: &mut Side, p: &mut SoftPart, v: f64, r: &mut SideResiduals, 
     *gap += products;
     r.unresolved = larger(r.unresolved, least);
     r.pairs += 1 + usize::from(s.floor);
+}
+
+/// The residual r_p = row − bound of a hard equality `s` whose row has value `v`, and what it
+/// says into `r`: no slack and no complementarity pair; its free multiplier counts by its
+/// size.
+#[inline(always)]
+fn equality_residual(s: &mut Side, v: f64, r: &mut SideResiduals) {
+    s.rp = s.sign * (v - s.bound);
+    r.rp_max = larger(r.rp_max, s.rp.abs());
+    r.lambda_max = larger(r.lambda_max, s.lambda.abs());
+    r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda.abs());
 }
 
 /// The residual of hard side `s` whose row has value `v` into the side (r_p), and what it

@@ -144,7 +144,10 @@ impl<
         } else {
             (qp.bounds_n[r], qp.soft_n[r])
         };
-        for (sign, bound) in [(-1.0, lo), (1.0, hi)] {
+        // A hard equality is one side (the upper), without a slack.
+        let equality = Self::row_is_equality(qp, k, r);
+        let lower = if equality { f64::INFINITY } else { lo };
+        for (sign, bound) in [(-1.0, lower), (1.0, hi)] {
             if !bound.is_finite() || self.count == MS {
                 continue;
             }
@@ -157,6 +160,7 @@ impl<
                 bound,
                 soft: l1 > 0.0 || l2 > 0.0,
                 floor: l1 > 0.0,
+                equality,
                 ..Side::default()
             };
             self.soft[self.count] = SoftPart {
@@ -195,6 +199,15 @@ impl<
                     s.lambda = price;
                     p.lambda2 = 0.0;
                 }
+            } else if s.equality {
+                // No slack; the multiplier (free) from the last solve's, shifted, or zero.
+                let from = s.k + self.warm_shift;
+                s.t = 0.0;
+                s.lambda = if self.warm_duals && from <= N {
+                    self.prev_lambda[slot::<NC>(from, s.r, s.sign)]
+                } else {
+                    0.0
+                };
             } else if self.warm_duals {
                 // The previous QP's multiplier (shifted by `warm_shift` stages), kept away
                 // from zero; the slack as cold.
@@ -247,7 +260,10 @@ impl<
             return;
         }
         let mu = gap / pairs as f64;
-        for s in self.sides[..self.count].iter_mut().filter(|s| !s.soft) {
+        for s in self.sides[..self.count]
+            .iter_mut()
+            .filter(|s| !s.soft && !s.equality)
+        {
             if !warm || s.lambda <= WARM_MULTIPLIER_FLOOR {
                 s.lambda = larger(s.lambda, mu / s.t);
             }
@@ -266,7 +282,9 @@ impl<
                 continue;
             }
             let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-            if s.sign > 0.0 {
+            if s.equality {
+                (lo, hi) = (s.bound, s.bound);
+            } else if s.sign > 0.0 {
                 hi = s.bound;
             } else {
                 lo = s.bound;

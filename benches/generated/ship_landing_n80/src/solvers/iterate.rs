@@ -38,6 +38,10 @@ pub(crate) struct Side {
     /// cart-pole's soft speed limits, by a factor of about 7 an iteration, for 10 iterations
     /// after the residuals had converged).
     pub(crate) floor: bool,
+    /// Whether it is a hard equality (lower = upper): one side without a slack (t = 0) whose
+    /// multiplier λ is free, held by a regularised Newton equation (its weight
+    /// [`super::newton::EQUALITY_WEIGHT`]) instead of a barrier; never in a simple lane.
+    pub(crate) equality: bool,
     pub(crate) t: f64,
     pub(crate) lambda: f64,
     pub(crate) rp: f64,

@@ -160,7 +160,8 @@ impl<
     }
 
     /// The lane and the variable's index of side (k, r) with variable `unit`, for the
-    /// collection of the sides.
+    /// collection of the sides: a soft row's and a hard equality's sides go to the general
+    /// lane.
     #[inline]
     pub(crate) fn lane_of(
         qp: &StageQp<NX, NU, NC, N>,
@@ -168,7 +169,25 @@ impl<
         r: usize,
         unit: usize,
     ) -> (Lane, usize) {
+        let general = Self::row_is_soft(qp, k, r) || Self::row_is_equality(qp, k, r);
+        Lane::of::<NX, NU, N>(k, unit, general)
+    }
+
+    /// Whether row (k, r) has slack weights.
+    #[inline]
+    pub(crate) fn row_is_soft(qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> bool {
         let (l1, l2) = if k < N { qp.soft[k][r] } else { qp.soft_n[r] };
-        Lane::of::<NX, NU, N>(k, unit, l1 > 0.0 || l2 > 0.0)
+        l1 > 0.0 || l2 > 0.0
+    }
+
+    /// Whether row (k, r) is a hard equality: its finite bounds equal, no slack weights.
+    #[inline]
+    pub(crate) fn row_is_equality(qp: &StageQp<NX, NU, NC, N>, k: usize, r: usize) -> bool {
+        let (lo, hi) = if k < N {
+            qp.bounds[k][r]
+        } else {
+            qp.bounds_n[r]
+        };
+        lo.is_finite() && lo == hi && !Self::row_is_soft(qp, k, r)
     }
 }
