@@ -124,61 +124,15 @@ fn relaxation(s: &mut String, p: &Problem) {
             }
         }
     }
-    for w in hard_equality_rows(p) {
-        let _ = writeln!(s, "    warning: {w}");
-    }
 }
 
-/// The warnings `check` gives for `p`, each with its code: [`hard_state_bounds`]
-/// (`hard_state_bound`), unless the problem relaxes its hard rows on states when a QP is
-/// infeasible, and [`hard_equality_rows`] (`hard_equality_row`).
-pub fn warnings(p: &crate::ir::Problem) -> Vec<(&'static str, String)> {
-    let states = match p.solver.relax_state_rows {
+/// The warnings `check` gives for `p`: [`hard_state_bounds`], unless the problem relaxes its
+/// hard rows on states when a QP is infeasible.
+pub fn warnings(p: &crate::ir::Problem) -> Vec<String> {
+    match p.solver.relax_state_rows {
         Some(_) => Vec::new(),
         None => hard_state_bounds(p),
-    };
-    let states = states.into_iter().map(|w| ("hard_state_bound", w));
-    let equalities = hard_equality_rows(p)
-        .into_iter()
-        .map(|w| ("hard_equality_row", w));
-    states.chain(equalities).collect()
-}
-
-/// A warning for every hard path or terminal constraint whose lower and upper bounds are the
-/// same expression (an equality) in a QP the interior-point method solves (every nonlinear
-/// problem's, a linear one's unless it gets the dual active set). The method takes the row's
-/// two sides as inequalities with slacks, which an equality pins to zero: their barrier weights
-/// grow without bound as the solve converges, and the Newton system loses its digits before the
-/// tolerance is met (a numerical failure at every step of a closed loop with `a - b = 0` as a
-/// path constraint, in 5 of 100 random instances with hard terminal equalities). A width
-/// within the tolerance of interest, a soft row, or the dual active set (linear problems)
-/// solves them.
-pub fn hard_equality_rows(p: &crate::ir::Problem) -> Vec<String> {
-    let ipm = p.kind != ProblemKind::Linear
-        || crate::method::choose(p).method == crate::method::Method::Ipm;
-    if !ipm {
-        return Vec::new();
     }
-    let path = p.path.iter().map(|c| ("path", c));
-    let terminal = p.terminal.iter().map(|c| ("terminal", c));
-    path.chain(terminal)
-        .filter(|(_, c)| c.soft.is_none())
-        .filter(|(_, c)| match (&c.lower, &c.upper) {
-            (Some(lo), Some(hi)) => lo.expr == hi.expr,
-            _ => false,
-        })
-        .map(|(kind, c)| {
-            format!(
-                "{kind} constraint `{}` is a hard equality (lower = upper), which the \
-                 interior-point method can fail to solve to its tolerance (its two sides' slacks \
-                 are pinned to zero and their barrier weights grow without bound); give it a \
-                 width within the accuracy you need (`lower: -1e-6, upper: 1e-6` about the \
-                 value), make it soft (`soft: {{ l1: … }}`), or, for a linear problem, use \
-                 `method: active_set`",
-                c.name
-            )
-        })
-        .collect()
 }
 
 /// A warning for every state of `p` with a hard bound. The measured initial state is data, not

@@ -132,60 +132,6 @@ fn check_warns_about_hard_state_bounds() {
     );
 }
 
-/// A spec with the equality `a - b = 0` on the inputs as a path constraint of problem `p`
-/// (kind `kind`, the row's bounds and solver options as given).
-fn equality_spec(kind: &str, bounds: &str, solver: &str) -> String {
-    format!(
-        "name: eq\nmodels:\n  m:\n    states: {{ p: {{}}, v: {{}} }}\n    inputs: {{ a: {{ lower: -1, upper: 1 }}, b: {{ lower: -1, upper: 1 }} }}\n    dynamics:\n      continuous: {{ p: v, v: a + b }}\nproblems:\n  p:\n    kind: {kind}\n    models: [m]\n    dt: 0.1\n    horizon: 10\n    cost:\n      stage: [{{ residual: [p, v, a, b], weight: 1 }}]\n    constraints:\n      path:\n        - {{ name: balanced, expr: a - b, {bounds} }}\n{solver}"
-    )
-}
-
-#[test]
-fn check_warns_about_hard_equalities_the_interior_point_solves() {
-    let dir = temp_dir("equalities");
-    let active_set = "    solver: { method: active_set }\n";
-    for (name, kind, bounds, solver, warned) in [
-        ("nonlinear", "nonlinear", "lower: 0, upper: 0", "", true),
-        (
-            "linear_ipm",
-            "linear",
-            "lower: 0, upper: 0",
-            "    solver: { method: ipm }\n",
-            true,
-        ),
-        (
-            "linear_active_set",
-            "linear",
-            "lower: 0, upper: 0",
-            active_set,
-            false,
-        ),
-        ("width", "nonlinear", "lower: -1e-6, upper: 1e-6", "", false),
-        (
-            "soft",
-            "nonlinear",
-            "lower: 0, upper: 0, soft: { l1: 100 }",
-            "",
-            false,
-        ),
-    ] {
-        let spec = dir.join(format!("{name}.yaml"));
-        std::fs::write(&spec, equality_spec(kind, bounds, solver)).unwrap();
-        let spec = spec.to_str().unwrap();
-        let o = run(&dir, &["check", spec]);
-        assert_eq!(code(&o), 0, "{name}: {}", stderr(&o));
-        let out = stdout(&o);
-        let warning = "path constraint `balanced` is a hard equality";
-        assert_eq!(out.contains(warning), warned, "{name}: {out}");
-        let json = stdout(&run(&dir, &["check", spec, "--message-format", "json"]));
-        assert_eq!(
-            json.contains("\"hard_equality_row\""),
-            warned,
-            "{name}: {json}"
-        );
-    }
-}
-
 #[test]
 fn generate_writes_only_inside_its_out_dir() {
     for spec in yaml_files("specs") {

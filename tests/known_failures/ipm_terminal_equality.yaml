@@ -1,6 +1,7 @@
-# Repro: interior point NumericalFailure on 5 of 100 random instances with hard terminal
-# equalities (golden random_instances_agree_with_clarabel, instances 25 38 39 54 56; the active
-# set answers them).
+# Repro: with hard terminal equalities, random instance 72 of golden
+# random_instances_agree_with_clarabel (interior point, cold) ends MaxIterations where Clarabel
+# finds it primal infeasible (before equalities had a side of their own: NumericalFailure on
+# instances 25 38 39 54 56 instead).
 # A double integrator steered to rest at the origin by a hard terminal equality (lower = upper),
 # the textbook stabilising MPC, in the three QP methods; and an equality path constraint.
 name: ipm_terminal_equality
