@@ -70,30 +70,76 @@ pub fn read_dump(text: &str) -> Result<HardRows, String> {
         return Err("not an mpcgen-qp-1 dump (no \"format\": \"mpcgen-qp-1\")".into());
     }
     let n = v["n"].as_u64().ok_or("no \"n\"")? as usize;
-    let numbers = |key: &str| -> Result<Vec<f64>, String> {
-        v[key]
-            .as_array()
-            .ok_or(format!("no \"{key}\" array"))?
-            .iter()
-            .map(|x| x.as_f64().ok_or(format!("\"{key}\": not a number")))
-            .collect()
-    };
-    let (l, u) = (numbers("l")?, numbers("u")?);
-    let a = v["A"].as_array().ok_or("no \"A\" array")?;
-    let soft = v["soft"].as_array().ok_or("no \"soft\" array")?;
-    let stage = v["stage"].as_array().ok_or("no \"stage\" array")?;
-    let index = v["row"].as_array().ok_or("no \"row\" array")?;
-    let names = v["names"].as_array();
-    let m = l.len();
-    if [u.len(), a.len(), soft.len(), stage.len(), index.len()]
-        .iter()
-        .any(|&k| k != m)
-    {
-        return Err("the per-row arrays (A, l, u, soft, stage, row) differ in length".into());
-    }
+    let dump = DumpRows::of(&v)?;
     let mut rows = Vec::new();
-    for i in 0..m {
-        let coefficients: Vec<f64> = a[i]
+    for i in 0..dump.l.len() {
+        if let Some(row) = dump.hard_row(i, n)? {
+            rows.push(row);
+        }
+    }
+    Ok(HardRows {
+        problem: v["problem"].as_str().unwrap_or("").to_string(),
+        n,
+        rows,
+    })
+}
+
+/// The per-row arrays of a dump, of one length: bounds, coefficients, slack weights, stage,
+/// row index and (optional) names.
+struct DumpRows<'a> {
+    l: Vec<f64>,
+    u: Vec<f64>,
+    a: &'a [serde_json::Value],
+    soft: &'a [serde_json::Value],
+    stage: &'a [serde_json::Value],
+    index: &'a [serde_json::Value],
+    names: Option<&'a Vec<serde_json::Value>>,
+}
+
+impl<'a> DumpRows<'a> {
+    /// The arrays of dump `v`, checked to have one length.
+    fn of(v: &'a serde_json::Value) -> Result<DumpRows<'a>, String> {
+        let numbers = |key: &str| -> Result<Vec<f64>, String> {
+            v[key]
+                .as_array()
+                .ok_or(format!("no \"{key}\" array"))?
+                .iter()
+                .map(|x| x.as_f64().ok_or(format!("\"{key}\": not a number")))
+                .collect()
+        };
+        let (l, u) = (numbers("l")?, numbers("u")?);
+        let array = |key: &str| -> Result<&'a [serde_json::Value], String> {
+            v[key]
+                .as_array()
+                .map(Vec::as_slice)
+                .ok_or(format!("no \"{key}\" array"))
+        };
+        let dump = DumpRows {
+            l,
+            u,
+            a: array("A")?,
+            soft: array("soft")?,
+            stage: array("stage")?,
+            index: array("row")?,
+            names: v["names"].as_array(),
+        };
+        let m = dump.l.len();
+        let lengths = [
+            dump.u.len(),
+            dump.a.len(),
+            dump.soft.len(),
+            dump.stage.len(),
+            dump.index.len(),
+        ];
+        if lengths.iter().any(|&k| k != m) {
+            return Err("the per-row arrays (A, l, u, soft, stage, row) differ in length".into());
+        }
+        Ok(dump)
+    }
+
+    /// Row `i` over `n` variables, or `None` if it is soft (it cannot make a QP infeasible).
+    fn hard_row(&self, i: usize, n: usize) -> Result<Option<Row>, String> {
+        let coefficients: Vec<f64> = self.a[i]
             .as_array()
             .ok_or("\"A\": a row is not an array")?
             .iter()
@@ -105,11 +151,13 @@ pub fn read_dump(text: &str) -> Result<HardRows, String> {
                 coefficients.len()
             ));
         }
-        let weights = soft[i].as_array().ok_or("\"soft\": a row is not a pair")?;
-        let is_soft = weights.iter().any(|w| w.as_f64().is_some_and(|w| w != 0.0));
-        if is_soft {
-            continue;
+        let weights = self.soft[i]
+            .as_array()
+            .ok_or("\"soft\": a row is not a pair")?;
+        if weights.iter().any(|w| w.as_f64().is_some_and(|w| w != 0.0)) {
+            return Ok(None);
         }
+        // The dump writes an infinite bound as ±1e308 (JSON has no infinity).
         let bound = |b: f64| {
             if b.abs() >= 1e307 {
                 b.signum() * f64::INFINITY
@@ -117,24 +165,20 @@ pub fn read_dump(text: &str) -> Result<HardRows, String> {
                 b
             }
         };
-        rows.push(Row {
-            stage: stage[i].as_u64().ok_or("\"stage\": not an index")? as usize,
-            index: index[i].as_u64().ok_or("\"row\": not an index")? as usize,
-            name: names
+        Ok(Some(Row {
+            stage: self.stage[i].as_u64().ok_or("\"stage\": not an index")? as usize,
+            index: self.index[i].as_u64().ok_or("\"row\": not an index")? as usize,
+            name: self
+                .names
                 .and_then(|n| n.get(i))
                 .and_then(|n| n.as_str())
                 .unwrap_or("")
                 .to_string(),
             a: coefficients,
-            l: bound(l[i]),
-            u: bound(u[i]),
-        });
+            l: bound(self.l[i]),
+            u: bound(self.u[i]),
+        }))
     }
-    Ok(HardRows {
-        problem: v["problem"].as_str().unwrap_or("").to_string(),
-        n,
-        rows,
-    })
 }
 
 /// Whether the given sides can all hold: Clarabel on `min 0` subject to them. `Some(y)` with
