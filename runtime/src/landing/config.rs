@@ -410,14 +410,37 @@ mod tests {
 
     /// Every check of [`LandingConfig::validate`], one fault each, in the order they are made.
     fn faults_in_check_order() -> Vec<Fault> {
-        use ConfigError::{Inconsistent, Negative, NonFinite, NotPositive};
-        let neg = |field, value| Negative { field, value };
-        let nonpos = |field, value| NotPositive { field, value };
-        let bad = |field, reason| Inconsistent { field, reason };
-        let (negative, not_positive) = (
-            "must be finite and negative",
-            "must be finite and not positive",
-        );
+        [
+            region_and_touchdown_faults(),
+            landing_faults(),
+            go_around_faults(),
+            limits_faults(),
+        ]
+        .concat()
+    }
+
+    /// `Negative { field, value }`.
+    fn neg(field: &'static str, value: f64) -> ConfigError {
+        ConfigError::Negative { field, value }
+    }
+
+    /// `NotPositive { field, value }`.
+    fn nonpos(field: &'static str, value: f64) -> ConfigError {
+        ConfigError::NotPositive { field, value }
+    }
+
+    /// `Inconsistent { field, reason }`.
+    fn bad(field: &'static str, reason: &'static str) -> ConfigError {
+        ConfigError::Inconsistent { field, reason }
+    }
+
+    /// The reasons of the sign checks of velocities and slopes.
+    const NEGATIVE: &str = "must be finite and negative";
+    const NOT_POSITIVE: &str = "must be finite and not positive";
+
+    /// The safety region's and the touchdown constraint's checks ([`LandingConfig::validate_region`], [`LandingConfig::validate_touchdown`]), in their order.
+    fn region_and_touchdown_faults() -> Vec<Fault> {
+        use ConfigError::NonFinite;
         vec![
             (|c| c.region.d_land = -1.0, neg("region.d_land", -1.0)),
             (|c| c.region.d_safe = 0.0, nonpos("region.d_safe", 0.0)),
@@ -433,21 +456,28 @@ mod tests {
             ),
             (
                 |c| c.touchdown.w_min = 0.0,
-                bad("touchdown.w_min", negative),
+                bad("touchdown.w_min", NEGATIVE),
             ),
             (
                 |c| c.touchdown.w_min = f64::NEG_INFINITY,
-                bad("touchdown.w_min", negative),
+                bad("touchdown.w_min", NEGATIVE),
             ),
-            (|c| c.touchdown.k1 = 0.1, bad("touchdown.k1", not_positive)),
+            (|c| c.touchdown.k1 = 0.1, bad("touchdown.k1", NOT_POSITIVE)),
             (
                 |c| c.touchdown.k1 = f64::NAN,
-                bad("touchdown.k1", not_positive),
+                bad("touchdown.k1", NOT_POSITIVE),
             ),
             (
                 |c| c.touchdown.w_min_land = -0.1,
                 neg("touchdown.w_min_land", -0.1),
             ),
+        ]
+    }
+
+    /// The landing logic's checks ([`LandingConfig::validate_landing`]), in their order.
+    fn landing_faults() -> Vec<Fault> {
+        use ConfigError::NonFinite;
+        vec![
             (|c| c.bin_factor = 0.0, nonpos("bin_factor", 0.0)),
             (
                 |c| c.bin_factor = 1.5,
@@ -495,6 +525,13 @@ mod tests {
                     "must be at least start_relative_speed",
                 ),
             ),
+        ]
+    }
+
+    /// The go-around's and the relative lock's checks ([`LandingConfig::validate_go_around`]), in their order.
+    fn go_around_faults() -> Vec<Fault> {
+        use ConfigError::NonFinite;
+        vec![
             (
                 |c| c.go_around_height = 0.0,
                 nonpos("go_around_height", 0.0),
@@ -536,6 +573,12 @@ mod tests {
                     field: "nominal_deck_height",
                 },
             ),
+        ]
+    }
+
+    /// The limits' checks ([`LandingConfig::validate_limits`]), in their order.
+    fn limits_faults() -> Vec<Fault> {
+        vec![
             (|c| c.limits.tilt_max = 0.0, nonpos("limits.tilt_max", 0.0)),
             (
                 |c| c.limits.yaw_rate_max = 0.0,
@@ -555,11 +598,11 @@ mod tests {
             ),
             (
                 |c| c.limits.w_cmd_min = 0.0,
-                bad("limits.w_cmd_min", negative),
+                bad("limits.w_cmd_min", NEGATIVE),
             ),
             (
                 |c| c.limits.boat_thrust_min = 0.5,
-                bad("limits.boat_thrust_min", not_positive),
+                bad("limits.boat_thrust_min", NOT_POSITIVE),
             ),
             (
                 |c| c.go_around_climb_rate = 6.0,
