@@ -135,8 +135,8 @@ fn check(spec: &Path, format: MessageFormat) -> ExitCode {
             let s = spec.display().to_string();
             let mut warnings = 0;
             for p in &c.ir.problems {
-                for w in mpcgen::summary::warnings(p) {
-                    let line = mpcgen::message::warning_json("hard_state_bound", &w, &s, &p.name);
+                for (code, w) in mpcgen::summary::warnings(p) {
+                    let line = mpcgen::message::warning_json(code, &w, &s, &p.name);
                     outln!("{line}");
                     warnings += 1;
                 }

@@ -6,7 +6,7 @@
 //! | field | what it is |
 //! |---|---|
 //! | `code` | the stable error code (`unknown_key` is `yaml`, …; see `docs/spec-format.md`) |
-//! | `severity` | `"error"`, or `"warning"` (code `hard_state_bound`, after a successful `check`) |
+//! | `severity` | `"error"`, or `"warning"` (codes `hard_state_bound`, `unweighted_input`, after a successful `check`) |
 //! | `message` | the one-sentence message |
 //! | `file` | the spec's path, as given on the command line |
 //! | `line`, `column` | 1-based start (`null` for errors about the whole file) |
@@ -45,7 +45,8 @@ pub fn diagnostic_json(e: &SpecError, file: &str, rendered: &str) -> Value {
     })
 }
 
-/// The JSON object of one warning of a successful `check` (`code` `hard_state_bound`): about
+/// The JSON object of one warning of a successful `check` (`code` `hard_state_bound` or
+/// `unweighted_input`): about
 /// problem `problem` of the spec `file`, without a location.
 pub fn warning_json(code: &str, message: &str, file: &str, problem: &str) -> Value {
     json!({

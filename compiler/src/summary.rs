@@ -124,15 +124,50 @@ fn relaxation(s: &mut String, p: &Problem) {
             }
         }
     }
+    for w in unweighted_inputs(p) {
+        let _ = writeln!(s, "    warning: {w}");
+    }
 }
 
-/// The warnings `check` gives for `p`: [`hard_state_bounds`], unless the problem relaxes its
-/// hard rows on states when a QP is infeasible.
-pub fn warnings(p: &crate::ir::Problem) -> Vec<String> {
-    match p.solver.relax_state_rows {
+/// The warnings `check` gives for `p`, each with its code: [`hard_state_bounds`]
+/// (`hard_state_bound`), unless the problem relaxes its hard rows on states when a QP is
+/// infeasible, then [`unweighted_inputs`] (`unweighted_input`).
+pub fn warnings(p: &crate::ir::Problem) -> Vec<(&'static str, String)> {
+    let hard = match p.solver.relax_state_rows {
         Some(_) => Vec::new(),
         None => hard_state_bounds(p),
+    };
+    let hard = hard.into_iter().map(|w| ("hard_state_bound", w));
+    hard.chain(
+        unweighted_inputs(p)
+            .into_iter()
+            .map(|w| ("unweighted_input", w)),
+    )
+    .collect()
+}
+
+/// A warning when some input of `p` is weighed by no stage cost term: the (condensed or
+/// Gauss–Newton) Hessian can then be singular, the optimal plan need not be unique, and the
+/// dual active set cannot solve the QP (`check` rejects `method: active_set` for it, and
+/// `auto` chooses the interior point). None when every input is weighed.
+pub fn unweighted_inputs(p: &crate::ir::Problem) -> Vec<String> {
+    let unweighted = crate::method::unweighted_inputs(p);
+    if unweighted.is_empty() {
+        return Vec::new();
     }
+    vec![format!(
+        "no stage cost weighs {}: the QP's Hessian can be singular, and then the plan is not \
+         unique (the interior point returns one of the optimal plans; the dual active set \
+         cannot solve it); weigh every input in the stage cost, even lightly \
+         (`- {{ residual: [{}], weight: 1e-4 }}`)",
+        unweighted.join(", "),
+        p.inputs
+            .iter()
+            .filter(|v| unweighted.contains(&format!("`{}`", v.name)))
+            .map(|v| v.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    )]
 }
 
 /// A warning for every state of `p` with a hard bound. The measured initial state is data, not

@@ -133,6 +133,34 @@ fn check_warns_about_hard_state_bounds() {
 }
 
 #[test]
+fn check_warns_about_unweighted_inputs() {
+    // `a` is in no stage cost: the Hessian can be singular. Human output and JSON both warn;
+    // the shipped specs weigh every input and do not.
+    let dir = temp_dir("unweighted");
+    let spec = "name: unweighted\nmodels:\n  m:\n    states: { x: {} }\n    inputs: { a: { lower: -1, upper: 1 }, b: {} }\n    dynamics:\n      discrete: { x: \"x + a + b\" }\nproblems:\n  p:\n    kind: linear\n    models: [m]\n    dt: 1\n    horizon: 3\n    cost:\n      stage: [{ residual: [x, b], weight: 1 }]\n";
+    std::fs::write(dir.join("u.yaml"), spec).unwrap();
+    let o = run(&dir, &["check", "u.yaml"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    let warnings: Vec<&str> = out.lines().filter(|l| l.contains("warning:")).collect();
+    assert_eq!(warnings.len(), 1, "{out}");
+    assert!(warnings[0].contains("no stage cost weighs `a`"), "{out}");
+    assert!(warnings[0].contains("residual: [a]"), "{out}");
+    let o = run(&dir, &["check", "u.yaml", "--message-format", "json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let json = stdout(&o);
+    assert!(json.contains("\"code\":\"unweighted_input\""), "{json}");
+    for spec in yaml_files("specs") {
+        let out = stdout(&run(&root(), &["check", spec.to_str().unwrap()]));
+        assert!(
+            !out.contains("no stage cost weighs"),
+            "{}: {out}",
+            spec.display()
+        );
+    }
+}
+
+#[test]
 fn generate_writes_only_inside_its_out_dir() {
     for spec in yaml_files("specs") {
         let name = spec_name(&spec);

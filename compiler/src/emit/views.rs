@@ -435,6 +435,12 @@ fn solver_options(p: &ir::Problem, out: &mut Parts) {
             (choice.method == crate::method::Method::ActiveSet).to_string(),
         );
         out.push(
+            "Every input is weighed by a stage cost term: the condensed Hessian is positive definite, so the plan is unique and both QP methods solve it (false: the Hessian can be singular, which the dual active set cannot factorise; `Method::AVAILABLE` then holds the interior point alone).",
+            "EVERY_INPUT_WEIGHED",
+            "bool",
+            crate::method::unweighted_inputs(p).is_empty().to_string(),
+        );
+        out.push(
             "One-sided soft rows with an L2 price over the horizon (the active set's working set holds up to N·NU + L2_SIDES constraints).",
             "L2_SIDES",
             "usize",
@@ -551,11 +557,44 @@ fn simple_bounds(p: &ir::Problem, out: &mut Parts) {
         p.inputs.iter().map(|v| (&v.lower, &v.upper)).collect(),
     ));
     out.push(
+        "A state inside the state bounds at the online parameters' defaults, for examples and tests: the midpoint of two bounds, 0 projected onto a lone bound, 0 where unbounded.",
+        "X0_EXAMPLE",
+        "[f64; NX]",
+        list(example_state(p).into_iter().map(f64_literal)),
+    );
+    out.push(
         "Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.",
         "STATE_SOFT",
         "[(f64, f64); NX]",
         list(p.states.iter().map(|v| soft_literal(v.soft))),
     );
+}
+
+/// [`X0_EXAMPLE`'s](simple_bounds) values: each state's bounds evaluated at the online
+/// parameters' defaults (a bound of magnitude 1e20 or more, or not finite, is none); the
+/// midpoint of two, 0 projected onto one, 0 without. A rest state of 0 can break a bound (a
+/// level above 0.01, a speed in [5, 30]) and leave every example's QP infeasible.
+fn example_state(p: &ir::Problem) -> Vec<f64> {
+    let defaults: Vec<f64> = p.online.iter().map(|v| v.default).collect();
+    let at = crate::expr::eval::Point {
+        x: &[],
+        u: &[],
+        p: &defaults,
+    };
+    let bound = |b: &Option<Located>| {
+        b.as_ref()
+            .map(|l| crate::expr::eval::eval::<f64>(&l.expr, at))
+            .filter(|v| v.is_finite() && v.abs() < 1e20)
+    };
+    p.states
+        .iter()
+        .map(|v| match (bound(&v.lower), bound(&v.upper)) {
+            (Some(lo), Some(hi)) if lo <= hi => 0.5 * (lo + hi),
+            (Some(lo), _) => lo.max(0.0),
+            (None, Some(hi)) => hi.min(0.0),
+            (None, None) => 0.0,
+        })
+        .collect()
 }
 
 /// The least-squares costs, stage and terminal: sizes, weights, term names, residual and

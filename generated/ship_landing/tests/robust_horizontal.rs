@@ -167,7 +167,8 @@ fn check(solver: &mut Solver, input: &Input) -> (Status, bool) {
 }
 
 /// The trajectory a cold solve linearises around: x_0 and every input at zero clipped into
-/// its bounds, integrated.
+/// its bounds, integrated, and each state projected into its bounds (the
+/// solver's cold guess).
 fn cold_trajectory(input: &Input) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
     let mut xs = vec![[0.0; NX]; N + 1];
     let mut us = vec![[0.0; NU]; N];
@@ -177,7 +178,17 @@ fn cold_trajectory(input: &Input) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
         for i in 0..NU {
             us[k][i] = 0.0f64.max(bounds[i].0).min(bounds[i].1);
         }
-        xs[k + 1] = problem::step(&xs[k], &us[k], &input.online[k]);
+        // The solver projects each simulated state into its bounds (`Sqp::cold_guess`), so
+        // its first QP linearises there: the reference must linearise at the same points.
+        let next = problem::step(&xs[k], &us[k], &input.online[k]);
+        let state_bounds = problem::state_bounds(&input.online[k + 1]);
+        for i in 0..NX {
+            let (lo, hi) = state_bounds[i];
+            xs[k + 1][i] = if next[i] > hi { hi } else { next[i] };
+            if xs[k + 1][i] < lo {
+                xs[k + 1][i] = lo;
+            }
+        }
     }
     (xs, us)
 }

@@ -73,6 +73,25 @@ pub const ONLINE_LOWER: [f64; NP] = [-5.0, -5.0, -1.0, -1.0, 0.0, -3.14];
 pub const ONLINE_UPPER: [f64; NP] = [5.0, 5.0, 1.0, 1.0, 10.0, 3.14];
 /// Whether the models are discrete-time (`dynamics` is the next state).
 pub const DISCRETE: bool = false;
+/// A state inside the state bounds at the online parameters' defaults, for examples and tests: the midpoint of two bounds, 0 projected onto a lone bound, 0 where unbounded.
+pub const X0_EXAMPLE: [f64; NX] = [
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+];
 /// Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.
 pub const STATE_SOFT: [(f64, f64); NX] = [
     (0.0, 0.0),

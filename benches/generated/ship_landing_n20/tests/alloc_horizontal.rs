@@ -42,9 +42,12 @@ fn solve_does_not_allocate() {
     let mut solver = Solver::new();
     let mut inputs = Vec::new();
     for s in 0..50 {
-        let mut input = Input::new([0.0; NX]);
+        // Around a state inside the bounds (at the online defaults), projected back into them.
+        let mut input = Input::new(problem::X0_EXAMPLE);
+        let bounds = problem::state_bounds(&problem::ONLINE_DEFAULTS);
         for i in 0..NX {
-            input.x0[i] = ((s * 7 + i * 3) % 11) as f64 / 11.0 - 0.5;
+            let v = input.x0[i] + ((s * 7 + i * 3) % 11) as f64 / 11.0 - 0.5;
+            input.x0[i] = v.max(bounds[i].0).min(bounds[i].1);
         }
         for k in 0..=N {
             for (j, v) in input.online[k].iter_mut().enumerate() {

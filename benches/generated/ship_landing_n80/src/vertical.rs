@@ -29,6 +29,8 @@ pub const LEVENBERG_MARQUARDT: f64 = 0.0;
 pub const RELAX_STATE_ROWS: Option<(f64, f64)> = None;
 /// The QP method `solve` uses: the dual active-set method (true) or the interior-point method (false); auto: estimated 1193k instructions per cold solve for the active set, 3096k for the interior point.
 pub const ACTIVE_SET: bool = true;
+/// Every input is weighed by a stage cost term: the condensed Hessian is positive definite, so the plan is unique and both QP methods solve it (false: the Hessian can be singular, which the dual active set cannot factorise; `Method::AVAILABLE` then holds the interior point alone).
+pub const EVERY_INPUT_WEIGHED: bool = true;
 /// One-sided soft rows with an L2 price over the horizon (the active set's working set holds up to N·NU + L2_SIDES constraints).
 pub const L2_SIDES: usize = 0;
 /// One-sided soft rows with an L1 price over the horizon (each may saturate in the active set: its iteration cap counts them).
@@ -56,6 +58,8 @@ pub const ONLINE_LOWER: [f64; NP] = [-5.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 pub const ONLINE_UPPER: [f64; NP] = [5.0, 1.0, 1.0, 30.0, 1.0, 1.0, 2.0, 2.0];
 /// Whether the models are discrete-time (`dynamics` is the next state).
 pub const DISCRETE: bool = false;
+/// A state inside the state bounds at the online parameters' defaults, for examples and tests: the midpoint of two bounds, 0 projected onto a lone bound, 0 where unbounded.
+pub const X0_EXAMPLE: [f64; NX] = [0.0, 0.0];
 /// Soft state bounds: (L1, L2) slack weights, zero where the bound is hard.
 pub const STATE_SOFT: [(f64, f64); NX] = [(0.0, 0.0), (0.0, 0.0)];
 /// Number of stage cost residuals.

@@ -14,7 +14,8 @@
 //! ```
 //! use kinematic_car::tracking::{self, solver::{Input, Solver}};
 //! let mut solver = Solver::new();
-//! let input = Input::new([0.0; tracking::NX]);
+//! // A state inside the bounds; in flight, the estimate.
+//! let input = Input::new(tracking::X0_EXAMPLE);
 //! let solution = solver.solve(&input).unwrap();
 //! assert_eq!(solution.u.len(), tracking::N);
 //! ```

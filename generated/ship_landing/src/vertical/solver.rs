@@ -8,7 +8,8 @@
 //! ```
 //! use ship_landing::vertical::{self, solver::{Input, Solver}};
 //! let mut solver = Solver::new();
-//! let input = Input::new([0.0; vertical::NX]);
+//! // A state inside the bounds; in flight, the estimate.
+//! let input = Input::new(vertical::X0_EXAMPLE);
 //! let solution = solver.solve(&input).unwrap();
 //! assert_eq!(solution.u.len(), vertical::N);
 //! ```
@@ -175,6 +176,17 @@ pub enum Method {
 impl Method {
     /// Both methods.
     pub const ALL: [Method; 2] = [Method::InteriorPoint, Method::ActiveSet];
+
+    /// The methods that solve this problem: both, or the interior point alone when some input
+    /// is weighed by no stage cost ([`EVERY_INPUT_WEIGHED`] false: the condensed Hessian can be
+    /// singular, which the dual active set cannot factorise; `mpcgen check` rejects
+    /// `method: active_set` for such a problem, and a solve by it falls back on the interior
+    /// point).
+    pub const AVAILABLE: &'static [Method] = if EVERY_INPUT_WEIGHED {
+        &Method::ALL
+    } else {
+        &[Method::InteriorPoint]
+    };
 
     /// The method the spec chose.
     pub const SPEC: Method = if ACTIVE_SET {

@@ -14,7 +14,8 @@
 //! ```
 //! use ship_landing_n80::horizontal::{self, solver::{Input, Solver}};
 //! let mut solver = Solver::new();
-//! let input = Input::new([0.0; horizontal::NX]);
+//! // A state inside the bounds; in flight, the estimate.
+//! let input = Input::new(horizontal::X0_EXAMPLE);
 //! let solution = solver.solve(&input).unwrap();
 //! assert_eq!(solution.u.len(), horizontal::N);
 //! ```
