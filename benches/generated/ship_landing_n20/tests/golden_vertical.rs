@@ -4,7 +4,10 @@
 //! on random instances drawn inside the spec's bounds, and on instances made infeasible.
 //!
 //! Agreement required: inputs to 1e-6 relative to the problem's scale, objective to 1e-8
-//! relative, and the same status.
+//! relative, and the same status. Clarabel's solution is polished on its active set first
+//! (`reference`'s `polish`, kept only where it is optimal): an interior point leaves an input on
+//! a bound with a zero multiplier about 1e-5 off (the square root of its complementarity), and
+//! the polished solution is exact there.
 #![allow(clippy::needless_range_loop)]
 use ship_landing_n20::vertical::linearise::{self, RowName, row_name};
 use ship_landing_n20::vertical::reference::{self, ReferenceStatus};

@@ -6,7 +6,9 @@
 //! interior-point solver it checks (`solver`, `linearise`, `crate::solvers`), only the spec's
 //! functions.
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolution, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use num_dual::Dual64;
 
 use super::solver::Input;
@@ -207,18 +209,27 @@ fn jacobian<const M: usize>(
 }
 
 /// Clarabel's tolerances (absolute gap, feasibility, KKT ratio) of a reference solve: an input
-/// whose optimum sits at the kink of an L1 penalty is found only to about the square root of the
-/// gap, and the golden tests compare inputs to 1e-6.
+/// whose optimum sits at the kink of an L1 penalty, or on a bound with a zero multiplier, is
+/// found only to about the square root of the gap (the reason for [`polish`]), and the golden
+/// tests compare inputs to 1e-6. (Tighter gap tolerances do not help: the gap is the difference
+/// of the primal and dual objectives, of 1e4 on the thermal problem, and a relative tolerance of
+/// 1e-15 still left a degenerate input 3e-6 off; 1e-16 is met only where the difference rounds
+/// to zero.)
 const TIGHT: (f64, f64, f64) = (1e-13, 1e-12, 1e-10);
 
 /// The tolerances of a second solve when Clarabel cannot reach [`TIGHT`] (`AlmostSolved`,
 /// `InsufficientProgress`).
 const LOOSE: (f64, f64, f64) = (1e-10, 1e-10, 1e-8);
 
+/// How far, relative to its size, a polished solution may break a dropped row or give a kept
+/// inequality a negative multiplier ([`polish`]): rounding of a KKT solve, far below the golden
+/// tests' 1e-6 on inputs.
+const POLISH_TOLERANCE: f64 = 1e-9;
+
 /// The QP subproblem at the trajectory `(xs, us)` (x_0 … x_N, u_0 … u_{N−1}) for the initial
 /// state `x0`, in deviation variables, solved by Clarabel ([`TIGHT`] tolerances, or [`LOOSE`]
 /// ones where it cannot reach them; the relative gap tolerance is tightened so that large
-/// penalties do not loosen it). `lm` is the Levenberg–Marquardt term on the Hessian's diagonal. The returned
+/// penalties do not loosen it) and polished on its active set ([`polish`]). `lm` is the Levenberg–Marquardt term on the Hessian's diagonal. The returned
 /// trajectory is `(xs, us)` plus the step; the objective is the QP's.
 pub fn subproblem(
     xs: &[[f64; NX]],
@@ -398,58 +409,19 @@ pub fn subproblem(
     r
 }
 
-/// Hands the built QP to Clarabel and unpacks the solution.
+/// Hands the built QP to Clarabel, polishes a solved one ([`polish`]) and unpacks the solution.
 fn solve_sparse(b: &Builder, xs: &[[f64; NX]], us: &[[f64; NU]]) -> Reference {
-    let n = b.n;
-    // P: upper triangle, CSC.
-    let (mut colptr, mut rowval, mut nzval) = (vec![0], vec![], vec![]);
-    for j in 0..n {
-        for i in 0..=j {
-            let v = 0.5 * (b.p[i][j] + b.p[j][i]);
-            if v != 0.0 {
-                rowval.push(i);
-                nzval.push(v);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    let p = CscMatrix::new(n, n, colptr, rowval, nzval);
+    let p = upper_triangle(&b.p);
     let rows: Vec<&(Vec<f64>, f64)> = b.eq.iter().chain(&b.ineq).collect();
-    let m = rows.len();
-    let (mut colptr, mut rowval, mut nzval) = (vec![0], vec![], vec![]);
-    for j in 0..n {
-        for (i, (r, _)) in rows.iter().enumerate() {
-            let v = r.get(j).copied().unwrap_or(0.0);
-            if v != 0.0 {
-                rowval.push(i);
-                nzval.push(v);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    let a = CscMatrix::new(m, n, colptr, rowval, nzval);
+    let a = csc(b.n, &rows);
     let rhs: Vec<f64> = rows.iter().map(|(_, v)| *v).collect();
     let cones = [
         SupportedConeT::ZeroConeT(b.eq.len()),
         SupportedConeT::NonnegativeConeT(b.ineq.len()),
     ];
-    let clarabel = |(gap, feas, ktratio): (f64, f64, f64)| {
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .tol_gap_abs(gap)
-            .tol_gap_rel(1e-14)
-            .tol_feas(feas)
-            .tol_ktratio(ktratio)
-            .max_iter(200)
-            .build()
-            .expect("valid Clarabel settings");
-        let mut solver = DefaultSolver::new(&p, &b.q, &a, &rhs, &cones, settings).expect("valid QP data");
-        solver.solve();
-        solver
-    };
-    let mut solver = clarabel(TIGHT);
+    let mut solver = clarabel(&p, &b.q, &a, &rhs, &cones, TIGHT);
     if solver.solution.status == SolverStatus::AlmostSolved || solver.solution.status == SolverStatus::InsufficientProgress {
-        solver = clarabel(LOOSE);
+        solver = clarabel(&p, &b.q, &a, &rhs, &cones, LOOSE);
     }
     let sol = &solver.solution;
     let status = match sol.status {
@@ -462,11 +434,16 @@ fn solve_sparse(b: &Builder, xs: &[[f64; NX]], us: &[[f64; NU]]) -> Reference {
         }
         _ => ReferenceStatus::Other,
     };
+    let polished = match status {
+        ReferenceStatus::Solved => polish(b, &p, &rows, sol),
+        _ => None,
+    };
+    let (v, objective) = polished.unwrap_or_else(|| (sol.x.clone(), sol.obj_val));
     let mut x = vec![xs[0]];
     for k in 1..=N {
         let mut xk = xs[k];
         for i in 0..NX {
-            xk[i] += sol.x[(k - 1) * NX + i];
+            xk[i] += v[(k - 1) * NX + i];
         }
         x.push(xk);
     }
@@ -474,7 +451,7 @@ fn solve_sparse(b: &Builder, xs: &[[f64; NX]], us: &[[f64; NU]]) -> Reference {
         .map(|k| {
             let mut uk = us[k];
             for i in 0..NU {
-                uk[i] += sol.x[N * NX + k * NU + i];
+                uk[i] += v[N * NX + k * NU + i];
             }
             uk
         })
@@ -483,9 +460,115 @@ fn solve_sparse(b: &Builder, xs: &[[f64; NX]], us: &[[f64; NU]]) -> Reference {
         status,
         x,
         u,
-        objective: sol.obj_val + b.constant,
+        objective: objective + b.constant,
         iterations: sol.iterations,
     }
+}
+
+/// One Clarabel solve of min ½vᵀPv + qᵀv subject to Av + s = b, s in `cones`, at the given
+/// tolerances (absolute gap, feasibility, KKT ratio).
+fn clarabel(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    rhs: &[f64],
+    cones: &[SupportedConeT<f64>],
+    (gap, feas, ktratio): (f64, f64, f64),
+) -> DefaultSolver<f64> {
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(gap)
+        .tol_gap_rel(1e-14)
+        .tol_feas(feas)
+        .tol_ktratio(ktratio)
+        .max_iter(200)
+        .build()
+        .expect("valid Clarabel settings");
+    let mut solver = DefaultSolver::new(p, q, a, rhs, cones, settings).expect("valid QP data");
+    solver.solve();
+    solver
+}
+
+/// The upper triangle of the symmetric part of a dense matrix, in compressed columns.
+fn upper_triangle(p: &[Vec<f64>]) -> CscMatrix<f64> {
+    let n = p.len();
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], vec![], vec![]);
+    for j in 0..n {
+        for i in 0..=j {
+            let v = 0.5 * (p[i][j] + p[j][i]);
+            if v != 0.0 {
+                rowval.push(i);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(n, n, colptr, rowval, nzval)
+}
+
+/// Dense constraint rows (coefficients, right-hand side) over `n` variables, in compressed
+/// columns.
+fn csc(n: usize, rows: &[&(Vec<f64>, f64)]) -> CscMatrix<f64> {
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], vec![], vec![]);
+    for j in 0..n {
+        for (i, (r, _)) in rows.iter().enumerate() {
+            let v = r.get(j).copied().unwrap_or(0.0);
+            if v != 0.0 {
+                rowval.push(i);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(rows.len(), n, colptr, rowval, nzval)
+}
+
+/// Clarabel's solution made exact on its active set, as OSQP polishes its solutions: the
+/// equality-constrained QP of the equalities and the inequalities Clarabel ends with z > s, solved
+/// again (no complementarity left, so to Clarabel's feasibility tolerance). The polished solution
+/// is kept only if it is the optimum: stationarity holds by construction, complementarity too (a
+/// kept row has s = 0, a dropped one z = 0), so what is checked is that every dropped row holds and
+/// every kept inequality's multiplier is non-negative, both to [`POLISH_TOLERANCE`]. Otherwise (a
+/// wrong guess of the active set, or a kept set of dependent rows Clarabel cannot solve to
+/// [`TIGHT`]) Clarabel's own solution is kept.
+///
+/// Why: an interior point approaches a degenerate row (active at the optimum with a zero
+/// multiplier) only as the square root of its complementarity μ. The last input of a problem whose
+/// terminal state costs nothing is one: its only cost is its own weight, whose minimum is its
+/// bound u = 0. Clarabel's gap test is relative to the objective (|cost| of 1e4 there, gap 1e-10),
+/// it stops with μ about 1e-12 and such an input 1e-5 off, where the optimum, pinned by the input
+/// weight's curvature, is exactly 0.
+fn polish(
+    b: &Builder,
+    p: &CscMatrix<f64>,
+    rows: &[&(Vec<f64>, f64)],
+    sol: &DefaultSolution<f64>,
+) -> Option<(Vec<f64>, f64)> {
+    let n_eq = b.eq.len();
+    let kept: Vec<usize> = (0..rows.len())
+        .filter(|&i| i < n_eq || sol.z[i] > sol.s[i])
+        .collect();
+    let kept_rows: Vec<&(Vec<f64>, f64)> = kept.iter().map(|&i| rows[i]).collect();
+    let rhs: Vec<f64> = kept_rows.iter().map(|(_, v)| *v).collect();
+    let cones = [SupportedConeT::ZeroConeT(kept.len())];
+    let solver = clarabel(p, &b.q, &csc(b.n, &kept_rows), &rhs, &cones, TIGHT);
+    let polished = &solver.solution;
+    if polished.status != SolverStatus::Solved {
+        return None;
+    }
+    let z_scale = 1.0 + polished.z.iter().fold(0.0f64, |m, z| m.max(z.abs()));
+    let multipliers_hold = kept
+        .iter()
+        .zip(&polished.z)
+        .all(|(&i, z)| i < n_eq || *z >= -POLISH_TOLERANCE * z_scale);
+    let rows_hold = rows.iter().skip(n_eq).all(|(r, rhs)| {
+        let (ax, size) = r
+            .iter()
+            .zip(&polished.x)
+            .fold((0.0, 0.0), |(s, m), (c, v)| (s + c * v, m + (c * v).abs()));
+        ax <= rhs + POLISH_TOLERANCE * (1.0 + rhs.abs() + size)
+    });
+    (multipliers_hold && rows_hold).then(|| (polished.x.clone(), polished.obj_val))
 }
 
 /// The reference SQP: full Gauss–Newton steps from the trajectory `(xs, us)`, each subproblem

@@ -1,3 +1,7 @@
+# Repro: golden random_instances_agree_with_clarabel of problem `comfort` fails on 2 of 100
+# instances, both the interior point's: instance 95 (cold) ends MaxIterations, instance 9 (hot)
+# NumericalFailure (the active set answers). The 82 input disagreements of about 1e-5 this spec
+# was first kept for were Clarabel's (the reference is polished on its active set now).
 # A discrete two-zone thermal model: online parameters in references and in bounds (a comfort
 # band and a power cap), matrix-valued weights from parameters, condensing on.
 name: th_a
