@@ -25,12 +25,13 @@ const REFINEMENT_STEPS: usize = 2;
 /// barrier weights grew past 1e12 within five iterations until the factorisation failed.)
 ///
 /// On an infeasible QP the free multiplier grows by about r_p/δ an iteration, linearly, and
-/// the certificate of infeasibility needs it large (`primal_infeasible`): on 100 random
-/// instances of a double integrator steered to rest by hard terminal equalities, a weight of
-/// 1e8 left 7 infeasible instances at the iteration cap (the certificate's test would have
-/// held after about 75 iterations), 1e9 left 3 and 1e10 one. Larger weights approach the
-/// pivot floor of the Riccati factorisation (a weight of about 1e13 against input weights
-/// of 0.1 floored a pivot).
+/// a certificate of infeasibility made of the multipliers themselves needs it large: on 100
+/// random instances of a double integrator steered to rest by hard terminal equalities, a
+/// weight of 1e8 left 7 infeasible instances at the iteration cap (that test would have held
+/// after about 75 iterations), 1e9 left 3 and 1e10 one (54 iterations). The certificate of the
+/// multipliers' step (`primal_infeasible`) does not wait for their size: that instance is
+/// infeasible after 7. Larger weights approach the pivot floor of the Riccati factorisation
+/// (a weight of about 1e13 against input weights of 0.1 floored a pivot).
 pub(crate) const EQUALITY_WEIGHT: f64 = 1e10;
 
 impl<

@@ -204,32 +204,80 @@ impl<
         r
     }
 
-    /// Whether the hard rows' multipliers form a Farkas certificate: y ≥ 0 with Gᵀy = 0 in the
-    /// inputs and hᵀy < 0.
-    /// `ymax` is the largest multiplier of a hard side ([`SideResiduals::hard_lambda_max`]).
+    /// Whether the hard sides' multipliers, or their last step, form a Farkas certificate of
+    /// primal infeasibility ([`Self::farkas`]). `ymax` is the largest multiplier of a hard side
+    /// ([`SideResiduals::hard_lambda_max`]): below [`CERTIFICATE_SCALE`] neither is tried.
+    ///
+    /// The multipliers y = λ are a certificate once their ray dominates them: on an
+    /// infeasible QP they grow without bound along a ray y* (Gᵀy* = 0, hᵀy* < 0) while the
+    /// cost's part stays bounded, Gᵀλ ≈ −∇f, so ‖Gᵀλ‖/‖λ‖ falls as 1/‖λ‖. Where λ grows only
+    /// linearly (a hard equality's free multiplier, by about r_p/δ an iteration:
+    /// [`super::newton::EQUALITY_WEIGHT`]) that takes too many iterations. Their change
+    /// between iterates, δy = λ_k − λ_{k−1} = α_d·Δλ, points along the ray with the cost's
+    /// part differenced away (OSQP and Clarabel test the change of their iterates in the same
+    /// way): GᵀΔλ = −r_d − HΔu, which falls as the inputs settle on the least violation. The
+    /// last step Δλ (its direction is δy's) is kept in the sides until the next direction is
+    /// found; at the first iterate it is zero and no certificate.
     pub(crate) fn primal_infeasible(&mut self, qp: &StageQp<NX, NU, NC, N>, ymax: f64) -> bool {
-        if ymax < 1e6 {
+        if ymax < CERTIFICATE_SCALE {
             return false;
         }
+        // The rows' values at u = 0, for hᵀy.
+        let mut free = [[0.0; NX]; N];
+        qp.simulate(&[[0.0; NU]; N], &mut free);
+        let hard = || self.active().iter().filter(|s| !s.soft);
+        let step_max = hard().fold(0.0f64, |a, s| a.max(ray_weight(s).abs()));
+        self.farkas(qp, &free, |s| s.lambda / ymax)
+            || (step_max > 0.0 && self.farkas(qp, &free, |s| ray_weight(s) / step_max))
+    }
+
+    /// Whether the weights `y` of the hard sides (at most 1 in size, at least 0 on an
+    /// inequality's side, free on an equality's) are a Farkas certificate: Gᵀy = 0 in the
+    /// inputs and hᵀy < 0, to [`CERTIFICATE_TOLERANCE`] (`free` holds the states at u = 0).
+    ///
+    /// The test is sound whatever the weights' origin: at a feasible u, Σ y·σ(row(u) − bound)
+    /// ≤ 0, and that sum is −hᵀy + (Gᵀy)·u, so |hᵀy| ≤ ‖Gᵀy‖∞·‖u‖₁; a false certificate would
+    /// need every feasible input sequence to have ‖u‖₁ ≥ 1/[`CERTIFICATE_TOLERANCE`] = 1e6.
+    fn farkas(
+        &self,
+        qp: &StageQp<NX, NU, NC, N>,
+        free: &[[f64; NX]; N],
+        y: impl Fn(&Side) -> f64,
+    ) -> bool {
         // Gᵀy by the adjoint of the rows alone, and hᵀy with the rows' values at u = 0.
         let mut gx = [[0.0; NX]; N];
         let mut gu = [[0.0; NU]; N];
         let mut gn = [0.0; NX];
-        let mut free = [[0.0; NX]; N];
         let zero_u = [[0.0; NU]; N];
-        qp.simulate(&zero_u, &mut free);
         let mut hy = 0.0;
         for s in self.active().iter().filter(|s| !s.soft) {
-            let y = s.lambda / ymax;
-            let v0 = Self::side_value(qp, s, &qp.x0, &free, &zero_u);
+            let y = y(s);
+            let v0 = Self::side_value(qp, s, &qp.x0, free, &zero_u);
             hy += y * (-s.sign * (v0 - s.bound));
             Self::add_side(qp, s, s.sign * y, &mut gx, &mut gu, &mut gn);
         }
         let mut gy = [[0.0; NU]; N];
         adjoint(qp, &gx, &gu, &gn, &mut gy);
         let gmax = gy.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
-        hy < -1e-6 && gmax <= 1e-6 * (-hy)
+        hy < -CERTIFICATE_TOLERANCE && gmax <= CERTIFICATE_TOLERANCE * (-hy)
     }
+}
+
+/// The largest hard multiplier below which no certificate of infeasibility is tried: on a
+/// feasible QP the multipliers stay bounded, and the test costs a simulation and two adjoint
+/// passes.
+const CERTIFICATE_SCALE: f64 = 1e6;
+
+/// How nearly a certificate's weights y (scaled to at most 1) must meet Gᵀy = 0, relative to
+/// −hᵀy, and how negative hᵀy must be ([`Ipm::farkas`]).
+const CERTIFICATE_TOLERANCE: f64 = 1e-6;
+
+/// A hard side's weight in the ray certificate: its multiplier's last step Δλ, free on an
+/// equality's side, its positive part on an inequality's (a certificate's weights there are at
+/// least 0; a falling multiplier, of a side leaving the conflict, counts for nothing).
+#[inline(always)]
+fn ray_weight(s: &Side) -> f64 {
+    if s.equality { s.dl } else { s.dl.max(0.0) }
 }
 
 /// The residuals of side `s` (soft part `p`) whose row has value `v`, into the side (r_p; of
@@ -286,4 +334,68 @@ pub(crate) fn hard_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &m
     r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
     r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda);
     r.pairs += 1;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::data::StageQp;
+    use super::super::ipm::Ipm;
+    use super::super::settings::QpSettings;
+    use super::super::status::QpStatus;
+
+    const N: usize = 30;
+
+    /// A double integrator (p, v) with |a| ≤ 1 and a soft speed limit |v| ≤ 2 over 30 steps
+    /// of 0.1 s, from `x0`, brought to rest at the origin by hard terminal equalities (each
+    /// one side without a slack, its multiplier free).
+    fn to_rest(x0: [f64; 2]) -> Box<StageQp<2, 1, 2, N>> {
+        let mut qp = StageQp::<2, 1, 2, N>::boxed();
+        for k in 0..N {
+            qp.a[k] = [[1.0, 0.1], [0.0, 1.0]];
+            qp.b[k] = [[0.005], [0.1]];
+            qp.qxx[k] = [[2.0, 0.0], [0.0, 0.2]];
+            qp.quu[k] = [[0.2]];
+            qp.cu[k][0] = [1.0];
+            qp.bounds[k][0] = (-1.0, 1.0);
+            qp.cx[k][1] = [0.0, 1.0];
+            qp.bounds[k][1] = (-2.0, 2.0);
+            qp.soft[k][1] = (100.0, 0.0);
+        }
+        qp.cxn = [[1.0, 0.0], [0.0, 1.0]];
+        qp.bounds_n = [(0.0, 0.0), (0.0, 0.0)];
+        qp.x0 = x0;
+        qp
+    }
+
+    /// The status of both Newton paths on `qp`, from zero inputs, at most 30 iterations.
+    fn statuses(qp: &StageQp<2, 1, 2, N>) -> [QpStatus; 2] {
+        let mut ipm = Ipm::<2, 1, 2, N, N, { 2 * 2 * (N + 1) }>::boxed();
+        [true, false].map(|riccati| {
+            let settings = QpSettings {
+                max_iterations: 30,
+                tolerance: 1e-8,
+                regularisation: 1e-11,
+                riccati,
+            };
+            ipm.u = [[0.0; 1]; N];
+            ipm.solve(qp, &settings)
+        })
+    }
+
+    /// From p = 4.16 at v = −1.78 (instance 72 of the golden test of
+    /// `tests/fixtures/pass/ipm_terminal_equality.yaml`) the origin is just out of reach.
+    /// The equalities' free multipliers grow by about r_p/δ an iteration: the certificate of
+    /// the multipliers themselves holds after 54 iterations, that of their step after 7.
+    #[test]
+    fn an_unreachable_terminal_equality_is_primal_infeasible() {
+        let x0 = [4.159617838043051, -1.7823417192820181];
+        assert_eq!(statuses(&to_rest(x0)), [QpStatus::PrimalInfeasible; 2]);
+    }
+
+    /// From p = 4 at the same speed the origin is just in reach: no certificate, the QP
+    /// solves.
+    #[test]
+    fn a_reachable_terminal_equality_solves() {
+        assert_eq!(statuses(&to_rest([4.0, -1.78])), [QpStatus::Solved; 2]);
+    }
 }
