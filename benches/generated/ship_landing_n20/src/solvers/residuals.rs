@@ -383,9 +383,10 @@ mod tests {
     }
 
     /// From p = 4.16 at v = −1.78 (instance 72 of the golden test of
-    /// `tests/fixtures/pass/ipm_terminal_equality.yaml`) the origin is just out of reach.
-    /// The equalities' free multipliers grow by about r_p/δ an iteration: the certificate of
-    /// the multipliers themselves holds after 54 iterations, that of their step after 7.
+    /// `tests/fixtures/pass/terminal_equality.yaml`, problem `to_rest_ipm`) the origin is just
+    /// out of reach. The equalities' free multipliers grow by about r_p/δ an iteration: the
+    /// certificate of the multipliers themselves holds after 54 iterations (cap 200), that of their step
+    /// after 7.
     #[test]
     fn an_unreachable_terminal_equality_is_primal_infeasible() {
         let x0 = [4.159617838043051, -1.7823417192820181];
