@@ -4,16 +4,12 @@
 //! on random instances drawn inside the spec's bounds, and on instances made infeasible.
 //!
 //! Agreement required: inputs to 1e-6 relative to the problem's scale, objective to 1e-8
-<<<<<<< HEAD
-//! relative, and the same status. When some input is weighed by no stage cost
-//! (`EVERY_INPUT_WEIGHED` false) the optimal plans can be many: then the objective, and the
-//! plan's hard bounds instead of Clarabel's inputs ([`an_optimal_plan`]).
-=======
 //! relative, and the same status. Clarabel's solution is polished on its active set first
 //! (`reference`'s `polish`, kept only where it is optimal): an interior point leaves an input on
 //! a bound with a zero multiplier about 1e-5 off (the square root of its complementarity), and
-//! the polished solution is exact there.
->>>>>>> gt
+//! the polished solution is exact there. When some input is weighed by no stage cost
+//! (`EVERY_INPUT_WEIGHED` false) the optimal plans can be many: then the objective, and the
+//! plan's hard bounds instead of Clarabel's inputs ([`an_optimal_plan`]).
 #![allow(clippy::needless_range_loop)]
 use ship_landing_n80::vertical::linearise::{self, RowName, row_name};
 use ship_landing_n80::vertical::reference::{self, ReferenceStatus};
