@@ -182,6 +182,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/active_set_hessian.rs"),
     ),
     (
+        "src/solvers/active_set_ray.rs",
+        include_str!("../../../solvers/src/active_set_ray.rs"),
+    ),
+    (
         "src/solvers/active_set_rows.rs",
         include_str!("../../../solvers/src/active_set_rows.rs"),
     ),

@@ -61,6 +61,7 @@
 pub mod active_set;
 pub mod active_set_factor;
 pub mod active_set_hessian;
+pub mod active_set_ray;
 pub mod active_set_rows;
 pub mod active_set_start;
 pub mod active_set_steps;

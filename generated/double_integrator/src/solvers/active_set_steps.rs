@@ -176,7 +176,12 @@ impl<
                 return Step::Moved;
             }
             let c = self.dependence(&border);
-            match self.dual_ray(qp, j, &yj, &mut lam_j, &c) {
+            // The direction is j's violation's, which the ray keeps (it keeps z): up from
+            // λⱼ = 0 for a violated constraint, down from l1 for a saturated one priced too
+            // high, on every pass (after a pass that freed a working constraint, λⱼ is between
+            // its bounds, and its sign says nothing of the direction).
+            let d = if saturated { -1.0 } else { 1.0 };
+            match self.dual_ray(qp, j, &yj, (&mut lam_j, d), &c) {
                 Some(true) => continue,
                 Some(false) => return Step::Moved,
                 None => {
@@ -187,20 +192,20 @@ impl<
         }
     }
 
-    /// Along the ray λⱼ += d·t, λ_W −= d·t·c (d = +1 from λⱼ = 0, −1 from λⱼ = l1), which keeps
-    /// z and improves the dual at rate |gⱼ|: to the first bound. Some(true) if a working
-    /// constraint left (j may now join), Some(false) if j itself reached its other bound (it
-    /// stays out of the working set), None if no bound blocks.
+    /// Along the ray λⱼ += d·t, λ_W −= d·t·c (d = +1 for a violated constraint, from λⱼ = 0 or
+    /// where the last pass left it, −1 for a saturated one, from λⱼ = l1 or where the last pass
+    /// left it), which keeps z and improves the dual at rate |gⱼ|: to the first bound.
+    /// Some(true) if a working constraint left (j may now join), Some(false) if j itself
+    /// reached its other bound (it stays out of the working set), None if no bound blocks.
     fn dual_ray(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
         j: usize,
         yj: &Response<NX, NU, N>,
-        lam_j: &mut f64,
+        (lam_j, d): (&mut f64, f64),
         c: &[f64; NW],
     ) -> Option<bool> {
         let ub_j = self.rows[j].ub;
-        let d = if *lam_j > 0.0 { -1.0 } else { 1.0 };
         // j's own bound first.
         let mut t_min = if d > 0.0 { ub_j - *lam_j } else { *lam_j };
         let mut block = None;

@@ -35,6 +35,7 @@
 //! start whose working set comes back to one it held (no progress: the carried set cycles)
 //! starts again cold.
 
+use super::active_set_ray::{RAY_LOOK_EVERY, RAY_TEST_FROM};
 use super::active_set_rows::{Constraint, Layout, RowSide, State};
 use super::data::StageQp;
 use super::ipm::Ipm;
@@ -140,6 +141,9 @@ pub struct ActiveSet<
     /// and saturated counts are the ones read), counted as they are marked: the start's
     /// passes over the constraints are skipped where there are none of a kind.
     pub(crate) marked: [usize; 3],
+    /// The largest hard multiplier at which the iteration next tests the multipliers as a
+    /// certificate of infeasibility ([`super::active_set_ray`]).
+    pub(crate) ray_test_at: f64,
     /// The layout `rows` was collected for (while it holds, only the bounds are renewed), and
     /// whether there is one.
     pub(crate) layout: Layout<NU, NC, N>,
@@ -297,7 +301,9 @@ impl<
 
     /// The iteration from the started working set, until optimality, a certificate of
     /// infeasibility or `cap` iterations of the solve in all (counted in `self.iterations`);
-    /// with `watch`, until its working set repeats one of its last [`WATCHED`] sets.
+    /// with `watch`, until its working set repeats one of its last [`WATCHED`] sets. Every
+    /// [`RAY_LOOK_EVERY`] iterations, and at the cap, the multipliers are looked at as a
+    /// certificate ([`super::active_set_ray`]).
     fn iterate(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
@@ -305,9 +311,16 @@ impl<
         watch: bool,
     ) -> Result<QpStatus, Cycling> {
         let mut recent = [u64::MAX; WATCHED];
+        self.ray_test_at = RAY_TEST_FROM;
         while self.iterations < cap {
             self.iterations += 1;
             match self.step(qp) {
+                Step::Moved
+                    if self.iterations.is_multiple_of(RAY_LOOK_EVERY)
+                        && self.diverged_to_certificate(qp) =>
+                {
+                    return Ok(QpStatus::PrimalInfeasible);
+                }
                 Step::Moved => {}
                 Step::Optimal => return Ok(QpStatus::Solved),
                 Step::Infeasible => return Ok(QpStatus::PrimalInfeasible),
@@ -320,6 +333,9 @@ impl<
                 }
                 recent[self.iterations % WATCHED] = key;
             }
+        }
+        if self.capped_at_certificate(qp) {
+            return Ok(QpStatus::PrimalInfeasible);
         }
         // λ is dual feasible but may not be the minimiser on W: its primal, not the face's.
         self.primal(qp);
