@@ -29,7 +29,8 @@
 //! bounded multiplier, L2 as a regularised row), hot-started along the closed loop from the
 //! previous working set shifted by a stage; its constraints ([`active_set_rows`]), Hessian
 //! ([`active_set_hessian`]), working-set factor ([`active_set_factor`]), iteration steps
-//! ([`active_set_steps`]) and start ([`active_set_start`]) are one module each.
+//! ([`active_set_steps`]), start ([`active_set_start`]) and certificate of infeasibility
+//! from diverging multipliers ([`active_set_ray`]) are one module each.
 //!
 //! One concept per module: the problem data ([`data`]), the settings and the status, the
 //! iterate of the inequality rows ([`iterate`]) and its starting point ([`initialise`]), the

@@ -24,6 +24,7 @@
 use super::active_set::ActiveSet;
 use super::active_set_hessian::Gradient;
 use super::data::{StageQp, adjoint};
+use super::kernels::all_finite;
 
 /// The largest hard multiplier from which the multipliers are tested as a certificate (the
 /// interior point's threshold, `residuals::primal_infeasible`).
@@ -63,16 +64,16 @@ impl<
     #[inline(never)]
     pub(crate) fn diverged_to_certificate(&mut self, qp: &StageQp<NX, NU, NC, N>) -> bool {
         // First the largest multiplier of all, a bound on the hard ones' (one pass over the
-        // multipliers alone, without reading the constraints: it runs after every step).
+        // multipliers alone, without reading the constraints).
         let lmax = self.lambda[..self.nw.min(NW)]
             .iter()
             .fold(0.0, |max, &lam| if lam > max { lam } else { max });
-        // (Written so that a NaN is below any threshold.)
-        if !(lmax >= self.ray_test_at) {
+        // (Neither maximum is ever a NaN: the folds skip them.)
+        if lmax < self.ray_test_at {
             return false;
         }
         let ymax = self.hard_multiplier_max();
-        if !(ymax >= self.ray_test_at) {
+        if ymax < self.ray_test_at {
             return false;
         }
         self.ray_test_at = ymax * RAY_TEST_GROWTH;
@@ -120,7 +121,9 @@ impl<
         let mut gy = [[0.0; NU]; N];
         adjoint(qp, &g.gx, &g.gu, &g.gn, &mut gy);
         let gmax = gy.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
-        let certified = violation > RAY_TOLERANCE && gmax <= RAY_TOLERANCE * violation;
+        let certified = violation > RAY_TOLERANCE
+            && gmax <= RAY_TOLERANCE * violation
+            && all_finite(gy.as_flattened());
         if certified {
             self.mark_ray(ymax);
         }

@@ -27,13 +27,14 @@
 //! constraint g ≤ s with a free slack of Hessian 2·l2, which adds 1/(2·l2) to its diagonal of
 //! M); see [`super::active_set_rows`].
 //!
-//! Primal infeasibility shows as a constraint that is linearly dependent on the working set
-//! along which the dual is unbounded: its rows (the constraint and the working rows it depends
-//! on) are kept ([`ActiveSet::infeasible_rows`]). Ties between blocking constraints go to the
-//! first (Bland's rule on ties), and the iteration count is capped: at the cap the inputs are
-//! those of the current dual-feasible iterate, projected onto the hard input bounds. A hot
-//! start whose working set comes back to one it held (no progress: the carried set cycles)
-//! starts again cold.
+//! Primal infeasibility shows as a constraint that is linearly dependent on the working set along
+//! which the dual is unbounded: its rows (the constraint and the working rows it depends on) are
+//! kept ([`ActiveSet::infeasible_rows`]). Where the conflict's rows are nearly dependent only, the
+//! multipliers diverge instead, and are tested as a Farkas certificate as they do, and at the cap
+//! ([`super::active_set_ray`]). Ties between blocking constraints go to the first (Bland's rule on
+//! ties), and the iteration count is capped: at the cap the inputs are those of the current
+//! dual-feasible iterate, projected onto the hard input bounds. A hot start whose working set comes
+//! back to one it held (no progress: the carried set cycles) starts again cold.
 
 use super::active_set_ray::{RAY_LOOK_EVERY, RAY_TEST_FROM};
 use super::active_set_rows::{Constraint, Layout, RowSide, State};
