@@ -102,6 +102,101 @@ const MERIT_COSTATE_FACTOR: f64 = 2.0;
 /// The least weight of the shooting gaps in the merit function.
 const MERIT_GAP_WEIGHT_MIN: f64 = 1.0;
 
+/// Armijo's constant of full SQP's line search: a step α is taken when it decreases the merit
+/// by at least this fraction of α times the decrease the QP predicted for the full step.
+const ARMIJO: f64 = 1e-4;
+
+/// Full SQP's adaptive Levenberg–Marquardt term (the trust-region rule of Moré, on the merit):
+/// after each step, the ratio ρ of the merit's actual decrease to the QP's predicted one sets
+/// the damping of the next QP's Hessian. A ratio below [`RATIO_POOR`] raises it
+/// ([`DAMPING_RAISE`] times, to at least [`DAMPING_MIN`] of the Hessian's scale); one above
+/// [`RATIO_GOOD`] lowers it ([`DAMPING_LOWER`] times, to zero below that least value).
+///
+/// Gauss–Newton leaves out the residuals' curvature: where the residuals stay large at the
+/// solution (a goal the horizon cannot reach) the Gauss–Newton Hessian can be far below the
+/// true one, full steps overshoot (the unicycle from rest with a goal 4 m away: full steps
+/// never converge, and halving them alone crawled at an objective's plateau through 2000
+/// iterations); the damping stands in for the missing curvature, and at a solution any
+/// damping leaves the fixed point where it is.
+#[derive(Clone, Copy, Debug)]
+struct Damping {
+    /// The term added to the spec's Levenberg–Marquardt term.
+    mu: f64,
+    /// Its least value when not zero ([`DAMPING_MIN`] times the Hessian's scale).
+    floor: f64,
+    /// The Hessian's scale (its largest diagonal entry at the first linearisation).
+    scale: f64,
+}
+
+/// The ratio of actual to predicted merit decrease below which the damping rises.
+const RATIO_POOR: f64 = 0.25;
+
+/// The ratio above which the damping falls.
+const RATIO_GOOD: f64 = 0.75;
+
+/// The factor by which a poor step raises the damping.
+const DAMPING_RAISE: f64 = 4.0;
+
+/// The factor by which a good step lowers the damping.
+const DAMPING_LOWER: f64 = 1.0 / 3.0;
+
+/// The least damping (when not zero), relative to the Hessian's scale.
+const DAMPING_MIN: f64 = 1e-4;
+
+/// The largest damping, relative to the Hessian's scale.
+const DAMPING_MAX: f64 = 1e8;
+
+/// The merit decrease, relative to the merit, that the QP's accuracy cannot tell from zero.
+const PREDICTION_NOISE: f64 = 1e-9;
+
+impl Damping {
+    /// No damping yet (the Hessian's scale unknown).
+    fn undamped() -> Self {
+        Self {
+            mu: 0.0,
+            floor: 0.0,
+            scale: 0.0,
+        }
+    }
+
+    /// Sets the scale from the Hessian's largest diagonal entry `h` (1 if it is not positive).
+    fn scale_to(&mut self, h: f64) {
+        self.scale = if h > 0.0 && h.is_finite() { h } else { 1.0 };
+        self.floor = DAMPING_MIN * self.scale;
+    }
+
+    /// How much longer an undamped step would be than a damped one, at most: 1 + μ/scale.
+    fn step_factor(&self) -> f64 {
+        if self.scale > 0.0 {
+            1.0 + self.mu / self.scale
+        } else {
+            1.0
+        }
+    }
+
+    /// The damping after a step that decreased the merit by `actual` where the QP predicted
+    /// `predicted`, from a merit of `before`. A prediction within the QP's accuracy of zero
+    /// ([`PREDICTION_NOISE`] of the merit) says nothing and leaves the damping alone (judged,
+    /// such ratios raised the damping without bound at a converged plan, 1e166 in 400
+    /// iterations, until a QP failed).
+    fn update(&mut self, actual: f64, predicted: f64, before: f64) {
+        if predicted.abs() <= PREDICTION_NOISE * (1.0 + before.abs()) {
+            return;
+        }
+        let ratio = if predicted > 0.0 { actual / predicted } else { 0.0 };
+        if ratio.is_nan() || ratio < RATIO_POOR {
+            self.mu = (self.mu * DAMPING_RAISE)
+                .max(self.floor)
+                .min(DAMPING_MAX * self.scale);
+        } else if ratio > RATIO_GOOD {
+            self.mu *= DAMPING_LOWER;
+            if self.mu < self.floor {
+                self.mu = 0.0;
+            }
+        }
+    }
+}
+
 /// The method's state: the QP and its solver, allocated once, and the trajectory it
 /// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters).
 pub struct Sqp<
@@ -237,9 +332,16 @@ impl<
         self.prepared = self.has_guess;
     }
 
-    /// Linearises the dynamics, costs and constraints around the held trajectory.
+    /// Linearises the dynamics, costs and constraints around the held trajectory, with the
+    /// spec's Levenberg–Marquardt term (a real-time iteration's QP).
     fn linearise(&mut self) {
-        let lm = self.options.levenberg_marquardt;
+        self.linearise_damped(0.0);
+    }
+
+    /// Linearises around the held trajectory with `mu` added to the spec's Levenberg–Marquardt
+    /// term on the Hessian's diagonal (full SQP's adaptive damping, [`Damping`]).
+    fn linearise_damped(&mut self, mu: f64) {
+        let lm = self.options.levenberg_marquardt + mu;
         let qp = &mut *self.qp;
         qp.constant = 0.0;
         for k in 0..N {
@@ -375,11 +477,15 @@ impl<
         }
     }
 
-    /// Full SQP from the held trajectory (or from x0 at rest): Gauss–Newton steps with a
-    /// backtracking line search on an ℓ1 merit function (objective plus a weighted sum of the
-    /// shooting gaps), until the step is below the tolerance or the iteration cap. Returns the
-    /// status (`Solved`, or `MaxIterations` if the cap or a QP's cap was reached) and the SQP
-    /// iterations.
+    /// Full SQP from the held trajectory (or from x0 at rest), globalised in two ways (see
+    /// [`Damping`]): every QP's Hessian carries an adaptive Levenberg–Marquardt term, raised
+    /// when the ℓ1 merit (objective plus a weighted sum of the shooting gaps) falls short of
+    /// what the QP predicted and lowered when it follows the prediction; and a backtracking
+    /// line search (Armijo's condition on the merit) takes the part of each step that
+    /// decreases it. Stops when a full step is below the tolerance (as the undamped step would
+    /// be), or at the iteration cap. Returns the status (`Solved`, or `MaxIterations` if the
+    /// cap or a QP's cap was reached: the plan held is then the last iterate, its merit the
+    /// least found) and the SQP iterations.
     pub fn solve_to_convergence(
         &mut self,
         x0: &[f64; NX],
@@ -405,25 +511,26 @@ impl<
         let mut iterations = 0;
         let mut qp_status = QpStatus::Solved;
         let mut weight = MERIT_GAP_WEIGHT_MIN;
+        let mut damping = Damping::undamped();
         for it in 0..self.options.max_iterations {
-            self.linearise();
+            self.linearise_damped(damping.mu);
+            if it == 0 {
+                damping.scale_to(self.hessian_scale());
+            }
             let (xs, us) = (self.xs, self.us);
             qp_status = self.qp_step(x0)?;
             weight = weight.max(MERIT_COSTATE_FACTOR * self.largest_costate());
             let before = Self::merit(&xs, &us, x0, &self.online, weight);
-            // The full step is in (self.xs, self.us); back off along it while the merit rises.
+            let predicted = before - self.ipm.objective(&self.qp);
+            // The full step is in (self.xs, self.us); back off along it while the merit does
+            // not decrease enough.
             let step_norm = Self::step_norm((&xs, &us), (&self.xs, &self.us));
-            let alpha = self.back_off(x0, (&xs, &us), before, weight);
+            let (alpha, full) = self.back_off(x0, (&xs, &us), (before, predicted), weight);
             self.clamp_inputs();
             iterations = it + 1;
-            let scale = 1.0
-                + self
-                    .xs
-                    .iter()
-                    .flatten()
-                    .chain(self.us.iter().flatten())
-                    .fold(0.0f64, |a, v| a.max(v.abs()));
-            if alpha == 1.0 && step_norm <= self.options.tolerance * scale {
+            let undamped = step_norm * damping.step_factor();
+            damping.update(before - full, predicted, before);
+            if alpha == 1.0 && undamped <= self.options.tolerance * self.plan_scale() {
                 status = QpStatus::Solved;
                 break;
             }
@@ -437,6 +544,38 @@ impl<
         self.shift_pending = false;
         self.prepared = false;
         Ok((status, iterations))
+    }
+
+    /// The size of the held plan, 1 + its largest state or input (in magnitude): the scale of
+    /// full SQP's step tolerance.
+    fn plan_scale(&self) -> f64 {
+        1.0 + self
+            .xs
+            .iter()
+            .flatten()
+            .chain(self.us.iter().flatten())
+            .fold(0.0f64, |a, v| a.max(v.abs()))
+    }
+
+    /// The largest diagonal entry of the QP's Hessian (states of stages 1 … N, inputs): the
+    /// scale of the adaptive damping.
+    fn hessian_scale(&self) -> f64 {
+        let qp = &*self.qp;
+        let mut h = 0.0f64;
+        for k in 0..N {
+            for i in 0..NU {
+                h = larger(h, qp.quu[k][i][i]);
+            }
+            if k > 0 {
+                for i in 0..NX {
+                    h = larger(h, qp.qxx[k][i][i]);
+                }
+            }
+        }
+        for i in 0..NX {
+            h = larger(h, qp.qnn[i][i]);
+        }
+        h
     }
 
     /// The largest change of a state or an input from the plan `from` to the plan `to`.
@@ -460,22 +599,27 @@ impl<
     }
 
     /// Backs off from the full step in (`self.xs`, `self.us`) towards the plan it started
-    /// from, (`xs`, `us`), halving the step while the merit (of `weight`) rises above
-    /// `before`, down to a step of 1e-3; leaves the plan there and returns the step's length.
+    /// from, (`xs`, `us`), halving the step α while the merit (of `weight`) is above
+    /// Armijo's bound `before − ARMIJO·α·predicted` (`predicted`: the QP's decrease of the
+    /// merit over the full step), down to a step of 1e-3; leaves the plan there and returns
+    /// α and the merit of the full step.
     #[allow(clippy::type_complexity)]
     fn back_off(
         &mut self,
         x0: &[f64; NX],
         (xs, us): (&[[f64; NX]; N1], &[[f64; NU]; N]),
-        before: f64,
+        (before, predicted): (f64, f64),
         weight: f64,
-    ) -> f64 {
+    ) -> (f64, f64) {
         let (full_x, full_u) = (self.xs, self.us);
+        let predicted = predicted.max(0.0);
         let mut alpha = 1.0;
+        let full = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
+        let mut after = full;
         loop {
-            let after = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
-            if after <= before + 1e-12 * before.abs() || alpha < 1e-3 {
-                return alpha;
+            let bound = before - ARMIJO * alpha * predicted + PREDICTION_NOISE * before.abs();
+            if after <= bound || alpha < 1e-3 {
+                return (alpha, full);
             }
             alpha *= 0.5;
             for k in 0..=N {
@@ -488,6 +632,7 @@ impl<
                     self.us[k][i] = us[k][i] + alpha * (full_u[k][i] - us[k][i]);
                 }
             }
+            after = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
         }
     }
 

@@ -9,7 +9,8 @@
 //! forms the QP before the new state is known; [`Solver::feedback`] sets the initial-state step,
 //! solves the QP and expands the solution as soon as the state arrives. The next preparation
 //! starts from the solution shifted by one stage. [`Solver::solve_to_convergence`] runs full SQP
-//! with a line search, for offline use and tests.
+//! for offline use and tests, globalised by an adaptive Levenberg–Marquardt term and a
+//! backtracking line search on an ℓ1 merit (see its documentation).
 //!
 //! ```
 //! use ship_landing_n80::horizontal::{self, solver::{Input, Solver}};
@@ -261,6 +262,12 @@ impl Solver {
         &mut self.sqp.settings
     }
 
+    /// The method's options (full SQP's iteration cap and step tolerance, warm starts, the
+    /// Levenberg–Marquardt term); the spec's at `new`.
+    pub fn options_mut(&mut self) -> &mut SqpOptions {
+        &mut self.sqp.options
+    }
+
     /// Forgets the trajectory, so the next solve starts from x0 at rest.
     pub fn reset(&mut self) {
         self.sqp.reset();
@@ -313,9 +320,16 @@ impl Solver {
         Ok(&self.solution)
     }
 
-    /// Full SQP from the held trajectory (or from x0 at rest): Gauss–Newton steps with a
-    /// backtracking line search on an ℓ1 merit function (objective plus a weighted sum of the
-    /// shooting gaps), until the step is below the tolerance or `MAX_ITERATIONS`.
+    /// Full SQP from the held trajectory (or from x0 at rest), until a full step is below the
+    /// tolerance (`Solved`) or `MAX_ITERATIONS` (`MaxIterations`, the last iterate returned:
+    /// the one of least merit found). Globalised for starts far from the solution: each QP's
+    /// Gauss–Newton Hessian carries an adaptive Levenberg–Marquardt term, raised when the ℓ1
+    /// merit (objective plus a weighted sum of the shooting gaps) decreases less than the QP
+    /// predicted and lowered when it follows the prediction, and a backtracking line search
+    /// (Armijo's condition) takes the part of each step that decreases the merit. Where the
+    /// residuals stay large at the solution (a reference the horizon cannot reach) Gauss–Newton
+    /// converges only linearly and can need several times `MAX_ITERATIONS`
+    /// (`options_mut().max_iterations` raises the cap). No heap; the iterations are bounded.
     pub fn solve_to_convergence(&mut self, input: &Input) -> Result<&Solution, Failure> {
         let (status, iterations) = self
             .sqp
