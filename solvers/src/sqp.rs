@@ -145,8 +145,16 @@ const DAMPING_MIN: f64 = 1e-4;
 /// The largest damping, relative to the Hessian's scale.
 const DAMPING_MAX: f64 = 1e8;
 
-/// The merit decrease, relative to the merit, that the QP's accuracy cannot tell from zero.
-const PREDICTION_NOISE: f64 = 1e-9;
+/// How far, relative to the merit, a step may raise the merit and still be taken whole: the
+/// QP's accuracy. An interior-point solution stays about its tolerance inside the bounds it
+/// meets, so at a solution on an input bound each QP step leaves the bound by some 1e-7 and
+/// raises the merit by as much; within this slack such steps are taken (without it the line
+/// search backed off every one to its floor, and full SQP never stopped).
+const MERIT_SLACK: f64 = 1e-9;
+
+/// A merit decrease, relative to the merit, that rounding cannot tell from zero (the merit's
+/// rounding is a few 1e-15 of it; the ratio of a larger predicted decrease is known to 0.05).
+const PREDICTION_NOISE: f64 = 1e-13;
 
 impl Damping {
     /// No damping yet (the Hessian's scale unknown).
@@ -174,19 +182,16 @@ impl Damping {
     }
 
     /// The damping after a step that decreased the merit by `actual` where the QP predicted
-    /// `predicted`, from a merit of `before`. A prediction within the QP's accuracy of zero
-    /// ([`PREDICTION_NOISE`] of the merit) says nothing and leaves the damping alone (judged,
-    /// such ratios raised the damping without bound at a converged plan, 1e166 in 400
-    /// iterations, until a QP failed).
+    /// `predicted`, from a merit of `before`. A prediction that is not above the merit's
+    /// rounding ([`PREDICTION_NOISE`] of the merit) says nothing and leaves the damping alone:
+    /// near a solution the actual decrease is rounding, and a QP solved to its tolerance can
+    /// end slightly above its start (judged, such steps raised the damping without bound at a
+    /// converged plan, to 1e166 in 400 iterations, until a QP failed).
     fn update(&mut self, actual: f64, predicted: f64, before: f64) {
-        if predicted.abs() <= PREDICTION_NOISE * (1.0 + before.abs()) {
+        if predicted <= PREDICTION_NOISE * (1.0 + before.abs()) {
             return;
         }
-        let ratio = if predicted > 0.0 {
-            actual / predicted
-        } else {
-            0.0
-        };
+        let ratio = actual / predicted;
         if ratio.is_nan() || ratio < RATIO_POOR {
             self.mu = (self.mu * DAMPING_RAISE)
                 .max(self.floor)
@@ -620,7 +625,7 @@ impl<
         let full = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
         let mut after = full;
         loop {
-            let bound = before - ARMIJO * alpha * predicted + PREDICTION_NOISE * before.abs();
+            let bound = before - ARMIJO * alpha * predicted + MERIT_SLACK * before.abs();
             if after <= bound || alpha < 1e-3 {
                 return (alpha, full);
             }

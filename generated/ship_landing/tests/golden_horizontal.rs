@@ -307,6 +307,13 @@ fn converged_sqp_agrees_with_reference_sqp() {
             assert_eq!(reference.status, ReferenceStatus::Solved, "case {case}");
             from_ours += 1;
         } else {
+            // An instance full steps solve from rest: full SQP must solve it within the spec's
+            // cap.
+            assert!(
+                ours.sqp_iterations <= problem::MAX_ITERATIONS,
+                "case {case}: SQP took {} iterations, the reference's full steps {iterations}",
+                ours.sqp_iterations
+            );
             from_rest += 1;
         }
         let (ex, eu) = trajectory_error(&ours.x, &ours.u, &reference.x, &reference.u);
