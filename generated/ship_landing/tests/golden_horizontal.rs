@@ -236,7 +236,7 @@ fn qp_subproblems_agree_with_clarabel() {
 /// How many times the spec's `MAX_ITERATIONS` full SQP may take in the golden comparison:
 /// Gauss–Newton converges only linearly where the residuals stay large at the solution (a goal
 /// the horizon cannot reach), and the comparison needs a converged plan.
-const SQP_BUDGET: usize = 20;
+const SQP_BUDGET: usize = 30;
 
 /// Starts at rest: x0 at random (bounded states in the middle half of their range, unbounded
 /// ones within ±0.3), the inputs at zero (clamped into their bounds), the states simulated.
@@ -276,6 +276,7 @@ fn converged_sqp_agrees_with_reference_sqp() {
     solver.options_mut().max_iterations = SQP_BUDGET * problem::MAX_ITERATIONS;
     let cases = 50;
     let (mut from_rest, mut from_ours) = (0, 0);
+    let mut largest_difference = 0.0f64;
     let mut sqp_iterations = Vec::new();
     for case in 0..cases {
         let (input, xs, us) = start_at_rest(&mut rng);
@@ -321,6 +322,7 @@ fn converged_sqp_agrees_with_reference_sqp() {
             ex <= 1e-6 && eu <= 1e-6,
             "case {case}: states differ by {ex:e}, inputs by {eu:e} (relative)"
         );
+        largest_difference = largest_difference.max(ex).max(eu);
         let gap = solver.gap();
         assert!(
             gap <= 1e-8,
@@ -330,7 +332,8 @@ fn converged_sqp_agrees_with_reference_sqp() {
     sqp_iterations.sort_unstable();
     eprintln!(
         "{from_rest} of {cases} compared with the reference from rest, {from_ours} from our plan; \
-         SQP iterations: median {}, max {} (MAX_ITERATIONS {})",
+         SQP iterations: median {}, max {} (MAX_ITERATIONS {}); largest relative difference \
+         {largest_difference:.1e}",
         sqp_iterations[cases / 2],
         sqp_iterations[cases - 1],
         problem::MAX_ITERATIONS

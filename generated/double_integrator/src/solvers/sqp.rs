@@ -7,7 +7,8 @@
 //! forms the QP before the new state is known; [`Sqp::feedback`] sets the initial-state step,
 //! solves the QP and expands the solution as soon as the state arrives. The next preparation
 //! starts from the solution shifted by one stage. [`Sqp::solve_to_convergence`] runs full SQP
-//! with a line search, for offline use and tests. What the method needs of a problem — its
+//! for offline use and tests, globalised by an adaptive Levenberg–Marquardt term (`Damping`)
+//! and a backtracking line search on an ℓ1 merit. What the method needs of a problem — its
 //! integrator, input bounds, linearisation and objective — comes through [`Shooting`].
 
 use core::marker::PhantomData;
@@ -203,6 +204,46 @@ impl Damping {
                 self.mu = 0.0;
             }
         }
+    }
+}
+
+/// The largest contraction rate of full SQP's steps that [`Contraction`] credits: a rate
+/// closer to 1 is taken as this one.
+const CONTRACTION_MAX: f64 = 0.99;
+
+/// How far full SQP's plan is from the solution it converges to, estimated from its steps: a
+/// linearly converging iteration whose steps shrink by the rate r is about s·r/(1 − r) from
+/// its limit after a step s, and the plan after the step is what is returned. Gauss–Newton's
+/// rate is small where the residuals are small at the solution and near 1 where they are not
+/// (the unicycle from rest: steps of 1e-8 with plans still 1e-6 from the solution, stopped on
+/// the step alone); the estimate makes the tolerance one on the distance there.
+#[derive(Clone, Copy, Debug)]
+struct Contraction {
+    /// The last full step's length (as the undamped step would be), 0 before the first.
+    last: f64,
+}
+
+impl Contraction {
+    /// Before the first step.
+    fn new() -> Self {
+        Self { last: 0.0 }
+    }
+
+    /// The estimated distance to the solution after a step of length `step` (as the undamped
+    /// step would be) taken as the fraction `alpha` of the QP's step; remembers the step if it
+    /// was taken whole (a backed-off step says nothing of the rate).
+    fn distance(&mut self, step: f64, alpha: f64) -> f64 {
+        if alpha != 1.0 {
+            self.last = 0.0;
+            return f64::INFINITY;
+        }
+        let rate = if self.last > 0.0 {
+            (step / self.last).min(CONTRACTION_MAX)
+        } else {
+            0.0
+        };
+        self.last = step;
+        step.max(step * rate / (1.0 - rate))
     }
 }
 
@@ -487,12 +528,13 @@ impl<
     }
 
     /// Full SQP from the held trajectory (or from x0 at rest), globalised in two ways (see
-    /// [`Damping`]): every QP's Hessian carries an adaptive Levenberg–Marquardt term, raised
+    /// `Damping`): every QP's Hessian carries an adaptive Levenberg–Marquardt term, raised
     /// when the ℓ1 merit (objective plus a weighted sum of the shooting gaps) falls short of
     /// what the QP predicted and lowered when it follows the prediction; and a backtracking
     /// line search (Armijo's condition on the merit) takes the part of each step that
-    /// decreases it. Stops when a full step is below the tolerance (as the undamped step would
-    /// be), or at the iteration cap. Returns the status (`Solved`, or `MaxIterations` if the
+    /// decreases it. Stops when, after a full step, the plan's distance to the solution (as
+    /// `Contraction` estimates it from the undamped step's length) is below the tolerance,
+    /// or at the iteration cap. Returns the status (`Solved`, or `MaxIterations` if the
     /// cap or a QP's cap was reached: the plan held is then the last iterate, its merit the
     /// least found) and the SQP iterations.
     pub fn solve_to_convergence(
@@ -521,6 +563,7 @@ impl<
         let mut qp_status = QpStatus::Solved;
         let mut weight = MERIT_GAP_WEIGHT_MIN;
         let mut damping = Damping::undamped();
+        let mut contraction = Contraction::new();
         for it in 0..self.options.max_iterations {
             self.linearise_damped(damping.mu);
             if it == 0 {
@@ -539,7 +582,8 @@ impl<
             iterations = it + 1;
             let undamped = step_norm * damping.step_factor();
             damping.update(before - full, predicted, before);
-            if alpha == 1.0 && undamped <= self.options.tolerance * self.plan_scale() {
+            let distance = contraction.distance(undamped, alpha);
+            if alpha == 1.0 && distance <= self.options.tolerance * self.plan_scale() {
                 status = QpStatus::Solved;
                 break;
             }

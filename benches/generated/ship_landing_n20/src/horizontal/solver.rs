@@ -320,7 +320,8 @@ impl Solver {
         Ok(&self.solution)
     }
 
-    /// Full SQP from the held trajectory (or from x0 at rest), until a full step is below the
+    /// Full SQP from the held trajectory (or from x0 at rest), until the plan's distance to the
+    /// solution, estimated from a full step and the steps' rate of contraction, is below the
     /// tolerance (`Solved`) or `MAX_ITERATIONS` (`MaxIterations`, the last iterate returned:
     /// the one of least merit found). Globalised for starts far from the solution: each QP's
     /// Gauss–Newton Hessian carries an adaptive Levenberg–Marquardt term, raised when the ℓ1
