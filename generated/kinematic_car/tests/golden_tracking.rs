@@ -345,10 +345,12 @@ fn real_time_iterations_run_and_reject_bad_input() {
     let mut rng = Rng(7);
     let mut solver = Solver::new();
     let p = online(&mut rng);
-    let mut input = Input {
-        x0: state(&mut rng, &p[0], 0.5),
-        online: p,
-    };
+    // From the middle of the state bounds (`X0_EXAMPLE`, projected into
+    // the bounds at these online parameters): a random state inside the bounds can leave a
+    // hard path constraint on the states unreachable at stage 0 (`n - h >= 1` from n < 1).
+    let bounds = problem::state_bounds(&p[0]);
+    let x0 = core::array::from_fn(|i| problem::X0_EXAMPLE[i].max(bounds[i].0).min(bounds[i].1));
+    let mut input = Input { x0, online: p };
     for _ in 0..5 {
         let s = *solver.solve(&input).unwrap();
         assert!(s.x.iter().flatten().all(|v| v.is_finite()));

@@ -30,10 +30,13 @@ pub const MC: usize = 2 * MS;
 pub const NW: usize = NZ + L2_SIDES;
 
 /// Iteration cap of the active set (working-set changes and face steps): `MAX_ITERATIONS`
-/// plus four per variable and one per soft side (a cold solve takes about two per row active
-/// at the solution, and soft rows, one side of each at a time, may be active beyond the
-/// variables' count: held with an L2 price, saturated with an L1 price).
-pub const ACTIVE_SET_MAX_ITERATIONS: usize = MAX_ITERATIONS + 4 * NZ + L1_SIDES + L2_SIDES;
+/// plus eight per variable and one per soft side (a cold solve takes about two per row active
+/// at the solution, more where state rows along a long horizon join and leave in turn: a
+/// double integrator at N = 300 with its speed bound active over most of the horizon took
+/// 1 257–1 634 from cold, past four per variable; and soft rows, one side of each at a time,
+/// may be active beyond the variables' count: held with an L2 price, saturated with an L1
+/// price).
+pub const ACTIVE_SET_MAX_ITERATIONS: usize = MAX_ITERATIONS + 8 * NZ + L1_SIDES + L2_SIDES;
 
 /// Discrete-time A_d of `x_{k+1} = A_d x_k + B_d u_k + E_d f₀(p_k)`.
 pub const AD: [[f64; NX]; NX] = [[1.0, 0.08847968677143805], [0.0, 0.7788007830714049]];
