@@ -152,7 +152,10 @@ fn an_optimal_plan(
         let states = problem::state_bounds(p);
         for i in 0..NX {
             if k > 0 && problem::STATE_SOFT[i] == (0.0, 0.0) && outside(s.x[k][i], states[i]) {
-                return Err(format!("x[{k}][{i}] = {} outside its hard bounds", s.x[k][i]));
+                return Err(format!(
+                    "x[{k}][{i}] = {} outside its hard bounds",
+                    s.x[k][i]
+                ));
             }
         }
         if k == N {
@@ -175,7 +178,9 @@ fn an_optimal_plan(
         let bounds = problem::path_bounds(p);
         for (c, (&g, &b)) in g.iter().zip(&bounds).enumerate() {
             if problem::PATH_SOFT[c] == (0.0, 0.0) && outside(g, b) {
-                return Err(format!("path constraint {c} = {g} outside its bounds at stage {k}"));
+                return Err(format!(
+                    "path constraint {c} = {g} outside its bounds at stage {k}"
+                ));
             }
         }
     }
