@@ -167,10 +167,13 @@ fn step_is_rk4_of_the_dynamics_at_fourth_order() {
         // The ratio tends to 16 as the substep shrinks; far from the asymptote (fast or stiff
         // modes, long substeps: `u - z³` at dt = 0.2 gives 4.4, 11.2, 13.8, …) it can be on
         // either side, so only the finest one measured above rounding is judged (a wrong weight
-        // makes RK4 first or second order: ratios 2 or 4 there too).
+        // makes RK4 first or second order: ratios 2 or 4 there too). Above rounding: an error
+        // above 1e-12 relative, where the fine integration's own rounding (512 RK4 substeps a
+        // step) is about 1e-13; a smooth model's errors can be small from the first halving
+        // (a reactor: 1.4e-9, 5.6e-11, 2.8e-12, … with ratios 25, 20, 18 falling to 16).
         let measured: Vec<f64> = e
             .windows(2)
-            .filter(|w| w[1] > 1e-11)
+            .filter(|w| w[1] > 1e-12)
             .map(|w| w[0] / w[1])
             .collect();
         if let Some(last) = measured.last() {
@@ -345,9 +348,9 @@ fn real_time_iterations_run_and_reject_bad_input() {
     let mut rng = Rng(7);
     let mut solver = Solver::new();
     let p = online(&mut rng);
-    // From the middle of the state bounds (`X0_EXAMPLE`, projected into
-    // the bounds at these online parameters): a random state inside the bounds can leave a
-    // hard path constraint on the states unreachable at stage 0 (`n - h >= 1` from n < 1).
+    // From the middle of the state bounds (`X0_EXAMPLE`, projected into the bounds at these
+    // online parameters): a random state inside the bounds can leave a hard path constraint on
+    // the states unreachable at stage 0 (`n - h >= 1` from n < 1).
     let bounds = problem::state_bounds(&p[0]);
     let x0 = core::array::from_fn(|i| problem::X0_EXAMPLE[i].max(bounds[i].0).min(bounds[i].1));
     let mut input = Input { x0, online: p };
