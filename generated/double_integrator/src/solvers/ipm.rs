@@ -246,7 +246,21 @@ impl<
             }
             self.iterations = it + 1;
         }
-        QpStatus::MaxIterations
+        // The iterate of the last step allowed is measured too: converged there, the cap was
+        // enough (a solve that needs exactly `max_iterations` steps is solved).
+        let m = self.measures(qp, gradient_scale);
+        if self.solved(qp, &m, settings.tolerance) {
+            QpStatus::Solved
+        } else {
+            QpStatus::MaxIterations
+        }
+    }
+
+    /// Whether the iterate measured by `m` is a solution: finite, its residuals and
+    /// complementarity within `tol` ([`Measures::converged`]), and its duality gap within `tol`
+    /// of the objective's size.
+    fn solved(&self, qp: &StageQp<NX, NU, NC, N>, m: &Measures, tol: f64) -> bool {
+        m.finite && m.converged(tol) && m.gap() <= tol * (1.0 + self.objective(qp).abs())
     }
 
     /// The residuals at the iterate (whose states `initialise` and `take_step` keep) and what
@@ -292,7 +306,7 @@ impl<
         let tol = settings.tolerance;
         if !m.finite {
             Some(QpStatus::NumericalFailure)
-        } else if m.converged(tol) && m.gap() <= tol * (1.0 + self.objective(qp).abs()) {
+        } else if self.solved(qp, m, tol) {
             Some(QpStatus::Solved)
         } else if self.primal_infeasible(qp, m.hard_lambda_max) {
             Some(QpStatus::PrimalInfeasible)
