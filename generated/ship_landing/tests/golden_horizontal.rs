@@ -239,7 +239,10 @@ fn qp_subproblems_agree_with_clarabel() {
 const SQP_BUDGET: usize = 30;
 
 /// Starts at rest: x0 at random (bounded states in the middle half of their range, unbounded
-/// ones within ±0.3), the inputs at zero (clamped into their bounds), the states simulated.
+/// ones within ±0.3), the inputs at zero (clamped into their bounds), the states simulated and
+/// each projected into its bounds, as `Sqp::cold_guess` builds it. (Unprojected, a falling
+/// pendulum's simulated states left its hard bounds far behind, and the first QP linearised
+/// there was infeasible: the reference, without relaxation, had no answer to compare with.)
 fn start_at_rest(rng: &mut Rng) -> (Input, [[f64; NX]; N + 1], [[f64; NU]; N]) {
     let p = online(rng);
     let mut x0 = state(rng, &p[0], 0.3);
@@ -258,7 +261,9 @@ fn start_at_rest(rng: &mut Rng) -> (Input, [[f64; NX]; N + 1], [[f64; NU]; N]) {
         for i in 0..NU {
             us[k][i] = 0.0f64.clamp(b[i].0.min(b[i].1), b[i].1.max(b[i].0));
         }
-        xs[k + 1] = problem::step(&xs[k], &us[k], &p[k]);
+        let next = problem::step(&xs[k], &us[k], &p[k]);
+        let b = problem::state_bounds(&p[k + 1]);
+        xs[k + 1] = core::array::from_fn(|i| next[i].max(b[i].0).min(b[i].1));
     }
     (Input { x0, online: p }, xs, us)
 }

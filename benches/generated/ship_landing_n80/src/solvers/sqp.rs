@@ -199,10 +199,15 @@ impl Damping {
                 .max(self.floor)
                 .min(DAMPING_MAX * self.scale);
         } else if ratio > RATIO_GOOD {
-            self.mu *= DAMPING_LOWER;
-            if self.mu < self.floor {
-                self.mu = 0.0;
-            }
+            self.lower();
+        }
+    }
+
+    /// Lowers the damping by [`DAMPING_LOWER`], to zero below its least value.
+    fn lower(&mut self) {
+        self.mu *= DAMPING_LOWER;
+        if self.mu < self.floor {
+            self.mu = 0.0;
         }
     }
 }
@@ -573,7 +578,7 @@ impl<
             qp_status = self.qp_step(x0)?;
             weight = weight.max(MERIT_COSTATE_FACTOR * self.largest_costate());
             let before = Self::merit(&xs, &us, x0, &self.online, weight);
-            let predicted = before - self.ipm.objective(&self.qp);
+            let predicted = before - self.ipm.objective(&self.qp) - self.fixed_penalty();
             // The full step is in (self.xs, self.us); back off along it while the merit does
             // not decrease enough.
             let step_norm = Self::step_norm((&xs, &us), (&self.xs, &self.us));
@@ -597,6 +602,29 @@ impl<
         self.shift_pending = false;
         self.prepared = false;
         Ok((status, iterations))
+    }
+
+    /// The penalties of the soft rows of stage 0 that do not involve u_0, at the QP's initial
+    /// state: the QP leaves such rows out (x_0 fixes them), so its objective lacks this part of
+    /// the merit after its step, which no step can change. Left in the prediction, it was a
+    /// decrease no step could give (a big-M region's row violated at x0: a predicted 191 of a
+    /// merit of 1066 at every step down to 1e-11, the damping raised to its cap).
+    fn fixed_penalty(&self) -> f64 {
+        let qp = &*self.qp;
+        let mut f = 0.0;
+        for (((cx, cu), &(lo, hi)), &(l1, l2)) in qp.cx[0]
+            .iter()
+            .zip(&qp.cu[0])
+            .zip(&qp.bounds[0])
+            .zip(&qp.soft[0])
+        {
+            if cu.iter().all(|c| *c == 0.0) && (l1 > 0.0 || l2 > 0.0) {
+                let v = dot(cx, &qp.x0);
+                let s = (lo - v).max(v - hi).max(0.0);
+                f += l1 * s + l2 * s * s;
+            }
+        }
+        f
     }
 
     /// The size of the held plan, 1 + its largest state or input (in magnitude): the scale of
