@@ -252,6 +252,27 @@ impl Contraction {
     }
 }
 
+/// Full SQP's first phase: full Gauss–Newton steps, with the plan of least merit they found
+/// and the progress of their lengths.
+#[derive(Clone, Copy)]
+struct FullSteps<const NX: usize, const NU: usize, const N1: usize, const N: usize> {
+    /// The states of the plan of least merit.
+    xs: [[f64; NX]; N1],
+    /// Its inputs.
+    us: [[f64; NU]; N],
+    /// The full steps since it was found.
+    since: usize,
+    /// The shortest full step so far that was at most half the one before it.
+    shortest: f64,
+    /// The full steps since that one.
+    halved: usize,
+}
+
+/// How many full steps in a row full SQP's first phase takes without finding a plan of lesser
+/// merit before it returns to the best and globalises (three times as many without a step
+/// half as long as the shortest before).
+const FULL_STEP_PATIENCE: usize = 5;
+
 /// The method's state: the QP and its solver, allocated once, and the trajectory it
 /// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters).
 pub struct Sqp<
@@ -532,16 +553,26 @@ impl<
         }
     }
 
-    /// Full SQP from the held trajectory (or from x0 at rest), globalised in two ways (see
-    /// `Damping`): every QP's Hessian carries an adaptive Levenberg–Marquardt term, raised
+    /// Full SQP from the held trajectory (or from x0 at rest). It starts with full
+    /// Gauss–Newton steps (`FullSteps`), undamped and taken whole, for as long as they keep
+    /// finding plans of lesser merit (one in every [`FULL_STEP_PATIENCE`] + 1 steps) and
+    /// halving their length (once in every 3·[`FULL_STEP_PATIENCE`] + 1 steps): where they
+    /// converge they are the fastest way there, and the merit may rise on the way (an
+    /// obstacle's clearance: full steps that converge in 31 iterations raised the merit at
+    /// every other step, and the globalised method, taking only steps that lower it, needed
+    /// 172); where they only crawl (a unicycle's goal out of reach: steps shrinking by 0.97
+    /// each, 900 steps not enough) the damping does better. When they stop making progress
+    /// so, or a QP fails, it returns to the best plan
+    /// they found, with the merit's weight reset (costates of a far-off plan had raised it),
+    /// and goes on globalised in two ways (see `Damping`): every QP's Hessian carries an adaptive Levenberg–Marquardt term, raised
     /// when the ℓ1 merit (objective plus a weighted sum of the shooting gaps) falls short of
     /// what the QP predicted and lowered when it follows the prediction; and a backtracking
     /// line search (Armijo's condition on the merit) takes the part of each step that
     /// decreases it. Stops when, after a full step, the plan's distance to the solution (as
     /// `Contraction` estimates it from the undamped step's length) is below the tolerance,
     /// or at the iteration cap. Returns the status (`Solved`, or `MaxIterations` if the
-    /// cap or a QP's cap was reached: the plan held is then the last iterate, its merit the
-    /// least found) and the SQP iterations.
+    /// cap or a QP's cap was reached: the plan held is then the last iterate, or the best plan
+    /// of the full steps if the cap came first) and the SQP iterations.
     pub fn solve_to_convergence(
         &mut self,
         x0: &[f64; NX],
@@ -569,29 +600,79 @@ impl<
         let mut weight = MERIT_GAP_WEIGHT_MIN;
         let mut damping = Damping::undamped();
         let mut contraction = Contraction::new();
+        let mut trial = Some(FullSteps {
+            xs: self.xs,
+            us: self.us,
+            since: 0,
+            shortest: f64::INFINITY,
+            halved: 0,
+        });
         for it in 0..self.options.max_iterations {
             self.linearise_damped(damping.mu);
             if it == 0 {
                 damping.scale_to(self.hessian_scale());
             }
             let (xs, us) = (self.xs, self.us);
-            qp_status = self.qp_step(x0)?;
+            iterations = it + 1;
+            qp_status = match (self.qp_step(x0), &mut trial) {
+                (Ok(status), _) => status,
+                (Err(_), Some(t)) => {
+                    // Full steps led to a QP that fails: back to the best plan they found.
+                    (self.xs, self.us) = (t.xs, t.us);
+                    self.has_guess = true;
+                    trial = None;
+                    weight = MERIT_GAP_WEIGHT_MIN;
+                    continue;
+                }
+                (Err(e), None) => return Err(e),
+            };
             weight = weight.max(MERIT_COSTATE_FACTOR * self.largest_costate());
             let before = Self::merit(&xs, &us, x0, &self.online, weight);
             let predicted = before - self.ipm.objective(&self.qp) - self.fixed_penalty();
-            // The full step is in (self.xs, self.us); back off along it while the merit does
-            // not decrease enough.
             let step_norm = Self::step_norm((&xs, &us), (&self.xs, &self.us));
-            let (alpha, full) = self.back_off(x0, (&xs, &us), (before, predicted), weight);
-            self.clamp_inputs();
-            iterations = it + 1;
             let undamped = step_norm * damping.step_factor();
-            damping.update(before - full, predicted, before);
+            let alpha = if let Some(t) = &mut trial {
+                // Full Gauss–Newton steps while they keep finding a plan of lesser merit.
+                let best = Self::merit(&t.xs, &t.us, x0, &self.online, weight);
+                if before < best || it == 0 {
+                    (t.xs, t.us, t.since) = (xs, us, 0);
+                } else {
+                    t.since += 1;
+                }
+                if step_norm < 0.5 * t.shortest || it == 0 {
+                    (t.shortest, t.halved) = (step_norm, 0);
+                } else {
+                    t.halved += 1;
+                }
+                if t.since > FULL_STEP_PATIENCE
+                    || t.halved > 3 * FULL_STEP_PATIENCE
+                    || !before.is_finite()
+                {
+                    (self.xs, self.us) = (t.xs, t.us);
+                    trial = None;
+                    contraction = Contraction::new();
+                    weight = MERIT_GAP_WEIGHT_MIN;
+                    continue;
+                }
+                self.clamp_inputs();
+                1.0
+            } else {
+                // The full step is in (self.xs, self.us); back off along it while the merit
+                // does not decrease enough.
+                let (alpha, full) = self.back_off(x0, (&xs, &us), (before, predicted), weight);
+                self.clamp_inputs();
+                damping.update(before - full, predicted, before);
+                alpha
+            };
             let distance = contraction.distance(undamped, alpha);
             if alpha == 1.0 && distance <= self.options.tolerance * self.plan_scale() {
                 status = QpStatus::Solved;
                 break;
             }
+        }
+        if let (QpStatus::MaxIterations, Some(t)) = (status, trial) {
+            // At the cap still in the first phase: the plan of least merit its steps found.
+            (self.xs, self.us) = (t.xs, t.us);
         }
         if qp_status == QpStatus::MaxIterations {
             status = QpStatus::MaxIterations;
