@@ -2,6 +2,7 @@
 //! The residuals at the iterate (primal, complementarity, dual by the adjoint recursion) and
 //! the certificate of primal infeasibility.
 
+use super::certificate::{CERTIFICATE_SCALE, farkas_holds};
 use super::data::{StageQp, adjoint};
 use super::ipm::Ipm;
 use super::iterate::{Side, SoftPart};
@@ -233,11 +234,11 @@ impl<
 
     /// Whether the weights `y` of the hard sides (at most 1 in size, at least 0 on an
     /// inequality's side, free on an equality's) are a Farkas certificate: Gᵀy = 0 in the
-    /// inputs and hᵀy < 0, to [`CERTIFICATE_TOLERANCE`] (`free` holds the states at u = 0).
+    /// inputs and hᵀy < 0, to [`CERTIFICATE_TOLERANCE`](super::certificate::CERTIFICATE_TOLERANCE) (`free` holds the states at u = 0).
     ///
     /// The test is sound whatever the weights' origin: at a feasible u, Σ y·σ(row(u) − bound)
     /// ≤ 0, and that sum is −hᵀy + (Gᵀy)·u, so |hᵀy| ≤ ‖Gᵀy‖∞·‖u‖₁; a false certificate would
-    /// need every feasible input sequence to have ‖u‖₁ ≥ 1/[`CERTIFICATE_TOLERANCE`] = 1e6.
+    /// need every feasible input sequence to have ‖u‖₁ ≥ 1/[`CERTIFICATE_TOLERANCE`](super::certificate::CERTIFICATE_TOLERANCE) = 1e6.
     fn farkas(
         &self,
         qp: &StageQp<NX, NU, NC, N>,
@@ -258,19 +259,9 @@ impl<
         }
         let mut gy = [[0.0; NU]; N];
         adjoint(qp, &gx, &gu, &gn, &mut gy);
-        let gmax = gy.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
-        hy < -CERTIFICATE_TOLERANCE && gmax <= CERTIFICATE_TOLERANCE * (-hy)
+        farkas_holds(-hy, gy.as_flattened())
     }
 }
-
-/// The largest hard multiplier below which no certificate of infeasibility is tried: on a
-/// feasible QP the multipliers stay bounded, and the test costs a simulation and two adjoint
-/// passes.
-const CERTIFICATE_SCALE: f64 = 1e6;
-
-/// How nearly a certificate's weights y (scaled to at most 1) must meet Gᵀy = 0, relative to
-/// −hᵀy, and how negative hᵀy must be ([`Ipm::farkas`]).
-const CERTIFICATE_TOLERANCE: f64 = 1e-6;
 
 /// A hard side's weight in the ray certificate: its multiplier's last step Δλ, free on an
 /// equality's side, its positive part on an inequality's (a certificate's weights there are at

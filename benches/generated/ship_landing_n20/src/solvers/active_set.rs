@@ -36,8 +36,9 @@
 //! dual-feasible iterate, projected onto the hard input bounds. A hot start whose working set comes
 //! back to one it held (no progress: the carried set cycles) starts again cold.
 
-use super::active_set_ray::{RAY_LOOK_EVERY, RAY_TEST_FROM};
+use super::active_set_ray::RAY_LOOK_EVERY;
 use super::active_set_rows::{Constraint, Layout, RowSide, State};
+use super::certificate::CERTIFICATE_SCALE;
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::kernels::all_finite;
@@ -312,7 +313,7 @@ impl<
         watch: bool,
     ) -> Result<QpStatus, Cycling> {
         let mut recent = [u64::MAX; WATCHED];
-        self.ray_test_at = RAY_TEST_FROM;
+        self.ray_test_at = CERTIFICATE_SCALE;
         while self.iterations < cap {
             self.iterations += 1;
             match self.step(qp) {

@@ -23,12 +23,8 @@
 
 use super::active_set::ActiveSet;
 use super::active_set_hessian::Gradient;
+use super::certificate::{WEIGHT_FLOOR, farkas_holds};
 use super::data::{StageQp, adjoint};
-use super::kernels::all_finite;
-
-/// The largest hard multiplier from which the multipliers are tested as a certificate (the
-/// interior point's threshold, `residuals::primal_infeasible`).
-pub(crate) const RAY_TEST_FROM: f64 = 1e6;
 
 /// Every how many iterations the multipliers are looked at (a pass over them: after every
 /// step, it and its test cost the flagship's longest solves a few tenths of a percent; a
@@ -37,15 +33,6 @@ pub(crate) const RAY_LOOK_EVERY: usize = 8;
 
 /// How many times larger the largest hard multiplier must have grown before the next test.
 const RAY_TEST_GROWTH: f64 = 10.0;
-
-/// The Farkas test's tolerance: ‖Nᵀy‖∞ ≤ `RAY_TOLERANCE`·(−eᵀy), with −eᵀy above it (the
-/// interior point's).
-const RAY_TOLERANCE: f64 = 1e-6;
-
-/// A hard working constraint whose multiplier is below this fraction of the largest is not
-/// counted as part of the conflict (the interior point's floor, `certificate::WEIGHT_FLOOR`:
-/// the other multipliers stay bounded while those of the conflicting rows grow).
-const WEIGHT_FLOOR: f64 = 1e-3;
 
 impl<
     const NX: usize,
@@ -120,10 +107,7 @@ impl<
         }
         let mut gy = [[0.0; NU]; N];
         adjoint(qp, &g.gx, &g.gu, &g.gn, &mut gy);
-        let gmax = gy.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
-        let certified = violation > RAY_TOLERANCE
-            && gmax <= RAY_TOLERANCE * violation
-            && all_finite(gy.as_flattened());
+        let certified = farkas_holds(violation, gy.as_flattened());
         if certified {
             self.mark_ray(ymax);
         }

@@ -14,8 +14,28 @@ pub const MAX_CONFLICTS: usize = 8;
 
 /// A side's weight in the certificate, relative to the heaviest, below which it is not counted
 /// as part of the conflict (the other multipliers stay bounded while those of the conflicting
-/// rows grow without bound).
-const WEIGHT_FLOOR: f64 = 1e-3;
+/// rows grow without bound). Both QP methods' certificates use it.
+pub(crate) const WEIGHT_FLOOR: f64 = 1e-3;
+
+/// The largest hard multiplier below which no certificate of infeasibility is tried, by
+/// either QP method: on a feasible QP the multipliers stay bounded, and a test costs a
+/// simulation and an adjoint pass.
+pub(crate) const CERTIFICATE_SCALE: f64 = 1e6;
+
+/// How nearly a certificate's weights y (scaled to at most 1) must meet Gᵀy = 0, relative to
+/// −hᵀy, and how large −hᵀy must be ([`farkas_holds`]).
+pub(crate) const CERTIFICATE_TOLERANCE: f64 = 1e-6;
+
+/// The Farkas test of both QP methods on weights y (scaled to at most 1): the combination's
+/// violation at u = 0, `violation` = −hᵀy, above [`CERTIFICATE_TOLERANCE`], and its condensed
+/// gradient `gy` = Gᵀy finite and within `CERTIFICATE_TOLERANCE`·(−hᵀy) of zero. Then no input
+/// sequence within 1/`CERTIFICATE_TOLERANCE` = 1e6 of zero (in ‖u‖₁) holds the rows.
+pub(crate) fn farkas_holds(violation: f64, gy: &[f64]) -> bool {
+    let gmax = gy.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    violation > CERTIFICATE_TOLERANCE
+        && gmax <= CERTIFICATE_TOLERANCE * violation
+        && super::kernels::all_finite(gy)
+}
 
 /// One side of a hard row in a certificate of infeasibility. Small types keep a failure that
 /// carries eight of them cheap to return by value.
