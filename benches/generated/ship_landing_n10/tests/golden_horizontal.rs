@@ -241,6 +241,10 @@ fn qp_subproblems_agree_with_clarabel() {
 /// the horizon cannot reach), and the comparison needs a converged plan.
 const SQP_BUDGET: usize = 30;
 
+/// The tolerance of full SQP and its QPs in the golden comparison, at most: the spec's
+/// default, a hundredth of the comparison's 1e-6.
+const CONVERGED_TOLERANCE: f64 = 1e-8;
+
 /// Starts at rest: x0 at random (bounded states in the middle half of their range, unbounded
 /// ones within ±0.3), the inputs at zero (clamped into their bounds), the states simulated and
 /// each projected into its bounds, as `Sqp::cold_guess` builds it. (Unprojected, a falling
@@ -282,6 +286,11 @@ fn converged_sqp_agrees_with_reference_sqp() {
     let mut rng = Rng(0x5A9_0001);
     let mut solver = Solver::new();
     solver.options_mut().max_iterations = SQP_BUDGET * problem::MAX_ITERATIONS;
+    // Full SQP stops on steps of the spec's tolerance, so a spec that asks for less than the
+    // comparison's 1e-6 (`tolerance: 1e-6`: a Van der Pol plan stopped 1.2e-6 from the
+    // reference's) converges here to CONVERGED_TOLERANCE, its QPs too.
+    solver.options_mut().tolerance = problem::TOLERANCE.min(CONVERGED_TOLERANCE);
+    solver.settings_mut().tolerance = problem::TOLERANCE.min(CONVERGED_TOLERANCE);
     let cases = 50;
     let (mut from_rest, mut from_ours) = (0, 0);
     let mut largest_difference = 0.0f64;

@@ -218,13 +218,14 @@ fn explained(f: &Failure) -> Result<(), String> {
 fn random_instances_agree_with_clarabel() {
     let mut rng = Rng(0x0601_DE11);
     let mut solver = Solver::new();
-    let mut failures = Vec::new();
+    let (mut failures, mut solves) = (Vec::new(), 0);
     for i in 0..INSTANCES {
         let input = instance(&mut rng);
         let reference = reference::solve(&input);
         for method in Method::AVAILABLE.iter().copied() {
             // Cold (switching the method forgets the previous solution).
             solver.set_method(method);
+            solves += 1;
             if let Err(e) = compare(&mut solver, &input, &reference) {
                 failures.push(format!("instance {i} ({method:?}, cold): {e}"));
             }
@@ -237,6 +238,7 @@ fn random_instances_agree_with_clarabel() {
         for i in 0..INSTANCES / 4 {
             let input = instance(&mut rng);
             let reference = reference::solve(&input);
+            solves += 1;
             if let Err(e) = compare(&mut solver, &input, &reference) {
                 failures.push(format!("instance {i} ({method:?}, hot): {e}"));
             }
@@ -244,8 +246,9 @@ fn random_instances_agree_with_clarabel() {
     }
     assert!(
         failures.is_empty(),
-        "{} of {INSTANCES} disagree:\n{}",
+        "{} of {solves} solves ({INSTANCES} instances cold, {} hot, each by every method) disagree:\n{}",
         failures.len(),
+        INSTANCES / 4,
         failures.join("\n")
     );
 }

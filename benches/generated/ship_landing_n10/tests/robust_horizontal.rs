@@ -193,6 +193,52 @@ fn cold_trajectory(input: &Input) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
     (xs, us)
 }
 
+/// How far beyond the size of its range (its largest finite bound, or the draws' spread of
+/// 10 for an unbounded state) a state of the cold trajectory may go for the instance to be
+/// compared with Clarabel.
+const DIVERGED: f64 = 100.0;
+
+/// Whether the cold trajectory `xs` stays within [`DIVERGED`] times every state's range: a
+/// stiff model simulated from the edge of its range (a Van der Pol oscillator at x = 10, where
+/// RK4's step leaves its stability region) reaches the huge values that keep the sample free
+/// of `Huge` draws, and at them Clarabel called a QP whose only hard rows are input bounds
+/// infeasible.
+fn stays_moderate(xs: &[[f64; NX]], input: &Input) -> bool {
+    let bounds = problem::state_bounds(&input.online[0]);
+    xs.iter().all(|x| {
+        x.iter().zip(&bounds).all(|(v, (lo, hi))| {
+            let range = [*lo, *hi]
+                .iter()
+                .filter(|b| b.is_finite())
+                .fold(0.0f64, |m, b| m.max(b.abs()));
+            let size = if lo.is_finite() && hi.is_finite() {
+                range
+            } else {
+                range.max(10.0)
+            };
+            v.abs() <= DIVERGED * (1.0 + size)
+        })
+    })
+}
+
+/// Whether the QP of `input` has no hard rows but the input bounds (every bounded state, every
+/// path, terminal, region and touchdown row soft): then it always has a solution. On such a QP
+/// linearised where a stiff model's sensitivities reach 10¹⁵ (a Van der Pol oscillator at
+/// x₂ = 10, its state rows soft), Clarabel returned a certificate of infeasibility.
+fn only_inputs_hard(input: &Input) -> bool {
+    let soft = |w: &(f64, f64)| w.0 > 0.0 || w.1 > 0.0;
+    let bounds = problem::state_bounds(&input.online[0]);
+    let states = bounds
+        .iter()
+        .zip(&problem::STATE_SOFT)
+        .all(|((lo, hi), w)| soft(w) || (!lo.is_finite() && !hi.is_finite()));
+    states
+        && problem::PATH_SOFT.iter().all(soft)
+        && problem::TERMINAL_SOFT.iter().all(soft)
+        && problem::REGION_SOFT.iter().all(soft)
+        && problem::TOUCHDOWN_SOFT.iter().all(soft)
+}
+
 /// The figures of a campaign.
 #[derive(Default)]
 struct Figures {
@@ -214,6 +260,11 @@ struct Figures {
     compared: usize,
     infeasible_both: usize,
     outside_disagreements: usize,
+    /// Sampled instances left out of the comparison: their cold trajectory diverged
+    /// ([`stays_moderate`]).
+    diverged: usize,
+    /// Sampled QPs without hard rows on the states that Clarabel called infeasible.
+    spurious_certificates: usize,
     disagreements: Vec<String>,
 }
 
@@ -276,6 +327,10 @@ fn campaign(seed: u64, solves: usize, compare_every: usize) -> Figures {
         let moderate = !matches!(kind, Draw::NonFinite | Draw::Huge);
         if cold && moderate && n % compare_every == 0 {
             let (xs, us) = cold_trajectory(&input);
+            if !stays_moderate(&xs, &input) {
+                f.diverged += 1;
+                continue;
+            }
             let r = reference::subproblem(
                 &xs,
                 &us,
@@ -286,7 +341,12 @@ fn campaign(seed: u64, solves: usize, compare_every: usize) -> Figures {
             f.compared += 1;
             // A relaxed solve is the solver's word that the hard rows cannot all hold.
             let ours = status == Status::PrimalInfeasible || relaxed;
-            let theirs = r.status == ReferenceStatus::PrimalInfeasible;
+            // A QP whose only hard rows are the input bounds always has a solution: Clarabel's
+            // certificate for one is its own failure (counted, not compared).
+            let always_feasible = only_inputs_hard(&input);
+            let theirs = r.status == ReferenceStatus::PrimalInfeasible && !always_feasible;
+            f.spurious_certificates +=
+                usize::from(r.status == ReferenceStatus::PrimalInfeasible && always_feasible);
             f.infeasible_both += usize::from(ours && theirs);
             if ours != theirs && !in_range {
                 f.outside_disagreements += 1;
@@ -309,7 +369,9 @@ fn report(f: &Figures) {
         "horizontal: {} solves, {} Ok ({} at the cap, {} relaxed), {} primal infeasible, {} invalid inputs, \
          {} other failures; in range: cold {} of {} at the cap ({:.3} %), warm-started after \
          any solve {} of {} (after a converged in-range solve {} of {}); Clarabel sample: {} compared, {} \
-         infeasible for both, {} disagree in range, {} outside (not asserted)",
+         infeasible for both, {} disagree in range, {} outside (not asserted), {} left out (cold \
+         trajectory diverged), {} spurious certificates (Clarabel: infeasible without hard rows on \
+         the states)",
         f.solves,
         f.ok,
         f.capped,
@@ -327,7 +389,9 @@ fn report(f: &Figures) {
         f.compared,
         f.infeasible_both,
         f.disagreements.len(),
-        f.outside_disagreements
+        f.outside_disagreements,
+        f.diverged,
+        f.spurious_certificates
     );
     assert!(f.disagreements.is_empty(), "{}", f.disagreements.join("\n"));
 }

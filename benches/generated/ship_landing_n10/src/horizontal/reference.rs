@@ -409,8 +409,63 @@ pub fn subproblem(
     r
 }
 
-/// Hands the built QP to Clarabel, polishes a solved one ([`polish`]) and unpacks the solution.
+/// Hands the built QP to Clarabel ([`solve_qp`]) and unpacks the solution. A QP that Clarabel
+/// cannot solve as built (status `Other`: `AlmostSolved` even at [`LOOSE`] tolerances) is solved
+/// again in variables scaled by their curvature ([`curvature_scales`]), an exact change of
+/// variables: a spec in physical units (a thrust of 2·10⁴ N weighed by 10⁻⁸ beside an altitude
+/// weighed by 10⁻²) left Clarabel's dual residual at 10⁻⁷ of its scale against its tolerance
+/// of 10⁻¹⁰, which its own equilibration did not mend. QPs it solves as built are unchanged.
 fn solve_sparse(b: &Builder, xs: &[[f64; NX]], us: &[[f64; NU]]) -> Reference {
+    let mut found = solve_qp(b);
+    if found.status == ReferenceStatus::Other {
+        let d = curvature_scales(b);
+        let mut scaled = solve_qp(&b.scaled(&d));
+        if scaled.status != ReferenceStatus::Other {
+            for (v, d) in scaled.v.iter_mut().zip(&d) {
+                *v *= d;
+            }
+            found = scaled;
+        }
+    }
+    let v = &found.v;
+    let mut x = vec![xs[0]];
+    for k in 1..=N {
+        let mut xk = xs[k];
+        for i in 0..NX {
+            xk[i] += v[(k - 1) * NX + i];
+        }
+        x.push(xk);
+    }
+    let u = (0..N)
+        .map(|k| {
+            let mut uk = us[k];
+            for i in 0..NU {
+                uk[i] += v[N * NX + k * NU + i];
+            }
+            uk
+        })
+        .collect();
+    Reference {
+        status: found.status,
+        x,
+        u,
+        objective: found.objective + b.constant,
+        iterations: found.iterations,
+    }
+}
+
+/// What one Clarabel solve of a built QP gives: its status, the variables, the objective
+/// (without the builder's constant) and Clarabel's iterations.
+struct Found {
+    status: ReferenceStatus,
+    v: Vec<f64>,
+    objective: f64,
+    iterations: u32,
+}
+
+/// Solves the built QP by Clarabel at [`TIGHT`] tolerances, at [`LOOSE`] ones where it cannot
+/// reach those, and polishes a solved one ([`polish`]).
+fn solve_qp(b: &Builder) -> Found {
     let p = upper_triangle(&b.p);
     let rows: Vec<&(Vec<f64>, f64)> = b.eq.iter().chain(&b.ineq).collect();
     let a = csc(b.n, &rows);
@@ -439,29 +494,41 @@ fn solve_sparse(b: &Builder, xs: &[[f64; NX]], us: &[[f64; NU]]) -> Reference {
         _ => None,
     };
     let (v, objective) = polished.unwrap_or_else(|| (sol.x.clone(), sol.obj_val));
-    let mut x = vec![xs[0]];
-    for k in 1..=N {
-        let mut xk = xs[k];
-        for i in 0..NX {
-            xk[i] += v[(k - 1) * NX + i];
-        }
-        x.push(xk);
-    }
-    let u = (0..N)
-        .map(|k| {
-            let mut uk = us[k];
-            for i in 0..NU {
-                uk[i] += v[N * NX + k * NU + i];
-            }
-            uk
-        })
-        .collect();
-    Reference {
+    Found {
         status,
-        x,
-        u,
-        objective: objective + b.constant,
+        v,
+        objective,
         iterations: sol.iterations,
+    }
+}
+
+/// Scales d_j = 1/√P_jj of the variables with curvature (1 for the others, such as unweighted
+/// states and L1 slacks), within [10⁻⁶, 10⁶]: in v = d·ṽ every curved variable has unit
+/// curvature.
+fn curvature_scales(b: &Builder) -> Vec<f64> {
+    (0..b.n)
+        .map(|j| match b.p[j][j] {
+            c if c > 0.0 => (1.0 / c.sqrt()).clamp(1e-6, 1e6),
+            _ => 1.0,
+        })
+        .collect()
+}
+
+impl Builder {
+    /// The same QP in the variables ṽ = v / d: P̃ = DPD, q̃ = Dq, every row's coefficients
+    /// times D (its right-hand side unchanged), the objective and the constant unchanged.
+    fn scaled(&self, d: &[f64]) -> Builder {
+        let row = |(r, rhs): &(Vec<f64>, f64)| (r.iter().zip(d).map(|(c, d)| c * d).collect(), *rhs);
+        Builder {
+            n: self.n,
+            p: (0..self.n)
+                .map(|i| (0..self.n).map(|j| d[i] * self.p[i][j] * d[j]).collect())
+                .collect(),
+            q: self.q.iter().zip(d).map(|(q, d)| q * d).collect(),
+            constant: self.constant,
+            eq: self.eq.iter().map(row).collect(),
+            ineq: self.ineq.iter().map(row).collect(),
+        }
     }
 }
 
