@@ -198,14 +198,16 @@ fn cold_trajectory(input: &Input) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
 /// compared with Clarabel.
 const DIVERGED: f64 = 100.0;
 
-/// Whether the cold trajectory `xs` stays within [`DIVERGED`] times every state's range: a
-/// stiff model simulated from the edge of its range (a Van der Pol oscillator at x = 10, where
-/// RK4's step leaves its stability region) reaches the huge values that keep the sample free
-/// of `Huge` draws, and at them Clarabel called a QP whose only hard rows are input bounds
-/// infeasible.
-fn stays_moderate(xs: &[[f64; NX]], input: &Input) -> bool {
+/// Whether the cold trajectory `xs`, `us` stays within [`DIVERGED`] times every state's range,
+/// and so does every step of the model from it before its states are projected into their
+/// bounds: a stiff or unstable model simulated from the edge of an unbounded state's draws
+/// (a Van der Pol oscillator at x = 10, where RK4's step leaves its stability region; a glucose
+/// model whose insulin action, of size 10⁻³, drawn at −10 makes glucose grow as e⁵⁰ a step)
+/// reaches the huge values, or sensitivities, that keep the sample free of `Huge` draws, and at
+/// them neither solver's verdict means anything (Clarabel called such QPs infeasible).
+fn stays_moderate(xs: &[[f64; NX]], us: &[[f64; NU]], input: &Input) -> bool {
     let bounds = problem::state_bounds(&input.online[0]);
-    xs.iter().all(|x| {
+    let moderate = |x: &[f64; NX]| {
         x.iter().zip(&bounds).all(|(v, (lo, hi))| {
             let range = [*lo, *hi]
                 .iter()
@@ -218,7 +220,13 @@ fn stays_moderate(xs: &[[f64; NX]], input: &Input) -> bool {
             };
             v.abs() <= DIVERGED * (1.0 + size)
         })
-    })
+    };
+    let steps = xs
+        .iter()
+        .zip(us)
+        .zip(&input.online)
+        .all(|((x, u), p)| moderate(&problem::step(x, u, p)));
+    steps && xs.iter().all(moderate)
 }
 
 /// Whether the QP of `input` has no hard rows but the input bounds (every bounded state, every
@@ -327,7 +335,7 @@ fn campaign(seed: u64, solves: usize, compare_every: usize) -> Figures {
         let moderate = !matches!(kind, Draw::NonFinite | Draw::Huge);
         if cold && moderate && n % compare_every == 0 {
             let (xs, us) = cold_trajectory(&input);
-            if !stays_moderate(&xs, &input) {
+            if !stays_moderate(&xs, &us, &input) {
                 f.diverged += 1;
                 continue;
             }

@@ -500,7 +500,9 @@ fn solve_qp(b: &Builder) -> Found {
     let sol = &solver.solution;
     let status = match sol.status {
         SolverStatus::Solved => ReferenceStatus::Solved,
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible
+            if farkas_verified(&rows, b.eq.len(), &sol.z) =>
+        {
             ReferenceStatus::PrimalInfeasible
         }
         SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
@@ -519,6 +521,31 @@ fn solve_qp(b: &Builder) -> Found {
         objective,
         iterations: sol.iterations,
     }
+}
+
+/// How small ‖Aᵀy‖∞ must be against −bᵀy for Clarabel's certificate y of primal infeasibility
+/// to count ([`farkas_verified`]): the interior point's own test (its `CERTIFICATE_TOLERANCE`).
+const FARKAS_TOLERANCE: f64 = 1e-6;
+
+/// Whether Clarabel's certificate `y` of primal infeasibility (its dual variables) proves it
+/// for the rows as built: Aᵀy = 0 to [`FARKAS_TOLERANCE`] of −bᵀy > 0, and y ≥ 0 on the
+/// inequalities (the first `n_eq` rows are equalities). A certificate that fails this is not
+/// taken: Clarabel called QPs infeasible that are feasible by construction (only input bounds
+/// hard) where a stiff or unstable model's linearisation reached sizes of 10¹⁵ and more.
+fn farkas_verified(rows: &[&(Vec<f64>, f64)], n_eq: usize, y: &[f64]) -> bool {
+    let n = rows.first().map_or(0, |(r, _)| r.len());
+    let y_max = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let signs_hold = y.iter().skip(n_eq).all(|v| *v >= -1e-9 * y_max);
+    let mut aty = vec![0.0; n];
+    let mut bty = 0.0;
+    for ((r, rhs), yi) in rows.iter().zip(y) {
+        bty += rhs * yi;
+        for (a, c) in aty.iter_mut().zip(r) {
+            *a += c * yi;
+        }
+    }
+    let residual = aty.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    signs_hold && y_max > 0.0 && bty < 0.0 && residual <= FARKAS_TOLERANCE * -bty
 }
 
 /// Scales d_j = 1/√P_jj of the variables with curvature (1 for the others, such as unweighted
