@@ -1,4 +1,6 @@
-# The classic exothermic CSTR (Ca ~ 0.5, T ~ 350 K, weights 1000 / 0.01 / 0.001): real-time iterations fail.
+# The classic exothermic CSTR (Ca ~ 0.5, T ~ 350 K, weights 1000 / 0.01 / 0.001): its generated tests fail
+# in the thermal-runaway part of its state box, where one RK4 step of 0.05 min diverges numerically
+# (see the README's row; not a scaling problem: cstr_hand_scaled.yaml fails the same cases).
 name: cstr
 parameters:
   k0: { value: 7.2e10, unit: 1/min }
