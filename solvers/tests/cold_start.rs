@@ -1,11 +1,12 @@
 //! A cold start of the real-time iteration begins inside every bound (issue 10, item 4): on a
 //! braking cart whose input bounds exclude 0 (the brake is always on, between 0.5 and 3 m/s²)
-//! and whose start speed is above its bound, the first guess projects the inputs and the
-//! simulated states into their bounds, and the first QP converges well inside its cap.
+//! and whose start speed is above its bound, the first guess holds the inputs at the middle of
+//! their bounds and projects the simulated states into theirs, and the first QP converges well
+//! inside its cap.
 //! The guess's check fails on a guess that only projects the inputs.
 
 use mpcgen_solvers::StageQp;
-use mpcgen_solvers::sqp::{Shooting, Sqp, SqpOptions};
+use mpcgen_solvers::sqp::{Shooting, Sqp, SqpOptions, rest_input};
 use mpcgen_solvers::{QpSettings, QpStatus};
 
 const NX: usize = 2;
@@ -149,16 +150,41 @@ fn the_cold_guess_satisfies_every_bound() {
     m.cold_guess(&X0);
     assert_eq!(m.xs[0], X0, "x0 is given and kept");
     assert!(inside_bounds(&m, 0.0), "guess: x {:?}, u {:?}", m.xs, m.us);
-    // The simulation under the projected brake alone leaves the bound for a few stages: the
-    // projection of the states is what brings the guess inside.
+    // The guess's brake is the middle of its bounds (0 is outside them).
+    assert!(
+        m.us.iter().all(|u| u[0] == 0.5 * (BRAKE.0 + BRAKE.1)),
+        "guess: u {:?}",
+        m.us
+    );
+    // The simulation under the guess's brake alone leaves the speed bound (above it at first,
+    // below it once the cart reverses): the projection of the states is what brings the guess
+    // inside.
     let mut x = X0;
-    for _ in 0..3 {
-        x = Cart::step(&x, &[BRAKE.1], &[]);
+    let mut outside = 0;
+    for u in &m.us {
+        x = Cart::step(&x, u, &[]);
+        outside += usize::from(x[1].abs() > V_MAX);
     }
     assert!(
-        x[1] > V_MAX,
+        outside > 0,
         "the test would not need the states' projection"
     );
+}
+
+#[test]
+fn inputs_at_rest_are_zero_unless_their_bounds_exclude_it() {
+    let inf = f64::INFINITY;
+    let bounds = [
+        (-1.0, 2.0),
+        (0.0, 5.0),
+        (250.0, 350.0),
+        (-3.0, -0.5),
+        (4.0, inf),
+        (-inf, -2.0),
+        (-inf, inf),
+    ];
+    let rest = rest_input(&bounds);
+    assert_eq!(rest, [0.0, 0.0, 300.0, -1.75, 4.0, -2.0, 0.0]);
 }
 
 #[test]

@@ -58,12 +58,15 @@ fn state(rng: &mut Rng, p: &[f64; NP], spread: f64) -> [f64; NX] {
     x
 }
 
-/// Random inputs inside the input bounds (±1 where unbounded).
+/// Random inputs inside the input bounds (±1 where unbounded), drawn towards the inputs at
+/// rest (`rest_input`: zero, or the middle of bounds that exclude zero) by the factor
+/// `shrink`. (Drawn towards zero, a CSTR's coolant bounds of 250…350 K gave 125…175 K.)
 fn inputs(rng: &mut Rng, p: &[f64; NP], shrink: f64) -> [f64; NU] {
     let bounds = problem::input_bounds(p);
+    let rest = ship_landing::solvers::sqp::rest_input(&bounds);
     let mut u = [0.0; NU];
     for i in 0..NU {
-        u[i] = shrink * rng.within(bounds[i].0, bounds[i].1, 0.0, 1.0);
+        u[i] = rest[i] + shrink * (rng.within(bounds[i].0, bounds[i].1, 0.0, 1.0) - rest[i]);
     }
     u
 }
@@ -242,7 +245,7 @@ fn qp_subproblems_agree_with_clarabel() {
 const SQP_BUDGET: usize = 30;
 
 /// Starts at rest: x0 at random (bounded states in the middle half of their range, unbounded
-/// ones within ±0.3), the inputs at zero (clamped into their bounds), the states simulated and
+/// ones within ±0.3), the inputs at rest (`rest_input`), the states simulated and
 /// each projected into its bounds, as `Sqp::cold_guess` builds it. (Unprojected, a falling
 /// pendulum's simulated states left its hard bounds far behind, and the first QP linearised
 /// there was infeasible: the reference, without relaxation, had no answer to compare with.)
@@ -260,10 +263,8 @@ fn start_at_rest(rng: &mut Rng) -> (Input, [[f64; NX]; N + 1], [[f64; NU]; N]) {
     let mut us = [[0.0; NU]; N];
     xs[0] = x0;
     for k in 0..N {
-        let b = problem::input_bounds(&p[k]);
-        for i in 0..NU {
-            us[k][i] = 0.0f64.clamp(b[i].0.min(b[i].1), b[i].1.max(b[i].0));
-        }
+        let bounds = problem::input_bounds(&p[k]);
+        us[k] = ship_landing::solvers::sqp::rest_input(&bounds);
         let next = problem::step(&xs[k], &us[k], &p[k]);
         let b = problem::state_bounds(&p[k + 1]);
         xs[k + 1] = core::array::from_fn(|i| next[i].max(b[i].0).min(b[i].1));

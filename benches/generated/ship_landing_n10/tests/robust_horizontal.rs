@@ -166,18 +166,16 @@ fn check(solver: &mut Solver, input: &Input) -> (Status, bool) {
     }
 }
 
-/// The trajectory a cold solve linearises around: x_0 and every input at zero clipped into
-/// its bounds, integrated, and each state projected into its bounds (the
-/// solver's cold guess).
+/// The trajectory a cold solve linearises around: x_0 and every input at rest (zero, or the
+/// middle of bounds that exclude zero: `rest_input`), integrated, and each
+/// state projected into its bounds (the solver's cold guess).
 fn cold_trajectory(input: &Input) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
     let mut xs = vec![[0.0; NX]; N + 1];
     let mut us = vec![[0.0; NU]; N];
     xs[0] = input.x0;
     for k in 0..N {
         let bounds = problem::input_bounds(&input.online[k]);
-        for i in 0..NU {
-            us[k][i] = 0.0f64.max(bounds[i].0).min(bounds[i].1);
-        }
+        us[k] = ship_landing_n10::solvers::sqp::rest_input(&bounds);
         // The solver projects each simulated state into its bounds (`Sqp::cold_guess`), so
         // its first QP linearises there: the reference must linearise at the same points.
         let next = problem::step(&xs[k], &us[k], &input.online[k]);

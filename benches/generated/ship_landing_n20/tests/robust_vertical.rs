@@ -166,8 +166,8 @@ fn check(solver: &mut Solver, input: &Input) -> (Status, bool) {
     }
 }
 
-/// The trajectory a cold solve linearises around: x_0 and every input at zero clipped into
-/// its bounds.
+/// The trajectory a cold solve linearises around: x_0 and every input at rest (zero, or the
+/// middle of bounds that exclude zero: `rest_input`).
 fn cold_trajectory(input: &Input) -> (Vec<[f64; NX]>, Vec<[f64; NU]>) {
     let mut xs = vec![[0.0; NX]; N + 1];
     let mut us = vec![[0.0; NU]; N];

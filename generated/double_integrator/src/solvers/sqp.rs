@@ -366,14 +366,15 @@ impl<
         self.ipm.warm_start_duals(None);
     }
 
-    /// Builds a trajectory from x0 that satisfies every bound: every input at zero projected
-    /// into its bounds, and the states of the forward simulation from x0 under them, each
-    /// projected into its bounds (x0 itself is given and kept). The projected states leave
-    /// gaps between the shooting nodes, which the first QP closes.
+    /// Builds a trajectory from x0 that satisfies every bound: every input at rest
+    /// ([`rest_input`]: zero, or the middle of bounds that exclude zero), and the states of the
+    /// forward simulation from x0 under them, each projected into its bounds (x0 itself is
+    /// given and kept). The projected states leave gaps between the shooting nodes, which the
+    /// first QP closes.
     pub fn cold_guess(&mut self, x0: &[f64; NX]) {
         self.xs[0] = *x0;
         for k in 0..N {
-            self.us[k] = project(&[0.0; NU], &M::input_bounds(&self.online[k]));
+            self.us[k] = rest_input(&M::input_bounds(&self.online[k]));
             let next = M::step(&self.xs[k], &self.us[k], &self.online[k]);
             self.xs[k + 1] = project(&next, &M::state_bounds(&self.online[k + 1]));
         }
@@ -910,6 +911,25 @@ pub fn far_from_plan<const NX: usize>(x0: &[f64; NX], plan: &[[f64; NX]], first:
         let distance = (x0[i] - predicted[i]).abs();
         distance.is_nan() || distance > excursion + PLAN_MARGIN
     })
+}
+
+/// The inputs at rest within `bounds`, from which a cold guess starts: zero where zero is
+/// inside an input's bounds (or a bound is NaN); the middle of the bounds where zero is outside
+/// them and both are finite; else the bound nearer zero. An input whose zero is no operating
+/// point (a coolant's temperature in K) clipped to a bound started the plan at a saturated
+/// actuator: the CSTR of `tests/known_failures/cstr_runaway.yaml` at Tc = 250 K, an
+/// extinguished reactor, whose first real-time iteration ordered full heating and ran the plan
+/// away (a QP at its cap at the next step, then a failed factorisation); from the middle,
+/// 300 K, every step solves in 5 QP iterations. Inputs whose bounds hold zero are unchanged.
+pub fn rest_input<const M: usize>(bounds: &[(f64, f64); M]) -> [f64; M] {
+    let mut rest = project(&[0.0; M], bounds);
+    for (r, &(lo, hi)) in rest.iter_mut().zip(bounds) {
+        let zero_outside = lo > 0.0 || hi < 0.0;
+        if zero_outside && lo.is_finite() && hi.is_finite() {
+            *r = 0.5 * (lo + hi);
+        }
+    }
+    rest
 }
 
 /// `v` projected into `bounds`, entry by entry. Not `clamp`, which panics on lo > hi; a NaN
