@@ -310,8 +310,12 @@ fn converged_sqp_agrees_with_reference_sqp() {
         sqp_iterations.push(ours.sqp_iterations);
         let (mut reference, iterations) =
             reference::sqp(&input, &xs, &us, 1e-9, problem::MAX_ITERATIONS);
-        assert_eq!(reference.status, ReferenceStatus::Solved, "case {case}");
-        if iterations >= problem::MAX_ITERATIONS {
+        // Full steps from rest can also reach a linearisation whose QP is infeasible (hard
+        // state bounds far from the plan: a tyre model's fifth full step), where ours, which
+        // solved the problem, shows it feasible: that too is full steps not converging.
+        if iterations >= problem::MAX_ITERATIONS
+            || reference.status == ReferenceStatus::PrimalInfeasible
+        {
             // The reference's Gauss–Newton step from our plan: zero at a KKT point (whatever
             // the Hessian), so the plan it gives must be ours. One step only: where full steps
             // overshoot, later ones would amplify our plan's rounding.
@@ -332,6 +336,7 @@ fn converged_sqp_agrees_with_reference_sqp() {
                 "case {case}: SQP took {} iterations, the reference's full steps {iterations}",
                 ours.sqp_iterations
             );
+            assert_eq!(reference.status, ReferenceStatus::Solved, "case {case}");
             from_rest += 1;
         }
         let (ex, eu) = trajectory_error(&ours.x, &ours.u, &reference.x, &reference.u);

@@ -226,20 +226,31 @@ const CONTRACTION_MAX: f64 = 0.99;
 struct Contraction {
     /// The last full step's length (as the undamped step would be), 0 before the first.
     last: f64,
+    /// The damping of the QP that gave it.
+    mu: f64,
 }
 
 impl Contraction {
     /// Before the first step.
     fn new() -> Self {
-        Self { last: 0.0 }
+        Self { last: 0.0, mu: 0.0 }
     }
 
     /// The estimated distance to the solution after a step of length `step` (as the undamped
-    /// step would be) taken as the fraction `alpha` of the QP's step; remembers the step if it
-    /// was taken whole (a backed-off step says nothing of the rate).
-    fn distance(&mut self, step: f64, alpha: f64) -> f64 {
+    /// step would be) taken as the fraction `alpha` of the QP's step, of damping `mu`;
+    /// remembers the step if it was taken whole (a backed-off step says nothing of the rate).
+    /// A step of another damping than the last one's says nothing of the rate either: a
+    /// damping raised fourfold shortens the weakly curved directions' steps about fourfold,
+    /// far more than [`Damping::step_factor`] allows for (a stiff plant's steps shrinking by
+    /// 0.99 an iteration, read as a rate of 0.25 where the damping rose: full SQP stopped
+    /// 1e-5 from its solution), so the estimate waits for the next step.
+    fn distance(&mut self, step: f64, alpha: f64, mu: f64) -> f64 {
         if alpha != 1.0 {
             self.last = 0.0;
+            return f64::INFINITY;
+        }
+        if mu != self.mu {
+            (self.last, self.mu) = (step, mu);
             return f64::INFINITY;
         }
         let rate = if self.last > 0.0 {
@@ -608,7 +619,8 @@ impl<
             halved: 0,
         });
         for it in 0..self.options.max_iterations {
-            self.linearise_damped(damping.mu);
+            let mu = damping.mu;
+            self.linearise_damped(mu);
             if it == 0 {
                 damping.scale_to(self.hessian_scale());
             }
@@ -664,7 +676,7 @@ impl<
                 damping.update(before - full, predicted, before);
                 alpha
             };
-            let distance = contraction.distance(undamped, alpha);
+            let distance = contraction.distance(undamped, alpha, mu);
             if alpha == 1.0 && distance <= self.options.tolerance * self.plan_scale() {
                 status = QpStatus::Solved;
                 break;
