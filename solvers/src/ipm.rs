@@ -1,8 +1,9 @@
 //! The interior-point method: its workspace and the Mehrotra predictor–corrector iteration.
 
-use super::data::{StageQp, max_abs_gradient};
+use super::data::{StageQp, curvature_bound, max_abs_gradient};
 use super::iterate::{Side, SoftPart};
-use super::kernels::{all_finite, larger};
+use super::kernels::{all_finite, larger, smaller};
+use super::polish::KeptIterate;
 use super::residuals::CostRows;
 use super::riccati::Sparsity;
 use super::rows::BarrierWeights;
@@ -86,6 +87,14 @@ pub struct Ipm<
     pub(crate) warm_duals: bool,
     /// Stages the previous solution is shifted by.
     pub(crate) warm_shift: usize,
+    /// The curvature the tests weigh the dual side by, in (0, 1] ([`plan_curvature`]): set
+    /// once per solve.
+    pub(crate) curvature: f64,
+    /// Whether the solve may still polish its answer ([`Self::polished`]): once per solve,
+    /// where the curvature is below 1.
+    pub(crate) polish_pending: bool,
+    /// The iterate a polish started from ([`super::polish`]).
+    pub(crate) kept: KeptIterate<NX, NU, N, MS>,
     /// Iterations used by the last solve.
     pub iterations: usize,
 }
@@ -112,6 +121,31 @@ const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
 /// many tolerances.
 const UNRESOLVED_FACTOR: f64 = 10.0;
 
+/// The least curvature the tests weigh the dual side by ([`plan_curvature`]): below it, a
+/// dual residual scaled by the curvature would fall under the residuals' rounding.
+const CURVATURE_FLOOR: f64 = 1e-4;
+
+/// The curvature c ∈ [`CURVATURE_FLOOR`], 1] the convergence tests weigh the dual side by,
+/// from a lower bound on the objective's curvature in the inputs ([`curvature_bound`]): 1 at a
+/// curvature of 1 or more, and where the stage blocks bound none (an input without a weight: its
+/// plan is not unique anyway).
+///
+/// The tests bound the plan's error, not the residuals alone. With the objective's Hessian H ⪰
+/// c·I, a dual residual r_d moves the plan by up to ‖r_d‖/c, and so does a multiplier λ that a
+/// solution has zero (its pair's smaller member): the tests hold r_d to c·tol of its scale, and
+/// every pair (t, λ) to min(t, λ/c) within the tolerance. At c = 1 these are the tests of the
+/// residuals themselves; on six inputs of weight 0.01 (c = 0.02) the residual tests left the
+/// inputs 2–5e-6 from Clarabel's (`ipm_weak_inputs.yaml`), a pair with t = λ/c. The
+/// curvature of the rows' sides (their barrier weights) adds to H only along the rows held,
+/// which the pairs' test covers.
+fn plan_curvature(bound: f64) -> f64 {
+    if bound > 0.0 {
+        larger(smaller(bound, 1.0), CURVATURE_FLOOR)
+    } else {
+        1.0
+    }
+}
+
 /// A step (the longer of primal and dual) below this length, from an iterate that meets the
 /// tolerance with the plain complementarity test μ ≤ tol, ends the solve there: the direction
 /// is lost to rounding, as after a failed factorisation (where the same test accepts the
@@ -134,6 +168,9 @@ struct Measures {
     pairs: usize,
     /// The largest min(t, λ) over the pairs.
     unresolved: f64,
+    /// The largest min(t, λ/c) over the pairs, and c ([`plan_curvature`]).
+    plan_unresolved: f64,
+    curvature: f64,
     /// The largest multiplier of a hard side.
     hard_lambda_max: f64,
     /// Whether the residuals, the iterate and μ are finite.
@@ -163,13 +200,27 @@ impl Measures {
     }
 
     /// The residuals met and every pair resolved ([`COMPLEMENTARITY_FACTOR`],
-    /// [`UNRESOLVED_FACTOR`]); the solve is done if the gap is within the tolerance of the
-    /// objective too ([`Ipm::verdict`]).
+    /// [`UNRESOLVED_FACTOR`]), the dual side weighed by the curvature ([`plan_curvature`]):
+    /// the plan is then within about the tolerance of the solution's. The solve is done if
+    /// the gap is within the tolerance of the objective too ([`Ipm::verdict`]).
     fn converged(&self, tol: f64) -> bool {
-        self.residuals_met(tol)
-            && (self.unresolved <= tol
-                || (self.mu <= COMPLEMENTARITY_FACTOR * tol
-                    && self.unresolved <= UNRESOLVED_FACTOR * tol))
+        self.rd_max <= self.curvature * tol * self.scale_d
+            && self.pairs_converged(tol, self.plan_unresolved)
+            && self.residuals_met(tol)
+    }
+
+    /// [`Self::converged`] at unit curvature: the residuals' tests alone, after which a
+    /// weakly curved problem's answer is polished ([`Ipm::polished`]), and which an iterate
+    /// that cannot be tightened further (at the cap) is accepted by.
+    fn residuals_converged(&self, tol: f64) -> bool {
+        self.residuals_met(tol) && self.pairs_converged(tol, self.unresolved)
+    }
+
+    /// Every pair resolved, `unresolved` the largest pair's measure: within the tolerance, or
+    /// within [`UNRESOLVED_FACTOR`] of it once μ is below [`COMPLEMENTARITY_FACTOR`] of it.
+    fn pairs_converged(&self, tol: f64, unresolved: f64) -> bool {
+        unresolved <= tol
+            || (self.mu <= COMPLEMENTARITY_FACTOR * tol && unresolved <= UNRESOLVED_FACTOR * tol)
     }
 
     /// The duality gap μ · pairs.
@@ -225,12 +276,21 @@ impl<
     /// the tests that may end the solve before a step ([`Self::verdict`]), the direction, the
     /// tests on it ([`Self::verdict_on_direction`]), the step.
     fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
+        self.curvature = plan_curvature(curvature_bound(qp));
+        self.polish_pending = self.curvature < 1.0;
         self.initialise(qp);
         self.dynamics_structure(qp);
         let gradient_scale = 1.0 + max_abs_gradient(qp);
         self.iterations = 0;
         for it in 0..settings.max_iterations {
             let m = self.measures(qp, gradient_scale);
+            if self.polish_due(qp, &m, settings.tolerance)
+                && self.polished(qp, settings, gradient_scale)
+            {
+                // The polish's Newton step counts as an iteration.
+                self.iterations = it + 1;
+                return QpStatus::Solved;
+            }
             let verdict = self.verdict(qp, settings, &m).or_else(|| {
                 let (primal, dual) = self.predictor_corrector(qp, m.mu, m.pairs);
                 let verdict = self.verdict_on_direction(&m, settings.tolerance, primal, dual);
@@ -246,9 +306,12 @@ impl<
             self.iterations = it + 1;
         }
         // The iterate of the last step allowed is measured too: converged there, the cap was
-        // enough (a solve that needs exactly `max_iterations` steps is solved).
+        // enough (a solve that needs exactly `max_iterations` steps is solved), and so it is
+        // where it meets the residuals' tests (the plan's could not be met in time).
         let m = self.measures(qp, gradient_scale);
-        if self.solved(qp, &m, settings.tolerance) {
+        if self.solved(qp, &m, settings.tolerance)
+            || self.residuals_solved(qp, &m, settings.tolerance)
+        {
             QpStatus::Solved
         } else {
             QpStatus::MaxIterations
@@ -256,10 +319,49 @@ impl<
     }
 
     /// Whether the iterate measured by `m` is a solution: finite, its residuals and
-    /// complementarity within `tol` ([`Measures::converged`]), and its duality gap within `tol`
-    /// of the objective's size.
+    /// complementarity within `tol` with the dual side weighed by the curvature
+    /// ([`Measures::converged`]), and its duality gap within `tol` of the objective's size.
     fn solved(&self, qp: &StageQp<NX, NU, NC, N>, m: &Measures, tol: f64) -> bool {
-        m.finite && m.converged(tol) && m.gap() <= tol * (1.0 + self.objective(qp).abs())
+        m.finite && m.converged(tol) && self.gap_closed(qp, m, tol)
+    }
+
+    /// [`Self::solved`] by the residuals' tests alone ([`Measures::residuals_converged`]).
+    fn residuals_solved(&self, qp: &StageQp<NX, NU, NC, N>, m: &Measures, tol: f64) -> bool {
+        m.finite && m.residuals_converged(tol) && self.gap_closed(qp, m, tol)
+    }
+
+    /// The duality gap within `tol` of the objective's size.
+    fn gap_closed(&self, qp: &StageQp<NX, NU, NC, N>, m: &Measures, tol: f64) -> bool {
+        m.gap() <= tol * (1.0 + self.objective(qp).abs())
+    }
+
+    /// Whether to polish the iterate measured by `m` ([`super::polish`]): the solve has not
+    /// polished yet (and the curvature is below 1), and the iterate meets the residuals'
+    /// tests but not the plan's.
+    fn polish_due(&self, qp: &StageQp<NX, NU, NC, N>, m: &Measures, tol: f64) -> bool {
+        self.polish_pending && !self.solved(qp, m, tol) && self.residuals_solved(qp, m, tol)
+    }
+
+    /// Polishes the iterate on its active set ([`Self::polish_step`]) and keeps the result if
+    /// it is solved by the plan's tests and optimal ([`Self::polish_holds`]); else restores the
+    /// iterate and its residuals for the iteration to go on. Once per solve.
+    fn polished(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        settings: &QpSettings,
+        gradient_scale: f64,
+    ) -> bool {
+        self.polish_pending = false;
+        let tol = settings.tolerance;
+        let kept = self.polish_step(qp, settings) && {
+            let m = self.measures(qp, gradient_scale);
+            self.solved(qp, &m, tol) && self.polish_holds(tol)
+        };
+        if !kept {
+            self.restore_iterate();
+            let _ = self.residuals(qp);
+        }
+        kept
     }
 
     /// The residuals at the iterate (whose states `initialise` and `take_step` keep) and what
@@ -283,6 +385,8 @@ impl<
             mu: sides.mu,
             pairs: sides.pairs,
             unresolved: sides.unresolved,
+            plan_unresolved: sides.plan_unresolved,
+            curvature: self.curvature,
             hard_lambda_max: sides.hard_lambda_max,
             finite: sides.rp_max.is_finite()
                 && rd_sum.is_finite()

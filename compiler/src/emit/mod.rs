@@ -234,6 +234,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/least_squares.rs"),
     ),
     (
+        "src/solvers/polish.rs",
+        include_str!("../../../solvers/src/polish.rs"),
+    ),
+    (
         "src/solvers/qp_json.rs",
         include_str!("../../../solvers/src/qp_json.rs"),
     ),

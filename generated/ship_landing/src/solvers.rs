@@ -75,6 +75,7 @@ pub mod iterate;
 pub mod kernels;
 pub mod least_squares;
 pub mod newton;
+pub mod polish;
 pub mod qp_json;
 pub mod relax;
 pub mod residuals;

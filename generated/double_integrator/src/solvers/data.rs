@@ -234,3 +234,76 @@ pub(crate) fn max_abs_gradient<
         .chain(qp.qn.iter())
         .fold(0.0f64, |a, v| a.max(v.abs()))
 }
+
+/// A lower bound on the curvature of the QP's objective in the inputs (the smallest eigenvalue
+/// of its condensed Hessian H), read off the stage blocks; 0 where they give none. The cost is
+/// Σ_k (x_k, u_k)ᵀW_k(x_k, u_k) + x_NᵀQ_N x_N over the states the inputs give, W_k the stage
+/// block [[Q_k, S_kᵀ], [S_k, R_k]]. With no cross terms (S_k = 0) and the state weights Q_k,
+/// Q_N positive semidefinite, as a least-squares cost's are, uᵀHu ≥ Σ u_kᵀR_k u_k, so the least
+/// Gershgorin bound R_ii − Σ_{j≠i} |R_ij| over the R_k bounds it. A stage with cross terms
+/// counts by the Gershgorin bound of its whole block W_k (positive, it bounds the block's form
+/// below by that times ‖x_k‖² + ‖u_k‖² ≥ ‖u_k‖²).
+pub(crate) fn curvature_bound<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+) -> f64 {
+    let mut least = f64::INFINITY;
+    for k in 0..N {
+        let cross = qp.qux[k].iter().flatten().any(|v| *v != 0.0);
+        let bound = if cross {
+            stage_block_bound(qp, k)
+        } else {
+            input_block_bound(&qp.quu[k], &[[0.0; NX]; NU])
+        };
+        // A NaN weight gives no bound.
+        if bound.is_nan() {
+            return 0.0;
+        }
+        least = least.min(bound);
+    }
+    least.max(0.0)
+}
+
+/// The Gershgorin bound of the input rows of a stage block: min over i of
+/// R_ii − Σ_{j≠i} |R_ij| − Σ_j |S_ij|.
+fn input_block_bound<const NX: usize, const NU: usize>(
+    r: &[[f64; NU]; NU],
+    s: &[[f64; NX]; NU],
+) -> f64 {
+    let mut least = f64::INFINITY;
+    for (i, (row, cross)) in r.iter().zip(s).enumerate() {
+        let off: f64 = row
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, v)| v.abs())
+            .sum::<f64>()
+            + cross.iter().map(|v| v.abs()).sum::<f64>();
+        let diagonal = row.get(i).copied().unwrap_or(0.0);
+        least = least.min(diagonal - off);
+    }
+    least
+}
+
+/// The Gershgorin bound of stage k's whole block [[Q_k, S_kᵀ], [S_k, R_k]]: its input rows'
+/// ([`input_block_bound`]) and its state rows', Q_ii − Σ_{j≠i} |Q_ij| − Σ_c |S_ci|.
+fn stage_block_bound<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+    k: usize,
+) -> f64 {
+    let (q, s) = (&qp.qxx[k], &qp.qux[k]);
+    let mut least = input_block_bound(&qp.quu[k], s);
+    for (i, row) in q.iter().enumerate() {
+        let off: f64 = row
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, v)| v.abs())
+            .sum::<f64>()
+            + s.iter()
+                .map(|c| c.get(i).copied().unwrap_or(0.0).abs())
+                .sum::<f64>();
+        let diagonal = row.get(i).copied().unwrap_or(0.0);
+        least = least.min(diagonal - off);
+    }
+    least
+}

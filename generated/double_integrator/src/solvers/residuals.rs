@@ -106,6 +106,22 @@ pub(crate) struct SideResiduals {
     /// The largest min(t, λ) over the pairs: how far the least resolved pair is from having
     /// one member zero.
     pub(crate) unresolved: f64,
+    /// The largest min(t, λ/c) over the pairs, c the curvature of [`Ipm::curvature`]: how far
+    /// the plan may be from that of the QP with each pair's smaller member set to zero (a
+    /// multiplier λ dropped moves the plan by up to λ/c, a slack t closed by about t).
+    pub(crate) plan_unresolved: f64,
+    /// 1/c, by which the multipliers are weighed in `plan_unresolved` (an input of the pass).
+    pub(crate) dual_weight: f64,
+}
+
+impl SideResiduals {
+    /// Takes in how far one complementarity pair (t, λ) is from having a member zero: its
+    /// smaller member into `unresolved`, and into `plan_unresolved` with λ weighed.
+    #[inline(always)]
+    fn resolution(&mut self, t: f64, lambda: f64) {
+        self.unresolved = larger(self.unresolved, smaller(t, lambda));
+        self.plan_unresolved = larger(self.plan_unresolved, smaller(t, lambda * self.dual_weight));
+    }
 }
 
 impl<
@@ -172,6 +188,8 @@ impl<
             lambda_max: 0.0,
             hard_lambda_max: 0.0,
             unresolved: 0.0,
+            plan_unresolved: 0.0,
+            dual_weight: 1.0 / self.curvature,
         };
         let mut gap = 0.0;
         let mut dmax = self.simple_side_pass(&mut r, &mut gap);
@@ -292,13 +310,13 @@ fn side_residual(s: &mut Side, p: &mut SoftPart, v: f64, r: &mut SideResiduals, 
     p.rp2 = if s.floor { -p.s + p.t2 } else { 0.0 };
     r.rp_max = larger(larger(r.rp_max, s.rp.abs()), p.rp2.abs());
     r.rs_max = larger(r.rs_max, p.rs.abs());
-    let (mut products, mut least) = (s.t * s.lambda, smaller(s.t, s.lambda));
+    let mut products = s.t * s.lambda;
+    r.resolution(s.t, s.lambda);
     if s.floor {
         products += p.t2 * p.lambda2;
-        least = larger(least, smaller(p.t2, p.lambda2));
+        r.resolution(p.t2, p.lambda2);
     }
     *gap += products;
-    r.unresolved = larger(r.unresolved, least);
     r.pairs += 1 + usize::from(s.floor);
 }
 
@@ -322,7 +340,7 @@ pub(crate) fn hard_residual(s: &mut Side, v: f64, r: &mut SideResiduals, gap: &m
     r.lambda_max = larger(r.lambda_max, s.lambda);
     r.rp_max = larger(r.rp_max, s.rp.abs());
     *gap += s.t * s.lambda;
-    r.unresolved = larger(r.unresolved, smaller(s.t, s.lambda));
+    r.resolution(s.t, s.lambda);
     r.hard_lambda_max = larger(r.hard_lambda_max, s.lambda);
     r.pairs += 1;
 }
