@@ -14,15 +14,19 @@
 
 use super::data::StageQp;
 use super::ipm::Ipm;
-use super::kernels::smaller;
-use super::newton::EQUALITY_WEIGHT;
 use super::settings::QpSettings;
 
-/// The barrier weight λ/t a held side has at least in the polish's step (that of a hard
-/// equality, [`EQUALITY_WEIGHT`]): the step ends it within |Δλ|/`HOLD_WEIGHT` of its bound.
-/// The weights of the sides that are active beyond doubt are larger already (1e13 to 1e15 by
-/// the time the tests hold), and are kept.
-const HOLD_WEIGHT: f64 = EQUALITY_WEIGHT;
+/// The barrier weight λ/t every held side has in the polish's step: the step ends it within
+/// |Δλ|/`HOLD_WEIGHT` of its bound, and its multiplier's step Δλ = d·(its row's change) carries
+/// the rounding of the row's value times d. Held at their own weights (up to 2e16 by then) the
+/// sides made the Newton system too stiff to solve: on the two-zone thermal problem
+/// (`ipm_weakly_active_row.yaml`, tolerance 1e-9, curvature 0.16) the polished dual residual was
+/// 2.7e-5 against 3.8e-8 allowed. Held at a common weight, all 55 polishes of its golden random
+/// instances (then tried only once the residuals' tests held) were kept at any weight from
+/// 1e4 to 1e10, the largest held side's |Δλ| 5.6e-7,
+/// its end point within 4e-11 (1e4) to 4e-17 (1e10) of its bound, and the dual residual at
+/// 7e-7 of what the tests allow up to 1e8, 1.1e-5 at 1e10.
+const HOLD_WEIGHT: f64 = 1e8;
 
 /// The iterate a polish starts from, kept to return to where the polish is not kept: inputs,
 /// states, and every side's (t, λ, Δλ, s, t₂, λ₂) (the last step Δλ for the certificate of
@@ -35,12 +39,14 @@ pub(crate) struct KeptIterate<const NX: usize, const NU: usize, const N: usize, 
 }
 
 /// The pair (t, λ) of a side in the polish: held at its bound if its multiplier exceeds its
-/// slack (its barrier weight raised to [`HOLD_WEIGHT`] at least), else dropped (its multiplier
-/// zero, so that it weighs nothing in the Newton system and stays zero along the step).
+/// slack (its barrier weight λ/t set to [`HOLD_WEIGHT`]: the slack's value is no part of the
+/// step's equations, which end the row at −Δλ/d from its bound whatever t was), else dropped (its
+/// multiplier zero, so that it weighs nothing in the Newton system and stays zero along the
+/// step).
 #[inline(always)]
 fn hold_or_drop(t: &mut f64, lambda: &mut f64) {
     if *lambda > *t {
-        *t = smaller(*t, *lambda / HOLD_WEIGHT);
+        *t = *lambda / HOLD_WEIGHT;
     } else {
         *lambda = 0.0;
     }
@@ -121,6 +127,110 @@ impl<
         let sides = self.sides[..self.count].iter_mut().zip(&mut self.soft);
         for ((s, p), kept) in sides.zip(&self.kept.sides) {
             [s.t, s.lambda, s.dl, p.s, p.t2, p.lambda2] = *kept;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::active_set::ActiveSet;
+    use super::super::data::StageQp;
+    use super::super::ipm::Ipm;
+    use super::super::settings::QpSettings;
+    use super::super::status::QpStatus;
+
+    const N: usize = 5;
+
+    /// The QP of `ipm_weak_inputs.yaml` (its golden test failed before the polish): six
+    /// inputs of weight 0.01 (R = 0.02·I) on two states, `a` within ±1 and `b` tracking 1 with
+    /// weight 10; five of the inputs in a budget row ≤ 2.5, `u3` bounded below by 0. Nothing
+    /// weighs the terminal state, so the last stages' `u3` sits on its bound 0 with a zero
+    /// multiplier: a pair (t, λ) that the interior point resolves only as √μ, with t = λ/0.02.
+    fn weak_inputs(x0: [f64; 2]) -> Box<StageQp<2, 6, 8, N>> {
+        let mut qp = StageQp::<2, 6, 8, N>::boxed();
+        let input_bounds = [
+            (-1.0, 1.0),
+            (-1.0, 1.0),
+            (0.0, 2.0),
+            (-0.3, 0.3),
+            (-1.0, 1.0),
+            (-1.0, 1.0),
+        ];
+        for k in 0..N {
+            qp.a[k] = [[0.9, 0.0], [0.1, 1.0]];
+            qp.b[k] = [
+                [0.1, -0.05, 0.02, 0.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.1, 0.03, -0.03],
+            ];
+            qp.qxx[k] = [[0.0, 0.0], [0.0, 20.0]];
+            qp.qx[k] = [0.0, -20.0];
+            for (i, bounds) in input_bounds.into_iter().enumerate() {
+                qp.quu[k][i][i] = 0.02;
+                qp.cu[k][i][i] = 1.0;
+                qp.bounds[k][i] = bounds;
+            }
+            qp.cu[k][6] = [1.0, 1.0, 1.0, 0.0, 1.0, 1.0];
+            qp.bounds[k][6] = (f64::NEG_INFINITY, 2.5);
+            qp.cx[k][7] = [1.0, 0.0];
+            qp.bounds[k][7] = (-1.0, 1.0);
+        }
+        qp.cxn[7] = [1.0, 0.0];
+        qp.bounds_n[7] = (-1.0, 1.0);
+        qp.x0 = x0;
+        qp
+    }
+
+    /// The dual active set's plan of `qp`: exact on its working set, to rounding.
+    fn active_set_plan(qp: &StageQp<2, 6, 8, N>) -> [[f64; 6]; N] {
+        let mut solver = ActiveSet::<
+            2,
+            6,
+            8,
+            N,
+            { N * 6 },
+            { 4 * 8 * (N + 1) },
+            { N * 6 + 2 * 8 * (N + 1) },
+        >::boxed();
+        let settings = QpSettings {
+            max_iterations: 500,
+            tolerance: 1e-9,
+            regularisation: 0.0,
+            riccati: false,
+        };
+        assert_eq!(solver.solve(qp, &settings), QpStatus::Solved);
+        solver.u
+    }
+
+    /// With R = 0.02·I the residual tests at the tolerance 1e-8 left the interior point's plan
+    /// 2–5e-6 from the exact one (the last stages' `u3` at t = 50·λ); measured by the plan's
+    /// error and polished on its active set, it is within 1e-7, by both Newton paths, from
+    /// several initial states.
+    #[test]
+    fn a_weakly_curved_plan_is_exact_to_the_tolerance() {
+        for x0 in [[0.3, -0.5], [-0.8, 2.0], [0.9, 0.0], [0.0, -3.0]] {
+            let qp = weak_inputs(x0);
+            let exact = active_set_plan(&qp);
+            let mut ipm = Ipm::<2, 6, 8, N, { N * 6 }, { 2 * 8 * (N + 1) }>::boxed();
+            for riccati in [true, false] {
+                let settings = QpSettings {
+                    max_iterations: 30,
+                    tolerance: 1e-8,
+                    regularisation: 1e-11,
+                    riccati,
+                };
+                ipm.u = [[0.0; 6]; N];
+                assert_eq!(ipm.solve(&qp, &settings), QpStatus::Solved);
+                let error = ipm
+                    .u
+                    .iter()
+                    .flatten()
+                    .zip(exact.iter().flatten())
+                    .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
+                assert!(
+                    error <= 1e-7,
+                    "x0 {x0:?}, Riccati {riccati}: plan {error:e} off"
+                );
+            }
         }
     }
 }

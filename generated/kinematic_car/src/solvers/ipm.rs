@@ -91,9 +91,15 @@ pub struct Ipm<
     /// The curvature the tests weigh the dual side by, in (0, 1] ([`plan_curvature`]): set
     /// once per solve.
     pub(crate) curvature: f64,
-    /// Whether the solve may still polish its answer ([`Self::polished`]): once per solve,
-    /// where the curvature is below 1.
+    /// Whether the solve may still polish its answer near the end ([`Self::polished`],
+    /// [`Measures::polishable`]): once per solve, where the curvature is below 1.
     pub(crate) polish_pending: bool,
+    /// Whether it may still polish at an iterate that meets the residuals' tests (where the
+    /// solve used to end): once more, if the first polish was not from one.
+    pub(crate) polish_at_stop: bool,
+    /// Whether a polish was not kept from an iterate that met the residuals' tests: if the
+    /// iteration then ends in a failure or at the cap, that iterate is the answer.
+    pub(crate) polish_fallback: bool,
     /// The iterate a polish started from ([`super::polish`]).
     pub(crate) kept: KeptIterate<NX, NU, N, MS>,
     /// Iterations used by the last solve.
@@ -217,6 +223,16 @@ impl Measures {
         self.residuals_met(tol) && self.pairs_converged(tol, self.unresolved)
     }
 
+    /// Near enough to the end to polish ([`Ipm::polished`]): the residuals met, and every pair
+    /// resolved to the tolerance or μ below [`COMPLEMENTARITY_FACTOR`] of it. There only weakly
+    /// active pairs are left, which the polish decides: on the two-zone thermal problem
+    /// (`ipm_weakly_active_row.yaml`) one fell only as √μ (min(t, λ) 2e-7 at μ = 4e-15) and the
+    /// solve ended at the cap; polished at μ below 1e-14 it is solved.
+    fn polishable(&self, tol: f64) -> bool {
+        self.residuals_met(tol)
+            && (self.unresolved <= tol || self.mu <= COMPLEMENTARITY_FACTOR * tol)
+    }
+
     /// Every pair resolved, `unresolved` the largest pair's measure: within the tolerance, or
     /// within [`UNRESOLVED_FACTOR`] of it once μ is below [`COMPLEMENTARITY_FACTOR`] of it.
     fn pairs_converged(&self, tol: f64, unresolved: f64) -> bool {
@@ -279,6 +295,19 @@ impl<
     fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
         self.curvature = plan_curvature(curvature_bound(qp));
         self.polish_pending = self.curvature < 1.0;
+        self.polish_at_stop = self.polish_pending;
+        self.polish_fallback = false;
+        match self.iterate_steps(qp, settings) {
+            QpStatus::NumericalFailure | QpStatus::MaxIterations if self.polish_fallback => {
+                self.restore_iterate();
+                QpStatus::Solved
+            }
+            status => status,
+        }
+    }
+
+    /// The iteration of [`Self::iterate`], from the start to its status.
+    fn iterate_steps(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
         self.initialise(qp);
         self.dynamics_structure(qp);
         let gradient_scale = 1.0 + max_abs_gradient(qp);
@@ -286,7 +315,7 @@ impl<
         for it in 0..settings.max_iterations {
             let m = self.measures(qp, gradient_scale);
             if self.polish_due(qp, &m, settings.tolerance)
-                && self.polished(qp, settings, gradient_scale)
+                && self.polished(qp, &m, settings, gradient_scale)
             {
                 // The polish's Newton step counts as an iteration.
                 self.iterations = it + 1;
@@ -336,31 +365,40 @@ impl<
         m.gap() <= tol * (1.0 + self.objective(qp).abs())
     }
 
-    /// Whether to polish the iterate measured by `m` ([`super::polish`]): the solve has not
-    /// polished yet (and the curvature is below 1), and the iterate meets the residuals'
-    /// tests but not the plan's.
+    /// Whether to polish the iterate measured by `m` ([`super::polish`]): it is not solved by
+    /// the plan's tests, and either near the end ([`Measures::polishable`]) with no polish
+    /// tried yet, or solved by the residuals' tests with no polish tried from such an iterate
+    /// (where the curvature is below 1: [`Self::polish_pending`]).
     fn polish_due(&self, qp: &StageQp<NX, NU, NC, N>, m: &Measures, tol: f64) -> bool {
-        self.polish_pending && !self.solved(qp, m, tol) && self.residuals_solved(qp, m, tol)
+        let untried = (self.polish_pending && m.polishable(tol))
+            || (self.polish_at_stop && m.residuals_converged(tol));
+        untried && m.finite && self.gap_closed(qp, m, tol) && !self.solved(qp, m, tol)
     }
 
-    /// Polishes the iterate on its active set ([`Self::polish_step`]) and keeps the result if
-    /// it is solved by the plan's tests and optimal ([`Self::polish_holds`]); else restores the
-    /// iterate and its residuals for the iteration to go on. Once per solve.
+    /// Polishes the iterate measured by `m` on its active set ([`Self::polish_step`]) and keeps
+    /// the result if it is solved by the plan's tests and optimal ([`Self::polish_holds`]);
+    /// else restores the iterate and its residuals for the iteration to go on, the iterate
+    /// kept as the answer to fall back on if it met the residuals' tests (where the solve used
+    /// to end).
     fn polished(
         &mut self,
         qp: &StageQp<NX, NU, NC, N>,
+        m: &Measures,
         settings: &QpSettings,
         gradient_scale: f64,
     ) -> bool {
-        self.polish_pending = false;
         let tol = settings.tolerance;
+        let start_solved = self.residuals_solved(qp, m, tol);
+        self.polish_pending = false;
+        self.polish_at_stop &= !start_solved;
         let kept = self.polish_step(qp, settings) && {
-            let m = self.measures(qp, gradient_scale);
-            self.solved(qp, &m, tol) && self.polish_holds(tol)
+            let polished = self.measures(qp, gradient_scale);
+            self.solved(qp, &polished, tol) && self.polish_holds(tol)
         };
         if !kept {
             self.restore_iterate();
             let _ = self.residuals(qp);
+            self.polish_fallback = start_solved;
         }
         kept
     }

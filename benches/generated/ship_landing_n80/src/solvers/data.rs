@@ -307,3 +307,32 @@ fn stage_block_bound<const NX: usize, const NU: usize, const NC: usize, const N:
     }
     least
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{StageQp, curvature_bound};
+
+    /// The bound is the least Gershgorin bound of the input blocks without cross terms, of
+    /// the whole stage block with them, and zero for a NaN weight.
+    #[test]
+    fn the_curvature_bound_reads_the_stage_blocks() {
+        let mut qp = StageQp::<2, 2, 1, 3>::new();
+        for k in 0..3 {
+            qp.quu[k] = [[0.2, 0.04], [0.04, 0.2]];
+            qp.qxx[k] = [[1.0, 0.0], [0.0, 1.0]];
+        }
+        assert!((curvature_bound(&qp) - 0.16).abs() < 1e-15);
+        qp.quu[1] = [[0.02, 0.0], [0.0, 3.0]];
+        assert!((curvature_bound(&qp) - 0.02).abs() < 1e-15);
+        // A cross term of stage 2: its block's rows, 0.2 − 0.04 − 0.1 for the inputs and
+        // 1 − 0.1 for the states; the least is stage 1's still.
+        qp.qux[2] = [[0.1, 0.0], [0.0, 0.0]];
+        assert!((curvature_bound(&qp) - 0.02).abs() < 1e-15);
+        qp.qxx[2] = [[0.05, 0.0], [0.0, 1.0]];
+        // Its state row 0.05 − 0.1 is below zero: no bound.
+        assert_eq!(curvature_bound(&qp), 0.0);
+        qp.qxx[2] = [[1.0, 0.0], [0.0, 1.0]];
+        qp.quu[0][0][0] = f64::NAN;
+        assert_eq!(curvature_bound(&qp), 0.0);
+    }
+}
