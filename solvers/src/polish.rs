@@ -10,7 +10,9 @@
 //! dropped, and one Newton step of full length solves that QP (as OSQP polishes, and as the
 //! golden tests polish Clarabel's reference). It is kept only where it is optimal
 //! ([`Ipm::polish_holds`]: the dropped sides hold, the held ones' multipliers keep their sign),
-//! else the iterate is restored and the iteration goes on.
+//! else the iterate is restored and the iteration goes on. It is tried only where the
+//! curvature is below 1, near the end of the iteration ([`Ipm::polished`]); at a curvature of
+//! 1 or more the tests of the residuals bound the plan's error already.
 
 use super::data::StageQp;
 use super::ipm::Ipm;
@@ -22,10 +24,10 @@ use super::settings::QpSettings;
 /// sides made the Newton system too stiff to solve: on the two-zone thermal problem
 /// (`ipm_weakly_active_row.yaml`, tolerance 1e-9, curvature 0.16) the polished dual residual was
 /// 2.7e-5 against 3.8e-8 allowed. Held at a common weight, all 55 polishes of its golden random
-/// instances (then tried only once the residuals' tests held) were kept at any weight from
-/// 1e4 to 1e10, the largest held side's |Δλ| 5.6e-7,
-/// its end point within 4e-11 (1e4) to 4e-17 (1e10) of its bound, and the dual residual at
-/// 7e-7 of what the tests allow up to 1e8, 1.1e-5 at 1e10.
+/// instances (then tried only once the residuals' tests held) were kept at any weight from 1e4
+/// to 1e10: the largest held side's |Δλ| was 5.6e-7, its end point within 4e-11 (at 1e4) to
+/// 4e-17 (at 1e10) of its bound, and the dual residual 7e-7 of what the tests allow at weights
+/// up to 1e8, 1.1e-5 of it at 1e10.
 const HOLD_WEIGHT: f64 = 1e8;
 
 /// The iterate a polish starts from, kept to return to where the polish is not kept: inputs,

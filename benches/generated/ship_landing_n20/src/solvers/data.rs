@@ -263,6 +263,13 @@ pub(crate) fn curvature_bound<const NX: usize, const NU: usize, const NC: usize,
     least.max(0.0)
 }
 
+/// The smaller of `a` and `b`, or NaN if `b` is (`f64::min` would drop it): a NaN weight
+/// reaches [`curvature_bound`], which then bounds nothing.
+#[inline]
+fn nan_or_smaller(a: f64, b: f64) -> f64 {
+    if b.is_nan() || b < a { b } else { a }
+}
+
 /// The Gershgorin bound of the input rows of a stage block: min over i of
 /// R_ii − Σ_{j≠i} |R_ij| − Σ_j |S_ij|.
 fn input_block_bound<const NX: usize, const NU: usize>(
@@ -279,7 +286,7 @@ fn input_block_bound<const NX: usize, const NU: usize>(
             .sum::<f64>()
             + cross.iter().map(|v| v.abs()).sum::<f64>();
         let diagonal = row.get(i).copied().unwrap_or(0.0);
-        least = least.min(diagonal - off);
+        least = nan_or_smaller(least, diagonal - off);
     }
     least
 }
@@ -303,7 +310,7 @@ fn stage_block_bound<const NX: usize, const NU: usize, const NC: usize, const N:
                 .map(|c| c.get(i).copied().unwrap_or(0.0).abs())
                 .sum::<f64>();
         let diagonal = row.get(i).copied().unwrap_or(0.0);
-        least = least.min(diagonal - off);
+        least = nan_or_smaller(least, diagonal - off);
     }
     least
 }
