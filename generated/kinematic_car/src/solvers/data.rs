@@ -234,3 +234,112 @@ pub(crate) fn max_abs_gradient<
         .chain(qp.qn.iter())
         .fold(0.0f64, |a, v| a.max(v.abs()))
 }
+
+/// A lower bound on the curvature of the QP's objective in the inputs (the smallest eigenvalue
+/// of its condensed Hessian H), read off the stage blocks; 0 where they give none. The cost is
+/// Σ_k (x_k, u_k)ᵀW_k(x_k, u_k) + x_NᵀQ_N x_N over the states the inputs give, W_k the stage
+/// block [[Q_k, S_kᵀ], [S_k, R_k]]. With no cross terms (S_k = 0) and the state weights Q_k,
+/// Q_N positive semidefinite, as a least-squares cost's are, uᵀHu ≥ Σ u_kᵀR_k u_k, so the least
+/// Gershgorin bound R_ii − Σ_{j≠i} |R_ij| over the R_k bounds it. A stage with cross terms
+/// counts by the Gershgorin bound of its whole block W_k (positive, it bounds the block's form
+/// below by that times ‖x_k‖² + ‖u_k‖² ≥ ‖u_k‖²).
+pub(crate) fn curvature_bound<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+) -> f64 {
+    let mut least = f64::INFINITY;
+    for k in 0..N {
+        let cross = qp.qux[k].iter().flatten().any(|v| *v != 0.0);
+        let bound = if cross {
+            stage_block_bound(qp, k)
+        } else {
+            input_block_bound(&qp.quu[k], &[[0.0; NX]; NU])
+        };
+        // A NaN weight gives no bound.
+        if bound.is_nan() {
+            return 0.0;
+        }
+        least = least.min(bound);
+    }
+    least.max(0.0)
+}
+
+/// The smaller of `a` and `b`, or NaN if `b` is (`f64::min` would drop it): a NaN weight
+/// reaches [`curvature_bound`], which then bounds nothing.
+#[inline]
+fn nan_or_smaller(a: f64, b: f64) -> f64 {
+    if b.is_nan() || b < a { b } else { a }
+}
+
+/// The Gershgorin bound of the input rows of a stage block: min over i of
+/// R_ii − Σ_{j≠i} |R_ij| − Σ_j |S_ij|.
+fn input_block_bound<const NX: usize, const NU: usize>(
+    r: &[[f64; NU]; NU],
+    s: &[[f64; NX]; NU],
+) -> f64 {
+    let mut least = f64::INFINITY;
+    for (i, (row, cross)) in r.iter().zip(s).enumerate() {
+        let off: f64 = row
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, v)| v.abs())
+            .sum::<f64>()
+            + cross.iter().map(|v| v.abs()).sum::<f64>();
+        let diagonal = row.get(i).copied().unwrap_or(0.0);
+        least = nan_or_smaller(least, diagonal - off);
+    }
+    least
+}
+
+/// The Gershgorin bound of stage k's whole block [[Q_k, S_kᵀ], [S_k, R_k]]: its input rows'
+/// ([`input_block_bound`]) and its state rows', Q_ii − Σ_{j≠i} |Q_ij| − Σ_c |S_ci|.
+fn stage_block_bound<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    qp: &StageQp<NX, NU, NC, N>,
+    k: usize,
+) -> f64 {
+    let (q, s) = (&qp.qxx[k], &qp.qux[k]);
+    let mut least = input_block_bound(&qp.quu[k], s);
+    for (i, row) in q.iter().enumerate() {
+        let off: f64 = row
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, v)| v.abs())
+            .sum::<f64>()
+            + s.iter()
+                .map(|c| c.get(i).copied().unwrap_or(0.0).abs())
+                .sum::<f64>();
+        let diagonal = row.get(i).copied().unwrap_or(0.0);
+        least = nan_or_smaller(least, diagonal - off);
+    }
+    least
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{StageQp, curvature_bound};
+
+    /// The bound is the least Gershgorin bound of the input blocks without cross terms, of
+    /// the whole stage block with them, and zero for a NaN weight.
+    #[test]
+    fn the_curvature_bound_reads_the_stage_blocks() {
+        let mut qp = StageQp::<2, 2, 1, 3>::new();
+        for k in 0..3 {
+            qp.quu[k] = [[0.2, 0.04], [0.04, 0.2]];
+            qp.qxx[k] = [[1.0, 0.0], [0.0, 1.0]];
+        }
+        assert!((curvature_bound(&qp) - 0.16).abs() < 1e-15);
+        qp.quu[1] = [[0.02, 0.0], [0.0, 3.0]];
+        assert!((curvature_bound(&qp) - 0.02).abs() < 1e-15);
+        // A cross term of stage 2: its block's rows, 0.2 − 0.04 − 0.1 for the inputs and
+        // 1 − 0.1 for the states; the least is stage 1's still.
+        qp.qux[2] = [[0.1, 0.0], [0.0, 0.0]];
+        assert!((curvature_bound(&qp) - 0.02).abs() < 1e-15);
+        qp.qxx[2] = [[0.05, 0.0], [0.0, 1.0]];
+        // Its state row 0.05 − 0.1 is below zero: no bound.
+        assert_eq!(curvature_bound(&qp), 0.0);
+        qp.qxx[2] = [[1.0, 0.0], [0.0, 1.0]];
+        qp.quu[0][0][0] = f64::NAN;
+        assert_eq!(curvature_bound(&qp), 0.0);
+    }
+}
