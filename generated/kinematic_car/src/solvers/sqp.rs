@@ -281,8 +281,10 @@ struct FullSteps<const NX: usize, const NU: usize, const N1: usize, const N: usi
 
 /// How many full steps in a row full SQP's first phase takes without finding a plan of lesser
 /// merit before it returns to the best and globalises (three times as many without a step
-/// half as long as the shortest before).
-const FULL_STEP_PATIENCE: usize = 5;
+/// half as long as the shortest before). A truck and trailer reversing, whose full steps
+/// converge in 32 with the merit above its best for more than five in a row, took 299
+/// iterations globalised at 5; at 12 it takes the full steps' way.
+const FULL_STEP_PATIENCE: usize = 12;
 
 /// The method's state: the QP and its solver, allocated once, and the trajectory it
 /// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters).
