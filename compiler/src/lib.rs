@@ -28,6 +28,7 @@ pub mod message;
 pub mod method;
 pub mod schema;
 pub mod source;
+pub mod stiffness;
 pub mod summary;
 pub mod syntax;
 

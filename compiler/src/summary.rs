@@ -127,11 +127,15 @@ fn relaxation(s: &mut String, p: &Problem) {
     for w in unweighted_inputs(p) {
         let _ = writeln!(s, "    warning: {w}");
     }
+    for w in crate::stiffness::rk4_unstable(p) {
+        let _ = writeln!(s, "    warning: {w}");
+    }
 }
 
 /// The warnings `check` gives for `p`, each with its code: [`hard_state_bounds`]
 /// (`hard_state_bound`), unless the problem relaxes its hard rows on states when a QP is
-/// infeasible, then [`unweighted_inputs`] (`unweighted_input`).
+/// infeasible, then [`unweighted_inputs`] (`unweighted_input`), then
+/// [`crate::stiffness::rk4_unstable`] (`rk4_unstable`).
 pub fn warnings(p: &crate::ir::Problem) -> Vec<(&'static str, String)> {
     let hard = match p.solver.relax_state_rows {
         Some(_) => Vec::new(),
@@ -142,6 +146,11 @@ pub fn warnings(p: &crate::ir::Problem) -> Vec<(&'static str, String)> {
         unweighted_inputs(p)
             .into_iter()
             .map(|w| ("unweighted_input", w)),
+    )
+    .chain(
+        crate::stiffness::rk4_unstable(p)
+            .into_iter()
+            .map(|w| ("rk4_unstable", w)),
     )
     .collect()
 }

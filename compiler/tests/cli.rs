@@ -161,6 +161,41 @@ fn check_warns_about_unweighted_inputs() {
 }
 
 #[test]
+fn check_warns_about_an_unstable_rk4_substep() {
+    // A chemostat whose substrate, exhausted at high biomass, has a mode of rate -100/h: RK4 at
+    // substeps of 0.25 h is unstable there (|λ|·h = 25); at 0.0125 h (20 substeps) it is not.
+    // The shipped specs' substeps are stable.
+    let dir = temp_dir("rk4-unstable");
+    let spec = |substeps: usize| {
+        format!(
+            "name: chemostat\nmodels:\n  tank:\n    states:\n      X: {{ lower: 0, upper: 20 }}\n      S: {{ lower: 0, upper: 10 }}\n    inputs:\n      D: {{ lower: 0, upper: 0.45 }}\n    dynamics:\n      continuous:\n        X: \"0.5 * S / (0.2 + S) * X - D * X\"\n        S: \"-0.5 * S / (0.2 + S) * X / 0.5 + D * (10 - S)\"\nproblems:\n  p:\n    kind: nonlinear\n    models: [tank]\n    dt: 0.5\n    horizon: 10\n    integrator: {{ rk4: {{ substeps: {substeps} }} }}\n    cost:\n      stage: [{{ residual: [X, D], weight: 1 }}]\n"
+        )
+    };
+    std::fs::write(dir.join("c2.yaml"), spec(2)).unwrap();
+    std::fs::write(dir.join("c40.yaml"), spec(40)).unwrap();
+    let o = run(&dir, &["check", "c2.yaml"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("warning: the RK4 substep h = dt/substeps = 0.25 s is unstable"),
+        "{out}"
+    );
+    assert!(out.contains("X = 20.000, S = 0.000"), "{out}");
+    let o = run(&dir, &["check", "c2.yaml", "--message-format", "json"]);
+    assert!(
+        stdout(&o).contains("\"code\":\"rk4_unstable\""),
+        "{}",
+        stdout(&o)
+    );
+    let out = stdout(&run(&dir, &["check", "c40.yaml"]));
+    assert!(!out.contains("RK4 substep"), "{out}");
+    for spec in yaml_files("specs") {
+        let out = stdout(&run(&root(), &["check", spec.to_str().unwrap()]));
+        assert!(!out.contains("RK4 substep"), "{}: {out}", spec.display());
+    }
+}
+
+#[test]
 fn generate_writes_only_inside_its_out_dir() {
     for spec in yaml_files("specs") {
         let name = spec_name(&spec);
