@@ -5,9 +5,9 @@
 //! the first QP non-finite). The spectral radius of the state Jacobian of the continuous
 //! dynamics is estimated at sample points inside the constant bounds.
 
-use crate::check::linearity::SplitMix;
-use crate::expr::eval::{Point, eval_const, gradient_xu};
-use crate::ir::{Integrator, Located, Problem, Variable};
+use crate::check::linearity::{SplitMix, sample_range};
+use crate::expr::eval::{Point, gradient_xu};
+use crate::ir::{Integrator, Problem, Variable};
 
 /// Sample points of states and inputs (online parameters drawn with them).
 const SAMPLES: usize = 200;
@@ -16,25 +16,20 @@ const SAMPLES: usize = 200;
 /// reaches 2.79 on the negative real axis and 2.83 on the imaginary one).
 pub const RK4_LIMIT: f64 = 2.78;
 
-/// A value for `v`: inside its constant bounds (on one of them for half the draws: the fastest
-/// modes are often at a bound, a substrate exhausted), or within 3 of a single one, or ±3.
+/// A value for `v` in its sample range ([`sample_range`]), on one end of it for half the draws
+/// (the fastest modes are often at a bound: a substrate exhausted).
 fn sample(rng: &mut SplitMix, v: &Variable) -> f64 {
-    let c = |b: &Option<Located>| {
-        b.as_ref()
-            .filter(|l| l.expr.is_constant())
-            .map(|l| eval_const(&l.expr))
-    };
-    let (lo, hi) = match (c(&v.lower), c(&v.upper)) {
-        (Some(l), Some(h)) => (l, h),
-        (Some(l), None) => (l, l + 3.0),
-        (None, Some(h)) => (h - 3.0, h),
-        (None, None) => (-3.0, 3.0),
-    };
+    let (lo, hi) = sample_range(v);
     match rng.next_f64() {
         r if r < 0.25 => lo,
         r if r < 0.5 => hi,
         _ => rng.uniform(lo, hi),
     }
+}
+
+/// The largest magnitude of the entries of `j`.
+fn max_abs(j: &[Vec<f64>]) -> f64 {
+    j.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
 /// The spectral radius of the square matrix `j`, as ‖J^(2^m)‖^(1/2^m) by repeated squaring
@@ -44,7 +39,7 @@ fn spectral_radius(mut j: Vec<Vec<f64>>) -> f64 {
     let mut log_scale = 0.0;
     let mut power = 1.0;
     for _ in 0..8 {
-        let norm = j.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        let norm = max_abs(&j);
         if norm == 0.0 || !norm.is_finite() {
             return if norm == 0.0 { 0.0 } else { f64::INFINITY };
         }
@@ -65,7 +60,7 @@ fn spectral_radius(mut j: Vec<Vec<f64>>) -> f64 {
         j = sq;
         power *= 2.0;
     }
-    let norm = j.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let norm = max_abs(&j);
     if norm == 0.0 {
         return 0.0;
     }

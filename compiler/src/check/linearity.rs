@@ -33,19 +33,25 @@ impl SplitMix {
     }
 }
 
-/// A sample value for a variable: inside its constant bounds when it has them.
-fn sample(rng: &mut SplitMix, v: &Variable) -> f64 {
+/// The range a variable's sample values are drawn from: its constant bounds, within 3 of a
+/// single one, or ±3.
+pub(crate) fn sample_range(v: &Variable) -> (f64, f64) {
     let c = |b: &Option<Located>| {
         b.as_ref()
             .filter(|l| l.expr.is_constant())
             .map(|l| crate::expr::eval::eval_const(&l.expr))
     };
-    let (lo, hi) = match (c(&v.lower), c(&v.upper)) {
+    match (c(&v.lower), c(&v.upper)) {
         (Some(l), Some(h)) => (l, h),
         (Some(l), None) => (l, l + 3.0),
         (None, Some(h)) => (h - 3.0, h),
         (None, None) => (-3.0, 3.0),
-    };
+    }
+}
+
+/// A sample value for a variable: inside its constant bounds when it has them.
+fn sample(rng: &mut SplitMix, v: &Variable) -> f64 {
+    let (lo, hi) = sample_range(v);
     rng.uniform(lo, hi)
 }
 
