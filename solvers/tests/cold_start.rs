@@ -111,7 +111,7 @@ impl Shooting<NX, NU, NP, NC, N> for Cart {
     }
 }
 
-type Method = Sqp<Cart, NX, NU, NP, NC, N, { N + 1 }, NZ, MS>;
+type Method = Sqp<Cart, NX, NU, NP, NC, N, { N + 1 }, { NX + NU }, NZ, MS>;
 
 fn method() -> Method {
     let settings = QpSettings {

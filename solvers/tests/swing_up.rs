@@ -146,7 +146,7 @@ impl Shooting<NX, NU, NP, NC, N> for Pendulum {
     }
 }
 
-type Method = Sqp<Pendulum, NX, NU, NP, NC, N, { N + 1 }, NZ, MS>;
+type Method = Sqp<Pendulum, NX, NU, NP, NC, N, { N + 1 }, { NX + NU }, NZ, MS>;
 
 #[test]
 fn full_sqp_swings_the_pendulum_up_within_its_cap() {

@@ -226,6 +226,10 @@ pub const SOLVER_FILES: &[(&str, &str)] = &[
         include_str!("../../../solvers/src/kernels.rs"),
     ),
     (
+        "src/solvers/lagrangian.rs",
+        include_str!("../../../solvers/src/lagrangian.rs"),
+    ),
+    (
         "src/solvers/newton.rs",
         include_str!("../../../solvers/src/newton.rs"),
     ),

@@ -73,6 +73,7 @@ pub mod initialise;
 pub mod ipm;
 pub mod iterate;
 pub mod kernels;
+pub mod lagrangian;
 pub mod least_squares;
 pub mod newton;
 pub mod polish;

@@ -201,7 +201,7 @@ impl Shooting<NX, NU, NP, NC, N> for Model {
 }
 
 /// The shooting method at this problem's sizes.
-type Method = Sqp<Model, NX, NU, NP, NC, N, { N + 1 }, NZ, MS>;
+type Method = Sqp<Model, NX, NU, NP, NC, N, { N + 1 }, { NX + NU }, NZ, MS>;
 
 /// The solver: allocated once by `new`, then every method below runs without heap allocation.
 pub struct Solver {

@@ -16,6 +16,7 @@ use core::marker::PhantomData;
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::kernels::{all_finite, dot, larger};
+use super::lagrangian::{self, Multipliers, PROJECTION_FLOOR};
 use super::settings::QpSettings;
 use super::status::QpStatus;
 
@@ -287,7 +288,8 @@ struct FullSteps<const NX: usize, const NU: usize, const N1: usize, const N: usi
 const FULL_STEP_PATIENCE: usize = 12;
 
 /// The method's state: the QP and its solver, allocated once, and the trajectory it
-/// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters).
+/// linearises around. `N1` must equal `N + 1` (the stages 0 … N of states and parameters),
+/// `NV` must equal `NX + NU` (the variables of a stage).
 pub struct Sqp<
     M,
     const NX: usize,
@@ -296,6 +298,7 @@ pub struct Sqp<
     const NC: usize,
     const N: usize,
     const N1: usize,
+    const NV: usize,
     const NZ: usize,
     const MS: usize,
 > {
@@ -316,6 +319,8 @@ pub struct Sqp<
     pub online: [[f64; NP]; N1],
     /// Whether the last QP had its hard rows on states relaxed (it was infeasible with them).
     pub relaxed: bool,
+    /// The last QP's multipliers, read by full SQP for the Hessian of the Lagrangian.
+    multipliers: Box<Multipliers<NX, NC, N1>>,
     /// Whether `xs`, `us` hold a trajectory (else the next solve starts from x0 at rest).
     has_guess: bool,
     /// Whether the guess is the last solution, to be shifted by one stage before use.
@@ -333,11 +338,15 @@ impl<
     const NC: usize,
     const N: usize,
     const N1: usize,
+    const NV: usize,
     const NZ: usize,
     const MS: usize,
-> Sqp<M, NX, NU, NP, NC, N, N1, NZ, MS>
+> Sqp<M, NX, NU, NP, NC, N, N1, NV, NZ, MS>
 {
-    const SIZES_AGREE: () = assert!(N1 == N + 1, "N1 must equal N + 1");
+    const SIZES_AGREE: () = assert!(
+        N1 == N + 1 && NV == NX + NU,
+        "N1 must equal N + 1, NV must equal NX + NU"
+    );
 
     /// Allocates the method with the given settings, the online parameters at `online`.
     pub fn new(settings: QpSettings, options: SqpOptions, online: [f64; NP]) -> Self {
@@ -351,6 +360,7 @@ impl<
             us: [[0.0; NU]; N],
             online: [online; N1],
             relaxed: false,
+            multipliers: Box::new(Multipliers::new()),
             has_guess: false,
             shift_pending: false,
             prepared: false,
@@ -432,19 +442,56 @@ impl<
     /// term on the Hessian's diagonal (full SQP's adaptive damping, [`Damping`]).
     fn linearise_damped(&mut self, mu: f64) {
         let lm = self.options.levenberg_marquardt + mu;
-        let qp = &mut *self.qp;
-        qp.constant = 0.0;
-        for k in 0..N {
-            let (xk, uk, pk) = (self.xs[k], self.us[k], self.online[k]);
-            let (next, a, b) = M::step_jacobian(&xk, &uk, &pk);
-            qp.a[k] = a;
-            qp.b[k] = b;
-            for i in 0..NX {
-                qp.c[k][i] = next[i] - self.xs[k + 1][i];
-            }
-            qp.constant += M::stage(qp, k, &xk, &uk, &pk, lm);
+        self.qp.constant = 0.0;
+        for k in 0..=N {
+            self.qp.constant += self.linearise_stage(k, lm);
         }
-        qp.constant += M::terminal(qp, &self.xs[N], &self.online[N], lm);
+    }
+
+    /// Linearises stage `k` (the terminal stage for `k == N`) around the held trajectory, with
+    /// `lm` on the Hessian's diagonal; returns its cost there.
+    fn linearise_stage(&mut self, k: usize, lm: f64) -> f64 {
+        let qp = &mut *self.qp;
+        if k == N {
+            return M::terminal(qp, &self.xs[N], &self.online[N], lm);
+        }
+        let (xk, uk, pk) = (self.xs[k], self.us[k], self.online[k]);
+        let (next, a, b) = M::step_jacobian(&xk, &uk, &pk);
+        qp.a[k] = a;
+        qp.b[k] = b;
+        for i in 0..NX {
+            qp.c[k][i] = next[i] - self.xs[k + 1][i];
+        }
+        M::stage(qp, k, &xk, &uk, &pk, lm)
+    }
+
+    /// Linearises as [`Self::linearise_damped`] does, but with every stage's Hessian that of
+    /// its Lagrangian at the last QP's multipliers ([`super::lagrangian`]), each stage block
+    /// projected to eigenvalues of at least [`PROJECTION_FLOOR`] of the Hessian's `scale` if
+    /// `projected`. Where a Hessian cannot be formed (not finite), the QP is Gauss–Newton's.
+    fn linearise_exact(&mut self, mu: f64, scale: f64, projected: bool) {
+        let lm = self.options.levenberg_marquardt + mu;
+        self.qp.constant = 0.0;
+        let mut finite = true;
+        for k in 0..=N {
+            let u = if k < N { self.us[k] } else { [0.0; NU] };
+            let mut h = lagrangian::stage_hessian::<M, NX, NU, NP, NC, N, N1, NV>(
+                &mut self.qp,
+                k,
+                (&self.xs[k], &u),
+                &self.online[k],
+                &self.multipliers,
+            );
+            finite &= all_finite(h.as_flattened());
+            if projected {
+                finite &= lagrangian::project(&mut h, PROJECTION_FLOOR * scale);
+            }
+            self.qp.constant += self.linearise_stage(k, lm);
+            lagrangian::write_blocks(&mut self.qp, k, &h, lm);
+        }
+        if !finite {
+            self.linearise_damped(mu);
+        }
     }
 
     /// The second half of a real-time iteration: the QP with the initial-state step
@@ -621,15 +668,36 @@ impl<
             shortest: f64::INFINITY,
             halved: 0,
         });
+        // Whether the multipliers held are the last globalised QP's, at the plan it stepped
+        // from: then the next QP's Hessian is the Lagrangian's.
+        let mut exact = false;
         for it in 0..self.options.max_iterations {
             let mu = damping.mu;
-            self.linearise_damped(mu);
+            let lagrangian_hessian = exact;
+            if lagrangian_hessian {
+                self.linearise_exact(mu, damping.scale, false);
+            } else {
+                self.linearise_damped(mu);
+            }
             if it == 0 {
                 damping.scale_to(self.hessian_scale());
             }
             let (xs, us) = (self.xs, self.us);
             iterations = it + 1;
-            qp_status = match (self.qp_step(x0), &mut trial) {
+            let mut step = self.qp_step(x0);
+            if lagrangian_hessian && step.is_err() {
+                // The QP of the Lagrangian's Hessian was not convex enough for the interior
+                // point: again with every stage block projected, then with Gauss–Newton's.
+                self.linearise_exact(mu, damping.scale, true);
+                self.has_guess = true;
+                step = self.qp_step(x0);
+                if step.is_err() {
+                    self.linearise_damped(mu);
+                    self.has_guess = true;
+                    step = self.qp_step(x0);
+                }
+            }
+            qp_status = match (step, &mut trial) {
                 (Ok(status), _) => status,
                 (Err(_), Some(t)) => {
                     // Full steps led to a QP that fails: back to the best plan they found.
@@ -641,7 +709,9 @@ impl<
                 }
                 (Err(e), None) => return Err(e),
             };
-            weight = weight.max(MERIT_COSTATE_FACTOR * self.largest_costate());
+            let largest_costate = self.multipliers.read(&self.qp, &self.ipm);
+            exact = trial.is_none();
+            weight = weight.max(MERIT_COSTATE_FACTOR * largest_costate);
             let before = Self::merit(&xs, &us, x0, &self.online, weight);
             let predicted = before - self.ipm.objective(&self.qp) - self.fixed_penalty();
             let step_norm = Self::step_norm((&xs, &us), (&self.xs, &self.us));
@@ -674,9 +744,23 @@ impl<
             } else {
                 // The full step is in (self.xs, self.us); back off along it while the merit
                 // does not decrease enough.
+                let (full_x, full_u) = (self.xs, self.us);
                 let (alpha, full) = self.back_off(x0, (&xs, &us), (before, predicted), weight);
                 self.clamp_inputs();
-                damping.update(before - full, predicted, before);
+                if lagrangian_hessian {
+                    // The QP's model holds the constraints' curvature times the multipliers:
+                    // judged by the ℓ1 merit, the full step's second-order gaps (weighted by
+                    // more than the multipliers) read as a model error, and the damping
+                    // never falls (a 12-state quadrotor: ratios of 0.5 at every step, the
+                    // damping held at 1 of the Hessian's scale, steps shrinking by 0.996).
+                    // Judged by the Lagrangian, the model is exact to second order.
+                    let lag = self.lagrangian_value(&xs, &us, x0, weight);
+                    let lag_full = self.lagrangian_value(&full_x, &full_u, x0, weight);
+                    let model = self.ipm.objective(&self.qp) + self.fixed_penalty();
+                    damping.update(lag - lag_full, lag - model, lag);
+                } else {
+                    damping.update(before - full, predicted, before);
+                }
                 alpha
             };
             let distance = contraction.distance(undamped, alpha, mu);
@@ -813,43 +897,28 @@ impl<
         }
     }
 
-    /// The largest costate (in magnitude) of the last QP's solution: the multipliers of its
-    /// dynamics, by the adjoint recursion from the terminal stage over the cost's gradient and
-    /// the rows' multipliers at the solution. The merit's weight of the shooting gaps must
-    /// exceed it for the QP's step to decrease the merit.
-    fn largest_costate(&self) -> f64 {
-        let (qp, ipm) = (&*self.qp, &*self.ipm);
-        // g[k − 1]: the gradient in x_k (k = 1 … N) of the cost and the rows' terms.
-        let mut g = [[0.0; NX]; N];
-        for k in 1..N {
-            let (x, u) = (&ipm.x[k - 1], &ipm.u[k]);
-            for i in 0..NX {
-                let cross: f64 = (0..NU).map(|j| qp.qux[k][j][i] * u[j]).sum();
-                g[k - 1][i] = dot(&qp.qxx[k][i], x) + cross + qp.qx[k][i];
-            }
-        }
+    /// The Lagrangian of a trajectory at the held multipliers: the objective plus πᵀ times
+    /// each shooting gap, F(x_k, u_k) − x_{k+1}, and `weight` times the ℓ1 norm of the
+    /// initial-state mismatch (which the QP's step closes exactly).
+    fn lagrangian_value(
+        &self,
+        x: &[[f64; NX]; N1],
+        u: &[[f64; NU]; N],
+        x0: &[f64; NX],
+        weight: f64,
+    ) -> f64 {
+        let mut v = Self::objective(x, u, &self.online);
         for i in 0..NX {
-            g[N - 1][i] = dot(&qp.qnn[i], &ipm.x[N - 1]) + qp.qn[i];
+            v += weight * (x[0][i] - x0[i]).abs();
         }
-        for side in ipm.active().iter().filter(|s| s.k >= 1) {
-            let row = if side.k == N {
-                &qp.cxn[side.r]
-            } else {
-                &qp.cx[side.k][side.r]
-            };
-            for (g, c) in g[side.k - 1].iter_mut().zip(row) {
-                *g += side.sign * side.lambda * c;
+        for k in 0..N {
+            let next = M::step(&x[k], &u[k], &self.online[k]);
+            let pi = &self.multipliers.costates[k + 1];
+            for i in 0..NX {
+                v += pi[i] * (next[i] - x[k + 1][i]);
             }
         }
-        let mut p = g[N - 1];
-        let mut largest = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for k in (1..N).rev() {
-            p = core::array::from_fn(|j| {
-                g[k - 1][j] + (0..NX).map(|i| qp.a[k][i][j] * p[i]).sum::<f64>()
-            });
-            largest = p.iter().fold(largest, |m, v| m.max(v.abs()));
-        }
-        if largest.is_finite() { largest } else { 0.0 }
+        v
     }
 
     /// Whether the initial state and every online parameter are finite.

@@ -1,0 +1,360 @@
+//! Full SQP's curvature beyond Gauss–Newton: each stage's Hessian of the Lagrangian, by central
+//! differences of its exact gradient.
+//!
+//! Gauss–Newton keeps only JᵀWJ of a least-squares cost. Where the residuals stay large at the
+//! solution, or the costates weigh a strongly curved model (a quadrotor's attitude, a tyre's
+//! saturation), the curvature it leaves out — Σ (We)ᵢ∇²eᵢ, Σ πᵢ∇²Fᵢ, Σ μᵣ∇²gᵣ — is what
+//! decides the rate: damped Gauss–Newton then converges only linearly (a 12-state quadrotor at
+//! 0.99 an iteration, 1 500 iterations not enough). With the QP's multipliers as estimates of
+//! the problem's, the Hessian of stage k's Lagrangian
+//!
+//! ```text
+//! L_k(x, u) = ℓ_k(x, u) + π_{k+1}ᵀ F(x, u) + Σ_r μ_{k,r} g_{k,r}(x, u)
+//! ```
+//!
+//! is the derivative of its gradient, which the problem gives exactly (the cost's gradient and
+//! the rows' Jacobians of [`Shooting::stage`], the integrator's sensitivities of
+//! [`Shooting::step_jacobian`]); central differences of that gradient give the Hessian to about
+//! 1e-10 of its scale. Only the rate depends on this matrix: the QP's gradient and constraints
+//! stay exact, so the solution full SQP converges to does not.
+//!
+//! The stage blocks of such a Hessian are often indefinite where the QP is convex on the
+//! dynamics and its active rows (the quadrotor: costates times its attitude's curvature, in
+//! directions that its input bounds hold), and the interior point solves such QPs as they are:
+//! the Riccati recursion needs only its reduced Hessians, barrier weights included, positive
+//! definite. Where it fails, [`project`] makes each block positive definite (as acados'
+//! `PROJECT` does). Projected always, the model was up to 8 times too curved along the step, and
+//! full SQP converged at 0.87 an iteration (120 iterations on one quadrotor case; 25 unprojected
+//! first, quadratically).
+
+use super::data::StageQp;
+use super::ipm::Ipm;
+use super::kernels::{all_finite, dot};
+use super::sqp::Shooting;
+
+/// The relative step of the central differences: about the cube root of the rounding unit,
+/// which balances the differences' truncation (∝ h²) against the gradient's rounding (∝ 1/h).
+const DIFFERENCE_STEP: f64 = 6e-6;
+
+/// The least eigenvalue of a stage block after [`project`], relative to the Hessian's scale.
+pub(crate) const PROJECTION_FLOOR: f64 = 1e-8;
+
+/// Sweeps of the Jacobi decomposition at most (it converges quadratically; a few suffice).
+const JACOBI_SWEEPS: usize = 30;
+
+/// The multipliers of a QP's solution, as estimates of the problem's: the costates of the
+/// dynamics and each row's signed multiplier.
+#[derive(Clone, Copy)]
+pub(crate) struct Multipliers<const NX: usize, const NC: usize, const N1: usize> {
+    /// π_k, the multiplier of the equation of x_k (k = 1 … N; π_0 unused, zero).
+    pub(crate) costates: [[f64; NX]; N1],
+    /// Σ sign·λ of each row's sides, stages 0 … N−1 and the terminal rows at N.
+    pub(crate) rows: [[f64; NC]; N1],
+}
+
+impl<const NX: usize, const NC: usize, const N1: usize> Multipliers<NX, NC, N1> {
+    /// All zero: the Lagrangian is the objective alone.
+    pub(crate) fn new() -> Self {
+        Self {
+            costates: [[0.0; NX]; N1],
+            rows: [[0.0; NC]; N1],
+        }
+    }
+
+    /// Reads the multipliers of `ipm`'s solution of `qp`: the rows' from its sides, the
+    /// costates by the adjoint recursion from the terminal stage, π_N = ∇_{x_N} and
+    /// π_k = ∇_{x_k} + A_kᵀπ_{k+1}, over the gradients of the QP's cost and rows at the
+    /// solution. Returns the largest costate in magnitude (zero if any is not finite).
+    pub(crate) fn read<const NU: usize, const N: usize, const NZ: usize, const MS: usize>(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        ipm: &Ipm<NX, NU, NC, N, NZ, MS>,
+    ) -> f64 {
+        self.rows = [[0.0; NC]; N1];
+        for side in ipm.active() {
+            self.rows[side.k][side.r] += side.sign * side.lambda;
+        }
+        // costates[k]: first the gradient in x_k (k = 1 … N) of the cost and the rows' terms.
+        self.costates[0] = [0.0; NX];
+        for k in 1..N {
+            let (x, u) = (&ipm.x[k - 1], &ipm.u[k]);
+            for i in 0..NX {
+                let cross: f64 = (0..NU).map(|j| qp.qux[k][j][i] * u[j]).sum();
+                let rows: f64 = (0..NC).map(|r| self.rows[k][r] * qp.cx[k][r][i]).sum();
+                self.costates[k][i] = dot(&qp.qxx[k][i], x) + cross + qp.qx[k][i] + rows;
+            }
+        }
+        for i in 0..NX {
+            let rows: f64 = (0..NC).map(|r| self.rows[N][r] * qp.cxn[r][i]).sum();
+            self.costates[N][i] = dot(&qp.qnn[i], &ipm.x[N - 1]) + qp.qn[i] + rows;
+        }
+        let mut largest = self.costates[N].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in (1..N).rev() {
+            let next = self.costates[k + 1];
+            for j in 0..NX {
+                self.costates[k][j] += (0..NX).map(|i| qp.a[k][i][j] * next[i]).sum::<f64>();
+            }
+            largest = self.costates[k].iter().fold(largest, |m, v| m.max(v.abs()));
+        }
+        if largest.is_finite() { largest } else { 0.0 }
+    }
+}
+
+/// The exact gradient of stage `k`'s Lagrangian at `(x, u)` (the terminal stage's, in the
+/// states, for `k == N`), with the multipliers `m`. Uses stage `k` of `qp` as scratch: the
+/// caller linearises that stage again afterwards.
+fn gradient<
+    M,
+    const NX: usize,
+    const NU: usize,
+    const NP: usize,
+    const NC: usize,
+    const N: usize,
+    const N1: usize,
+>(
+    qp: &mut StageQp<NX, NU, NC, N>,
+    k: usize,
+    (x, u): (&[f64; NX], &[f64; NU]),
+    p: &[f64; NP],
+    m: &Multipliers<NX, NC, N1>,
+) -> ([f64; NX], [f64; NU])
+where
+    M: Shooting<NX, NU, NP, NC, N>,
+{
+    if k == N {
+        M::terminal(qp, x, p, 0.0);
+        let gx = core::array::from_fn(|i| {
+            qp.qn[i] + (0..NC).map(|r| m.rows[N][r] * qp.cxn[r][i]).sum::<f64>()
+        });
+        return (gx, [0.0; NU]);
+    }
+    let (_, a, b) = M::step_jacobian(x, u, p);
+    M::stage(qp, k, x, u, p, 0.0);
+    let pi = &m.costates[k + 1];
+    let rows = &m.rows[k];
+    let gx = core::array::from_fn(|i| {
+        qp.qx[k][i]
+            + (0..NX).map(|l| a[l][i] * pi[l]).sum::<f64>()
+            + (0..NC).map(|r| rows[r] * qp.cx[k][r][i]).sum::<f64>()
+    });
+    let gu = core::array::from_fn(|i| {
+        qp.qu[k][i]
+            + (0..NX).map(|l| b[l][i] * pi[l]).sum::<f64>()
+            + (0..NC).map(|r| rows[r] * qp.cu[k][r][i]).sum::<f64>()
+    });
+    (gx, gu)
+}
+
+/// The Hessian of stage `k`'s Lagrangian at `(x, u)` in the variables (x, u) (for `k == N`,
+/// the terminal stage's in x; its input rows and columns zero), by central differences of
+/// [`gradient`], made symmetric. `NV` must be `NX + NU`.
+pub(crate) fn stage_hessian<
+    M,
+    const NX: usize,
+    const NU: usize,
+    const NP: usize,
+    const NC: usize,
+    const N: usize,
+    const N1: usize,
+    const NV: usize,
+>(
+    qp: &mut StageQp<NX, NU, NC, N>,
+    k: usize,
+    (x, u): (&[f64; NX], &[f64; NU]),
+    p: &[f64; NP],
+    m: &Multipliers<NX, NC, N1>,
+) -> [[f64; NV]; NV]
+where
+    M: Shooting<NX, NU, NP, NC, N>,
+{
+    let mut h = [[0.0; NV]; NV];
+    let columns = if k == N { NX } else { NV };
+    for j in 0..columns {
+        let (mut xp, mut up, mut xm, mut um) = (*x, *u, *x, *u);
+        let (plus, minus) = if j < NX {
+            let d = DIFFERENCE_STEP * (1.0 + x[j].abs());
+            xp[j] += d;
+            xm[j] -= d;
+            (xp[j], xm[j])
+        } else {
+            let d = DIFFERENCE_STEP * (1.0 + u[j - NX].abs());
+            up[j - NX] += d;
+            um[j - NX] -= d;
+            (up[j - NX], um[j - NX])
+        };
+        let (gxp, gup) = gradient::<M, NX, NU, NP, NC, N, N1>(qp, k, (&xp, &up), p, m);
+        let (gxm, gum) = gradient::<M, NX, NU, NP, NC, N, N1>(qp, k, (&xm, &um), p, m);
+        let width = plus - minus;
+        for i in 0..NX {
+            h[i][j] = (gxp[i] - gxm[i]) / width;
+        }
+        for i in 0..NU {
+            h[NX + i][j] = (gup[i] - gum[i]) / width;
+        }
+    }
+    symmetrise(&mut h);
+    h
+}
+
+/// Projects the symmetric `h` onto the matrices whose eigenvalues are at least `floor` (as
+/// acados' `PROJECT` does for each stage block): kept where it already is one, else its
+/// eigenvalues below `floor` raised to it. False, with `h` untouched, if `h` is not finite or
+/// its decomposition did not converge.
+pub(crate) fn project<const NV: usize>(h: &mut [[f64; NV]; NV], floor: f64) -> bool {
+    let Some((d, v)) = eigen(h) else {
+        return false;
+    };
+    if d.iter().all(|&e| e >= floor) {
+        return true;
+    }
+    let d = d.map(|e| e.max(floor));
+    for i in 0..NV {
+        for j in 0..=i {
+            let s: f64 = (0..NV).map(|l| v[i][l] * d[l] * v[j][l]).sum();
+            (h[i][j], h[j][i]) = (s, s);
+        }
+    }
+    true
+}
+
+/// Makes the square `m` exactly symmetric: each pair of entries replaced by their mean.
+fn symmetrise<const M: usize>(m: &mut [[f64; M]; M]) {
+    for i in 0..M {
+        for j in 0..i {
+            let s = 0.5 * (m[i][j] + m[j][i]);
+            (m[i][j], m[j][i]) = (s, s);
+        }
+    }
+}
+
+/// The eigenvalues d and eigenvectors V (columns) of the symmetric `m`, m = V·diag(d)·Vᵀ, by
+/// cyclic Jacobi rotations; `None` if `m` is not finite or the rotations did not converge.
+fn eigen<const M: usize>(m: &[[f64; M]; M]) -> Option<([f64; M], [[f64; M]; M])> {
+    if !all_finite(m.as_flattened()) {
+        return None;
+    }
+    let mut a = *m;
+    let mut v = [[0.0; M]; M];
+    for (i, row) in v.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    jacobi(&mut a, &mut v).then(|| (core::array::from_fn(|i| a[i][i]), v))
+}
+
+/// Diagonalises the symmetric `a` by Jacobi rotations, accumulating them into `v` (so that the
+/// original a = V·diag(a)·Vᵀ after the call). False if it did not converge in
+/// [`JACOBI_SWEEPS`] sweeps.
+fn jacobi<const NV: usize>(a: &mut [[f64; NV]; NV], v: &mut [[f64; NV]; NV]) -> bool {
+    let scale: f64 = a.as_flattened().iter().map(|e| e * e).sum();
+    for _ in 0..JACOBI_SWEEPS {
+        let off: f64 = (0..NV)
+            .flat_map(|p| (p + 1..NV).map(move |q| (p, q)))
+            .map(|(p, q)| a[p][q] * a[p][q])
+            .sum();
+        if off <= 1e-30 * scale {
+            return true;
+        }
+        for p in 0..NV {
+            for q in p + 1..NV {
+                if a[p][q] != 0.0 {
+                    rotate(a, v, p, q);
+                }
+            }
+        }
+    }
+    false
+}
+
+/// One Jacobi rotation in the plane (p, q) that zeroes a[p][q]: a ← JᵀaJ, v ← vJ.
+fn rotate<const NV: usize>(a: &mut [[f64; NV]; NV], v: &mut [[f64; NV]; NV], p: usize, q: usize) {
+    let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+    let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+    let c = 1.0 / (t * t + 1.0).sqrt();
+    let s = t * c;
+    for row in a.iter_mut() {
+        let (kp, kq) = (row[p], row[q]);
+        row[p] = c * kp - s * kq;
+        row[q] = s * kp + c * kq;
+    }
+    let (rp, rq) = (a[p], a[q]);
+    for k in 0..NV {
+        a[p][k] = c * rp[k] - s * rq[k];
+        a[q][k] = s * rp[k] + c * rq[k];
+    }
+    for row in v.iter_mut() {
+        let (kp, kq) = (row[p], row[q]);
+        row[p] = c * kp - s * kq;
+        row[q] = s * kp + c * kq;
+    }
+}
+
+/// Writes the symmetric `h` (in (x, u)) into stage `k`'s Hessian blocks of `qp` with `lm` added
+/// to the diagonal (the terminal block Q_N for `k == N`).
+pub(crate) fn write_blocks<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const NV: usize,
+>(
+    qp: &mut StageQp<NX, NU, NC, N>,
+    k: usize,
+    h: &[[f64; NV]; NV],
+    lm: f64,
+) {
+    if k == N {
+        for i in 0..NX {
+            for j in 0..NX {
+                qp.qnn[i][j] = h[i][j];
+            }
+            qp.qnn[i][i] += lm;
+        }
+        return;
+    }
+    for i in 0..NX {
+        for j in 0..NX {
+            qp.qxx[k][i][j] = h[i][j];
+        }
+        qp.qxx[k][i][i] += lm;
+    }
+    for i in 0..NU {
+        for j in 0..NX {
+            qp.qux[k][i][j] = h[NX + i][j];
+        }
+        for j in 0..NU {
+            qp.quu[k][i][j] = h[NX + i][NX + j];
+        }
+        qp.quu[k][i][i] += lm;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jacobi_diagonalises_a_symmetric_matrix() {
+        let a0 = [
+            [2.0, -1.0, 0.3, 0.0],
+            [-1.0, 2.0, -1.0, 0.7],
+            [0.3, -1.0, 2.0, -1.0],
+            [0.0, 0.7, -1.0, -3.0],
+        ];
+        let mut a = a0;
+        let mut v = [[0.0; 4]; 4];
+        for (i, row) in v.iter_mut().enumerate() {
+            row[i] = 1.0;
+        }
+        assert!(jacobi(&mut a, &mut v));
+        for i in 0..4 {
+            for j in 0..4 {
+                let s: f64 = (0..4).map(|l| v[i][l] * a[l][l] * v[j][l]).sum();
+                assert!(
+                    (s - a0[i][j]).abs() < 1e-13,
+                    "({i}, {j}): {s} against {}",
+                    a0[i][j]
+                );
+            }
+        }
+    }
+}
