@@ -276,6 +276,18 @@ fn start_at_rest(rng: &mut Rng) -> (Input, [[f64; NX]; N + 1], [[f64; NU]; N]) {
     (Input { x0, online: p }, xs, us)
 }
 
+/// Whether Clarabel proves the first QP of full SQP from the plan (`xs`, `us`) infeasible.
+fn first_qp_infeasible(input: &Input, xs: &[[f64; NX]; N + 1], us: &[[f64; NU]; N]) -> bool {
+    let first = reference::subproblem(
+        xs,
+        us,
+        &input.online,
+        &input.x0,
+        problem::LEVENBERG_MARQUARDT,
+    );
+    first.status == ReferenceStatus::PrimalInfeasible
+}
+
 #[test]
 fn converged_sqp_agrees_with_reference_sqp() {
     // Both start from x0 held at rest. Where the reference's full Gauss–Newton steps converge
@@ -293,15 +305,26 @@ fn converged_sqp_agrees_with_reference_sqp() {
     solver.options_mut().tolerance = problem::TOLERANCE.min(CONVERGED_TOLERANCE);
     solver.settings_mut().tolerance = problem::TOLERANCE.min(CONVERGED_TOLERANCE);
     let cases = 50;
-    let (mut from_rest, mut from_ours) = (0, 0);
+    let (mut from_rest, mut from_ours, mut infeasible) = (0, 0, 0);
     let mut largest_difference = 0.0f64;
     let mut sqp_iterations = Vec::new();
     for case in 0..cases {
         let (input, xs, us) = start_at_rest(&mut rng);
         solver.initialise(&xs, &us);
-        let ours = *solver
-            .solve_to_convergence(&input)
-            .unwrap_or_else(|f| panic!("case {case}: {f}"));
+        let ours = match solver.solve_to_convergence(&input) {
+            Ok(s) => *s,
+            // A start whose first QP has no feasible point (a region row at stage 1 out of the
+            // inputs' reach from x0): where Clarabel proves that QP infeasible too, there is no
+            // converged plan to compare.
+            Err(f)
+                if f.status == Status::PrimalInfeasible
+                    && first_qp_infeasible(&input, &xs, &us) =>
+            {
+                infeasible += 1;
+                continue;
+            }
+            Err(f) => panic!("case {case}: {f}"),
+        };
         assert_eq!(
             ours.status,
             Status::Solved,
@@ -352,13 +375,18 @@ fn converged_sqp_agrees_with_reference_sqp() {
             "case {case}: shooting gap {gap} after convergence"
         );
     }
+    assert!(
+        2 * infeasible <= cases,
+        "{infeasible} of {cases} starts infeasible: too few compared"
+    );
     sqp_iterations.sort_unstable();
+    let solved = sqp_iterations.len();
     eprintln!(
-        "{from_rest} of {cases} compared with the reference from rest, {from_ours} from our plan; \
-         SQP iterations: median {}, max {} (MAX_ITERATIONS {}); largest relative difference \
-         {largest_difference:.1e}",
-        sqp_iterations[cases / 2],
-        sqp_iterations[cases - 1],
+        "{from_rest} of {cases} compared with the reference from rest, {from_ours} from our plan, \
+         {infeasible} infeasible from the start for both; SQP iterations: median {}, max {} \
+         (MAX_ITERATIONS {}); largest relative difference {largest_difference:.1e}",
+        sqp_iterations[solved / 2],
+        sqp_iterations[solved - 1],
         problem::MAX_ITERATIONS
     );
 }

@@ -333,6 +333,127 @@ pub(crate) fn write_blocks<
 mod tests {
     use super::*;
 
+    /// A pendulum by one explicit Euler step, F = (θ + h·ω, ω + h·(τ − sin θ)), the stage cost
+    /// ½·w·sin²θ + ½·r·τ² and one row, θ²: the Hessian of its Lagrangian is known in closed form.
+    struct Euler;
+
+    const H: f64 = 0.1;
+    const W: f64 = 3.0;
+    const R: f64 = 0.5;
+
+    impl Shooting<2, 1, 0, 1, 1> for Euler {
+        fn step(x: &[f64; 2], u: &[f64; 1], _: &[f64; 0]) -> [f64; 2] {
+            [x[0] + H * x[1], x[1] + H * (u[0] - x[0].sin())]
+        }
+
+        fn step_jacobian(
+            x: &[f64; 2],
+            u: &[f64; 1],
+            p: &[f64; 0],
+        ) -> ([f64; 2], [[f64; 2]; 2], [[f64; 1]; 2]) {
+            let a = [[1.0, H], [-H * x[0].cos(), 1.0]];
+            (Self::step(x, u, p), a, [[0.0], [H]])
+        }
+
+        fn input_bounds(_: &[f64; 0]) -> [(f64, f64); 1] {
+            [(-1.0, 1.0)]
+        }
+
+        fn state_bounds(_: &[f64; 0]) -> [(f64, f64); 2] {
+            [(f64::NEG_INFINITY, f64::INFINITY); 2]
+        }
+
+        fn stage(
+            qp: &mut StageQp<2, 1, 1, 1>,
+            k: usize,
+            x: &[f64; 2],
+            u: &[f64; 1],
+            _: &[f64; 0],
+            lm: f64,
+        ) -> f64 {
+            let (s, c) = x[0].sin_cos();
+            qp.qxx[k] = [[W * c * c + lm, 0.0], [0.0, lm]];
+            qp.quu[k] = [[R + lm]];
+            qp.qx[k] = [W * s * c, 0.0];
+            qp.qu[k] = [R * u[0]];
+            qp.cx[k] = [[2.0 * x[0], 0.0]];
+            qp.cu[k] = [[0.0]];
+            0.5 * (W * s * s + R * u[0] * u[0])
+        }
+
+        fn terminal(qp: &mut StageQp<2, 1, 1, 1>, x: &[f64; 2], _: &[f64; 0], lm: f64) -> f64 {
+            qp.qnn = [[1.0 + lm, 0.0], [0.0, 1.0 + lm]];
+            qp.qn = *x;
+            qp.cxn = [[0.0, x[1].exp()]];
+            0.5 * (x[0] * x[0] + x[1] * x[1])
+        }
+
+        fn stage_objective(x: &[f64; 2], u: &[f64; 1], _: &[f64; 0]) -> f64 {
+            0.5 * (W * x[0].sin().powi(2) + R * u[0] * u[0])
+        }
+
+        fn terminal_objective(x: &[f64; 2], _: &[f64; 0]) -> f64 {
+            0.5 * (x[0] * x[0] + x[1] * x[1])
+        }
+    }
+
+    #[test]
+    fn the_stage_hessian_is_the_lagrangians() {
+        let mut qp = StageQp::<2, 1, 1, 1>::new();
+        let mut m = Multipliers::<2, 1, 2>::new();
+        (m.costates[1], m.rows[0], m.rows[1]) = ([0.7, -2.5], [1.5], [0.25]);
+        let (x, u) = ([0.9, -0.4], [0.3]);
+        let h = stage_hessian::<Euler, 2, 1, 0, 1, 1, 2, 3>(&mut qp, 0, (&x, &u), &[], &m);
+        // ∂²/∂θ²: W·cos 2θ (the cost), π₂·h·sin θ (the dynamics), 2·μ (the row θ²).
+        let theta = W * (2.0 * x[0]).cos() + m.costates[1][1] * H * x[0].sin() + 2.0 * m.rows[0][0];
+        let expected = [[theta, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, R]];
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!(
+                    (h[i][j] - expected[i][j]).abs() < 1e-8,
+                    "({i}, {j}): {} against {}",
+                    h[i][j],
+                    expected[i][j]
+                );
+            }
+        }
+        // The terminal stage: Q_N = I and μ_N·∂²(e^ω)/∂ω² in the states, zero in the input.
+        let h = stage_hessian::<Euler, 2, 1, 0, 1, 1, 2, 3>(&mut qp, 1, (&x, &[0.0]), &[], &m);
+        let expected = [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0 + 0.25 * x[1].exp(), 0.0],
+            [0.0, 0.0, 0.0],
+        ];
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!(
+                    (h[i][j] - expected[i][j]).abs() < 1e-8,
+                    "terminal ({i}, {j}): {}",
+                    h[i][j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn projection_keeps_a_positive_definite_matrix_and_raises_negative_eigenvalues() {
+        let mut h = [[4.0, 1.0, 0.0], [1.0, 3.0, 0.5], [0.0, 0.5, 2.0]];
+        let kept = h;
+        assert!(project(&mut h, 1e-3));
+        assert_eq!(h, kept);
+        // Eigenvalues 3 and −1 (vectors (1, 1)/√2 and (1, −1)/√2): −1 raised to 0.5.
+        let mut h = [[1.0, 2.0], [2.0, 1.0]];
+        assert!(project(&mut h, 0.5));
+        let expected = [[1.75, 1.25], [1.25, 1.75]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((h[i][j] - expected[i][j]).abs() < 1e-14, "{h:?}");
+            }
+        }
+        let mut bad = [[f64::NAN, 0.0], [0.0, 1.0]];
+        assert!(!project(&mut bad, 0.5));
+    }
+
     #[test]
     fn jacobi_diagonalises_a_symmetric_matrix() {
         let a0 = [

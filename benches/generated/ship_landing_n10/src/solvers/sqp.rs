@@ -8,8 +8,9 @@
 //! solves the QP and expands the solution as soon as the state arrives. The next preparation
 //! starts from the solution shifted by one stage. [`Sqp::solve_to_convergence`] runs full SQP
 //! for offline use and tests, globalised by an adaptive Levenberg–Marquardt term (`Damping`)
-//! and a backtracking line search on an ℓ1 merit. What the method needs of a problem — its
-//! integrator, input bounds, linearisation and objective — comes through [`Shooting`].
+//! and a backtracking line search on an ℓ1 merit, its globalised QPs on the Hessian of the
+//! Lagrangian ([`super::lagrangian`]). What the method needs of a problem — its integrator,
+//! input bounds, linearisation and objective — comes through [`Shooting`].
 
 use core::marker::PhantomData;
 
@@ -625,11 +626,15 @@ impl<
     /// each, 900 steps not enough) the damping does better. When they stop making progress
     /// so, or a QP fails, it returns to the best plan
     /// they found, with the merit's weight reset (costates of a far-off plan had raised it),
-    /// and goes on globalised in two ways (see `Damping`): every QP's Hessian carries an adaptive Levenberg–Marquardt term, raised
-    /// when the ℓ1 merit (objective plus a weighted sum of the shooting gaps) falls short of
-    /// what the QP predicted and lowered when it follows the prediction; and a backtracking
-    /// line search (Armijo's condition on the merit) takes the part of each step that
-    /// decreases it. Stops when, after a full step, the plan's distance to the solution (as
+    /// and goes on globalised. From its second iteration on, every QP's Hessian is that of the
+    /// Lagrangian at the last QP's multipliers ([`super::lagrangian`]; where the interior
+    /// point fails on it, again with each stage block projected, then Gauss–Newton's), and
+    /// the step is judged in two ways (see `Damping`): the QP's Hessian carries an adaptive
+    /// Levenberg–Marquardt term, raised when the Lagrangian (objective plus the costates times
+    /// the shooting gaps) falls short of what the QP predicted and lowered when it follows the
+    /// prediction (on a Gauss–Newton QP: the ℓ1 merit, objective plus a weighted sum of the
+    /// gaps); and a backtracking line search (Armijo's condition on the ℓ1 merit) takes the
+    /// part of each step that decreases it. Stops when, after a full step, the plan's distance to the solution (as
     /// `Contraction` estimates it from the undamped step's length) is below the tolerance,
     /// or at the iteration cap. Returns the status (`Solved`, or `MaxIterations` if the
     /// cap or a QP's cap was reached: the plan held is then the last iterate, or the best plan
