@@ -16,7 +16,7 @@ use core::marker::PhantomData;
 use super::data::StageQp;
 use super::ipm::Ipm;
 use super::kernels::{all_finite, dot, larger};
-use super::lagrangian::{self, Multipliers, PROJECTION_FLOOR};
+use super::lagrangian::{self, ACTIVE_HOLD, Multipliers, PROJECTION_FLOOR};
 use super::settings::QpSettings;
 use super::status::QpStatus;
 
@@ -142,6 +142,13 @@ const DAMPING_RAISE: f64 = 4.0;
 /// The factor by which a good step lowers the damping.
 const DAMPING_LOWER: f64 = 1.0 / 3.0;
 
+/// The least fraction of a QP's step the line search tries.
+const LINE_SEARCH_FLOOR: f64 = 1e-3;
+
+/// The fraction of a QP's step below which a line search that backed off judges the step
+/// poor, whatever the model's ratio: on a QP of the Lagrangian's Hessian the damping then rises.
+const LINE_SEARCH_POOR: f64 = 0.25;
+
 /// The least damping (when not zero), relative to the Hessian's scale.
 const DAMPING_MIN: f64 = 1e-4;
 
@@ -196,12 +203,18 @@ impl Damping {
         }
         let ratio = actual / predicted;
         if ratio.is_nan() || ratio < RATIO_POOR {
-            self.mu = (self.mu * DAMPING_RAISE)
-                .max(self.floor)
-                .min(DAMPING_MAX * self.scale);
+            self.raise();
         } else if ratio > RATIO_GOOD {
             self.lower();
         }
+    }
+
+    /// Raises the damping by [`DAMPING_RAISE`], to at least its least value and at most
+    /// [`DAMPING_MAX`] of the scale.
+    fn raise(&mut self) {
+        self.mu = (self.mu * DAMPING_RAISE)
+            .max(self.floor)
+            .min(DAMPING_MAX * self.scale);
     }
 
     /// Lowers the damping by [`DAMPING_LOWER`], to zero below its least value.
@@ -494,6 +507,13 @@ impl<
         }
     }
 
+    /// Whether the QP just formed is strictly convex where the last QP's active rows leave it
+    /// free ([`lagrangian::convex_where_free`], its floor and hold relative to `scale`).
+    fn convex_where_free(&self, scale: f64) -> bool {
+        let (floor, hold) = (PROJECTION_FLOOR * scale, ACTIVE_HOLD * scale);
+        lagrangian::convex_where_free(&self.qp, &self.multipliers.active, floor, hold)
+    }
+
     /// The second half of a real-time iteration: the QP with the initial-state step
     /// x0 − x̄_0, solved and expanded into the new trajectory. The solution is shifted at the
     /// next preparation. Returns the QP's status (`Solved` or `MaxIterations`).
@@ -633,7 +653,8 @@ impl<
     /// the shooting gaps) falls short of what the QP predicted and lowered when it follows the
     /// prediction (on a Gauss–Newton QP: the ℓ1 merit, objective plus a weighted sum of the
     /// gaps); and a backtracking line search (Armijo's condition on the ℓ1 merit) takes the
-    /// part of each step that decreases it. Stops when, after a full step, the plan's distance to the solution (as
+    /// part of each step that decreases it, after a second-order correction of a rejected
+    /// full step on the Lagrangian's QP (`second_order_correction`). Stops when, after a full step, the plan's distance to the solution (as
     /// `Contraction` estimates it from the undamped step's length) is below the tolerance,
     /// or at the iteration cap. Returns the status (`Solved`, or `MaxIterations` if the
     /// cap or a QP's cap was reached: the plan held is then the last iterate, or the best plan
@@ -680,6 +701,9 @@ impl<
             let lagrangian_hessian = exact;
             if lagrangian_hessian {
                 self.linearise_exact(mu, damping.scale, false);
+                if !self.convex_where_free(damping.scale) {
+                    self.linearise_exact(mu, damping.scale, true);
+                }
             } else {
                 self.linearise_damped(mu);
             }
@@ -749,6 +773,16 @@ impl<
                 // The full step is in (self.xs, self.us); back off along it while the merit
                 // does not decrease enough.
                 let (full_x, full_u) = (self.xs, self.us);
+                // The objective the QP predicts without its damping (read before a second-order
+                // correction solves another QP): the damping is a trust region, not part of the
+                // model (with it, a step the damping dominates reads as twice as good as
+                // predicted).
+                let lm = self.options.levenberg_marquardt + mu;
+                let squared = Self::squared_distance((&xs, &us), (&full_x, &full_u));
+                let model =
+                    self.ipm.objective(&self.qp) + self.fixed_penalty() - 0.5 * lm * squared;
+                let corrected = lagrangian_hessian
+                    && self.second_order_correction(x0, (&xs, &us), (before, predicted), weight);
                 let (alpha, full) = self.back_off(x0, (&xs, &us), (before, predicted), weight);
                 self.clamp_inputs();
                 if lagrangian_hessian {
@@ -760,8 +794,23 @@ impl<
                     // Judged by the Lagrangian, the model is exact to second order.
                     let lag = self.lagrangian_value(&xs, &us, x0, weight);
                     let lag_full = self.lagrangian_value(&full_x, &full_u, x0, weight);
-                    let model = self.ipm.objective(&self.qp) + self.fixed_penalty();
-                    damping.update(lag - lag_full, lag - model, lag);
+                    let rejected = alpha < LINE_SEARCH_FLOOR
+                        && Self::merit(&self.xs, &self.us, x0, &self.online, weight) > before;
+                    if rejected {
+                        // Backed off to the floor and still above the merit it started from:
+                        // stay (taken, such steps alternated with the good ones that undid
+                        // them, a Furuta pendulum cycling between two plans to the cap).
+                        (self.xs, self.us) = (xs, us);
+                    }
+                    if alpha < LINE_SEARCH_POOR && !corrected {
+                        // The model may be right about the Lagrangian and the step still too
+                        // long for the merit: an indefinite QP the interior point solved to
+                        // a saddle (a Furuta pendulum: steps of 10 backed off to 1e-3 for a
+                        // thousand iterations, the Lagrangian's ratio above 1 throughout).
+                        damping.raise();
+                    } else {
+                        damping.update(lag - lag_full, lag - model, lag);
+                    }
                 } else {
                     damping.update(before - full, predicted, before);
                 }
@@ -863,6 +912,17 @@ impl<
         step_norm
     }
 
+    /// The squared Euclidean distance between two plans, every state and input.
+    #[allow(clippy::type_complexity)]
+    fn squared_distance(
+        (xs, us): (&[[f64; NX]; N1], &[[f64; NU]; N]),
+        (ys, vs): (&[[f64; NX]; N1], &[[f64; NU]; N]),
+    ) -> f64 {
+        let states = xs.iter().flatten().zip(ys.iter().flatten());
+        let inputs = us.iter().flatten().zip(vs.iter().flatten());
+        states.chain(inputs).map(|(a, b)| (a - b) * (a - b)).sum()
+    }
+
     /// Backs off from the full step in (`self.xs`, `self.us`) towards the plan it started
     /// from, (`xs`, `us`), halving the step α while the merit (of `weight`) is above
     /// Armijo's bound `before − ARMIJO·α·predicted` (`predicted`: the QP's decrease of the
@@ -883,7 +943,7 @@ impl<
         let mut after = full;
         loop {
             let bound = before - ARMIJO * alpha * predicted + MERIT_SLACK * before.abs();
-            if after <= bound || alpha < 1e-3 {
+            if after <= bound || alpha < LINE_SEARCH_FLOOR {
                 return (alpha, full);
             }
             alpha *= 0.5;
@@ -898,6 +958,61 @@ impl<
                 }
             }
             after = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
+        }
+    }
+
+    /// Tries a second-order correction of the full step in (`self.xs`, `self.us`) from the
+    /// plan (`xs`, `us`) where the ℓ1 merit (of `weight`) rejects it (Armijo's bound from
+    /// `before` and the QP's `predicted` decrease): the same QP again, each dynamics offset
+    /// c_k raised by the full step's shooting gap F(x_k, u_k) − x_{k+1}, so that its step
+    /// closes the gaps to second order (Nocedal and Wright, §18.3). On the QP of the
+    /// Lagrangian's Hessian, full steps near a solution are right and yet rejected, their
+    /// gaps second order and weighted by twice the costates (the Maratos effect: a Furuta
+    /// pendulum backing off to 1/16 of its steps for a thousand iterations). Keeps the
+    /// corrected plan, and returns true, where its merit meets the bound; else leaves the
+    /// full step.
+    #[allow(clippy::type_complexity)]
+    fn second_order_correction(
+        &mut self,
+        x0: &[f64; NX],
+        (xs, us): (&[[f64; NX]; N1], &[[f64; NU]; N]),
+        (before, predicted): (f64, f64),
+        weight: f64,
+    ) -> bool {
+        let bound = before - ARMIJO * predicted.max(0.0) + MERIT_SLACK * before.abs();
+        if Self::merit(&self.xs, &self.us, x0, &self.online, weight) <= bound {
+            return false;
+        }
+        let offsets = self.qp.c;
+        for k in 0..N {
+            let next = M::step(&self.xs[k], &self.us[k], &self.online[k]);
+            for i in 0..NX {
+                self.qp.c[k][i] += next[i] - self.xs[k + 1][i];
+            }
+        }
+        self.ipm.u = [[0.0; NU]; N];
+        self.ipm.warm_start_duals(None);
+        let status = self.ipm.solve(&self.qp, &self.settings);
+        self.qp.c = offsets;
+        if status != QpStatus::Solved {
+            return false;
+        }
+        let (mut cx, mut cu) = (*xs, *us);
+        cx[0] = *x0;
+        for k in 0..N {
+            for i in 0..NU {
+                cu[k][i] += self.ipm.u[k][i];
+            }
+            for i in 0..NX {
+                cx[k + 1][i] += self.ipm.x[k][i];
+            }
+            cu[k] = project(&cu[k], &M::input_bounds(&self.online[k]));
+        }
+        if Self::merit(&cx, &cu, x0, &self.online, weight) <= bound {
+            (self.xs, self.us) = (cx, cu);
+            true
+        } else {
+            false
         }
     }
 

@@ -37,8 +37,15 @@ use super::sqp::Shooting;
 /// which balances the differences' truncation (∝ h²) against the gradient's rounding (∝ 1/h).
 const DIFFERENCE_STEP: f64 = 6e-6;
 
-/// The least eigenvalue of a stage block after [`project`], relative to the Hessian's scale.
+/// The least eigenvalue of a stage block after [`project`], and of a reduced Hessian that
+/// [`convex_where_free`] accepts, relative to the Hessian's scale.
 pub(crate) const PROJECTION_FLOOR: f64 = 1e-8;
+
+/// The weight, relative to the Hessian's scale, by which [`convex_where_free`] holds the
+/// directions of the active rows: far above the curvature (the quadrotor's costate terms reach
+/// 5 times the scale), while the rounding it brings to the reduced Hessians' eigenvalues (1e-12
+/// of the scale) stays far below the floor.
+pub(crate) const ACTIVE_HOLD: f64 = 1e4;
 
 /// Sweeps of the Jacobi decomposition at most (it converges quadratically; a few suffice).
 const JACOBI_SWEEPS: usize = 30;
@@ -51,6 +58,9 @@ pub(crate) struct Multipliers<const NX: usize, const NC: usize, const N1: usize>
     pub(crate) costates: [[f64; NX]; N1],
     /// Σ sign·λ of each row's sides, stages 0 … N−1 and the terminal rows at N.
     pub(crate) rows: [[f64; NC]; N1],
+    /// Whether a side of the row was active at the solution (its multiplier above its slack,
+    /// or an equality): the directions such rows hold ([`convex_where_free`]).
+    pub(crate) active: [[bool; NC]; N1],
 }
 
 impl<const NX: usize, const NC: usize, const N1: usize> Multipliers<NX, NC, N1> {
@@ -59,6 +69,7 @@ impl<const NX: usize, const NC: usize, const N1: usize> Multipliers<NX, NC, N1> 
         Self {
             costates: [[0.0; NX]; N1],
             rows: [[0.0; NC]; N1],
+            active: [[false; NC]; N1],
         }
     }
 
@@ -72,8 +83,10 @@ impl<const NX: usize, const NC: usize, const N1: usize> Multipliers<NX, NC, N1> 
         ipm: &Ipm<NX, NU, NC, N, NZ, MS>,
     ) -> f64 {
         self.rows = [[0.0; NC]; N1];
+        self.active = [[false; NC]; N1];
         for side in ipm.active() {
             self.rows[side.k][side.r] += side.sign * side.lambda;
+            self.active[side.k][side.r] |= side.equality || side.lambda > side.t;
         }
         // costates[k]: first the gradient in x_k (k = 1 … N) of the cost and the rows' terms.
         self.costates[0] = [0.0; NX];
@@ -216,6 +229,90 @@ pub(crate) fn project<const NV: usize>(h: &mut [[f64; NV]; NV], floor: f64) -> b
         }
     }
     true
+}
+
+/// Whether `qp` is strictly convex in the directions that the rows `active` leave free: the
+/// Riccati recursion over the stages, from P_N = Q_N, with `hold`·ccᵀ added for each active
+/// row (c: its coefficients in (x_k, u_k); standing in for the interior point's barrier
+/// weights on the rows it will find active), meets only reduced Hessians
+/// R̃_k = R_k + B_kᵀP_{k+1}B_k with every eigenvalue at least `floor`. Where this fails, the
+/// interior point may still solve the QP, to a saddle point (a Furuta pendulum: steps of 7 to
+/// 20 that the merit cut to 1/512).
+pub(crate) fn convex_where_free<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const N: usize,
+    const N1: usize,
+>(
+    qp: &StageQp<NX, NU, NC, N>,
+    active: &[[bool; NC]; N1],
+    floor: f64,
+    hold: f64,
+) -> bool {
+    let mut p = qp.qnn;
+    for r in (0..NC).filter(|&r| active[N][r]) {
+        add_outer(&mut p, &qp.cxn[r], &qp.cxn[r], hold);
+    }
+    for k in (0..N).rev() {
+        let (a, b) = (&qp.a[k], &qp.b[k]);
+        let (mut q, mut sux, mut ruu) = (qp.qxx[k], qp.qux[k], qp.quu[k]);
+        for r in (0..NC).filter(|&r| active[k][r]) {
+            let (cx, cu) = (&qp.cx[k][r], &qp.cu[k][r]);
+            add_outer(&mut q, cx, cx, hold);
+            add_outer(&mut sux, cu, cx, hold);
+            add_outer(&mut ruu, cu, cu, hold);
+        }
+        // R̃ = R + BᵀPB and S̃ = S + BᵀPA, through PB and PA.
+        let pa: [[f64; NX]; NX] = core::array::from_fn(|i| {
+            core::array::from_fn(|j| (0..NX).map(|l| p[i][l] * a[l][j]).sum())
+        });
+        let pb: [[f64; NU]; NX] = core::array::from_fn(|i| {
+            core::array::from_fn(|j| (0..NX).map(|l| p[i][l] * b[l][j]).sum())
+        });
+        let mut re: [[f64; NU]; NU] = core::array::from_fn(|i| {
+            core::array::from_fn(|j| ruu[i][j] + (0..NX).map(|l| b[l][i] * pb[l][j]).sum::<f64>())
+        });
+        symmetrise(&mut re);
+        let se: [[f64; NX]; NU] = core::array::from_fn(|i| {
+            core::array::from_fn(|j| sux[i][j] + (0..NX).map(|l| b[l][i] * pa[l][j]).sum::<f64>())
+        });
+        let Some((d, v)) = eigen(&re) else {
+            return false;
+        };
+        if d.iter().any(|&e| e < floor) {
+            return false;
+        }
+        // P ← Q + AᵀPA − S̃ᵀR̃⁻¹S̃, with R̃⁻¹ = V·diag(1/d)·Vᵀ.
+        let w: [[f64; NX]; NU] = core::array::from_fn(|l| {
+            core::array::from_fn(|j| (0..NU).map(|i| v[i][l] * se[i][j]).sum())
+        });
+        p = core::array::from_fn(|i| {
+            core::array::from_fn(|j| {
+                q[i][j] + (0..NX).map(|l| a[l][i] * pa[l][j]).sum::<f64>()
+                    - (0..NU).map(|l| w[l][i] * w[l][j] / d[l]).sum::<f64>()
+            })
+        });
+        symmetrise(&mut p);
+        if !all_finite(p.as_flattened()) {
+            return false;
+        }
+    }
+    true
+}
+
+/// `m += weight·a·bᵀ`.
+fn add_outer<const R: usize, const C: usize>(
+    m: &mut [[f64; C]; R],
+    a: &[f64; R],
+    b: &[f64; C],
+    weight: f64,
+) {
+    for i in 0..R {
+        for j in 0..C {
+            m[i][j] += weight * a[i] * b[j];
+        }
+    }
 }
 
 /// Makes the square `m` exactly symmetric: each pair of entries replaced by their mean.
