@@ -533,6 +533,25 @@ mod tests {
     }
 
     #[test]
+    fn convexity_is_judged_where_the_active_rows_leave_the_inputs_free() {
+        // One stage, two inputs: R = diag(−1, 2) is indefinite in u₀, which row 0 (u₀'s bound)
+        // holds when it is active.
+        let mut qp = StageQp::<1, 2, 1, 1>::new();
+        qp.a[0] = [[1.0]];
+        qp.b[0] = [[0.0, 0.0]];
+        qp.quu[0] = [[-1.0, 0.0], [0.0, 2.0]];
+        qp.qnn = [[1.0]];
+        qp.cu[0] = [[1.0, 0.0]];
+        let held = [[true], [false]];
+        let free = [[false], [false]];
+        assert!(convex_where_free(&qp, &held, 1e-8, 1e4));
+        assert!(!convex_where_free(&qp, &free, 1e-8, 1e4));
+        // Indefinite in u₁, which no row holds.
+        qp.quu[0] = [[1.0, 0.0], [0.0, -2.0]];
+        assert!(!convex_where_free(&qp, &held, 1e-8, 1e4));
+    }
+
+    #[test]
     fn projection_keeps_a_positive_definite_matrix_and_raises_negative_eigenvalues() {
         let mut h = [[4.0, 1.0, 0.0], [1.0, 3.0, 0.5], [0.0, 0.5, 2.0]];
         let kept = h;
