@@ -161,6 +161,47 @@ fn check_warns_about_unweighted_inputs() {
 }
 
 #[test]
+fn the_rk4_order_test_allows_for_kinks_only_in_dynamics_that_have_them() {
+    // |v|·v is once differentiable at v = 0: where a step crosses it RK4 is not fourth order,
+    // and the golden test asks most cases, not every one, to show RK4's order. A smooth model
+    // (and `abs` of a constant) keeps the test on every case.
+    let dir = temp_dir("rk4-kinks");
+    let spec = |drag: &str| {
+        format!(
+            "name: drag\nmodels:\n  boat:\n    states:\n      p: {{}}\n      v: {{}}\n    inputs:\n      f: {{ lower: -1, upper: 1 }}\n    dynamics:\n      continuous:\n        p: v\n        v: \"f - {drag}\"\nproblems:\n  p:\n    kind: nonlinear\n    models: [boat]\n    dt: 0.1\n    horizon: 5\n    cost:\n      stage: [{{ residual: [p, f], weight: 1 }}]\n"
+        )
+    };
+    for (name, drag, kinked) in [
+        ("kinked", "0.5 * abs(v) * v", true),
+        ("smooth", "0.5 * v * v * v", false),
+        ("constant", "abs(-0.5) * v", false),
+    ] {
+        std::fs::write(dir.join(format!("{name}.yaml")), spec(drag)).unwrap();
+        let out = dir.join(name);
+        let o = run(
+            &dir,
+            &[
+                "generate",
+                &format!("{name}.yaml"),
+                "--out-dir",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let golden = std::fs::read_to_string(out.join("drag/tests/golden_p.rs")).unwrap();
+        assert_eq!(
+            golden.contains("2 * fourth_order > judged"),
+            kinked,
+            "{name}"
+        );
+        assert!(
+            golden.contains("fn step_is_rk4_of_the_dynamics_at_fourth_order"),
+            "{name}"
+        );
+    }
+}
+
+#[test]
 fn check_warns_about_an_unstable_rk4_substep() {
     // A chemostat whose substrate, exhausted at high biomass, has a mode of rate -100/h: RK4 at
     // substeps of 0.25 h is unstable there (|λ|·h = 25); at 0.0125 h (20 substeps) it is not.

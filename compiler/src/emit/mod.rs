@@ -121,6 +121,8 @@ struct GoldenNlRs<'a> {
     krate: &'a str,
     /// The model is integrated by RK4 (else it is discrete): test the integrator's order.
     rk4: bool,
+    /// The dynamics have no kinks (`abs`, `min`, `max`): every case must show RK4's order.
+    smooth_dynamics: bool,
 }
 
 #[derive(Template)]
@@ -534,6 +536,7 @@ impl Emitter {
                     name,
                     krate,
                     rk4: p.rk4,
+                    smooth_dynamics: p.smooth_dynamics,
                 }
                 .render(),
             ),

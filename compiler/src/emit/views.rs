@@ -2,6 +2,7 @@
 
 use super::rust_expr::{ARGS, ARGS_F64, Uses, const_name, f64_literal, rust_expr};
 pub use super::sparsity::SparsityView;
+use crate::expr::functions::Func;
 use crate::ir::{self, Integrator, Located, ParamValue, ProblemKind, TimeKind, Variable};
 
 /// Provenance of a generated crate.
@@ -108,6 +109,9 @@ pub struct ProblemView {
     pub bounds: Vec<BoundsView>,
     /// Whether the problem has an RK4 step function.
     pub rk4: bool,
+    /// Whether the dynamics are smooth: no `abs`, `min` or `max` of a state, input or online
+    /// parameter, whose kinks RK4 integrates at a lower order where a step crosses one.
+    pub smooth_dynamics: bool,
     /// Whether the problem's models are discrete.
     pub discrete: bool,
     /// Whether the problem is linear (it gets the interior-point `solver` module).
@@ -933,11 +937,25 @@ fn problem_view(p: &ir::Problem) -> ProblemView {
         functions: parts.functions,
         bounds: parts.bounds,
         rk4: matches!(p.integrator, Integrator::Rk4 { .. }),
+        smooth_dynamics: smooth(&p.dynamics),
         discrete: p.time == TimeKind::Discrete,
         linear: p.kind == ir::ProblemKind::Linear,
         discretisation: discretisation(p),
         sparsity: super::sparsity::sparsity_view(p),
     }
+}
+
+/// Whether no right-hand side takes `abs`, `min` or `max` of anything that varies.
+fn smooth(dynamics: &[Located]) -> bool {
+    let mut smooth = true;
+    for rhs in dynamics {
+        rhs.expr.walk(&mut |e| {
+            if let ir::Expr::Call(Func::Abs | Func::Min | Func::Max, args) = e {
+                smooth &= args.iter().all(ir::Expr::is_constant);
+            }
+        });
+    }
+    smooth
 }
 
 fn param_view(p: &ir::Parameter) -> ParamView {
