@@ -700,32 +700,17 @@ impl<
         for it in 0..self.options.max_iterations {
             let mu = damping.mu;
             let lagrangian_hessian = exact;
-            if lagrangian_hessian {
-                self.linearise_exact(mu, damping.scale, false);
-                if !self.convex_where_free(damping.scale) {
-                    self.linearise_exact(mu, damping.scale, true);
-                }
-            } else {
-                self.linearise_damped(mu);
-            }
-            if it == 0 {
-                damping.scale_to(self.hessian_scale());
-            }
             let (xs, us) = (self.xs, self.us);
             iterations = it + 1;
-            let mut step = self.qp_step(x0);
-            if lagrangian_hessian && step.is_err() {
-                // The QP of the Lagrangian's Hessian was not convex enough for the interior
-                // point: again with every stage block projected, then with Gauss–Newton's.
-                self.linearise_exact(mu, damping.scale, true);
-                self.has_guess = true;
-                step = self.qp_step(x0);
-                if step.is_err() {
-                    self.linearise_damped(mu);
-                    self.has_guess = true;
-                    step = self.qp_step(x0);
+            let step = if lagrangian_hessian {
+                self.lagrangian_qp_step(x0, mu, damping.scale)
+            } else {
+                self.linearise_damped(mu);
+                if it == 0 {
+                    damping.scale_to(self.hessian_scale());
                 }
-            }
+                self.qp_step(x0)
+            };
             qp_status = match (step, &mut trial) {
                 (Ok(status), _) => status,
                 (Err(_), Some(t)) => {
@@ -770,51 +755,20 @@ impl<
                 }
                 self.clamp_inputs();
                 1.0
+            } else if lagrangian_hessian {
+                self.lagrangian_line_search(
+                    x0,
+                    (&xs, &us),
+                    (before, predicted),
+                    weight,
+                    &mut damping,
+                )
             } else {
                 // The full step is in (self.xs, self.us); back off along it while the merit
                 // does not decrease enough.
-                let (full_x, full_u) = (self.xs, self.us);
-                // The objective the QP predicts without its damping (read before a second-order
-                // correction solves another QP): the damping is a trust region, not part of the
-                // model (with it, a step the damping dominates reads as twice as good as
-                // predicted).
-                let lm = self.options.levenberg_marquardt + mu;
-                let squared = Self::squared_distance((&xs, &us), (&full_x, &full_u));
-                let model =
-                    self.ipm.objective(&self.qp) + self.fixed_penalty() - 0.5 * lm * squared;
-                let corrected = lagrangian_hessian
-                    && self.second_order_correction(x0, (&xs, &us), (before, predicted), weight);
                 let (alpha, full) = self.back_off(x0, (&xs, &us), (before, predicted), weight);
                 self.clamp_inputs();
-                if lagrangian_hessian {
-                    // The QP's model holds the constraints' curvature times the multipliers:
-                    // judged by the ℓ1 merit, the full step's second-order gaps (weighted by
-                    // more than the multipliers) read as a model error, and the damping
-                    // never falls (a 12-state quadrotor: ratios of 0.5 at every step, the
-                    // damping held at 1 of the Hessian's scale, steps shrinking by 0.996).
-                    // Judged by the Lagrangian, the model is exact to second order.
-                    let lag = self.lagrangian_value(&xs, &us, x0, weight);
-                    let lag_full = self.lagrangian_value(&full_x, &full_u, x0, weight);
-                    let rejected = alpha < LINE_SEARCH_FLOOR
-                        && Self::merit(&self.xs, &self.us, x0, &self.online, weight) > before;
-                    if rejected {
-                        // Backed off to the floor and still above the merit it started from:
-                        // stay (taken, such steps alternated with the good ones that undid
-                        // them, a Furuta pendulum cycling between two plans to the cap).
-                        (self.xs, self.us) = (xs, us);
-                    }
-                    if alpha < LINE_SEARCH_POOR && !corrected {
-                        // The model may be right about the Lagrangian and the step still too
-                        // long for the merit: an indefinite QP the interior point solved to
-                        // a saddle (a Furuta pendulum: steps of 10 backed off to 1e-3 for a
-                        // thousand iterations, the Lagrangian's ratio above 1 throughout).
-                        damping.raise();
-                    } else {
-                        damping.update(lag - lag_full, lag - model, lag);
-                    }
-                } else {
-                    damping.update(before - full, predicted, before);
-                }
+                damping.update(before - full, predicted, before);
                 alpha
             };
             let distance = contraction.distance(undamped, alpha, mu);
@@ -960,6 +914,89 @@ impl<
             }
             after = Self::merit(&self.xs, &self.us, x0, &self.online, weight);
         }
+    }
+
+    /// Linearises with the Hessian of the Lagrangian (damped by `mu`, its floors relative to the
+    /// Hessian's `scale`) and takes the QP's step: on the QP as it is where it is convex where
+    /// the last QP's active rows leave it free, else with every stage block projected. Where
+    /// the interior point fails on it, the QP is not convex enough for it: again with every
+    /// stage block projected, then with Gauss–Newton's.
+    fn lagrangian_qp_step(
+        &mut self,
+        x0: &[f64; NX],
+        mu: f64,
+        scale: f64,
+    ) -> Result<QpStatus, SqpFailure> {
+        self.linearise_exact(mu, scale, false);
+        let convex = self.convex_where_free(scale);
+        if !convex {
+            self.linearise_exact(mu, scale, true);
+        }
+        let mut step = self.qp_step(x0);
+        if step.is_err() && convex {
+            self.linearise_exact(mu, scale, true);
+            self.has_guess = true;
+            step = self.qp_step(x0);
+        }
+        if step.is_err() {
+            self.linearise_damped(mu);
+            self.has_guess = true;
+            step = self.qp_step(x0);
+        }
+        step
+    }
+
+    /// The globalised step on a QP of the Lagrangian's Hessian: the full step in (`self.xs`,
+    /// `self.us`) from the plan (`xs`, `us`), second-order corrected where the ℓ1 merit (of
+    /// `weight`, from `before`, the QP predicting `predicted`) rejects it, then backed off
+    /// along while Armijo's condition fails; the damping judged by the Lagrangian. Returns the
+    /// fraction of the step taken (below [`LINE_SEARCH_FLOOR`] and still above `before`: none,
+    /// the plan left where it was).
+    #[allow(clippy::type_complexity)]
+    fn lagrangian_line_search(
+        &mut self,
+        x0: &[f64; NX],
+        (xs, us): (&[[f64; NX]; N1], &[[f64; NU]; N]),
+        (before, predicted): (f64, f64),
+        weight: f64,
+        damping: &mut Damping,
+    ) -> f64 {
+        let (full_x, full_u) = (self.xs, self.us);
+        // The objective the QP predicts without its damping (read before a second-order
+        // correction solves another QP): the damping is a trust region, not part of the model
+        // (with it, a step the damping dominates reads as twice as good as predicted).
+        let lm = self.options.levenberg_marquardt + damping.mu;
+        let squared = Self::squared_distance((xs, us), (&full_x, &full_u));
+        let model = self.ipm.objective(&self.qp) + self.fixed_penalty() - 0.5 * lm * squared;
+        let corrected = self.second_order_correction(x0, (xs, us), (before, predicted), weight);
+        let (alpha, _) = self.back_off(x0, (xs, us), (before, predicted), weight);
+        self.clamp_inputs();
+        if alpha < LINE_SEARCH_FLOOR
+            && Self::merit(&self.xs, &self.us, x0, &self.online, weight) > before
+        {
+            // Backed off to the floor and still above the merit it started from: stay (taken,
+            // such steps alternated with the good ones that undid them, a Furuta pendulum
+            // cycling between two plans to the cap).
+            (self.xs, self.us) = (*xs, *us);
+        }
+        if alpha < LINE_SEARCH_POOR && !corrected {
+            // The model may be right about the Lagrangian and the step still too long for the
+            // merit: an indefinite QP the interior point solved to a saddle (a Furuta pendulum:
+            // steps of 10 backed off to 1e-3 for a thousand iterations, the Lagrangian's ratio
+            // above 1 throughout).
+            damping.raise();
+        } else {
+            // The QP's model holds the constraints' curvature times the multipliers: judged by
+            // the ℓ1 merit, the full step's second-order gaps (weighted by more than the
+            // multipliers) read as a model error, and the damping never falls (a 12-state
+            // quadrotor: ratios of 0.5 at every step, the damping held at 1 of the Hessian's
+            // scale, steps shrinking by 0.996). Judged by the Lagrangian, the model is exact to
+            // second order.
+            let lag = self.lagrangian_value(xs, us, x0, weight);
+            let lag_full = self.lagrangian_value(&full_x, &full_u, x0, weight);
+            damping.update(lag - lag_full, lag - model, lag);
+        }
+        alpha
     }
 
     /// Tries a second-order correction of the full step in (`self.xs`, `self.us`) from the
