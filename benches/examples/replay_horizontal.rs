@@ -9,7 +9,9 @@
 //! valgrind --tool=callgrind target/release/examples/replay_horizontal 40 [passes] [list]
 //! ```
 //!
-//! It also prints the median, p99 and maximum of the QP iterations per step and a digest of the
+//! It also prints the median, p99 and maximum of the QP iterations per step and of the wall
+//! clock per step (over the passes after the first, a warm-up, where there are several: a
+//! quick figure, the criterion bench `horizontal` is the measurement), and a digest of the
 //! bits of every plan's inputs (equal digests: a change left every answer as it was); a third argument
 //! `list` prints every step's scenario, index and QP iterations (to find the costly ones).
 use std::hint::black_box;
@@ -23,9 +25,11 @@ macro_rules! replay {
         let mut solver = Solver::new();
         let (mut steps, mut iterations, mut failures) = (0usize, 0usize, 0usize);
         let mut per_step = Vec::new();
+        // Wall clock of every step (µs), after the first pass (a warm-up) where there are two.
+        let mut micros = Vec::new();
         // FNV-1a over the bits of every plan's inputs: equal digests, equal answers.
         let mut digest: u64 = 0xcbf2_9ce4_8422_2325;
-        for _ in 0..$passes {
+        for pass in 0..$passes {
             for r in $recordings {
                 let xi: Vec<usize> = h::STATE_NAMES
                     .iter()
@@ -45,6 +49,7 @@ macro_rules! replay {
                         solver.reset();
                     }
                     steps += 1;
+                    let started = std::time::Instant::now();
                     let result = if s.converge {
                         solver.solve_to_convergence(&input)
                     } else {
@@ -57,6 +62,9 @@ macro_rules! replay {
                         });
                         sol.iterations
                     });
+                    if pass > 0 || $passes == 1 {
+                        micros.push(started.elapsed().as_secs_f64() * 1e6);
+                    }
                     match result {
                         Ok(it) => {
                             iterations += black_box(it);
@@ -83,6 +91,16 @@ macro_rules! replay {
                 at(0.5),
                 at(0.99),
                 at(1.0)
+            );
+        }
+        micros.sort_unstable_by(f64::total_cmp);
+        let time = |q: f64| micros[((micros.len() - 1) as f64 * q).round() as usize];
+        if !micros.is_empty() {
+            println!(
+                "wall clock per step (µs): median {:.0}, p99 {:.0}, max {:.0}",
+                time(0.5),
+                time(0.99),
+                time(1.0)
             );
         }
     }};

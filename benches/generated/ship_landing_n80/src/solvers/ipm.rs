@@ -100,6 +100,14 @@ pub struct Ipm<
     /// Whether a polish was not kept from an iterate that met the residuals' tests: if the
     /// iteration then ends in a failure or at the cap, that iterate is the answer.
     pub(crate) polish_fallback: bool,
+    /// How many more times the solve may polish as soon as the residuals' tests hold, before
+    /// the pairs are resolved ([`Self::polish_due`]), at any curvature: [`EARLY_POLISHES`] per
+    /// solve, each at a complementarity below [`EARLY_POLISH_DECREASE`] times the last try's.
+    pub(crate) polish_early: u8,
+    /// The average complementarity μ at the last early polish tried (infinite before one).
+    pub(crate) polish_early_mu: f64,
+    /// Whether the last solve ended with an early polish kept.
+    pub(crate) ended_early: bool,
     /// The iterate a polish started from ([`super::polish`]).
     pub(crate) kept: KeptIterate<NX, NU, N, MS>,
     /// Iterations used by the last solve.
@@ -119,6 +127,14 @@ pub struct Ipm<
 /// threshold (on the flagship's replayed closed loops: a mean of 7.0 QP iterations per
 /// real-time step at N = 40 without it, 6.6 with it).
 const COMPLEMENTARITY_FACTOR: f64 = 1e-5;
+
+/// How many early polishes a solve may try ([`Ipm::polish_due`]): one that comes too early
+/// (the active set not yet settled) is not kept, and a later one may be.
+const EARLY_POLISHES: u8 = 3;
+
+/// An early polish after one that was not kept waits for μ to fall below this fraction of
+/// μ at that one.
+const EARLY_POLISH_DECREASE: f64 = 0.1;
 
 /// With the average complementarity below [`COMPLEMENTARITY_FACTOR`] times the tolerance, every
 /// pair's min(t, λ) must still be at most this many times the tolerance: the average over
@@ -275,8 +291,28 @@ impl<
     /// hard simple input bounds exactly ([`Self::project_inputs`]), and when the status is
     /// `Solved` or `MaxIterations` they and the states in `self.x` are finite.
     pub fn solve(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
+        self.solve_with(qp, settings, EARLY_POLISHES)
+    }
+
+    /// [`Self::solve`] without the early polish: the iterations it saves, for a test.
+    #[cfg(test)]
+    pub(crate) fn solve_without_early_polish(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        settings: &QpSettings,
+    ) -> QpStatus {
+        self.solve_with(qp, settings, 0)
+    }
+
+    /// [`Self::solve`] with at most `early_polishes` early polishes ([`Self::polish_due`]).
+    fn solve_with(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        settings: &QpSettings,
+        early_polishes: u8,
+    ) -> QpStatus {
         // `iterate` projects the start onto the hard input bounds as it collects the sides.
-        let status = self.iterate(qp, settings);
+        let status = self.iterate(qp, settings, early_polishes);
         self.project_onto_sides();
         qp.simulate(&self.u, &mut self.x);
         let finite = all_finite(self.u.as_flattened()) && all_finite(self.x.as_flattened());
@@ -292,11 +328,19 @@ impl<
     /// certificate, a numerical failure or the iteration cap: at every iterate its measures,
     /// the tests that may end the solve before a step ([`Self::verdict`]), the direction, the
     /// tests on it ([`Self::verdict_on_direction`]), the step.
-    fn iterate(&mut self, qp: &StageQp<NX, NU, NC, N>, settings: &QpSettings) -> QpStatus {
+    fn iterate(
+        &mut self,
+        qp: &StageQp<NX, NU, NC, N>,
+        settings: &QpSettings,
+        early_polishes: u8,
+    ) -> QpStatus {
         self.curvature = plan_curvature(curvature_bound(qp));
         self.polish_pending = self.curvature < 1.0;
         self.polish_at_stop = self.polish_pending;
         self.polish_fallback = false;
+        self.polish_early = early_polishes;
+        self.polish_early_mu = f64::INFINITY;
+        self.ended_early = false;
         match self.iterate_steps(qp, settings) {
             QpStatus::NumericalFailure | QpStatus::MaxIterations if self.polish_fallback => {
                 self.restore_iterate();
@@ -368,11 +412,34 @@ impl<
     /// Whether to polish the iterate measured by `m` ([`super::polish`]): it is not solved by
     /// the plan's tests, and either near the end ([`Measures::polishable`]) with no polish
     /// tried yet, or solved by the residuals' tests with no polish tried from such an iterate
-    /// (where the curvature is below 1: [`Self::polish_pending`]).
+    /// (where the curvature is below 1: [`Self::polish_pending`]), or, once per solve at any
+    /// curvature, as soon as its primal and dual residuals meet the tolerance
+    /// ([`Self::polish_early`]).
+    ///
+    /// The early polish ends a solve as soon as the active set is known, instead of after the
+    /// iterations that drive the complementarity from there to [`COMPLEMENTARITY_FACTOR`]
+    /// times the tolerance. On the flagship's replayed closed loops (`replay_horizontal`, all
+    /// 490 steps) the QP iterations fell from 2 754 to 2 516 at N = 40 (the most per step 21
+    /// to 18), 2 363 to 2 264 at N = 10; one step of `waves` from 13 to 10, another from 21
+    /// to 14. Once only, and not before the duality gap closed, it saved 80 at N = 40: a
+    /// polish tried too early (μ 6e-5, the active set not yet settled) is not kept, and a
+    /// later one is ([`EARLY_POLISHES`]). It is kept only where it solves the QP, as every
+    /// polish ([`Self::polished`]); where it is not kept, the iteration goes on with the
+    /// polishes near the end still to try.
     fn polish_due(&self, qp: &StageQp<NX, NU, NC, N>, m: &Measures, tol: f64) -> bool {
-        let untried = (self.polish_pending && m.polishable(tol))
-            || (self.polish_at_stop && m.residuals_converged(tol));
-        untried && m.finite && self.gap_closed(qp, m, tol) && !self.solved(qp, m, tol)
+        // The early polish does not wait for the duality gap: the polished iterate must close
+        // it to be kept.
+        let late = self.polish_late_due(m, tol) && self.gap_closed(qp, m, tol);
+        let early = self.polish_early > 0
+            && m.residuals_met(tol)
+            && m.mu <= EARLY_POLISH_DECREASE * self.polish_early_mu;
+        (late || early) && m.finite && !self.solved(qp, m, tol)
+    }
+
+    /// Whether a polish near the end is due ([`Self::polish_due`] without the early one).
+    fn polish_late_due(&self, m: &Measures, tol: f64) -> bool {
+        (self.polish_pending && m.polishable(tol))
+            || (self.polish_at_stop && m.residuals_converged(tol))
     }
 
     /// Polishes the iterate measured by `m` on its active set ([`Self::polish_step`]) and keeps
@@ -389,8 +456,13 @@ impl<
     ) -> bool {
         let tol = settings.tolerance;
         let start_solved = self.residuals_solved(qp, m, tol);
-        self.polish_pending = false;
-        self.polish_at_stop &= !start_solved;
+        self.polish_early = self.polish_early.saturating_sub(1);
+        self.polish_early_mu = m.mu;
+        let late = self.polish_late_due(m, tol);
+        if late {
+            self.polish_pending = false;
+            self.polish_at_stop &= !start_solved;
+        }
         let kept = self.polish_step(qp, settings) && {
             let polished = self.measures(qp, gradient_scale);
             self.solved(qp, &polished, tol) && self.polish_holds(tol)
@@ -400,6 +472,7 @@ impl<
             let _ = self.residuals(qp);
             self.polish_fallback = start_solved;
         }
+        self.ended_early = kept && !late;
         kept
     }
 

@@ -11,9 +11,11 @@
 //! dropped, and one Newton step of full length solves that QP (as OSQP polishes, and as the
 //! golden tests polish Clarabel's reference). It is kept only where it is optimal
 //! ([`Ipm::polish_holds`]: the dropped sides hold, the held ones' multipliers keep their sign),
-//! else the iterate is restored and the iteration goes on. It is tried only where the
-//! curvature is below 1, near the end of the iteration ([`Ipm::polished`]); at a curvature of
-//! 1 or more the tests of the residuals bound the plan's error already.
+//! else the iterate is restored and the iteration goes on. It is tried once as soon as the
+//! residuals meet the tolerance, at any curvature (it then saves the iterations that would
+//! resolve the pairs: [`Ipm::polish_early`]), and near the end of the iteration where the
+//! curvature is below 1 ([`Ipm::polished`]); at a curvature of 1 or more the tests of the
+//! residuals bound the plan's error already.
 
 use super::data::StageQp;
 use super::ipm::Ipm;
@@ -202,6 +204,61 @@ mod tests {
         };
         assert_eq!(solver.solve(qp, &settings), QpStatus::Solved);
         solver.u
+    }
+
+    /// At unit curvature (R = I, where no polish near the end is tried), the early polish
+    /// ends the solve as soon as the residuals meet the tolerance, with the plan that of its
+    /// active set: within the tolerance 1e-8 of the dual active set's (the held sides end
+    /// within |Δλ|/[`super::HOLD_WEIGHT`] of their bounds), by both Newton paths, in fewer
+    /// iterations than the interior point needs without it (counted by the same solve with the
+    /// early polishes used up).
+    #[test]
+    fn the_early_polish_ends_a_well_curved_solve_exactly() {
+        for x0 in [[0.3, -0.5], [-0.8, 2.0], [0.0, -3.0]] {
+            let mut qp = weak_inputs(x0);
+            for k in 0..N {
+                for i in 0..6 {
+                    qp.quu[k][i][i] = 1.0;
+                }
+            }
+            let exact = active_set_plan(&qp);
+            let mut ipm = Ipm::<2, 6, 8, N, { N * 6 }, { 2 * 8 * (N + 1) }>::boxed();
+            for riccati in [true, false] {
+                let settings = QpSettings {
+                    max_iterations: 30,
+                    tolerance: 1e-8,
+                    regularisation: 1e-11,
+                    riccati,
+                };
+                ipm.u = [[0.0; 6]; N];
+                assert_eq!(ipm.solve(&qp, &settings), QpStatus::Solved);
+                assert!(
+                    ipm.ended_early,
+                    "x0 {x0:?}, Riccati {riccati}: no early polish kept"
+                );
+                let error = ipm
+                    .u
+                    .iter()
+                    .flatten()
+                    .zip(exact.iter().flatten())
+                    .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
+                assert!(
+                    error <= 1e-8,
+                    "x0 {x0:?}, Riccati {riccati}: plan {error:e} off"
+                );
+                let early = ipm.iterations;
+                ipm.u = [[0.0; 6]; N];
+                assert_eq!(
+                    ipm.solve_without_early_polish(&qp, &settings),
+                    QpStatus::Solved
+                );
+                assert!(
+                    early < ipm.iterations,
+                    "x0 {x0:?}, Riccati {riccati}: {early} iterations with the early polish, {} without",
+                    ipm.iterations
+                );
+            }
+        }
     }
 
     /// With R = 0.02·I the residual tests at the tolerance 1e-8 left the interior point's plan
