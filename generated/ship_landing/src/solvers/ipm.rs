@@ -412,9 +412,11 @@ impl<
     /// Whether to polish the iterate measured by `m` ([`super::polish`]): it is not solved by
     /// the plan's tests, and either near the end ([`Measures::polishable`]) with no polish
     /// tried yet, or solved by the residuals' tests with no polish tried from such an iterate
-    /// (where the curvature is below 1: [`Self::polish_pending`]), or, once per solve at any
-    /// curvature, as soon as its primal and dual residuals meet the tolerance
-    /// ([`Self::polish_early`]).
+    /// (where the curvature is below 1: [`Self::polish_pending`]), or, up to
+    /// [`EARLY_POLISHES`] times a solve at any curvature, as soon as its primal and dual
+    /// residuals meet the tolerance ([`Self::polish_early`]). No early polish is tried once a
+    /// polish not kept has left an iterate to fall back on ([`Self::polish_fallback`]): the
+    /// early one would replace it with an iterate that may not meet the residuals' tests.
     ///
     /// The early polish ends a solve as soon as the active set is known, instead of after the
     /// iterations that drive the complementarity from there to [`COMPLEMENTARITY_FACTOR`]
@@ -431,6 +433,7 @@ impl<
         // it to be kept.
         let late = self.polish_late_due(m, tol) && self.gap_closed(qp, m, tol);
         let early = self.polish_early > 0
+            && !self.polish_fallback
             && m.residuals_met(tol)
             && m.mu <= EARLY_POLISH_DECREASE * self.polish_early_mu;
         (late || early) && m.finite && !self.solved(qp, m, tol)
