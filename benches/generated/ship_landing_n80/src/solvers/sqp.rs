@@ -597,16 +597,12 @@ impl<
                 iterations: self.ipm.iterations,
             });
         }
-        self.xs[0] = *x0;
-        for k in 0..N {
-            for i in 0..NU {
-                self.us[k][i] += self.ipm.u[k][i];
-            }
-            for i in 0..NX {
-                self.xs[k + 1][i] += self.ipm.x[k][i];
-            }
-        }
-        self.clamp_inputs();
+        Self::add_qp_step(
+            x0,
+            (&self.ipm.x, &self.ipm.u),
+            &self.online,
+            (&mut self.xs, &mut self.us),
+        );
         if status == QpStatus::MaxIterations {
             // Handed out (inside the input bounds) but not linearised around again: an
             // unconverged step can leave the plan far from any optimum (the randomised suite
@@ -614,6 +610,28 @@ impl<
             self.forget_plan();
         }
         Ok(status)
+    }
+
+    /// Adds a QP's step (states `dx` = Δx_1 … Δx_N, inputs `du`) to the plan (`xs`, `us`) it
+    /// was linearised around, x_0 set to `x0`, and clips every input into its bounds (the
+    /// QP's iterate satisfies the linearised bounds; this removes the rounding of ū + Δu).
+    #[allow(clippy::type_complexity)]
+    fn add_qp_step(
+        x0: &[f64; NX],
+        (dx, du): (&[[f64; NX]; N], &[[f64; NU]; N]),
+        online: &[[f64; NP]; N1],
+        (xs, us): (&mut [[f64; NX]; N1], &mut [[f64; NU]; N]),
+    ) {
+        xs[0] = *x0;
+        for k in 0..N {
+            for i in 0..NU {
+                us[k][i] += du[k][i];
+            }
+            for i in 0..NX {
+                xs[k + 1][i] += dx[k][i];
+            }
+            us[k] = project(&us[k], &M::input_bounds(&online[k]));
+        }
     }
 
     /// Forgets the plan and its QP's multipliers as a start, so that the next solve starts
@@ -1036,16 +1054,12 @@ impl<
             return false;
         }
         let (mut cx, mut cu) = (*xs, *us);
-        cx[0] = *x0;
-        for k in 0..N {
-            for i in 0..NU {
-                cu[k][i] += self.ipm.u[k][i];
-            }
-            for i in 0..NX {
-                cx[k + 1][i] += self.ipm.x[k][i];
-            }
-            cu[k] = project(&cu[k], &M::input_bounds(&self.online[k]));
-        }
+        Self::add_qp_step(
+            x0,
+            (&self.ipm.x, &self.ipm.u),
+            &self.online,
+            (&mut cx, &mut cu),
+        );
         if Self::merit(&cx, &cu, x0, &self.online, weight) <= bound {
             (self.xs, self.us) = (cx, cu);
             true
